@@ -1,0 +1,62 @@
+//! What a solve reports: a [`Status`] and a [`SolveInfo`].
+
+use std::fmt;
+
+/// Outcome of a solve. Non-convergence is a status, not an error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// The solver's stopping criterion was met.
+    Converged,
+    /// The iteration cap was hit before the criterion was met.
+    MaxIterations,
+    /// NaN/Inf appeared, a factorization failed, or the solver reported a numerical error.
+    NumericalFailure,
+    /// The solver declared the problem infeasible (should not happen for a well-posed step).
+    Infeasible,
+    /// The solver stopped early: insufficient progress or close to but not at the tolerance.
+    Stalled,
+}
+
+impl Status {
+    /// Stable name used in CSV files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::MaxIterations => "max_iter",
+            Status::NumericalFailure => "numerical_failure",
+            Status::Infeasible => "infeasible",
+            Status::Stalled => "stalled",
+        }
+    }
+    /// True for [`Status::Converged`].
+    pub fn is_converged(self) -> bool {
+        self == Status::Converged
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Statistics of one solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveInfo {
+    /// Outcome.
+    pub status: Status,
+    /// Iterations: NSGS sweeps, or Clarabel outer fixed-point iterations (1 for a single QP).
+    pub iterations: usize,
+    /// Total inner iterations (Clarabel interior-point iterations over all QPs; equals
+    /// `iterations` for NSGS).
+    pub inner_iterations: usize,
+    /// The solver's own stopping measure at exit (see each solver's docs). Judge solvers by
+    /// [`crate::residual`] instead.
+    pub solver_residual: f64,
+    /// Wall time of the solve in seconds.
+    pub time_s: f64,
+    /// For a numerical failure: the contact where it was detected, when known.
+    pub failed_contact: Option<usize>,
+    /// Free-form detail (backend name, failure cause).
+    pub detail: String,
+}
