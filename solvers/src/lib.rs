@@ -17,11 +17,15 @@
 
 #![warn(missing_docs)]
 
+pub mod cone;
 pub mod error;
+pub mod nsgs;
 pub mod problem;
+pub mod residual;
 pub mod status;
 
 pub use error::{ProblemError, SettingsError, SolveError};
+pub use residual::{residuals, Residuals};
 pub use problem::{Ccp, ContactLaw, DelassusOp, JacobianOp, Operator, Rows, DOF, N, R, T};
 pub use status::{SolveInfo, Status};
 

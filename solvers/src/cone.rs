@@ -1,0 +1,168 @@
+//! The contact cone `K = { r̃_n ≥ 0, |r_t| ≤ μ r̃_n, |m_r| ≤ μ_R r̃_n }`, its Euclidean
+//! projection, the modified (De Saxcé) velocity and the natural map.
+//!
+//! In 2D the cone is polyhedral. For the projection of `x = (a, b, c)` we minimise over the
+//! normal component `s ≥ 0`: for fixed `s` the tangential and rolling parts are clamped
+//! independently, so the squared distance is the convex piecewise quadratic
+//!
+//! ```text
+//!   f(s) = (s − a)² + (|b| − μ s)₊² + (|c| − μ_R s)₊²,
+//!   f'(s)/2 = s − a − μ (|b| − μ s)₊ − μ_R (|c| − μ_R s)₊,
+//! ```
+//!
+//! whose root is found exactly by walking the (at most two) breakpoints `|b|/μ`, `|c|/μ_R`.
+//! If `a + μ|b| + μ_R|c| ≤ 0` the point lies in the polar cone and projects to the apex.
+//! Absent rows are treated as zero coefficients and projected to zero.
+
+use crate::problem::{ContactLaw, N, R, T};
+
+/// Euclidean projection of `x` onto the contact's cone `K` (absent rows → 0).
+pub fn project(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
+    let rows = law.rows;
+    let a = x[N];
+    let b = if rows.has_t() { x[T] } else { 0.0 };
+    let c = if rows.has_r() { x[R] } else { 0.0 };
+    let mu = if rows.has_t() { law.mu } else { 0.0 };
+    let mr = if rows.has_r() { law.mu_r } else { 0.0 };
+    let (ab, ac) = (b.abs(), c.abs());
+    if a + mu * ab + mr * ac <= 0.0 {
+        return [0.0; 3];
+    }
+    // Active terms: (coefficient k, |component|, breakpoint |component|/k), sorted by breakpoint.
+    let mut terms: [(f64, f64, f64); 2] = [(mu, ab, f64::INFINITY), (mr, ac, f64::INFINITY)];
+    let mut nterms = 0;
+    for (k, v) in [(mu, ab), (mr, ac)] {
+        if k > 0.0 && v > 0.0 {
+            terms[nterms] = (k, v, v / k);
+            nterms += 1;
+        }
+    }
+    if nterms == 2 && terms[1].2 < terms[0].2 {
+        terms.swap(0, 1);
+    }
+    // Walk the intervals from the largest active set (all terms) to the smallest.
+    let mut s = a.max(0.0);
+    for first in 0..=nterms {
+        let (mut num, mut den) = (a, 1.0);
+        for &(k, v, _) in &terms[first..nterms] {
+            num += k * v;
+            den += k * k;
+        }
+        s = num / den;
+        // Valid if s does not pass the smallest breakpoint of the active set.
+        if first == nterms || s <= terms[first].2 {
+            break;
+        }
+    }
+    let s = s.max(0.0);
+    let t = if rows.has_t() { b.clamp(-mu * s, mu * s) } else { 0.0 };
+    let r = if rows.has_r() { c.clamp(-mr * s, mr * s) } else { 0.0 };
+    [s, t, r]
+}
+
+/// De Saxcé's modified velocity `û = u + (μ|u_t| + μ_R|u_r|) e_n` (exact Coulomb law).
+#[inline]
+pub fn modified_velocity(law: &ContactLaw, u: [f64; 3]) -> [f64; 3] {
+    let mut s = 0.0;
+    if law.rows.has_t() {
+        s += law.mu * u[T].abs();
+    }
+    if law.rows.has_r() {
+        s += law.mu_r * u[R].abs();
+    }
+    [u[N] + s, u[T], u[R]]
+}
+
+/// Natural map `e = r − Π_K(r − û)` of one contact; `exact` selects the De Saxcé velocity
+/// (exact law) over the associated one (`û = u`). Absent rows give zero.
+#[inline]
+pub fn natural_map(law: &ContactLaw, r: [f64; 3], u: [f64; 3], exact: bool) -> [f64; 3] {
+    let uh = if exact { modified_velocity(law, u) } else { u };
+    let m = law.rows.mask();
+    let x = [r[N] - uh[N], (r[T] - uh[T]) * m[T], (r[R] - uh[R]) * m[R]];
+    let p = project(law, x);
+    [r[N] - p[N], (r[T] - p[T]) * m[T], (r[R] - p[R]) * m[R]]
+}
+
+/// Largest violation of the cone by `r`: `max(−r̃_n, |r_t| − μ r̃_n, |m_r| − μ_R r̃_n, 0)`.
+#[inline]
+pub fn cone_violation(law: &ContactLaw, r: [f64; 3]) -> f64 {
+    let mut v = (-r[N]).max(0.0);
+    if law.rows.has_t() {
+        v = v.max(r[T].abs() - law.mu * r[N]);
+    }
+    if law.rows.has_r() {
+        v = v.max(r[R].abs() - law.mu_r * r[N]);
+    }
+    v.max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Rows;
+
+    fn law3() -> ContactLaw {
+        ContactLaw { rows: Rows::NTR, mu: 0.3, mu_r: 0.2, cohesion: 0.0 }
+    }
+
+    fn brute_force(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
+        // Dense search over s, then clamp: checks the breakpoint walk.
+        let mut best = (f64::INFINITY, [0.0; 3]);
+        for i in 0..=200_000 {
+            let s = i as f64 * 1e-4;
+            let t = x[T].clamp(-law.mu * s, law.mu * s);
+            let r = x[R].clamp(-law.mu_r * s, law.mu_r * s);
+            let d = (s - x[N]).powi(2) + (t - x[T]).powi(2) + (r - x[R]).powi(2);
+            if d < best.0 {
+                best = (d, [s, t, r]);
+            }
+        }
+        best.1
+    }
+
+    #[test]
+    fn projection_matches_brute_force() {
+        let law = law3();
+        let pts = [[1.0, 0.1, 0.05], [1.0, 2.0, 0.05], [1.0, 2.0, 3.0], [-0.5, 2.0, 0.1], [0.2, -5.0, 4.0], [-3.0, 0.1, 0.1]];
+        for x in pts {
+            let p = project(&law, x);
+            let q = brute_force(&law, x);
+            for k in 0..3 {
+                assert!((p[k] - q[k]).abs() < 2e-4, "x={x:?} p={p:?} brute={q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn projection_is_idempotent_and_identity_inside() {
+        let law = law3();
+        let inside = [1.0, 0.2, -0.1];
+        assert_eq!(project(&law, inside), inside);
+        let x = [0.3, 4.0, -2.0];
+        let p = project(&law, x);
+        let pp = project(&law, p);
+        for k in 0..3 {
+            assert!((p[k] - pp[k]).abs() < 1e-14);
+        }
+        assert!(cone_violation(&law, p) < 1e-14);
+    }
+
+    #[test]
+    fn absent_rows_project_to_zero() {
+        let law = ContactLaw { rows: Rows::N, mu: 0.0, mu_r: 0.0, cohesion: 0.0 };
+        assert_eq!(project(&law, [2.0, 1.0, 1.0]), [2.0, 0.0, 0.0]);
+        assert_eq!(project(&law, [-2.0, 1.0, 1.0]), [0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn natural_map_vanishes_at_sliding_solution() {
+        // Sliding: r on the cone boundary opposing u_t, u_n = 0 (exact law).
+        let law = ContactLaw { rows: Rows::NT, mu: 0.5, mu_r: 0.0, cohesion: 0.0 };
+        let e = natural_map(&law, [2.0, -1.0, 0.0], [0.0, 3.0, 0.0], true);
+        assert!(e.iter().all(|x| x.abs() < 1e-14), "{e:?}");
+        // Relaxed law: the same pair violates complementarity unless u_n = μ|u_t|.
+        let e = natural_map(&law, [2.0, -1.0, 0.0], [1.5, 3.0, 0.0], false);
+        assert!(e.iter().all(|x| x.abs() < 1e-14), "{e:?}");
+    }
+}

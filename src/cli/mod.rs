@@ -1,0 +1,23 @@
+//! The `kneader` command line: one subcommand per module.
+
+use clap::{Parser, Subcommand};
+
+/// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
+#[derive(Parser, Debug)]
+#[command(name = "kneader", version, about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+}
+
+/// Parse the command line and run; errors are printed on one line by `main`.
+pub fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {}
+}

@@ -1,0 +1,65 @@
+//! Writing results without half-written output: everything goes to a temporary sibling
+//! directory that is renamed into place only when complete.
+
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+
+/// A directory being written. Files go to [`AtomicDir::path`]; [`AtomicDir::commit`] moves them
+/// to the final location. Dropped without commit, the temporary directory is removed.
+pub struct AtomicDir {
+    tmp: PathBuf,
+    fin: PathBuf,
+    done: bool,
+}
+
+impl AtomicDir {
+    /// Start writing `dir`. An existing `dir` is replaced on commit.
+    pub fn create(dir: &Path) -> Result<Self> {
+        let fin = dir.to_path_buf();
+        let name = fin.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+        let parent = fin.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).ok();
+        }
+        std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        Ok(AtomicDir { tmp, fin, done: false })
+    }
+
+    /// Where to write files now.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Path of a file inside the directory being written.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.tmp.join(name)
+    }
+
+    /// Move the finished directory into place.
+    pub fn commit(mut self) -> Result<PathBuf> {
+        if self.fin.exists() {
+            std::fs::remove_dir_all(&self.fin).with_context(|| format!("cannot replace {}", self.fin.display()))?;
+        }
+        std::fs::rename(&self.tmp, &self.fin).with_context(|| format!("cannot move output to {}", self.fin.display()))?;
+        self.done = true;
+        Ok(self.fin.clone())
+    }
+}
+
+impl Drop for AtomicDir {
+    fn drop(&mut self) {
+        if !self.done {
+            std::fs::remove_dir_all(&self.tmp).ok();
+        }
+    }
+}
+
+/// Write `contents` to `path` atomically (temporary file + rename).
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!("partial-{}", std::process::id()));
+    std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
