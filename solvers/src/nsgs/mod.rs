@@ -1,6 +1,46 @@
-//! Nonsmooth Gauss–Seidel (NSGS). SCAFFOLD: the NSGS helper replaces this file.
+//! Nonsmooth Gauss–Seidel (NSGS), the contact-dynamics (CD) method.
+//!
+//! One sweep visits every contact α once (in index order or in a fresh random permutation) and
+//! replaces its impulse by the exact solution of its one-contact problem with all other impulses
+//! frozen,
+//!
+//! ```text
+//!   u_α = W_αα r̃_α + q_loc,   q_loc = u_α(current) − W_αα r̃_α(current),
+//!   r̃_α ← (1 − ω) r̃_α + ω · solve_local(law_α, W_αα, q_loc),
+//! ```
+//!
+//! see [`local`] for the closed-form case enumeration of the exact Coulomb / De Saxcé law. In the
+//! Jacobian form the body velocities `v = v_free + M⁻¹ Hᵀ r̃` are kept and updated by each
+//! increment, so a visit is O(1) and no Delassus matrix is formed; in the Delassus form
+//! `u_α = q_α + Σ_β W_αβ r̃_β` is a block-row product.
+//!
+//! **Stopping criterion** (max norm, so that no single contact can stay unresolved behind an
+//! average): at each visit, before the update, the exact-law natural map
+//! `e_α = r̃_α − Π_K(r̃_α − û_α)` of the current state is evaluated (its inputs are already at
+//! hand, so it costs no extra products) and
+//!
+//! ```text
+//!   ε = max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)
+//! ```
+//!
+//! is accumulated over the sweep (`|·|` the Euclidean norm of a contact's rows,
+//! `q = W·0 + q` the velocities at zero impulse). The solve stops with
+//! [`Status::Converged`](crate::Status) when `ε ≤ tol` after a sweep; this is
+//! [`crate::Residuals::exact_max`] evaluated Gauss–Seidel style (each contact seen in the state
+//! of its visit). The impulses returned are those after that sweep.
 
+pub mod local;
+mod sweep;
+
+pub use local::solve_local;
+
+use std::time::Instant;
+
+use crate::error::{ProblemError, SettingsError};
+use crate::problem::Operator;
+use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
+use sweep::{SplitMix64, Workspace};
 
 /// Order in which contacts are visited in a sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,17 +75,38 @@ impl Default for NsgsSettings {
     }
 }
 
-/// The NSGS solver.
+impl NsgsSettings {
+    /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < relaxation < 2`.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            return Err(SettingsError::OutOfRange { name: "tol", value: self.tol.to_string(), why: "must be finite and > 0" });
+        }
+        if self.max_iter < 1 {
+            return Err(SettingsError::OutOfRange { name: "max_iter", value: self.max_iter.to_string(), why: "must be at least 1" });
+        }
+        if !(self.relaxation > 0.0 && self.relaxation < 2.0) {
+            return Err(SettingsError::OutOfRange {
+                name: "relaxation",
+                value: self.relaxation.to_string(),
+                why: "must lie in (0, 2)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The NSGS solver. Keeps its buffers across solves (no allocation once warm).
 #[derive(Clone, Debug, Default)]
 pub struct Nsgs {
     /// Settings.
     pub settings: NsgsSettings,
+    ws: Workspace,
 }
 
 impl Nsgs {
     /// A solver with these settings.
     pub fn new(settings: NsgsSettings) -> Self {
-        Nsgs { settings }
+        Nsgs { settings, ws: Workspace::default() }
     }
 }
 
@@ -53,7 +114,77 @@ impl Solver for Nsgs {
     fn name(&self) -> String {
         "nsgs".into()
     }
-    fn solve(&mut self, _p: &Ccp, _r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
-        Err(SolveError::Unsupported { solver: self.name(), why: "scaffold: not implemented yet" })
+
+    fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
+        let start = Instant::now();
+        self.settings.validate()?;
+        p.validate()?;
+        let nc = p.len();
+        if r.len() != nc {
+            return Err(SolveError::ImpulseLength { expected: nc, found: r.len() });
+        }
+        let s = self.settings.clone();
+        if s.warm_start {
+            if let Some(a) = r.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
+                return Err(ProblemError::NonFinite { what: "warm-start impulse", contact: a }.into());
+            }
+            for (x, l) in r.iter_mut().zip(&p.laws) {
+                let m = l.rows.mask();
+                *x = [x[0] * m[0], x[1] * m[1], x[2] * m[2]];
+            }
+        } else {
+            r.fill([0.0; 3]);
+        }
+
+        let ws = &mut self.ws;
+        match &p.op {
+            Operator::Jacobian(j) => ws.setup_jacobian(&p.laws, j, r),
+            Operator::Delassus(d) => ws.setup_delassus(&p.laws, d),
+        }
+        ws.init_hints(r);
+        ws.order.clear();
+        ws.order.extend(0..nc as u32);
+        let (random, mut rng) = match s.order {
+            Order::Sequential => (false, SplitMix64(0)),
+            Order::Random { seed } => (true, SplitMix64(seed)),
+        };
+
+        let mut info = SolveInfo {
+            status: Status::MaxIterations,
+            iterations: 0,
+            inner_iterations: 0,
+            solver_residual: f64::NAN,
+            time_s: 0.0,
+            failed_contact: None,
+            detail: String::new(),
+        };
+        if nc == 0 {
+            info.status = Status::Converged;
+            info.solver_residual = 0.0;
+        }
+        while nc > 0 && info.iterations < s.max_iter {
+            if random {
+                rng.shuffle(&mut ws.order);
+            }
+            let res = match &p.op {
+                Operator::Jacobian(_) => ws.sweep_jacobian(r, s.relaxation, random),
+                Operator::Delassus(d) => ws.sweep_delassus(d, r, s.relaxation, random),
+            };
+            info.iterations += 1;
+            if let Some(a) = res.failed {
+                info.status = Status::NumericalFailure;
+                info.failed_contact = Some(a);
+                info.detail = format!("non-finite local solution at contact {a} in sweep {}", info.iterations);
+                break;
+            }
+            info.solver_residual = if res.scale > f64::EPSILON { res.emax / res.scale } else { res.emax };
+            if info.solver_residual <= s.tol {
+                info.status = Status::Converged;
+                break;
+            }
+        }
+        info.inner_iterations = info.iterations;
+        info.time_s = start.elapsed().as_secs_f64();
+        Ok(info)
     }
 }

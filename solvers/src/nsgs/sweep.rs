@@ -1,0 +1,292 @@
+//! The Gauss–Seidel sweeps over both operator forms, on flat precomputed per-contact data.
+//!
+//! Jacobian form (the fast path): the body velocities `v = v_free + M⁻¹ Hᵀ r̃` are kept and,
+//! after each local solve, updated by the increment, `v_i += G_{α,i} Δr`, `G = M⁻¹ Hᵀ`. Visiting
+//! contact α costs its rows' products with the two bodies' velocities (`u_α = H_α v + b_α`),
+//! the local solve with `q_loc = u_α − W_αα r̃_α`, and the update.
+//!
+//! Delassus form: `u_α = q_α + Σ_β W_αβ r̃_β` from the stored block row.
+
+use super::local::LocalBlock;
+use crate::cone::natural_map;
+use crate::problem::{ContactLaw, DelassusOp, JacobianOp, DOF};
+
+/// Per-contact data of the Jacobian form, laid out contiguously for one visit.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct JacContact {
+    /// Jacobian rows (absent rows zero): `h[row][k]`, k < 3 body i, k ≥ 3 body j.
+    pub h: [[f64; 6]; 3],
+    /// `G = M⁻¹ Hᵀ`, stored per dof: `g[k][row] = m⁻¹_k h[row][k]`.
+    pub g: [[f64; 3]; 6],
+    /// Constant term `b` (absent rows zero).
+    pub b: [f64; 3],
+    /// First dof of body i and of body j.
+    pub di: u32,
+    /// First dof of body j.
+    pub dj: u32,
+}
+
+/// Reusable buffers of the solver (kept in [`super::Nsgs`] across solves).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Workspace {
+    pub laws: Vec<ContactLaw>,
+    pub blocks: Vec<LocalBlock>,
+    pub hints: Vec<u8>,
+    pub qnorm: Vec<f64>,
+    pub jac: Vec<JacContact>,
+    pub v: Vec<f64>,
+    /// Delassus form: masked blocks and the index of each diagonal block.
+    pub wblocks: Vec<[[f64; 3]; 3]>,
+    pub diag: Vec<usize>,
+    pub order: Vec<u32>,
+}
+
+#[inline(always)]
+fn norm3(x: &[f64; 3]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+}
+
+#[inline(always)]
+fn mask(x: [f64; 3], m: &[f64; 3]) -> [f64; 3] {
+    [x[0] * m[0], x[1] * m[1], x[2] * m[2]]
+}
+
+impl Workspace {
+    /// Precompute the Jacobian form's per-contact data and the initial velocities.
+    pub fn setup_jacobian(&mut self, laws: &[ContactLaw], j: &JacobianOp, r: &[[f64; 3]]) {
+        let nc = laws.len();
+        self.common(laws);
+        self.jac.clear();
+        self.jac.reserve(nc);
+        for a in 0..nc {
+            let m = laws[a].rows.mask();
+            let [bi, bj] = j.bodies[a];
+            let (di, dj) = (bi as usize * DOF, bj as usize * DOF);
+            let mut c = JacContact { di: di as u32, dj: dj as u32, ..Default::default() };
+            for row in 0..3 {
+                for k in 0..6 {
+                    c.h[row][k] = j.jac[a][row][k] * m[row];
+                }
+                c.b[row] = j.b[a][row] * m[row];
+            }
+            for k in 0..6 {
+                let im = if k < DOF { j.inv_mass[di + k] } else { j.inv_mass[dj + k - DOF] };
+                for row in 0..3 {
+                    c.g[k][row] = im * c.h[row][k];
+                }
+            }
+            let mut w = [[0.0; 3]; 3];
+            for (r1, wrow) in w.iter_mut().enumerate() {
+                for (r2, x) in wrow.iter_mut().enumerate() {
+                    *x = (0..6).map(|k| c.h[r1][k] * c.g[k][r2]).sum();
+                }
+            }
+            self.blocks.push(LocalBlock::new(&laws[a], &w));
+            // |q_α| with q = H v_free + b.
+            let q = contact_velocity(&c, &j.v_free);
+            self.qnorm.push(norm3(&q));
+            self.jac.push(c);
+        }
+        self.v.clear();
+        self.v.extend_from_slice(&j.v_free);
+        for a in 0..nc {
+            let ra = mask(r[a], &laws[a].rows.mask());
+            apply_increment(&self.jac[a], &mut self.v, &ra);
+        }
+    }
+
+    /// Precompute the Delassus form's masked blocks and diagonal positions.
+    pub fn setup_delassus(&mut self, laws: &[ContactLaw], d: &DelassusOp) {
+        let nc = laws.len();
+        self.common(laws);
+        self.wblocks.clear();
+        self.diag.clear();
+        for a in 0..nc {
+            let ma = laws[a].rows.mask();
+            for k in d.row_ptr[a]..d.row_ptr[a + 1] {
+                let b = d.cols[k] as usize;
+                let mb = laws[b].rows.mask();
+                let mut blk = d.blocks[k];
+                for r1 in 0..3 {
+                    for r2 in 0..3 {
+                        blk[r1][r2] *= ma[r1] * mb[r2];
+                    }
+                }
+                if b == a {
+                    self.diag.push(k);
+                    self.blocks.push(LocalBlock::new(&laws[a], &blk));
+                }
+                self.wblocks.push(blk);
+            }
+            self.qnorm.push(norm3(&mask(d.q[a], &ma)));
+        }
+    }
+
+    /// Initial case hints from the starting impulses (a pure function of the inputs, so that a
+    /// reused solver gives the same bits as a fresh one).
+    pub fn init_hints(&mut self, r: &[[f64; 3]]) {
+        self.hints.clear();
+        self.hints.extend(self.blocks.iter().zip(r).map(|(b, x)| b.case_of(x)));
+    }
+
+    fn common(&mut self, laws: &[ContactLaw]) {
+        self.laws.clear();
+        self.laws.extend_from_slice(laws);
+        self.blocks.clear();
+        self.qnorm.clear();
+        self.hints.clear();
+    }
+}
+
+/// `u_α = H_α v + b_α`.
+#[inline(always)]
+fn contact_velocity(c: &JacContact, v: &[f64]) -> [f64; 3] {
+    let (di, dj) = (c.di as usize, c.dj as usize);
+    let vi = &v[di..di + DOF];
+    let vj = &v[dj..dj + DOF];
+    let mut u = c.b;
+    for (row, ur) in u.iter_mut().enumerate() {
+        let h = &c.h[row];
+        *ur += h[0] * vi[0] + h[1] * vi[1] + h[2] * vi[2] + h[3] * vj[0] + h[4] * vj[1] + h[5] * vj[2];
+    }
+    u
+}
+
+/// `v += M⁻¹ H_αᵀ Δr` on the two bodies of contact α.
+#[inline(always)]
+fn apply_increment(c: &JacContact, v: &mut [f64], dr: &[f64; 3]) {
+    let (di, dj) = (c.di as usize, c.dj as usize);
+    for k in 0..DOF {
+        let g = &c.g[k];
+        v[di + k] += g[0] * dr[0] + g[1] * dr[1] + g[2] * dr[2];
+    }
+    for k in 0..DOF {
+        let g = &c.g[DOF + k];
+        v[dj + k] += g[0] * dr[0] + g[1] * dr[1] + g[2] * dr[2];
+    }
+}
+
+/// Result of one sweep.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SweepResult {
+    /// Largest natural-map norm `|e_α|` seen at the visits.
+    pub emax: f64,
+    /// Largest `max(|r̃_α|, |u_α|, |q_α|)` seen at the visits.
+    pub scale: f64,
+    /// A contact whose local solution was not finite.
+    pub failed: Option<usize>,
+}
+
+/// Visit one contact given its current velocity `u` and impulse `r` (masked): returns the
+/// natural-map norm, the scale and the new impulse (relaxed), or `Err(())` on non-finite output.
+#[inline(always)]
+fn visit(law: &ContactLaw, blk: &LocalBlock, hint: &mut u8, qn: f64, u: [f64; 3], r: [f64; 3], omega: f64) -> (f64, f64, [f64; 3]) {
+    let e = natural_map(law, r, u, true);
+    let en = norm3(&e);
+    let scale = norm3(&r).max(norm3(&u)).max(qn);
+    let w = &blk.w;
+    let qloc = [
+        u[0] - (w[0][0] * r[0] + w[0][1] * r[1] + w[0][2] * r[2]),
+        u[1] - (w[1][0] * r[0] + w[1][1] * r[1] + w[1][2] * r[2]),
+        u[2] - (w[2][0] * r[0] + w[2][1] * r[1] + w[2][2] * r[2]),
+    ];
+    let rl = blk.solve(qloc, hint);
+    let rn = if omega == 1.0 {
+        rl
+    } else {
+        [
+            (1.0 - omega) * r[0] + omega * rl[0],
+            (1.0 - omega) * r[1] + omega * rl[1],
+            (1.0 - omega) * r[2] + omega * rl[2],
+        ]
+    };
+    (en, scale, rn)
+}
+
+impl Workspace {
+    /// One sweep of the Jacobian form in the order `order` (or 0..n if `None`).
+    pub fn sweep_jacobian(&mut self, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
+        let mut res = SweepResult { emax: 0.0, scale: 0.0, failed: None };
+        let nc = r.len();
+        for i in 0..nc {
+            let a = if random { self.order[i] as usize } else { i };
+            let c = &self.jac[a];
+            let u = contact_velocity(c, &self.v);
+            let ra = r[a];
+            let (en, scale, rn) = visit(&self.laws[a], &self.blocks[a], &mut self.hints[a], self.qnorm[a], u, ra, omega);
+            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && en.is_finite()) {
+                res.failed = Some(a);
+                return res;
+            }
+            res.emax = res.emax.max(en);
+            res.scale = res.scale.max(scale);
+            let dr = [rn[0] - ra[0], rn[1] - ra[1], rn[2] - ra[2]];
+            apply_increment(c, &mut self.v, &dr);
+            r[a] = rn;
+        }
+        res
+    }
+
+    /// One sweep of the Delassus form.
+    pub fn sweep_delassus(&mut self, d: &DelassusOp, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
+        let mut res = SweepResult { emax: 0.0, scale: 0.0, failed: None };
+        let nc = r.len();
+        for i in 0..nc {
+            let a = if random { self.order[i] as usize } else { i };
+            let mut u = [0.0; 3];
+            for k in d.row_ptr[a]..d.row_ptr[a + 1] {
+                let rb = &r[d.cols[k] as usize];
+                let blk = &self.wblocks[k];
+                for (row, ur) in u.iter_mut().enumerate() {
+                    *ur += blk[row][0] * rb[0] + blk[row][1] * rb[1] + blk[row][2] * rb[2];
+                }
+            }
+            let m = self.laws[a].rows.mask();
+            let q = mask(d.q[a], &m);
+            let u = [u[0] + q[0], u[1] + q[1], u[2] + q[2]];
+            let (en, scale, rn) = visit(&self.laws[a], &self.blocks[a], &mut self.hints[a], self.qnorm[a], u, r[a], omega);
+            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && en.is_finite()) {
+                res.failed = Some(a);
+                return res;
+            }
+            res.emax = res.emax.max(en);
+            res.scale = res.scale.max(scale);
+            r[a] = rn;
+        }
+        res
+    }
+}
+
+/// SplitMix64: a tiny, portable generator for the random visiting order (bit-reproducible
+/// independently of any crate version).
+#[derive(Clone, Debug)]
+pub(crate) struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// Next 64 random bits.
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform integer in `0..n` (n > 0), by Lemire's multiply-shift (bias < n/2⁶⁴).
+    #[inline]
+    pub fn below(&mut self, n: usize) -> usize {
+        ((self.next_u64() as u128 * n as u128) >> 64) as usize
+    }
+    /// Uniform in [0, 1).
+    #[inline]
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Fisher–Yates shuffle.
+    pub fn shuffle<X>(&mut self, xs: &mut [X]) {
+        for i in (1..xs.len()).rev() {
+            let k = self.below(i + 1);
+            xs.swap(i, k);
+        }
+    }
+}
