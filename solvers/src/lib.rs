@@ -17,6 +17,7 @@
 
 #![warn(missing_docs)]
 
+pub mod clarabel;
 pub mod cone;
 pub mod error;
 pub mod nsgs;

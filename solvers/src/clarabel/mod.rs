@@ -1,0 +1,321 @@
+//! The CCP by the Clarabel interior-point solver: the relaxed (associated) problem as one
+//! convex QP, and the exact Coulomb law by the fixed point of Acary, Cadoux, Lemaréchal and
+//! Malick (2011).
+//!
+//! # The relaxed problem
+//!
+//! With `û = u` the CCP `K ∋ r̃ ⊥ u = W r̃ + q ∈ K*` is the optimality system of the convex
+//! QP `min ½ r̃ᵀ W r̃ + qᵀ r̃, r̃ ∈ K` (the dual form, [`dual`]), and equivalently of
+//! `min ½ (v − v_free)ᵀ M (v − v_free), H v + b ∈ K*` (the primal velocity form, [`primal`]),
+//! whose multipliers are the impulses. In 2D every `K_α` and `K_α*` is polyhedral, so both are
+//! written with `NonnegativeConeT` face rows:
+//!
+//! ```text
+//!   K_α  = { μ r̃_n ≥ |r_t|, μ_R r̃_n ≥ |m_r| }        (faces of K, dual form),
+//!   K_α* = { u_n − σ_t μ u_t − σ_r μ_R u_r ≥ 0 }     (σ = ±1, faces of K*, primal form).
+//! ```
+//!
+//! The primal form is the default: `P = M` is diagonal and each face row touches at most the
+//! 6 dofs of two bodies, so its KKT matrix has `O(dofs + 6·faces)` nonzeros, while `P = W`
+//! couples every pair of contacts that share a body (`O(Σ_bodies deg²)` 3×3 blocks).
+//!
+//! # The exact law: fixed point
+//!
+//! The exact law `K ∋ r̃ ⊥ û = u + s e_n ∈ K*` with `s_α = μ|u_t| + μ_R|u_r|` is the relaxed
+//! law of a problem whose normal constant is shifted by `s`. With `s` frozen it is again a
+//! convex QP (primal: `b_f += s_α` on every face of α; dual: `q_n,α += s_α`). Iterate
+//!
+//! ```text
+//!   s⁰ = 0;   r̃ᵏ = QP(sᵏ);   uᵏ = W r̃ᵏ + q;   sᵏ⁺¹_α = μ|uᵏ_t| + μ_R|uᵏ_r|
+//! ```
+//!
+//! until the exact-law residual [`crate::residuals`]`(p, r̃ᵏ).exact ≤ tol` (status
+//! `Converged`) or `max_outer` QPs were solved (`MaxIterations`). The first iterate is the
+//! relaxed solution. Each QP is a fresh interior-point solve (Clarabel has no warm start);
+//! the solver object is kept and only `b` (primal) or `q` (dual) is updated, which reuses the
+//! equilibration, the KKT pattern and the symbolic factorisation. `iterations` counts the QPs,
+//! `inner_iterations` the interior-point iterations of all of them.
+//!
+//! # Statuses
+//!
+//! Every Clarabel `SolverStatus` is mapped explicitly ([`map_status`]):
+//!
+//! | Clarabel | ours | why |
+//! |---|---|---|
+//! | `Solved` | `Converged` | its tolerances are met |
+//! | `AlmostSolved` | `Stalled` | only the *reduced* tolerances are met: it stopped for lack of progress close to the tolerance |
+//! | `MaxIterations` | `MaxIterations` | |
+//! | `MaxTime` | `MaxIterations` | a budget ran out (we set no time limit) |
+//! | `NumericalError` | `NumericalFailure` | failed factorisation or NaN |
+//! | `InsufficientProgress` | `Stalled` | |
+//! | `PrimalInfeasible`, `AlmostPrimalInfeasible`, `DualInfeasible`, `AlmostDualInfeasible` | `Infeasible` | |
+//! | `CallbackTerminated` | `Stalled` | (we install no callback) |
+//! | `Unsolved` | `NumericalFailure` | the solver did not run |
+//!
+//! For the relaxed solver this is the reported status. For the exact solver the stopping
+//! criterion is the external residual: an inner `AlmostSolved` does not stop the fixed point,
+//! and once the exact residual is below `tol` the status is `Converged`; any other inner
+//! status stops it with the mapped status. A non-finite solution is a `NumericalFailure`, a
+//! panic inside Clarabel is caught and reported the same way.
+
+pub mod dual;
+pub mod primal;
+pub mod settings;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+use ::clarabel::algebra::CscMatrix;
+use ::clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+pub use settings::{ClarabelSettings, Form, LinearSolver};
+
+use crate::error::ProblemError;
+use crate::problem::{Operator, R, T};
+use crate::{residuals, Ccp, SolveError, SolveInfo, Solver, Status};
+
+/// One QP in Clarabel's form `min ½ xᵀPx + qᵀx, Ax + s = b, s ∈ cones`.
+pub(crate) struct Qp {
+    p: CscMatrix<f64>,
+    q: Vec<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+/// Why a QP could not be assembled.
+pub(crate) enum BuildError {
+    /// Bad problem data (e.g. a non-symmetric `W`).
+    Problem(ProblemError),
+    /// An internal failure, reported as a numerical failure.
+    Numerical(String),
+}
+
+/// The assembled form and its map back to impulses.
+enum Map {
+    Primal(primal::PrimalMap),
+    Dual(dual::DualMap),
+}
+
+/// Map a Clarabel status to ours (see the module docs for the table).
+pub fn map_status(s: SolverStatus) -> Status {
+    match s {
+        SolverStatus::Solved => Status::Converged,
+        SolverStatus::AlmostSolved => Status::Stalled,
+        SolverStatus::MaxIterations | SolverStatus::MaxTime => Status::MaxIterations,
+        SolverStatus::NumericalError | SolverStatus::Unsolved => Status::NumericalFailure,
+        SolverStatus::InsufficientProgress | SolverStatus::CallbackTerminated => Status::Stalled,
+        SolverStatus::PrimalInfeasible
+        | SolverStatus::DualInfeasible
+        | SolverStatus::AlmostPrimalInfeasible
+        | SolverStatus::AlmostDualInfeasible => Status::Infeasible,
+    }
+}
+
+/// The Clarabel solver (relaxed QP or exact law by fixed point, see the module docs).
+#[derive(Clone, Debug, Default)]
+pub struct Clarabel {
+    /// Settings.
+    pub settings: ClarabelSettings,
+}
+
+impl Clarabel {
+    /// A solver with these settings.
+    pub fn new(settings: ClarabelSettings) -> Self {
+        Clarabel { settings }
+    }
+
+    /// The form used for `p` (resolves [`Form::Auto`]).
+    pub fn form_for(&self, p: &Ccp) -> Form {
+        match (self.settings.form, &p.op) {
+            (Form::Auto, Operator::Jacobian(_)) => Form::Primal,
+            (Form::Auto, Operator::Delassus(_)) => Form::Dual,
+            (f, _) => f,
+        }
+    }
+
+    fn clarabel_settings(&self) -> DefaultSettings<f64> {
+        let s = &self.settings;
+        DefaultSettings {
+            max_iter: s.max_iter,
+            verbose: s.verbose,
+            tol_gap_abs: s.tol,
+            tol_gap_rel: s.tol,
+            tol_feas: s.tol,
+            direct_solve_method: s.linear_solver.as_str().to_string(),
+            // Data updates (b or q between fixed-point iterations) need the original structure.
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            max_threads: 1,
+            ..DefaultSettings::default()
+        }
+    }
+}
+
+/// Contact-wise normal shift `s_α = μ|u_t| + μ_R|u_r|` of the impulses `r`.
+fn normal_shift(p: &Ccp, r: &[[f64; 3]]) -> Vec<f64> {
+    p.velocities(r)
+        .iter()
+        .zip(&p.laws)
+        .map(|(u, l)| {
+            let mut s = 0.0;
+            if l.rows.has_t() {
+                s += l.mu * u[T].abs();
+            }
+            if l.rows.has_r() {
+                s += l.mu_r * u[R].abs();
+            }
+            s
+        })
+        .collect()
+}
+
+fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
+    e.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| e.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+impl Solver for Clarabel {
+    fn name(&self) -> String {
+        if self.settings.exact { "clarabel".into() } else { "clarabel-relaxed".into() }
+    }
+
+    fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
+        let start = Instant::now();
+        self.settings.validate()?;
+        if r.len() != p.len() {
+            return Err(SolveError::ImpulseLength { expected: p.len(), found: r.len() });
+        }
+        p.validate()?;
+        let form = self.form_for(p);
+        let detail = format!("{}/{}", form.as_str(), self.settings.linear_solver.as_str());
+        let mut info = SolveInfo {
+            status: Status::Converged,
+            iterations: 0,
+            inner_iterations: 0,
+            solver_residual: 0.0,
+            time_s: 0.0,
+            failed_contact: None,
+            detail: detail.clone(),
+        };
+        if p.is_empty() {
+            info.time_s = start.elapsed().as_secs_f64();
+            return Ok(info);
+        }
+
+        let built = match (form, &p.op) {
+            (Form::Primal, Operator::Jacobian(j)) => {
+                let (qp, map) = primal::build(p, j);
+                Ok((qp, Map::Primal(map)))
+            }
+            (Form::Primal, Operator::Delassus(_)) => {
+                return Err(SolveError::Unsupported {
+                    solver: self.name(),
+                    why: "the primal form needs a Jacobian operator; use the dual form",
+                });
+            }
+            _ => dual::build(p).map(|(qp, map)| (qp, Map::Dual(map))),
+        };
+        let (qp, map) = match built {
+            Ok(x) => x,
+            Err(BuildError::Problem(e)) => return Err(e.into()),
+            Err(BuildError::Numerical(msg)) => {
+                info.status = Status::NumericalFailure;
+                info.detail = format!("{detail}: {msg}");
+                info.time_s = start.elapsed().as_secs_f64();
+                return Ok(info);
+            }
+        };
+
+        let settings = self.clarabel_settings();
+        let created = catch_unwind(AssertUnwindSafe(|| {
+            DefaultSolver::new(&qp.p, &qp.q, &qp.a, &qp.b, &qp.cones, settings)
+        }));
+        let mut solver = match created {
+            Ok(Ok(s)) => s,
+            Ok(Err(e)) => {
+                info.status = Status::NumericalFailure;
+                info.detail = format!("{detail}: clarabel setup failed: {e}");
+                info.time_s = start.elapsed().as_secs_f64();
+                return Ok(info);
+            }
+            Err(e) => {
+                info.status = Status::NumericalFailure;
+                info.detail = format!("{detail}: clarabel panicked in setup: {}", panic_message(&*e));
+                info.time_s = start.elapsed().as_secs_f64();
+                return Ok(info);
+            }
+        };
+
+        let mut rk = vec![[0.0; 3]; p.len()];
+        let mut have_solution = false;
+        let mut notes = Vec::new();
+        loop {
+            info.iterations += 1;
+            if let Err(e) = catch_unwind(AssertUnwindSafe(|| solver.solve())) {
+                info.status = Status::NumericalFailure;
+                notes.push(format!("clarabel panicked: {}", panic_message(&*e)));
+                break;
+            }
+            let sol = &solver.solution;
+            info.inner_iterations += sol.iterations as usize;
+            let finite = sol.x.iter().chain(&sol.z).all(|v| v.is_finite());
+            let status = map_status(sol.status);
+            if !finite {
+                info.status = Status::NumericalFailure;
+                notes.push(format!("non-finite solution (clarabel {:?})", sol.status));
+                break;
+            }
+            // The last finite iterate is returned even when the QP failed (status says so).
+            match &map {
+                Map::Primal(m) => m.impulses(&sol.z, &mut rk),
+                Map::Dual(m) => m.impulses(&sol.x, &mut rk),
+            }
+            have_solution = true;
+            if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+                info.status = status;
+                info.solver_residual = if self.settings.exact { residuals(p, &rk).exact } else { sol.r_prim.max(sol.r_dual) };
+                notes.push(format!("clarabel {:?} in QP {}", sol.status, info.iterations));
+                break;
+            }
+            if !self.settings.exact {
+                info.status = status;
+                info.solver_residual = sol.r_prim.max(sol.r_dual);
+                break;
+            }
+            let res = residuals(p, &rk).exact;
+            info.solver_residual = res;
+            if res <= self.settings.tol {
+                info.status = Status::Converged;
+                if sol.status == SolverStatus::AlmostSolved {
+                    notes.push("last QP AlmostSolved".into());
+                }
+                break;
+            }
+            if info.iterations >= self.settings.max_outer {
+                info.status = Status::MaxIterations;
+                break;
+            }
+            let shift = normal_shift(p, &rk);
+            let updated = match &map {
+                Map::Primal(m) => solver.update_b(&m.shifted_b(&shift)),
+                Map::Dual(m) => solver.update_q(&m.shifted_q(&shift)),
+            };
+            if let Err(e) = updated {
+                info.status = Status::NumericalFailure;
+                notes.push(format!("clarabel data update failed: {e}"));
+                break;
+            }
+        }
+        if have_solution {
+            r.copy_from_slice(&rk);
+        }
+        if !notes.is_empty() {
+            info.detail = format!("{detail}: {}", notes.join("; "));
+        }
+        info.time_s = start.elapsed().as_secs_f64();
+        Ok(info)
+    }
+}

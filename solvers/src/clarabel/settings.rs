@@ -1,0 +1,110 @@
+//! Settings of the Clarabel solvers.
+
+use crate::SettingsError;
+
+/// Which convex QP is handed to Clarabel (see the [module docs](super)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Form {
+    /// Primal when the problem has a Jacobian operator, dual for a Delassus-only problem.
+    #[default]
+    Auto,
+    /// Velocity form: unknowns are the velocities of the movable dofs, `P = M` (diagonal),
+    /// one cone-face row per contact face. Needs [`crate::Operator::Jacobian`].
+    Primal,
+    /// Impulse form: unknowns are the impulses of the present rows, `P = W` (sparse).
+    Dual,
+}
+
+impl Form {
+    /// Stable name (`"auto"`, `"primal"`, `"dual"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Form::Auto => "auto",
+            Form::Primal => "primal",
+            Form::Dual => "dual",
+        }
+    }
+}
+
+/// Clarabel's sparse LDLᵀ backend (`direct_solve_method`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum LinearSolver {
+    /// QDLDL, Clarabel's built-in default (`"qdldl"`).
+    #[default]
+    Qdldl,
+    /// faer's supernodal LDLᵀ through Clarabel's `faer-sparse` feature (`"faer"`).
+    Faer,
+}
+
+impl LinearSolver {
+    /// The value of Clarabel's `direct_solve_method` setting (also our stable name).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LinearSolver::Qdldl => "qdldl",
+            LinearSolver::Faer => "faer",
+        }
+    }
+}
+
+/// Settings of [`super::Clarabel`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClarabelSettings {
+    /// QP form.
+    pub form: Form,
+    /// Exact Coulomb law by the fixed point (true, solver `"clarabel"`) or the relaxed
+    /// (associated) QP only (false, solver `"clarabel-relaxed"`).
+    pub exact: bool,
+    /// Target of the exact-law residual [`crate::residuals`]`.exact` for the fixed point, and
+    /// Clarabel's own `tol_gap_abs`, `tol_gap_rel` and `tol_feas`.
+    pub tol: f64,
+    /// Interior-point iteration cap of each inner solve.
+    pub max_iter: u32,
+    /// Cap on the outer fixed-point iterations (inner QP solves) of the exact law.
+    pub max_outer: usize,
+    /// Sparse LDLᵀ backend.
+    pub linear_solver: LinearSolver,
+    /// Print Clarabel's iteration log.
+    pub verbose: bool,
+}
+
+impl Default for ClarabelSettings {
+    fn default() -> Self {
+        ClarabelSettings {
+            form: Form::Auto,
+            exact: true,
+            tol: 1e-9,
+            max_iter: 200,
+            max_outer: 100,
+            linear_solver: LinearSolver::Qdldl,
+            verbose: false,
+        }
+    }
+}
+
+impl ClarabelSettings {
+    /// Check every setting; the first invalid one is reported.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(self.tol.is_finite() && self.tol > 0.0 && self.tol < 1.0) {
+            return Err(SettingsError::OutOfRange {
+                name: "tol",
+                value: self.tol.to_string(),
+                why: "must be finite and in (0, 1)",
+            });
+        }
+        if self.max_iter == 0 {
+            return Err(SettingsError::OutOfRange {
+                name: "max_iter",
+                value: self.max_iter.to_string(),
+                why: "must be at least 1",
+            });
+        }
+        if self.max_outer == 0 {
+            return Err(SettingsError::OutOfRange {
+                name: "max_outer",
+                value: self.max_outer.to_string(),
+                why: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+}
