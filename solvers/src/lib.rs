@@ -20,6 +20,7 @@
 pub mod clarabel;
 pub mod cone;
 pub mod error;
+pub mod io;
 pub mod nsgs;
 pub mod problem;
 pub mod residual;

@@ -1,0 +1,260 @@
+//! Problem files: the native `kneader-ccp` text format and Siconos's `.dat` text formats.
+//!
+//! - [`native`]: a versioned, line-oriented format that keeps everything a [`Ccp`] holds (laws
+//!   with their row structure, the Jacobian form with masses, free velocities, Jacobian rows and
+//!   gap terms, or the Delassus form with its blocks and `q`) plus step metadata ([`Meta`]).
+//!   Numbers are written with Rust's shortest round-trip formatting, so
+//!   `read_native(write_native(p)) == p` bit for bit.
+//! - [`siconos`]: Siconos numerics 4.4 `FrictionContactProblem` (dimension 2) and
+//!   `RollingFrictionContactProblem` (dimension 3), dense and sparse-block storage. Export pads
+//!   contacts with fewer rows by decoupled rows of zero coefficient, which leaves the solution and
+//!   every norm unchanged; import gives a Delassus-form problem in which every contact has all
+//!   `d` rows.
+//!
+//! The formats are specified in `notes/problem-files.md`. Malformed files are refused with a
+//! one-line [`IoError`] naming the problem (and the line where it is known), never a panic.
+
+pub mod error;
+pub mod native;
+pub mod siconos;
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::path::Path;
+
+pub use error::IoError;
+pub use native::{read_native, write_native, MAGIC, VERSION};
+pub use siconos::{read_siconos, siconos_dimension, write_siconos, SiconosHeader, Storage};
+
+use crate::error::ProblemError;
+use crate::problem::{Ccp, ContactLaw, DelassusOp, Operator, DOF};
+
+/// Metadata of a recorded step problem (all optional; not part of the problem itself).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Meta {
+    /// Time-step index.
+    pub step: Option<u64>,
+    /// Simulated time at the start of the step (time units of the scene).
+    pub t: Option<f64>,
+    /// Time-step length h.
+    pub dt: Option<f64>,
+    /// Where the problem comes from (scene file, Siconos file, ...). One line.
+    pub source: Option<String>,
+    /// Further `key value` pairs, in file order (keys without whitespace, values one line).
+    pub extra: Vec<(String, String)>,
+}
+
+/// A problem file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// `kneader-ccp` native text format.
+    Native,
+    /// Siconos numerics `.dat` text format (dimension 2 or 3).
+    Siconos,
+}
+
+impl Format {
+    /// Guess the format from the start of a file: the native magic word, or a digit (Siconos
+    /// files start with the dimension).
+    pub fn detect(head: &str) -> Result<Format, IoError> {
+        let first = head.split_whitespace().next().unwrap_or("");
+        if first == MAGIC {
+            Ok(Format::Native)
+        } else if first.starts_with(|c: char| c.is_ascii_digit()) {
+            Ok(Format::Siconos)
+        } else if first.is_empty() {
+            Err(IoError::UnknownFormat("the file is empty".into()))
+        } else {
+            let shown: String = first.chars().take(32).collect();
+            Err(IoError::UnknownFormat(format!(
+                "starts with '{shown}', neither '{MAGIC}' (native) nor a number (Siconos)"
+            )))
+        }
+    }
+}
+
+/// Read a problem file of format `format` (guessed from the content when `None`).
+/// Siconos files give a default [`Meta`] with `source` set to the path.
+pub fn read_problem_file(path: impl AsRef<Path>, format: Option<Format>) -> Result<(Ccp, Meta, Format), IoError> {
+    let path = path.as_ref();
+    let inner = || -> Result<(Ccp, Meta, Format), IoError> {
+        let mut text = String::new();
+        File::open(path)?.read_to_string(&mut text)?;
+        let format = match format {
+            Some(f) => f,
+            None => Format::detect(&text[..text.len().min(256)])?,
+        };
+        match format {
+            Format::Native => {
+                let (p, m) = read_native(text.as_bytes())?;
+                Ok((p, m, format))
+            }
+            Format::Siconos => {
+                let (p, _) = read_siconos(text.as_bytes())?;
+                let meta = Meta { source: Some(path.display().to_string()), ..Meta::default() };
+                Ok((p, meta, format))
+            }
+        }
+    };
+    inner().map_err(|e| e.in_file(path))
+}
+
+/// Read a native problem file.
+pub fn read_native_file(path: impl AsRef<Path>) -> Result<(Ccp, Meta), IoError> {
+    let path = path.as_ref();
+    let f = File::open(path).map_err(|e| IoError::from(e).in_file(path))?;
+    read_native(BufReader::new(f)).map_err(|e| e.in_file(path))
+}
+
+/// Write a native problem file.
+pub fn write_native_file(path: impl AsRef<Path>, p: &Ccp, meta: &Meta) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let inner = || -> Result<(), IoError> {
+        let mut w = BufWriter::new(File::create(path)?);
+        write_native(&mut w, p, meta)?;
+        w.flush()?;
+        Ok(())
+    };
+    inner().map_err(|e| e.in_file(path))
+}
+
+/// Read a Siconos problem file.
+pub fn read_siconos_file(path: impl AsRef<Path>) -> Result<(Ccp, SiconosHeader), IoError> {
+    let path = path.as_ref();
+    let f = File::open(path).map_err(|e| IoError::from(e).in_file(path))?;
+    read_siconos(BufReader::new(f)).map_err(|e| e.in_file(path))
+}
+
+/// Write a Siconos problem file; returns its dimension (2 or 3).
+pub fn write_siconos_file(path: impl AsRef<Path>, p: &Ccp, storage: Storage) -> Result<usize, IoError> {
+    let path = path.as_ref();
+    let inner = || -> Result<usize, IoError> {
+        let mut w = BufWriter::new(File::create(path)?);
+        let d = write_siconos(&mut w, p, storage)?;
+        w.flush()?;
+        Ok(d)
+    };
+    inner().map_err(|e| e.in_file(path))
+}
+
+/// Relative tolerance of the symmetry check of `W`: entries of `W_ab` and `W_baᵀ` may differ by
+/// this much times the largest entry of `W` (round-off of `H M⁻¹ Hᵀ` is ~1e-16).
+pub const SYMMETRY_TOL: f64 = 1e-9;
+
+/// Check that a Delassus operator is symmetric on the rows the contacts carry:
+/// `|W_ab[i][j] − W_ba[j][i]| ≤ SYMMETRY_TOL · max|W|` (a missing block counts as zero).
+pub fn check_symmetric(laws: &[ContactLaw], d: &DelassusOp) -> Result<(), ProblemError> {
+    let nc = laws.len();
+    let mut scale = 0.0f64;
+    for a in 0..nc {
+        let ma = laws[a].rows.mask();
+        for k in d.row_ptr[a]..d.row_ptr[a + 1] {
+            let mb = laws[d.cols[k] as usize].rows.mask();
+            for i in 0..3 {
+                for j in 0..3 {
+                    scale = scale.max((d.blocks[k][i][j] * ma[i] * mb[j]).abs());
+                }
+            }
+        }
+    }
+    let find = |a: usize, b: usize| -> Option<usize> {
+        let (lo, hi) = (d.row_ptr[a], d.row_ptr[a + 1]);
+        d.cols[lo..hi].binary_search(&(b as u32)).ok().map(|i| lo + i)
+    };
+    for a in 0..nc {
+        let ma = laws[a].rows.mask();
+        for k in d.row_ptr[a]..d.row_ptr[a + 1] {
+            let b = d.cols[k] as usize;
+            if b < a && find(b, a).is_some() {
+                continue; // the pair was checked from row b
+            }
+            let mb = laws[b].rows.mask();
+            let t = find(b, a).map(|kt| d.blocks[kt]);
+            let mut diff = 0.0f64;
+            for i in 0..3 {
+                for j in 0..3 {
+                    let w = d.blocks[k][i][j] * ma[i] * mb[j];
+                    let wt = t.map_or(0.0, |t| t[j][i]) * ma[i] * mb[j];
+                    diff = diff.max((w - wt).abs());
+                }
+            }
+            if diff > SYMMETRY_TOL * scale {
+                return Err(ProblemError::NotSymmetric { a, b, diff });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The Delassus operator `W = H M⁻¹ Hᵀ`, `q` of a problem (a clone for the Delassus form).
+/// Blocks couple contacts that share a body with non-zero inverse mass; entries of absent rows
+/// are zero. Rows of each block row are sorted by column, the diagonal is always present.
+pub(crate) fn delassus_of(p: &Ccp) -> DelassusOp {
+    let j = match &p.op {
+        Operator::Delassus(d) => return d.clone(),
+        Operator::Jacobian(j) => j,
+    };
+    let nc = p.len();
+    let nb = j.inv_mass.len() / DOF;
+    // Contacts of each movable body, with the side (0 = body i, 1 = body j) they see it from.
+    let mut touching: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nb];
+    for (a, &[bi, bj]) in j.bodies.iter().enumerate() {
+        for (side, b) in [(0, bi as usize), (1, bj as usize)] {
+            if j.inv_mass[b * DOF..(b + 1) * DOF].iter().any(|&m| m != 0.0) {
+                touching[b].push((a, side));
+            }
+        }
+    }
+    let mut rows: Vec<std::collections::BTreeMap<u32, [[f64; 3]; 3]>> = vec![Default::default(); nc];
+    for a in 0..nc {
+        rows[a].insert(a as u32, [[0.0; 3]; 3]);
+    }
+    for (body, list) in touching.iter().enumerate() {
+        let im = &j.inv_mass[body * DOF..(body + 1) * DOF];
+        for &(a, sa) in list {
+            let ma = p.laws[a].rows.mask();
+            for &(b, sb) in list {
+                let mb = p.laws[b].rows.mask();
+                let blk = rows[a].entry(b as u32).or_insert([[0.0; 3]; 3]);
+                for r in 0..3 {
+                    for c in 0..3 {
+                        let mut s = 0.0;
+                        for k in 0..DOF {
+                            s += j.jac[a][r][sa * DOF + k] * im[k] * j.jac[b][c][sb * DOF + k];
+                        }
+                        blk[r][c] += s * ma[r] * mb[c];
+                    }
+                }
+            }
+        }
+    }
+    let mut out = DelassusOp { row_ptr: vec![0], q: p.q(), ..DelassusOp::default() };
+    for row in rows {
+        for (c, blk) in row {
+            out.cols.push(c);
+            out.blocks.push(blk);
+        }
+        out.row_ptr.push(out.cols.len());
+    }
+    out
+}
+
+/// Format `x` so that parsing gives back the same bits (Rust's shortest round-trip form).
+pub(crate) fn fmt_f64(x: f64) -> String {
+    format!("{x:e}")
+}
+
+/// Parse a finite f64; `what` names the quantity in the error.
+pub(crate) fn parse_f64(tok: &str, line: usize, what: &dyn std::fmt::Display) -> Result<f64, IoError> {
+    match tok.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(IoError::syntax(line, format!("{what} is '{tok}', not a finite number"))),
+        Err(_) => Err(IoError::syntax(line, format!("expected a number for {what}, found '{tok}'"))),
+    }
+}
+
+/// Parse a non-negative integer; `what` names the quantity in the error.
+pub(crate) fn parse_usize(tok: &str, line: usize, what: &dyn std::fmt::Display) -> Result<usize, IoError> {
+    tok.parse::<usize>()
+        .map_err(|_| IoError::syntax(line, format!("expected a non-negative integer for {what}, found '{tok}'")))
+}
