@@ -11,3 +11,5 @@
 
 pub mod cli;
 pub mod output;
+pub mod plot;
+pub mod prepare;
