@@ -10,6 +10,14 @@
 //! kneading. See `notes/formulation.md` for the equations and sign conventions.
 
 pub mod cli;
+pub mod assembly;
+pub mod contacts;
+pub mod grid;
+pub mod material;
+pub mod particles;
+pub mod step;
+pub mod walls;
+pub mod world;
 pub mod output;
 pub mod plot;
 pub mod prepare;
