@@ -19,13 +19,16 @@
 
 pub mod clarabel;
 pub mod cone;
+pub mod config;
 pub mod error;
 pub mod io;
 pub mod nsgs;
 pub mod problem;
 pub mod residual;
 pub mod status;
+pub mod testing;
 
+pub use config::{SolverConfig, SolverKind};
 pub use error::{ProblemError, SettingsError, SolveError};
 pub use residual::{residuals, Residuals};
 pub use problem::{Ccp, ContactLaw, DelassusOp, JacobianOp, Operator, Rows, DOF, N, R, T};
