@@ -385,3 +385,77 @@ impl Ccp {
         r.iter().zip(&self.laws).map(|(x, l)| [x[N] - l.cohesion, x[T], x[R]]).collect()
     }
 }
+
+impl Ccp {
+    /// The same problem in Delassus form: `W = H M⁻¹ Hᵀ` assembled block-sparse (3×3 blocks)
+    /// through the bodies' contact lists, and `q = H v_free + b`. Two contacts couple when they
+    /// share a body with non-zero inverse mass (kinematic bodies such as walls couple nothing).
+    /// Blocks are stored sorted by column with every diagonal present; absent rows and columns
+    /// are zero. A Delassus-form problem is returned as a clone. The problem should pass
+    /// [`Ccp::validate`] (out-of-range body indices panic).
+    pub fn to_delassus(&self) -> Ccp {
+        let j = match &self.op {
+            Operator::Delassus(_) => return self.clone(),
+            Operator::Jacobian(j) => j,
+        };
+        let nc = self.len();
+        let nb = j.inv_mass.len() / DOF;
+        let masks: Vec<[f64; 3]> = self.laws.iter().map(|l| l.rows.mask()).collect();
+        // Contacts of every movable body, with the side (0 = body i, 1 = body j) it is on.
+        let mut touching: Vec<Vec<(u32, u8)>> = vec![Vec::new(); nb];
+        for (a, pair) in j.bodies.iter().enumerate() {
+            for (side, &body) in pair.iter().enumerate() {
+                let b = body as usize;
+                if j.inv_mass[b * DOF..b * DOF + DOF].iter().any(|&m| m != 0.0) {
+                    touching[b].push((a as u32, side as u8));
+                }
+            }
+        }
+        let mut row_ptr = Vec::with_capacity(nc + 1);
+        let mut cols = Vec::new();
+        let mut blocks = Vec::new();
+        let mut row: Vec<(u32, [[f64; 3]; 3])> = Vec::new();
+        row_ptr.push(0);
+        for a in 0..nc {
+            row.clear();
+            row.push((a as u32, [[0.0; 3]; 3]));
+            for (side, &body) in j.bodies[a].iter().enumerate() {
+                let b = body as usize;
+                for &(beta, side_b) in &touching[b] {
+                    let mut blk = [[0.0; 3]; 3];
+                    for (r1, brow) in blk.iter_mut().enumerate() {
+                        for (r2, x) in brow.iter_mut().enumerate() {
+                            let mut s = 0.0;
+                            for k in 0..DOF {
+                                s += j.jac[a][r1][side * DOF + k]
+                                    * j.inv_mass[b * DOF + k]
+                                    * j.jac[beta as usize][r2][side_b as usize * DOF + k];
+                            }
+                            *x = s * masks[a][r1] * masks[beta as usize][r2];
+                        }
+                    }
+                    row.push((beta, blk));
+                }
+            }
+            // Sort by column (stable: deterministic summation order) and merge duplicates.
+            row.sort_by_key(|&(c, _)| c);
+            let mut k = 0;
+            while k < row.len() {
+                let (c, mut blk) = row[k];
+                let mut l = k + 1;
+                while l < row.len() && row[l].0 == c {
+                    for (x, y) in blk.iter_mut().flatten().zip(row[l].1.iter().flatten()) {
+                        *x += y;
+                    }
+                    l += 1;
+                }
+                cols.push(c);
+                blocks.push(blk);
+                k = l;
+            }
+            row_ptr.push(cols.len());
+        }
+        let q = self.q();
+        Ccp { laws: self.laws.clone(), op: Operator::Delassus(DelassusOp { row_ptr, cols, blocks, q }) }
+    }
+}

@@ -30,7 +30,7 @@
 //! of its visit). The impulses returned are those after that sweep.
 
 pub mod local;
-mod sweep;
+pub(crate) mod sweep;
 
 pub use local::solve_local;
 
