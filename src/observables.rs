@@ -1,0 +1,120 @@
+//! Observables of a world after a step: energy, momentum, wall forces and stresses, the
+//! Love–Weber average stress, coordination number.
+//!
+//! Forces are the impulses of the last step divided by h (mean force over the step), using
+//! the physical normal impulse `r_n = r̃_n − c` (cohesive pulls count as tension). Stresses are
+//! in 2D (force per length), **compressive positive**.
+//!
+//! - Wall stresses of a box: `σ_x = ½ (F_left + F_right) / L_y`, `σ_y = ½ (F_bottom + F_top) / L_x`,
+//!   with `F_w = −n_w · f_w` the outward-normal component of the force the discs exert on wall w
+//!   and `L_x, L_y` the current box sides.
+//! - Love–Weber: `σ = (1/A) Σ_c f_c ⊗ ℓ_c`, with `f_c` the force on side j of contact c and
+//!   `ℓ_c` the branch vector from the centre of disc i to the centre of disc j, or, for a wall
+//!   contact, to the contact point on the wall (`ℓ = (R_i + g) n`). For a compressive contact
+//!   `f_c ∥ n ∥ ℓ_c`, so `f_c·ℓ_c > 0`. In static equilibrium without body forces its trace part
+//!   equals the wall stresses (both are the same boundary integral); with gravity or inertia
+//!   they differ by the body-force and inertial terms.
+
+use crate::contacts::Partner;
+use crate::world::World;
+use ccp_solvers::N;
+
+/// Total linear momentum `Σ m v` of the free discs.
+pub fn momentum(w: &World) -> [f64; 2] {
+    let d = &w.discs;
+    let mut p = [0.0; 2];
+    for i in (0..d.len()).filter(|&i| !d.fixed[i]) {
+        p[0] += d.mass(i) * d.vx[i];
+        p[1] += d.mass(i) * d.vy[i];
+    }
+    p
+}
+
+/// Total angular momentum about the origin `Σ (x × m v + I ω)` of the free discs.
+pub fn angular_momentum(w: &World) -> f64 {
+    let d = &w.discs;
+    (0..d.len())
+        .filter(|&i| !d.fixed[i])
+        .map(|i| d.mass(i) * (d.x[i] * d.vy[i] - d.y[i] * d.vx[i]) + d.inertia(i) * d.omega[i])
+        .sum()
+}
+
+/// Wall stresses of the world's box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxStress {
+    /// σ_x (force/length, compressive positive), from the left and right walls.
+    pub sigma_x: f64,
+    /// σ_y, from the bottom and top walls.
+    pub sigma_y: f64,
+    /// Current box width.
+    pub lx: f64,
+    /// Current box height.
+    pub ly: f64,
+    /// Outward normal forces on left, right, bottom, top (force, compressive positive).
+    pub wall_normal_forces: [f64; 4],
+}
+
+/// σ_x, σ_y from the forces on the box walls during the last step (`None` without a box).
+pub fn box_stress(w: &World) -> Option<BoxStress> {
+    let b = w.box_walls?;
+    let (x0, x1, y0, y1) = w.box_extent()?;
+    let f = w.wall_forces();
+    let out = |k: usize| -(w.walls[k].normal[0] * f[k][0] + w.walls[k].normal[1] * f[k][1]);
+    let nf = [out(b.left), out(b.right), out(b.bottom), out(b.top)];
+    let (lx, ly) = (x1 - x0, y1 - y0);
+    Some(BoxStress { sigma_x: 0.5 * (nf[0] + nf[1]) / ly, sigma_y: 0.5 * (nf[2] + nf[3]) / lx, lx, ly, wall_normal_forces: nf })
+}
+
+/// Love–Weber average stress `(1/area) Σ_c f_c ⊗ ℓ_c` (compressive positive), `s[a][b] = Σ f_a ℓ_b / A`.
+pub fn love_weber_stress(w: &World, area: f64) -> [[f64; 2]; 2] {
+    let d = &w.discs;
+    let mut s = [[0.0; 2]; 2];
+    for c in &w.contacts {
+        let p = c.impulse_on_j();
+        let f = [p[0] / w.dt, p[1] / w.dt];
+        let i = c.i as usize;
+        let l = match c.partner {
+            Partner::Disc(j) => [d.x[j as usize] - d.x[i], d.y[j as usize] - d.y[i]],
+            Partner::Wall(_) => [(c.arm_i + c.gap) * c.normal[0], (c.arm_i + c.gap) * c.normal[1]],
+        };
+        for a in 0..2 {
+            for b in 0..2 {
+                s[a][b] += f[a] * l[b];
+            }
+        }
+    }
+    for row in &mut s {
+        for x in row.iter_mut() {
+            *x /= area;
+        }
+    }
+    s
+}
+
+/// Contact counts of the last step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coordination {
+    /// Disc–disc contacts transmitting an impulse (`r̃_n > 0`).
+    pub disc_contacts: usize,
+    /// Disc–wall contacts transmitting an impulse.
+    pub wall_contacts: usize,
+    /// Mean coordination number `z = 2 · disc_contacts / N_discs` (0 without discs).
+    pub z: f64,
+}
+
+/// Coordination number: a contact counts when its shifted normal impulse is positive (it holds,
+/// in compression or in cohesive tension).
+pub fn coordination(w: &World) -> Coordination {
+    let (mut dc, mut wc) = (0, 0);
+    for c in &w.contacts {
+        if c.impulse[N] > 0.0 {
+            if c.is_wall() {
+                wc += 1;
+            } else {
+                dc += 1;
+            }
+        }
+    }
+    let n = w.discs.len();
+    Coordination { disc_contacts: dc, wall_contacts: wc, z: if n > 0 { 2.0 * dc as f64 / n as f64 } else { 0.0 } }
+}
