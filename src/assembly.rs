@@ -134,3 +134,97 @@ pub fn apply_impulses(ccp: &Ccp, r: &[[f64; 3]], v: &mut Vec<f64>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The Jacobian rows against finite differences of the geometry: `u_n` is the rate of the
+    //! gap, `u_t` the slip rate of the two material contact points along t, `u_r` the relative
+    //! spin. This pins the sign conventions of `notes/formulation.md`.
+    use super::*;
+    use crate::contacts::Partner;
+    use ccp_solvers::Rows;
+
+    fn rot(a: f64, v: [f64; 2]) -> [f64; 2] {
+        [a.cos() * v[0] - a.sin() * v[1], a.sin() * v[0] + a.cos() * v[1]]
+    }
+
+    #[test]
+    fn jacobian_rows_match_finite_differences_of_the_geometry() {
+        // Two discs (i, j) with arbitrary velocities; side j also as a wall (arm 0, ω = 0).
+        let (xi, xj): ([f64; 2], [f64; 2]) = ([0.3, -0.2], [1.9, 0.9]);
+        let (ri, rj) = (0.8, 1.1);
+        let vi = [0.7, -0.4, 1.3];
+        let vj = [-0.2, 0.5, -0.9];
+        let d = [xj[0] - xi[0], xj[1] - xi[1]];
+        let dist = d[0].hypot(d[1]);
+        let n = [d[0] / dist, d[1] / dist];
+        let c = Contact {
+            i: 0,
+            partner: Partner::Disc(1),
+            normal: n,
+            gap: dist - ri - rj,
+            arm_i: ri,
+            arm_j: rj,
+            law: ContactLaw { rows: Rows::NTR, mu: 0.3, mu_r: 0.2, cohesion: 0.0 },
+            impulse: [0.0; 3],
+        };
+        let jac = jacobian_rows(&c);
+        let u = |row: usize| (0..3).map(|k| jac[row][k] * vi[k] + jac[row][3 + k] * vj[k]).sum::<f64>();
+        let eps = 1e-6;
+        let at = |e: f64| {
+            let pi = [xi[0] + e * vi[0], xi[1] + e * vi[1]];
+            let pj = [xj[0] + e * vj[0], xj[1] + e * vj[1]];
+            // Material points that sit at the contact at e = 0, carried by the rotations.
+            let ci = rot(e * vi[2], [ri * n[0], ri * n[1]]);
+            let cj = rot(e * vj[2], [-rj * n[0], -rj * n[1]]);
+            let gap = (pj[0] - pi[0]).hypot(pj[1] - pi[1]) - ri - rj;
+            let (mi, mj) = ([pi[0] + ci[0], pi[1] + ci[1]], [pj[0] + cj[0], pj[1] + cj[1]]);
+            (gap, mi, mj)
+        };
+        let (gp, mip, mjp) = at(eps);
+        let (gm, mim, mjm) = at(-eps);
+        let t = [-n[1], n[0]];
+        let slip = (t[0] * ((mjp[0] - mip[0]) - (mjm[0] - mim[0])) + t[1] * ((mjp[1] - mip[1]) - (mjm[1] - mim[1]))) / (2.0 * eps);
+        assert!((u(N) - (gp - gm) / (2.0 * eps)).abs() < 1e-8, "u_n {} vs fd {}", u(N), (gp - gm) / (2.0 * eps));
+        assert!((u(T) - slip).abs() < 1e-8, "u_t {} vs fd {}", u(T), slip);
+        assert_eq!(u(R), vj[2] - vi[2]);
+        // A rolling disc on a floor: disc i above the floor (wall j), moving +x with ω = −v/R,
+        // has zero slip.
+        let floor = Contact { normal: [0.0, -1.0], arm_i: 1.0, arm_j: 0.0, partner: Partner::Wall(0), ..c };
+        let jf = jacobian_rows(&floor);
+        let v = [0.5, 0.0, -0.5];
+        let ut: f64 = (0..3).map(|k| jf[T][k] * v[k]).sum();
+        assert_eq!(ut, 0.0);
+    }
+
+    #[test]
+    fn cohesion_shift_and_gap_term_enter_v_free_and_b() {
+        let mut discs = Discs::new();
+        discs.push(crate::particles::DiscSpec::at(0.0, 1.0, 1.0));
+        let walls = [Wall::new([0.0, 0.0], [0.0, 1.0])];
+        let h = 0.01;
+        let c = Contact {
+            i: 0,
+            partner: Partner::Wall(0),
+            normal: [0.0, -1.0],
+            gap: 1e-3,
+            arm_i: 1.0,
+            arm_j: 0.0,
+            law: ContactLaw::new(0.0, 0.0, 2.0 * h),
+            impulse: [0.0; 3],
+        };
+        let mut v0 = Vec::new();
+        free_velocities(&discs, &walls, [0.0, -1.0], h, &mut v0);
+        let mut ccp = Ccp { laws: vec![], op: Operator::Jacobian(JacobianOp::default()) };
+        assemble(&discs, &walls, &[c], &v0, h, &mut ccp);
+        ccp.validate().unwrap();
+        let m = discs.mass(0);
+        let q = ccp.q();
+        // q_n = n·(v_wall − v_disc) + g/h with n = (0, −1), so q_n = v_disc,y + g/h, and the
+        // cohesion pulls the disc towards the floor: v_disc,y = −h g − c/m.
+        let expect = (-h - 2.0 * h / m) + 1e-3 / h;
+        assert!((q[0][N] - expect).abs() < 1e-14, "{} vs {expect}", q[0][N]);
+        // W_nn = 1/m for a disc on a wall.
+        assert!((ccp.diagonal_block(0)[N][N] - 1.0 / m).abs() < 1e-15);
+    }
+}
