@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod solve;
+
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]
 #[command(name = "kneader", version, about, propagate_version = true)]
@@ -14,10 +16,14 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Solve one problem file (native or Siconos) and print one CSV line of results.
+    Solve(solve::Args),
 }
 
 /// Parse the command line and run; errors are printed on one line by `main`.
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Solve(a) => solve::run(a),
+    }
 }

@@ -12,7 +12,7 @@ use crate::error::ProblemError;
 pub enum IoError {
     /// The operating system refused (missing file, permissions, disk full, ...).
     #[error("{0}")]
-    Os(#[from] std::io::Error),
+    Os(std::io::Error),
     /// The file is not in the expected format at a given line.
     #[error("line {line}: {msg}")]
     Syntax {
@@ -29,7 +29,7 @@ pub enum IoError {
     },
     /// The file parses but describes an inconsistent problem.
     #[error("invalid problem: {0}")]
-    Problem(#[from] ProblemError),
+    Problem(ProblemError),
     /// A valid file of a kind this crate does not handle (CSparse storage, 3D friction, ...).
     #[error("unsupported: {0}")]
     Unsupported(String),
@@ -37,19 +37,33 @@ pub enum IoError {
     #[error("unknown problem file format: {0}")]
     UnknownFormat(String),
     /// An error in a named file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {inner}", path.display())]
     File {
         /// The file.
         path: PathBuf,
         /// What went wrong in it.
-        source: Box<IoError>,
+        inner: Box<IoError>,
     },
+}
+
+// The messages above already contain the inner error, so no `source()` is exposed: a cause
+// chain printed by the CLI would otherwise repeat it.
+impl From<std::io::Error> for IoError {
+    fn from(e: std::io::Error) -> Self {
+        IoError::Os(e)
+    }
+}
+
+impl From<ProblemError> for IoError {
+    fn from(e: ProblemError) -> Self {
+        IoError::Problem(e)
+    }
 }
 
 impl IoError {
     /// Attach a file name to this error.
     pub fn in_file(self, path: impl Into<PathBuf>) -> IoError {
-        IoError::File { path: path.into(), source: Box::new(self) }
+        IoError::File { path: path.into(), inner: Box::new(self) }
     }
 
     pub(crate) fn syntax(line: usize, msg: impl Into<String>) -> IoError {

@@ -1,0 +1,119 @@
+//! `kneader solve`: solve one problem file (native `kneader-ccp` or Siconos `.dat`) with one
+//! solver and print one CSV header line and one data line.
+//!
+//! Columns: `solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,
+//! inner_iterations,contacts,rows,max_penetration_velocity,detail`. The residuals are
+//! [`ccp_solvers::residuals`] of the returned impulses, computed outside the solver, so every
+//! solver is judged alike; `siconos_error` is Siconos's own error formula for the problem class
+//! (fc2d: `÷ max(‖r‖, ‖u‖, ‖q‖)`, rolling fc2d: `÷ ‖q‖`; checked against Siconos 4.4, see
+//! `notes/problem-files.md`). A solve that does not converge is reported by its `status`, with
+//! exit code 0; unreadable input or invalid settings are a one-line error and exit code 1.
+//!
+//! `--solution FILE` writes `contact,row,r,u` with one line per row the contact carries (row
+//! 0 = n, 1 = t, 2 = r; for Siconos files the row index is Siconos's), `r` the shifted impulse
+//! r̃ and `u = W r̃ + q`, at full precision (shortest round-trip form).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use ccp_solvers::clarabel::{Form, LinearSolver};
+use ccp_solvers::config::{SolverConfig, SolverKind};
+use ccp_solvers::io::{read_problem_file, Format};
+use ccp_solvers::{residuals, Ccp};
+
+/// Problem file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// Native `kneader-ccp` text format.
+    Native,
+    /// Siconos `.dat` (FrictionContactProblem d = 2, RollingFrictionContactProblem d = 3).
+    Siconos,
+}
+
+/// Arguments of `kneader solve`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Problem file (native `kneader-ccp` or Siconos `.dat`).
+    #[arg(long)]
+    pub problem: PathBuf,
+    /// File format; default: guessed from the content (native magic line or a leading number).
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// Solver: nsgs, clarabel (exact law by fixed point) or clarabel-relaxed (one QP).
+    #[arg(long, default_value = "nsgs")]
+    pub solver: SolverKind,
+    /// Tolerance (dimensionless): NSGS max-norm exact residual, Clarabel exact-law residual target.
+    #[arg(long, default_value_t = 1e-8, allow_negative_numbers = true)]
+    pub tol: f64,
+    /// Iteration cap (NSGS sweeps, or Clarabel interior-point iterations per QP; count); default: the solver's.
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// Clarabel QP form: auto (primal for Jacobian-form problems, dual for Siconos/Delassus), primal, dual.
+    #[arg(long, default_value = "auto")]
+    pub form: Form,
+    /// Clarabel sparse LDLᵀ backend: qdldl or faer.
+    #[arg(long, default_value = "qdldl")]
+    pub linear_solver: LinearSolver,
+    /// Also write the solution as CSV `contact,row,r,u` (present rows only, full precision).
+    #[arg(long)]
+    pub solution: Option<PathBuf>,
+}
+
+/// Header of the output line.
+pub const HEADER: &str = "solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,\
+inner_iterations,contacts,rows,max_penetration_velocity,detail";
+
+/// Run `kneader solve`.
+pub fn run(args: Args) -> Result<()> {
+    let format = args.format.map(|f| match f {
+        FormatArg::Native => Format::Native,
+        FormatArg::Siconos => Format::Siconos,
+    });
+    let (p, _meta, _format) = read_problem_file(&args.problem, format)?;
+    let mut cfg = SolverConfig::new(args.solver, args.tol);
+    cfg.max_iter = args.max_iter;
+    cfg.form = args.form;
+    cfg.linear_solver = args.linear_solver;
+    let mut solver = cfg.build().context("invalid solver settings")?;
+    let mut r = vec![[0.0; 3]; p.len()];
+    let info = solver.solve(&p, &mut r).with_context(|| format!("{} cannot solve {}", cfg.label(), args.problem.display()))?;
+    let res = residuals(&p, &r);
+    if let Some(path) = &args.solution {
+        write_solution(path, &p, &r)?;
+    }
+    let detail = info.detail.replace([',', '\n'], ";");
+    let line = format!(
+        "{},{:e},{},{},{:e},{:e},{:e},{:e},{},{},{},{:e},{}",
+        cfg.label(),
+        args.tol,
+        info.status,
+        info.iterations,
+        res.exact,
+        res.relaxed,
+        res.siconos,
+        info.time_s,
+        info.inner_iterations,
+        p.len(),
+        p.row_count(),
+        res.max_penetration_velocity,
+        detail
+    );
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{HEADER}\n{line}")?;
+    Ok(())
+}
+
+/// Write `contact,row,r,u` for every present row.
+fn write_solution(path: &std::path::Path, p: &Ccp, r: &[[f64; 3]]) -> Result<()> {
+    let u = p.velocities(r);
+    let mut s = String::from("contact,row,r,u\n");
+    for (a, law) in p.laws.iter().enumerate() {
+        for k in 0..3 {
+            if law.rows.has(k) {
+                s.push_str(&format!("{a},{k},{:e},{:e}\n", r[a][k], u[a][k]));
+            }
+        }
+    }
+    crate::output::write_atomic(path, s.as_bytes())
+}
