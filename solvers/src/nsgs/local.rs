@@ -196,7 +196,7 @@ impl LocalBlock {
 
     /// Solve the local problem for local free velocity `q` (absent rows of `q` are ignored).
     /// `hint` is the case to try first; on return it holds the case taken.
-    #[inline]
+    #[inline(always)]
     pub fn solve(&self, q: [f64; 3], hint: &mut u8) -> [f64; 3] {
         let q = [q[0], if self.ht { q[1] } else { 0.0 }, if self.hr { q[2] } else { 0.0 }];
         if self.admits(*hint)
@@ -204,6 +204,13 @@ impl LocalBlock {
         {
             return r;
         }
+        self.search(&q, hint)
+    }
+
+    /// The hint failed: try every case in [`CASE_ORDER`], then the fallback.
+    #[inline(never)]
+    fn search(&self, q: &[f64; 3], hint: &mut u8) -> [f64; 3] {
+        let q = *q;
         for &c in &CASE_ORDER {
             if c != *hint
                 && self.admits(c)

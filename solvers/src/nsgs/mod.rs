@@ -177,7 +177,8 @@ impl Solver for Nsgs {
                 info.detail = format!("non-finite local solution at contact {a} in sweep {}", info.iterations);
                 break;
             }
-            info.solver_residual = if res.scale > f64::EPSILON { res.emax / res.scale } else { res.emax };
+            let (emax, scale) = (res.emax2.sqrt(), res.scale2.sqrt());
+            info.solver_residual = if scale > f64::EPSILON { emax / scale } else { emax };
             if info.solver_residual <= s.tol {
                 info.status = Status::Converged;
                 break;

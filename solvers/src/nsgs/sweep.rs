@@ -8,7 +8,6 @@
 //! Delassus form: `u_α = q_α + Σ_β W_αβ r̃_β` from the stored block row.
 
 use super::local::LocalBlock;
-use crate::cone::natural_map;
 use crate::problem::{ContactLaw, DelassusOp, JacobianOp, DOF};
 
 /// Per-contact data of the Jacobian form, laid out contiguously for one visit.
@@ -32,7 +31,8 @@ pub(crate) struct Workspace {
     pub laws: Vec<ContactLaw>,
     pub blocks: Vec<LocalBlock>,
     pub hints: Vec<u8>,
-    pub qnorm: Vec<f64>,
+    /// `|q_α|²`.
+    pub qnorm2: Vec<f64>,
     pub jac: Vec<JacContact>,
     pub v: Vec<f64>,
     /// Delassus form: masked blocks and the index of each diagonal block.
@@ -42,8 +42,8 @@ pub(crate) struct Workspace {
 }
 
 #[inline(always)]
-fn norm3(x: &[f64; 3]) -> f64 {
-    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+fn norm3_sq(x: &[f64; 3]) -> f64 {
+    x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
 }
 
 #[inline(always)]
@@ -84,7 +84,7 @@ impl Workspace {
             self.blocks.push(LocalBlock::new(&laws[a], &w));
             // |q_α| with q = H v_free + b.
             let q = contact_velocity(&c, &j.v_free);
-            self.qnorm.push(norm3(&q));
+            self.qnorm2.push(norm3_sq(&q));
             self.jac.push(c);
         }
         self.v.clear();
@@ -118,7 +118,7 @@ impl Workspace {
                 }
                 self.wblocks.push(blk);
             }
-            self.qnorm.push(norm3(&mask(d.q[a], &ma)));
+            self.qnorm2.push(norm3_sq(&mask(d.q[a], &ma)));
         }
     }
 
@@ -133,7 +133,7 @@ impl Workspace {
         self.laws.clear();
         self.laws.extend_from_slice(laws);
         self.blocks.clear();
-        self.qnorm.clear();
+        self.qnorm2.clear();
         self.hints.clear();
     }
 }
@@ -169,21 +169,59 @@ fn apply_increment(c: &JacContact, v: &mut [f64], dr: &[f64; 3]) {
 /// Result of one sweep.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SweepResult {
-    /// Largest natural-map norm `|e_α|` seen at the visits.
-    pub emax: f64,
-    /// Largest `max(|r̃_α|, |u_α|, |q_α|)` seen at the visits.
-    pub scale: f64,
+    /// Largest squared natural-map norm `|e_α|²` seen at the visits.
+    pub emax2: f64,
+    /// Largest `max(|r̃_α|, |u_α|, |q_α|)²` seen at the visits.
+    pub scale2: f64,
     /// A contact whose local solution was not finite.
     pub failed: Option<usize>,
 }
 
-/// Visit one contact given its current velocity `u` and impulse `r` (masked): returns the
-/// natural-map norm, the scale and the new impulse (relaxed), or `Err(())` on non-finite output.
+/// `|e|²` of the exact-law natural map `e = r − Π_K(r − û)` of one contact, specialised from
+/// [`crate::cone::natural_map`] (same projection: the root of the convex piecewise quadratic in
+/// the normal component, found by testing its three regimes without divisions but one).
+/// Absent rows have zero coefficient and zero `r`, `u`.
 #[inline(always)]
-fn visit(law: &ContactLaw, blk: &LocalBlock, hint: &mut u8, qn: f64, u: [f64; 3], r: [f64; 3], omega: f64) -> (f64, f64, [f64; 3]) {
-    let e = natural_map(law, r, u, true);
-    let en = norm3(&e);
-    let scale = norm3(&r).max(norm3(&u)).max(qn);
+pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f64 {
+    let (mu, mr) = (blk.mu, blk.mr);
+    let a = r[0] - (u[0] + mu * u[1].abs() + mr * u[2].abs());
+    let (b, c) = (r[1] - u[1], r[2] - u[2]);
+    let (ab, ac) = (b.abs(), c.abs());
+    let total = a + mu * ab + mr * ac;
+    let s = if total <= 0.0 {
+        // Polar cone: projects to the apex.
+        return r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    } else if ab <= mu * a && ac <= mr * a {
+        // Inside the cone: Π(x) = x, e = r − x.
+        let (en, et, er) = (r[0] - a, r[1] - b, r[2] - c);
+        return en * en + et * et + er * er;
+    } else {
+        let s_all = total / (1.0 + mu * mu + mr * mr);
+        if mu * s_all <= ab && mr * s_all <= ac {
+            s_all
+        } else {
+            let s_t = (a + mu * ab) / (1.0 + mu * mu);
+            if mu * s_t <= ab && mr * s_t >= ac {
+                s_t
+            } else {
+                let s_r = (a + mr * ac) / (1.0 + mr * mr);
+                if mr * s_r <= ac && mu * s_r >= ab { s_r } else { a }
+            }
+        }
+    };
+    let s = s.max(0.0);
+    let pt = b.clamp(-mu * s, mu * s);
+    let pr = c.clamp(-mr * s, mr * s);
+    let (en, et, er) = (r[0] - s, r[1] - pt, r[2] - pr);
+    en * en + et * et + er * er
+}
+
+/// Visit one contact given its current velocity `u` and impulse `r` (masked): returns `|e|²`,
+/// the squared scale `max(|r|², |u|², |q|²)` and the new (relaxed) impulse.
+#[inline(always)]
+fn visit(blk: &LocalBlock, hint: &mut u8, qn2: f64, u: [f64; 3], r: [f64; 3], omega: f64) -> (f64, f64, [f64; 3]) {
+    let e2 = natural_map_sq(blk, &r, &u);
+    let scale2 = norm3_sq(&r).max(norm3_sq(&u)).max(qn2);
     let w = &blk.w;
     let qloc = [
         u[0] - (w[0][0] * r[0] + w[0][1] * r[1] + w[0][2] * r[2]),
@@ -200,26 +238,26 @@ fn visit(law: &ContactLaw, blk: &LocalBlock, hint: &mut u8, qn: f64, u: [f64; 3]
             (1.0 - omega) * r[2] + omega * rl[2],
         ]
     };
-    (en, scale, rn)
+    (e2, scale2, rn)
 }
 
 impl Workspace {
     /// One sweep of the Jacobian form in the order `order` (or 0..n if `None`).
     pub fn sweep_jacobian(&mut self, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
-        let mut res = SweepResult { emax: 0.0, scale: 0.0, failed: None };
+        let mut res = SweepResult { emax2: 0.0, scale2: 0.0, failed: None };
         let nc = r.len();
         for i in 0..nc {
             let a = if random { self.order[i] as usize } else { i };
             let c = &self.jac[a];
             let u = contact_velocity(c, &self.v);
             let ra = r[a];
-            let (en, scale, rn) = visit(&self.laws[a], &self.blocks[a], &mut self.hints[a], self.qnorm[a], u, ra, omega);
-            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && en.is_finite()) {
+            let (e2, scale2, rn) = visit(&self.blocks[a], &mut self.hints[a], self.qnorm2[a], u, ra, omega);
+            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && e2.is_finite()) {
                 res.failed = Some(a);
                 return res;
             }
-            res.emax = res.emax.max(en);
-            res.scale = res.scale.max(scale);
+            res.emax2 = res.emax2.max(e2);
+            res.scale2 = res.scale2.max(scale2);
             let dr = [rn[0] - ra[0], rn[1] - ra[1], rn[2] - ra[2]];
             apply_increment(c, &mut self.v, &dr);
             r[a] = rn;
@@ -229,7 +267,7 @@ impl Workspace {
 
     /// One sweep of the Delassus form.
     pub fn sweep_delassus(&mut self, d: &DelassusOp, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
-        let mut res = SweepResult { emax: 0.0, scale: 0.0, failed: None };
+        let mut res = SweepResult { emax2: 0.0, scale2: 0.0, failed: None };
         let nc = r.len();
         for i in 0..nc {
             let a = if random { self.order[i] as usize } else { i };
@@ -244,13 +282,13 @@ impl Workspace {
             let m = self.laws[a].rows.mask();
             let q = mask(d.q[a], &m);
             let u = [u[0] + q[0], u[1] + q[1], u[2] + q[2]];
-            let (en, scale, rn) = visit(&self.laws[a], &self.blocks[a], &mut self.hints[a], self.qnorm[a], u, r[a], omega);
-            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && en.is_finite()) {
+            let (e2, scale2, rn) = visit(&self.blocks[a], &mut self.hints[a], self.qnorm2[a], u, r[a], omega);
+            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && e2.is_finite()) {
                 res.failed = Some(a);
                 return res;
             }
-            res.emax = res.emax.max(en);
-            res.scale = res.scale.max(scale);
+            res.emax2 = res.emax2.max(e2);
+            res.scale2 = res.scale2.max(scale2);
             r[a] = rn;
         }
         res
@@ -287,6 +325,32 @@ impl SplitMix64 {
         for i in (1..xs.len()).rev() {
             let k = self.below(i + 1);
             xs.swap(i, k);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cone::natural_map;
+    use crate::Rows;
+
+    #[test]
+    fn specialised_natural_map_matches_the_cone_module() {
+        let mut rng = SplitMix64(3);
+        let w = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        for it in 0..100_000 {
+            let rows = [Rows::N, Rows::NT, Rows::NR, Rows::NTR][it % 4];
+            let coef = |rng: &mut SplitMix64| if rng.below(4) == 0 { 0.0 } else { 2.0 * rng.unit() };
+            let law = ContactLaw { rows, mu: if rows.has_t() { coef(&mut rng) } else { 0.0 }, mu_r: if rows.has_r() { coef(&mut rng) } else { 0.0 }, cohesion: 0.0 };
+            let m = rows.mask();
+            let mut x = || if rng.below(8) == 0 { 0.0 } else { 4.0 * rng.unit() - 2.0 };
+            let r = mask([x(), x(), x()], &m);
+            let u = mask([x(), x(), x()], &m);
+            let blk = LocalBlock::new(&law, &w);
+            let e = natural_map(&law, r, u, true);
+            let (want, got) = (norm3_sq(&e), natural_map_sq(&blk, &r, &u));
+            assert!((want - got).abs() <= 1e-13 * (1.0 + want), "law {law:?} r {r:?} u {u:?}: {want:e} vs {got:e}");
         }
     }
 }
