@@ -26,15 +26,34 @@
 //! convex QP (primal: `b_f += s_α` on every face of α; dual: `q_n,α += s_α`). Iterate
 //!
 //! ```text
-//!   s⁰ = 0;   r̃ᵏ = QP(sᵏ);   uᵏ = W r̃ᵏ + q;   sᵏ⁺¹_α = μ|uᵏ_t| + μ_R|uᵏ_r|
+//!   r̃ᵏ = QP(sᵏ);   uᵏ = W r̃ᵏ + q;   tᵏ_α = μ|uᵏ_t| + μ_R|uᵏ_r|;   sᵏ⁺¹ = sᵏ + θₖ (tᵏ − sᵏ)
 //! ```
 //!
 //! until the exact-law residual [`crate::residuals`]`(p, r̃ᵏ).exact ≤ tol` (status
-//! `Converged`) or `max_outer` QPs were solved (`MaxIterations`). The first iterate is the
-//! relaxed solution. Each QP is a fresh interior-point solve (Clarabel has no warm start);
-//! the solver object is kept and only `b` (primal) or `q` (dual) is updated, which reuses the
-//! equilibration, the KKT pattern and the symbolic factorisation. `iterations` counts the QPs,
-//! `inner_iterations` the interior-point iterations of all of them.
+//! `Converged`) or `max_outer` QPs were solved (`MaxIterations`). Each QP is a fresh
+//! interior-point solve (Clarabel has no warm start); the solver object is kept and only `b`
+//! (primal) or `q` (dual) is updated, which reuses the equilibration, the KKT pattern and the
+//! symbolic factorisation. `iterations` counts the QPs, `inner_iterations` the interior-point
+//! iterations of all of them.
+//!
+//! Three safeguards, each measured to matter on random packings (`notes/clarabel.md`):
+//! - **start**: `s⁰` is the shift of the impulses passed in (`warm_start`, default), which for
+//!   zero impulses is the shift of the free velocities `q`; `warm_start = false` gives `s⁰ = 0`,
+//!   the relaxed problem.
+//! - **damping**: the plain iteration (θ = 1) often falls into a 2-cycle of contacts switching
+//!   between stick and slip. θ starts at `relaxation` (1), halves whenever the residual
+//!   increases (down to `relaxation/16`) and grows by 1.25 when it decreases.
+//! - **feasibility**: `{v : H v + c + s e_n ∈ K*}` only grows with `s` (the certificate of
+//!   infeasibility is an `r̃ ∈ K`, `Hᵀ r̃ = 0`, with `(c + s e_n)·r̃ < 0`, and `r̃_n ≥ 0`), and the
+//!   set of feasible `s` is convex. An infeasible QP after a feasible one is retried with θ
+//!   halved from the last feasible shift (down to θ/64); an infeasible first QP is retried
+//!   with `s ← 2s + s(q)` (up to 4 times). The relaxed problem of a confined packing is
+//!   often infeasible — it must dilate by `μ|u_t|` where walls do not let it — while the
+//!   exact one is not.
+//!
+//! The fixed point is declared `Stalled` when 30 consecutive QPs fail to reduce the best
+//! exact residual by 10%. It is not guaranteed to converge (the exact problem is non-convex
+//! and may have several solutions); non-convergence is reported, never hidden.
 //!
 //! # Statuses
 //!
@@ -55,8 +74,10 @@
 //! For the relaxed solver this is the reported status. For the exact solver the stopping
 //! criterion is the external residual: an inner `AlmostSolved` does not stop the fixed point,
 //! and once the exact residual is below `tol` the status is `Converged`; any other inner
-//! status stops it with the mapped status. A non-finite solution is a `NumericalFailure`, a
-//! panic inside Clarabel is caught and reported the same way.
+//! status stops it with the mapped status (`InsufficientProgress` is treated like
+//! `AlmostSolved` there: the iterate is judged by the residual; an infeasible QP first goes
+//! through the feasibility safeguard). A non-finite solution is a `NumericalFailure`, a panic
+//! inside Clarabel is caught and reported the same way.
 
 pub mod dual;
 pub mod primal;
@@ -73,6 +94,14 @@ pub use settings::{ClarabelSettings, Form, LinearSolver};
 use crate::error::ProblemError;
 use crate::problem::{Operator, R, T};
 use crate::{residuals, Ccp, SolveError, SolveInfo, Solver, Status};
+
+/// The fixed point is declared `Stalled` when `STALL_WINDOW` consecutive QPs fail to bring
+/// the exact residual below `STALL_FACTOR` × the best so far: it has reached the accuracy
+/// floor of the inner solves, or converges too slowly (rate > 0.98 per QP) to be worth it.
+const STALL_WINDOW: usize = 30;
+const STALL_FACTOR: f64 = 0.9;
+/// Attempts to make an infeasible first QP feasible by enlarging its shift.
+const MAX_RESTORATIONS: usize = 4;
 
 /// One QP in Clarabel's form `min ½ xᵀPx + qᵀx, Ax + s = b, s ∈ cones`.
 pub(crate) struct Qp {
@@ -139,9 +168,9 @@ impl Clarabel {
         DefaultSettings {
             max_iter: s.max_iter,
             verbose: s.verbose,
-            tol_gap_abs: s.tol,
-            tol_gap_rel: s.tol,
-            tol_feas: s.tol,
+            tol_gap_abs: s.effective_ipm_tol(),
+            tol_gap_rel: s.effective_ipm_tol(),
+            tol_feas: s.effective_ipm_tol(),
             direct_solve_method: s.linear_solver.as_str().to_string(),
             // Data updates (b or q between fixed-point iterations) need the original structure.
             presolve_enable: false,
@@ -249,10 +278,35 @@ impl Solver for Clarabel {
             }
         };
 
-        let mut rk = vec![[0.0; 3]; p.len()];
+        let exact = self.settings.exact;
+        let theta_max = self.settings.relaxation;
+        let mut theta = theta_max;
+        let zero = vec![[0.0; 3]; p.len()];
+        // Shift of the free velocities, used to restore feasibility.
+        let s_free = normal_shift(p, &zero);
+        let warm = exact && self.settings.warm_start && r.iter().flatten().all(|x| x.is_finite());
+        let mut shift = if warm { normal_shift(p, r) } else { vec![0.0; p.len()] };
+        // The last feasible QP's shift and the shift its solution asks for.
+        let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
+        let mut restorations = 0;
+        let mut rk = zero.clone();
         let mut have_solution = false;
         let mut notes = Vec::new();
+        let (mut best, mut since_best, mut prev_res) = (f64::INFINITY, 0, f64::INFINITY);
+        let update = |solver: &mut DefaultSolver<f64>, shift: &[f64]| match &map {
+            Map::Primal(m) => solver.update_b(&m.shifted_b(shift)),
+            Map::Dual(m) => solver.update_q(&m.shifted_q(shift)),
+        };
+        let mut pending_update = shift.iter().any(|&x| x != 0.0);
         loop {
+            if pending_update {
+                if let Err(e) = update(&mut solver, &shift) {
+                    info.status = Status::NumericalFailure;
+                    notes.push(format!("clarabel data update failed: {e}"));
+                    break;
+                }
+            }
+            pending_update = true;
             info.iterations += 1;
             if let Err(e) = catch_unwind(AssertUnwindSafe(|| solver.solve())) {
                 info.status = Status::NumericalFailure;
@@ -261,11 +315,37 @@ impl Solver for Clarabel {
             }
             let sol = &solver.solution;
             info.inner_iterations += sol.iterations as usize;
-            let finite = sol.x.iter().chain(&sol.z).all(|v| v.is_finite());
             let status = map_status(sol.status);
-            if !finite {
+            if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
                 info.status = Status::NumericalFailure;
-                notes.push(format!("non-finite solution (clarabel {:?})", sol.status));
+                notes.push(format!("non-finite solution (clarabel {:?}) in QP {}", sol.status, info.iterations));
+                break;
+            }
+            if exact && status == Status::Infeasible && info.iterations < self.settings.max_outer {
+                // The QP's feasible set grows with s (module docs): back off towards the last
+                // feasible shift, or enlarge the first one.
+                match &accepted {
+                    Some((s_acc, t_acc)) if theta > theta_max / 64.0 => {
+                        theta *= 0.5;
+                        for ((s, a), t) in shift.iter_mut().zip(s_acc).zip(t_acc) {
+                            *s = a + theta * (t - a);
+                        }
+                        continue;
+                    }
+                    None if restorations < MAX_RESTORATIONS => {
+                        restorations += 1;
+                        for (s, f) in shift.iter_mut().zip(&s_free) {
+                            *s = 2.0 * *s + f;
+                        }
+                        continue;
+                    }
+                    _ => {}
+                }
+            }
+            if status == Status::Infeasible {
+                // A certificate, not a solution: keep the last solution.
+                info.status = status;
+                notes.push(format!("clarabel {:?} in QP {}", sol.status, info.iterations));
                 break;
             }
             // The last finite iterate is returned even when the QP failed (status says so).
@@ -274,39 +354,50 @@ impl Solver for Clarabel {
                 Map::Dual(m) => m.impulses(&sol.x, &mut rk),
             }
             have_solution = true;
-            if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            // Exact law: the external residual decides, so an inner solve that stopped close
+            // to its tolerance (AlmostSolved, InsufficientProgress) still feeds the fixed point.
+            let usable = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+                || (exact && sol.status == SolverStatus::InsufficientProgress);
+            if !exact || !usable {
                 info.status = status;
-                info.solver_residual = if self.settings.exact { residuals(p, &rk).exact } else { sol.r_prim.max(sol.r_dual) };
-                notes.push(format!("clarabel {:?} in QP {}", sol.status, info.iterations));
-                break;
-            }
-            if !self.settings.exact {
-                info.status = status;
-                info.solver_residual = sol.r_prim.max(sol.r_dual);
+                info.solver_residual = if exact { residuals(p, &rk).exact } else { sol.r_prim.max(sol.r_dual) };
+                if !usable {
+                    notes.push(format!("clarabel {:?} in QP {}", sol.status, info.iterations));
+                }
                 break;
             }
             let res = residuals(p, &rk).exact;
             info.solver_residual = res;
             if res <= self.settings.tol {
                 info.status = Status::Converged;
-                if sol.status == SolverStatus::AlmostSolved {
-                    notes.push("last QP AlmostSolved".into());
+                if sol.status != SolverStatus::Solved {
+                    notes.push(format!("last QP {:?}", sol.status));
                 }
                 break;
+            }
+            if res < STALL_FACTOR * best {
+                best = res;
+                since_best = 0;
+            } else {
+                since_best += 1;
+                if since_best >= STALL_WINDOW {
+                    info.status = Status::Stalled;
+                    notes.push(format!("fixed point stalled at exact residual {best:e}"));
+                    break;
+                }
             }
             if info.iterations >= self.settings.max_outer {
                 info.status = Status::MaxIterations;
                 break;
             }
-            let shift = normal_shift(p, &rk);
-            let updated = match &map {
-                Map::Primal(m) => solver.update_b(&m.shifted_b(&shift)),
-                Map::Dual(m) => solver.update_q(&m.shifted_q(&shift)),
-            };
-            if let Err(e) = updated {
-                info.status = Status::NumericalFailure;
-                notes.push(format!("clarabel data update failed: {e}"));
-                break;
+            // Adaptive damping: an increase of the residual (typically a 2-cycle of contacts
+            // switching between stick and slip) halves θ, a decrease lets it grow back.
+            theta = if res > prev_res { (0.5 * theta).max(theta_max / 16.0) } else { (1.25 * theta).min(theta_max) };
+            prev_res = res;
+            let target = normal_shift(p, &rk);
+            accepted = Some((shift.clone(), target.clone()));
+            for (s, t) in shift.iter_mut().zip(&target) {
+                *s += theta * (t - *s);
             }
         }
         if have_solution {

@@ -54,13 +54,26 @@ pub struct ClarabelSettings {
     /// Exact Coulomb law by the fixed point (true, solver `"clarabel"`) or the relaxed
     /// (associated) QP only (false, solver `"clarabel-relaxed"`).
     pub exact: bool,
-    /// Target of the exact-law residual [`crate::residuals`]`.exact` for the fixed point, and
-    /// Clarabel's own `tol_gap_abs`, `tol_gap_rel` and `tol_feas`.
+    /// Target of the exact-law residual [`crate::residuals`]`.exact` for the fixed point (the
+    /// relaxed solver only uses it through [`Self::ipm_tol`]).
     pub tol: f64,
+    /// Clarabel's own `tol_gap_abs`, `tol_gap_rel` and `tol_feas`. `None`: `tol/100`, but
+    /// not below `1e-13`. The external residual of an interior-point solution was measured at
+    /// 1–10× Clarabel's tolerance (`notes/clarabel.md`), and two more orders of magnitude cost
+    /// about two interior-point iterations, so the inner solves are made tighter than the
+    /// target to let the fixed point reach it.
+    pub ipm_tol: Option<f64>,
     /// Interior-point iteration cap of each inner solve.
     pub max_iter: u32,
     /// Cap on the outer fixed-point iterations (inner QP solves) of the exact law.
     pub max_outer: usize,
+    /// Exact law: start the fixed point from the shift `μ|u_t| + μ_R|u_r|` of the impulses
+    /// passed in (with zero impulses: of the free velocities `q`). `false`: start from the
+    /// relaxed problem (`s = 0`).
+    pub warm_start: bool,
+    /// Exact law: largest relaxation θ ∈ (0, 1] of the shift update `s ← s + θ (s_new − s)`
+    /// (θ adapts between `relaxation/16` and `relaxation`, see the module docs).
+    pub relaxation: f64,
     /// Sparse LDLᵀ backend.
     pub linear_solver: LinearSolver,
     /// Print Clarabel's iteration log.
@@ -73,8 +86,11 @@ impl Default for ClarabelSettings {
             form: Form::Auto,
             exact: true,
             tol: 1e-9,
+            ipm_tol: None,
             max_iter: 200,
-            max_outer: 100,
+            max_outer: 200,
+            warm_start: true,
+            relaxation: 1.0,
             linear_solver: LinearSolver::Qdldl,
             verbose: false,
         }
@@ -82,6 +98,11 @@ impl Default for ClarabelSettings {
 }
 
 impl ClarabelSettings {
+    /// Clarabel's tolerance actually used (resolves `ipm_tol = None`).
+    pub fn effective_ipm_tol(&self) -> f64 {
+        self.ipm_tol.unwrap_or((0.01 * self.tol).max(1e-13))
+    }
+
     /// Check every setting; the first invalid one is reported.
     pub fn validate(&self) -> Result<(), SettingsError> {
         if !(self.tol.is_finite() && self.tol > 0.0 && self.tol < 1.0) {
@@ -90,6 +111,15 @@ impl ClarabelSettings {
                 value: self.tol.to_string(),
                 why: "must be finite and in (0, 1)",
             });
+        }
+        if let Some(t) = self.ipm_tol {
+            if !(t.is_finite() && t > 0.0 && t < 1.0) {
+                return Err(SettingsError::OutOfRange {
+                    name: "ipm_tol",
+                    value: t.to_string(),
+                    why: "must be finite and in (0, 1)",
+                });
+            }
         }
         if self.max_iter == 0 {
             return Err(SettingsError::OutOfRange {
@@ -103,6 +133,13 @@ impl ClarabelSettings {
                 name: "max_outer",
                 value: self.max_outer.to_string(),
                 why: "must be at least 1",
+            });
+        }
+        if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
+            return Err(SettingsError::OutOfRange {
+                name: "relaxation",
+                value: self.relaxation.to_string(),
+                why: "must be in (0, 1]",
             });
         }
         Ok(())
