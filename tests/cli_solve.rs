@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use ccp_solvers::io::{write_native_file, write_siconos_file, Meta, Storage};
-use ccp_solvers::testing::{random_ccp, RandomCcpOptions};
+use ccp_solvers::io::{Meta, Storage, write_native_file, write_siconos_file};
+use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
 
 const HEADER: &str = "solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,\
 inner_iterations,contacts,rows,max_penetration_velocity,detail";
@@ -65,7 +65,17 @@ fn siconos_stack_is_solved_by_every_solver_to_the_analytic_answer() {
     let (m, g, h) = (std::f64::consts::PI * 0.25, 9.81, 0.01);
     for solver in ["nsgs", "clarabel", "clarabel-relaxed"] {
         let sol = dir.join(format!("{solver}.csv"));
-        let row = solve_ok(&["solve", "--problem", file.to_str().unwrap(), "--solver", solver, "--tol", "1e-10", "--solution", sol.to_str().unwrap()]);
+        let row = solve_ok(&[
+            "solve",
+            "--problem",
+            file.to_str().unwrap(),
+            "--solver",
+            solver,
+            "--tol",
+            "1e-10",
+            "--solution",
+            sol.to_str().unwrap(),
+        ]);
         assert_eq!(col(&row, "solver"), solver);
         assert_eq!(col(&row, "status"), "converged");
         assert_eq!((col(&row, "contacts"), col(&row, "rows")), ("10".into(), "20".into()));
@@ -92,7 +102,21 @@ fn native_and_exported_siconos_files_give_the_same_answer() {
     let mut sols = Vec::new();
     for (file, format) in [(&native, "native"), (&sic, "siconos")] {
         let sol = dir.join(format!("{format}.csv"));
-        let row = solve_ok(&["solve", "--problem", file.to_str().unwrap(), "--format", format, "--solver", "nsgs", "--tol", "1e-11", "--max-iter", "100000", "--solution", sol.to_str().unwrap()]);
+        let row = solve_ok(&[
+            "solve",
+            "--problem",
+            file.to_str().unwrap(),
+            "--format",
+            format,
+            "--solver",
+            "nsgs",
+            "--tol",
+            "1e-11",
+            "--max-iter",
+            "100000",
+            "--solution",
+            sol.to_str().unwrap(),
+        ]);
         assert_eq!(col(&row, "status"), "converged", "{row:?}");
         assert_eq!(col(&row, "contacts"), p.len().to_string());
         if format == "native" {
@@ -102,17 +126,25 @@ fn native_and_exported_siconos_files_give_the_same_answer() {
         errors.push(num(&row, "siconos_error"));
         // Present rows only for native files; every Siconos row for the padded file.
         let s = solution(&sol);
-        let expect = if format == "native" { p.row_count() } else { p.len() * if p.laws.iter().any(|l| l.rows.has_r()) { 3 } else { 2 } };
+        let expect = if format == "native" {
+            p.row_count()
+        } else {
+            p.len() * if p.laws.iter().any(|l| l.rows.has_r()) { 3 } else { 2 }
+        };
         assert_eq!(s.len(), expect);
         sols.push(s);
     }
     // The same NSGS iteration on the two operator forms (matrix-free vs assembled W) reaches the
     // same impulses and velocities; the Siconos file's padding rows stay zero.
     let scale = sols[0].iter().fold(0.0f64, |m, x| m.max(x.2.abs()).max(x.3.abs()));
-    let padded: std::collections::BTreeMap<(usize, usize), (f64, f64)> = sols[1].iter().map(|x| ((x.0, x.1), (x.2, x.3))).collect();
+    let padded: std::collections::BTreeMap<(usize, usize), (f64, f64)> =
+        sols[1].iter().map(|x| ((x.0, x.1), (x.2, x.3))).collect();
     for &(a, k, r, u) in &sols[0] {
         let (rs, us) = padded[&(a, k)];
-        assert!((r - rs).abs() <= 1e-6 * scale && (u - us).abs() <= 1e-6 * scale, "contact {a} row {k}: ({r}, {u}) vs ({rs}, {us})");
+        assert!(
+            (r - rs).abs() <= 1e-6 * scale && (u - us).abs() <= 1e-6 * scale,
+            "contact {a} row {k}: ({r}, {u}) vs ({rs}, {us})"
+        );
     }
     for (&(a, k), &(rs, us)) in &padded {
         if !p.laws[a].rows.has(k) {
@@ -159,7 +191,10 @@ fn bad_files_and_settings_give_one_line_errors() {
     let f = f.to_str().unwrap();
     solve_err(&["solve", "--problem", f, "--format", "native"], &["expected 'kneader-ccp 1'"]);
     solve_err(&["solve", "--problem", f, "--tol", "-1"], &["tol = -1"]);
-    solve_err(&["solve", "--problem", f, "--solver", "clarabel", "--form", "primal"], &["primal form needs a Jacobian"]);
+    solve_err(
+        &["solve", "--problem", f, "--solver", "clarabel", "--form", "primal"],
+        &["primal form needs a Jacobian"],
+    );
     // Unknown solver names are refused by the argument parser (clap: exit code 2).
     let out = kneader(&["solve", "--problem", f, "--solver", "gauss"]);
     assert_eq!(out.status.code(), Some(2));

@@ -2,9 +2,11 @@
 
 mod io_common;
 
-use ccp_solvers::io::{read_native, read_native_file, read_problem_file, write_native, write_native_file, Format, IoError, Meta};
+use ccp_solvers::io::{
+    Format, IoError, Meta, read_native, read_native_file, read_problem_file, write_native, write_native_file,
+};
 use ccp_solvers::{Ccp, ContactLaw, DelassusOp, Operator, Rows};
-use io_common::{random_problem, scratch, Mix};
+use io_common::{Mix, random_problem, scratch};
 
 fn write(p: &Ccp, m: &Meta) -> String {
     let mut buf = Vec::new();
@@ -66,6 +68,18 @@ fn jacobian_form_round_trips_bit_for_bit() {
         assert_eq!(bits(&q), bits(&p));
         assert_eq!(mq, m);
         assert_eq!(write(&q, &mq), text, "rewrite is byte-identical");
+    }
+}
+
+#[test]
+fn packings_and_their_delassus_form_round_trip() {
+    use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
+    let p = random_ccp(9, RandomCcpOptions { mixed_rows: true, cohesion: 0.03, ..RandomCcpOptions::packing(6, 5) });
+    for q in [p.clone(), p.to_delassus()] {
+        let text = write(&q, &Meta::default());
+        let (back, _) = read(&text).expect("read back");
+        assert_eq!(bits(&back), bits(&q));
+        assert_eq!(back, q);
     }
 }
 
@@ -136,9 +150,17 @@ fn malformed_native_files_are_refused_with_a_named_reason() {
     let q1 = good.lines().find(|l| l.starts_with("q 1 ")).unwrap().to_string();
     let blk12 = good.lines().find(|l| l.starts_with("block 1 2 ")).unwrap().to_string();
     let cases: Vec<(String, String, &[&str])> = vec![
-        ("magic".into(), edit(&good, "kneader-ccp 1", "kneader-cpp 1"), &["unknown problem file format", "kneader-ccp"]),
+        (
+            "magic".into(),
+            edit(&good, "kneader-ccp 1", "kneader-cpp 1"),
+            &["unknown problem file format", "kneader-ccp"],
+        ),
         ("version".into(), edit(&good, "kneader-ccp 1", "kneader-ccp 2"), &["version 2"]),
-        ("truncated".into(), good[..good[..good.len() / 2].rfind('\n').unwrap() + 1].to_string(), &["unexpected end of file"]),
+        (
+            "truncated".into(),
+            good[..good[..good.len() / 2].rfind('\n').unwrap() + 1].to_string(),
+            &["unexpected end of file"],
+        ),
         ("cut mid-line".into(), good[..good.len() / 2].to_string(), &["line"]),
         ("no end".into(), edit(&good, "end\n", ""), &["unexpected end of file", "end"]),
         ("count".into(), edit(&good, "contacts 3", "contacts 4"), &["line", "expected 'law 3"]),
@@ -148,7 +170,11 @@ fn malformed_native_files_are_refused_with_a_named_reason() {
         ("rows".into(), edit(&good, &law1, "law 1 NX 0e0 5e-2 0e0"), &["line", "NX"]),
         ("negative mu".into(), edit(&good, &law1, "law 1 NR 0e0 -5e-2 0e0"), &["mu_r", "negative"]),
         ("missing row".into(), edit(&good, &law1, "law 1 N 0e0 5e-2 0e0"), &["mu_r", "no rolling row"]),
-        ("symmetry".into(), edit(&good, &blk12, &blk12.replacen(" 1e-1 ", " 1.1e-1 ", 1)), &["not symmetric", "(1, 2)"]),
+        (
+            "symmetry".into(),
+            edit(&good, &blk12, &blk12.replacen(" 1e-1 ", " 1.1e-1 ", 1)),
+            &["not symmetric", "(1, 2)"],
+        ),
         ("order".into(), edit(&good, "block 1 1 ", "block 2 1 "), &["line", "out of order"]),
         ("after end".into(), format!("{good}law 9\n"), &["line", "after 'end'"]),
         ("operator".into(), edit(&good, "operator delassus", "operator dense"), &["line", "dense"]),

@@ -3,10 +3,12 @@
 
 mod io_common;
 
-use ccp_solvers::io::{read_problem_file, read_siconos, read_siconos_file, write_siconos, Format, IoError, SiconosHeader, Storage};
+use ccp_solvers::io::{
+    Format, IoError, SiconosHeader, Storage, read_problem_file, read_siconos, read_siconos_file, write_siconos,
+};
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
-use ccp_solvers::{residuals, Ccp, Operator, Rows, Solver, Status, N, R, T};
-use io_common::{dense_w, example, random_problem, Mix};
+use ccp_solvers::{Ccp, N, Operator, R, Rows, Solver, Status, T, residuals};
+use io_common::{Mix, dense_w, example, random_problem};
 
 fn export(p: &Ccp, s: Storage) -> String {
     let mut buf = Vec::new();
@@ -84,6 +86,39 @@ fn kneader_written_files_read_back_identically() {
 }
 
 #[test]
+fn packings_with_mixed_rows_and_cohesion_round_trip() {
+    use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
+    for (seed, mu_r) in [(5, 0.0), (6, 0.2)] {
+        let opts = RandomCcpOptions { mixed_rows: mu_r > 0.0, mu_r, cohesion: 0.03, ..RandomCcpOptions::packing(6, 5) };
+        let p = random_ccp(seed, opts);
+        let d = if p.laws.iter().any(|l| l.rows.has_r()) { 3 } else { 2 };
+        for storage in [Storage::Dense, Storage::SparseBlock] {
+            let text = export(&p, storage);
+            let (s, h) = import(&text).unwrap();
+            assert_eq!(h.dimension, d);
+            assert_eq!(export(&s, storage), text);
+            // Same velocities for any impulses on the present rows.
+            let r: Vec<[f64; 3]> = p
+                .laws
+                .iter()
+                .enumerate()
+                .map(|(a, l)| {
+                    let m = l.rows.mask();
+                    [0.3 + 0.01 * a as f64, -0.05 * m[T], 0.02 * m[R]]
+                })
+                .collect();
+            let (u0, u1) = (p.velocities(&r), s.velocities(&r));
+            for a in 0..p.len() {
+                for k in 0..3 {
+                    let want = if p.laws[a].rows.has(k) { u0[a][k] } else { 0.0 };
+                    assert!((u1[a][k] - want).abs() < 1e-12, "contact {a} row {k}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn padding_leaves_the_solution_and_the_error_unchanged() {
     for (seed, mix) in [(31, Mix::Planar), (32, Mix::Rolling)] {
         let p = random_problem(seed, 10, 8, mix, true);
@@ -105,8 +140,14 @@ fn padding_leaves_the_solution_and_the_error_unchanged() {
         // The padded problem judges any impulses as the original does (same errors, same norms);
         // compared away from the solution, where the residual is not round-off.
         let rp: Vec<[f64; 3]> = r.iter().map(|x| [0.9 * x[N] + 0.01, 0.5 * x[T] - 0.002, 1.1 * x[R]]).collect();
-        let rp_padded: Vec<[f64; 3]> =
-            rp.iter().zip(&p.laws).map(|(x, l)| { let m = l.rows.mask(); [x[0] * m[0], x[1] * m[1], x[2] * m[2]] }).collect();
+        let rp_padded: Vec<[f64; 3]> = rp
+            .iter()
+            .zip(&p.laws)
+            .map(|(x, l)| {
+                let m = l.rows.mask();
+                [x[0] * m[0], x[1] * m[1], x[2] * m[2]]
+            })
+            .collect();
         let (e0, e1) = (residuals(&p, &rp), residuals(&s, &rp_padded));
         assert!(e0.siconos > 1e-3, "{e0:?}");
         assert!((e0.siconos - e1.siconos).abs() <= 1e-12 * e0.siconos.max(1e-300) + 1e-18, "{e0:?} vs {e1:?}");
@@ -117,7 +158,11 @@ fn padding_leaves_the_solution_and_the_error_unchanged() {
 #[test]
 fn every_shipped_example_is_read() {
     let dir = example("");
-    let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "dat")).collect();
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "dat"))
+        .collect();
     names.sort();
     assert!(names.len() >= 5, "{names:?}");
     for path in names {
@@ -132,6 +177,12 @@ fn every_shipped_example_is_read() {
         let (back, _) = import(&export(&p, h.storage)).unwrap();
         assert_eq!(back, p, "{name}");
     }
+    // The stacks were written by Siconos's own writer (%32.24e): ours reproduces them byte for byte.
+    for name in ["stack10_sbm.dat", "rstack10_sbm.dat"] {
+        let text = std::fs::read_to_string(example(name)).unwrap();
+        let (p, _) = import(&text).unwrap();
+        assert!(export(&p, Storage::SparseBlock) == text, "{name}: re-export differs from the Siconos-written file");
+    }
     // The two tiny fc2d files hold the same problem in the two storages.
     let (a, _) = read_siconos_file(example("tiny_fc2d_dense.dat")).unwrap();
     let (b, _) = read_siconos_file(example("tiny_fc2d_sbm.dat")).unwrap();
@@ -141,7 +192,8 @@ fn every_shipped_example_is_read() {
 /// Solve tightly with NSGS, from zero.
 fn nsgs(p: &Ccp, tol: f64) -> Vec<[f64; 3]> {
     let mut r = vec![[0.0; 3]; p.len()];
-    let info = Nsgs::new(NsgsSettings { tol, max_iter: 200_000, ..NsgsSettings::default() }).solve(p, &mut r).expect("solve");
+    let info =
+        Nsgs::new(NsgsSettings { tol, max_iter: 200_000, ..NsgsSettings::default() }).solve(p, &mut r).expect("solve");
     assert_eq!(info.status, Status::Converged, "{info:?}");
     r
 }
@@ -238,7 +290,11 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
         ("empty", String::new(), &["unexpected end of file", "dimension"]),
         ("wrong nc", edit(&dense, "2\n2\n0\n4", "2\n3\n0\n4"), &["line 4", "row count", "expected 6"]),
         ("dimension", edit(&dense, "2\n2\n0", "4\n2\n0"), &["line 1", "dimension 4"]),
-        ("csparse", edit(&dense, "2\n2\n0\n", "2\n2\n2\n"), &["storage type 2", "CSparse", "dense (0) or sparse-block (1)"]),
+        (
+            "csparse",
+            edit(&dense, "2\n2\n0\n", "2\n2\n2\n"),
+            &["storage type 2", "CSparse", "dense (0) or sparse-block (1)"],
+        ),
         ("storage 7", edit(&dense, "2\n2\n0\n", "2\n2\n7\n"), &["line 3", "unknown storage type 7"]),
         ("nan in W", tokens_replaced(&dense, 8, "nan"), &["line 7", "not a finite number", "row 1, column 0"]),
         ("nan in q", tokens_replaced(&dense, 24, "NaN"), &["line 11", "q[1]", "not a finite number"]),
@@ -248,7 +304,11 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
         ("negative mu_r", tokens_replaced(&roll, 20, "-0.1"), &["mu_r[0] = -0.1 is negative"]),
         ("non-symmetric", tokens_replaced(&dense, 9, "0.5"), &["not symmetric", "(0, 1)"]),
         ("trailing", format!("{dense}0.7\n"), &["line 13", "unexpected '0.7'"]),
-        ("no mu_r", roll.lines().take(roll.lines().count() - 1).collect::<Vec<_>>().join("\n"), &["unexpected end of file", "mu_r", "3D friction-contact"]),
+        (
+            "no mu_r",
+            roll.lines().take(roll.lines().count() - 1).collect::<Vec<_>>().join("\n"),
+            &["unexpected end of file", "mu_r", "3D friction-contact"],
+        ),
         ("singular", tokens_replaced(&dense, 7, "0.0"), &["contact 0", "W_nn is not positive"]),
     ];
     for (name, text, needles) in &cases {

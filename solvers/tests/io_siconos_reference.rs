@@ -15,10 +15,10 @@ mod io_common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use ccp_solvers::io::{read_siconos_file, write_siconos_file, Storage};
+use ccp_solvers::io::{Storage, read_siconos_file, write_siconos_file};
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
-use ccp_solvers::{residuals, Ccp, Solver, Status};
-use io_common::{example, random_problem, scratch, Mix};
+use ccp_solvers::{Ccp, Solver, Status, residuals};
+use io_common::{Mix, example, random_problem, scratch};
 
 const PY: &str = "/usr/bin/python3";
 
@@ -93,7 +93,8 @@ fn write_csv(path: &Path, r: &[[f64; 3]], d: usize) {
 
 fn nsgs(p: &Ccp) -> Vec<[f64; 3]> {
     let mut r = vec![[0.0; 3]; p.len()];
-    let info = Nsgs::new(NsgsSettings { tol: 1e-13, max_iter: 200_000, ..NsgsSettings::default() }).solve(p, &mut r).unwrap();
+    let info =
+        Nsgs::new(NsgsSettings { tol: 1e-13, max_iter: 200_000, ..NsgsSettings::default() }).solve(p, &mut r).unwrap();
     assert_eq!(info.status, Status::Converged);
     r
 }
@@ -117,7 +118,8 @@ fn siconos_error_and_solution_match_on_kneader_written_files() {
     let mut discriminating = [false; 2];
     for (name, p, solver, d, both_storages) in cases {
         let ours = nsgs(&p);
-        let storages: &[Storage] = if both_storages { &[Storage::Dense, Storage::SparseBlock] } else { &[Storage::SparseBlock] };
+        let storages: &[Storage] =
+            if both_storages { &[Storage::Dense, Storage::SparseBlock] } else { &[Storage::SparseBlock] };
         for &storage in storages {
             let file = dir.join(format!("{name}-{storage:?}.dat"));
             assert_eq!(write_siconos_file(&file, &p, storage).unwrap(), d);
@@ -136,9 +138,16 @@ fn siconos_error_and_solution_match_on_kneader_written_files() {
             let ours_csv = dir.join(format!("{name}-{storage:?}-ours.csv"));
             let pert_csv = dir.join(format!("{name}-{storage:?}-pert.csv"));
             let pad = |r: &[[f64; 3]]| -> Vec<[f64; 3]> {
-                r.iter().zip(&p.laws).map(|(x, l)| { let m = l.rows.mask(); [x[0] * m[0], x[1] * m[1], x[2] * m[2]] }).collect()
+                r.iter()
+                    .zip(&p.laws)
+                    .map(|(x, l)| {
+                        let m = l.rows.mask();
+                        [x[0] * m[0], x[1] * m[1], x[2] * m[2]]
+                    })
+                    .collect()
             };
-            let pert: Vec<[f64; 3]> = pad(&ours.iter().map(|x| [3.0 * x[0] + 1e-3, 0.8 * x[1], 1.2 * x[2] - 1e-4]).collect::<Vec<_>>());
+            let pert: Vec<[f64; 3]> =
+                pad(&ours.iter().map(|x| [3.0 * x[0] + 1e-3, 0.8 * x[1], 1.2 * x[2] - 1e-4]).collect::<Vec<_>>());
             write_csv(&ours_csv, &pad(&ours), d);
             write_csv(&pert_csv, &pert, d);
             let full = siconos_errors(&file, &[rough.clone(), tight.clone(), ours_csv, pert_csv]);
@@ -169,7 +178,11 @@ fn siconos_error_and_solution_match_on_kneader_written_files() {
             for a in 0..p.len() {
                 for k in 0..d {
                     let want = if p.laws[a].rows.has(k) { ours[a][k] } else { 0.0 };
-                    assert!((st.r[a][k] - want).abs() <= 1e-8 * scale, "{tag} contact {a} row {k}: {} vs {want}", st.r[a][k]);
+                    assert!(
+                        (st.r[a][k] - want).abs() <= 1e-8 * scale,
+                        "{tag} contact {a} row {k}: {} vs {want}",
+                        st.r[a][k]
+                    );
                 }
             }
         }

@@ -19,8 +19,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use ccp_solvers::clarabel::{Form, LinearSolver};
 use ccp_solvers::config::{SolverConfig, SolverKind};
-use ccp_solvers::io::{read_problem_file, Format};
-use ccp_solvers::{residuals, Ccp};
+use ccp_solvers::io::{Format, read_problem_file};
+use ccp_solvers::{Ccp, residuals};
 
 /// Problem file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -77,7 +77,8 @@ pub fn run(args: Args) -> Result<()> {
     cfg.linear_solver = args.linear_solver;
     let mut solver = cfg.build().context("invalid solver settings")?;
     let mut r = vec![[0.0; 3]; p.len()];
-    let info = solver.solve(&p, &mut r).with_context(|| format!("{} cannot solve {}", cfg.label(), args.problem.display()))?;
+    let info =
+        solver.solve(&p, &mut r).with_context(|| format!("{} cannot solve {}", cfg.label(), args.problem.display()))?;
     let res = residuals(&p, &r);
     if let Some(path) = &args.solution {
         write_solution(path, &p, &r)?;

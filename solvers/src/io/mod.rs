@@ -14,6 +14,9 @@
 //! The formats are specified in `notes/problem-files.md`. Malformed files are refused with a
 //! one-line [`IoError`] naming the problem (and the line where it is known), never a panic.
 
+// Index loops mirror the matrix layout (row i, column j of a block).
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod native;
 pub mod siconos;
@@ -23,11 +26,11 @@ use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 pub use error::IoError;
-pub use native::{read_native, write_native, MAGIC, VERSION};
-pub use siconos::{read_siconos, siconos_dimension, write_siconos, SiconosHeader, Storage};
+pub use native::{MAGIC, VERSION, read_native, write_native};
+pub use siconos::{SiconosHeader, Storage, read_siconos, siconos_dimension, write_siconos};
 
 use crate::error::ProblemError;
-use crate::problem::{Ccp, ContactLaw, DelassusOp, Operator, DOF};
+use crate::problem::{Ccp, ContactLaw, DelassusOp};
 
 /// Metadata of a recorded step problem (all optional; not part of the problem itself).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -184,59 +187,6 @@ pub fn check_symmetric(laws: &[ContactLaw], d: &DelassusOp) -> Result<(), Proble
         }
     }
     Ok(())
-}
-
-/// The Delassus operator `W = H M⁻¹ Hᵀ`, `q` of a problem (a clone for the Delassus form).
-/// Blocks couple contacts that share a body with non-zero inverse mass; entries of absent rows
-/// are zero. Rows of each block row are sorted by column, the diagonal is always present.
-pub(crate) fn delassus_of(p: &Ccp) -> DelassusOp {
-    let j = match &p.op {
-        Operator::Delassus(d) => return d.clone(),
-        Operator::Jacobian(j) => j,
-    };
-    let nc = p.len();
-    let nb = j.inv_mass.len() / DOF;
-    // Contacts of each movable body, with the side (0 = body i, 1 = body j) they see it from.
-    let mut touching: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nb];
-    for (a, &[bi, bj]) in j.bodies.iter().enumerate() {
-        for (side, b) in [(0, bi as usize), (1, bj as usize)] {
-            if j.inv_mass[b * DOF..(b + 1) * DOF].iter().any(|&m| m != 0.0) {
-                touching[b].push((a, side));
-            }
-        }
-    }
-    let mut rows: Vec<std::collections::BTreeMap<u32, [[f64; 3]; 3]>> = vec![Default::default(); nc];
-    for a in 0..nc {
-        rows[a].insert(a as u32, [[0.0; 3]; 3]);
-    }
-    for (body, list) in touching.iter().enumerate() {
-        let im = &j.inv_mass[body * DOF..(body + 1) * DOF];
-        for &(a, sa) in list {
-            let ma = p.laws[a].rows.mask();
-            for &(b, sb) in list {
-                let mb = p.laws[b].rows.mask();
-                let blk = rows[a].entry(b as u32).or_insert([[0.0; 3]; 3]);
-                for r in 0..3 {
-                    for c in 0..3 {
-                        let mut s = 0.0;
-                        for k in 0..DOF {
-                            s += j.jac[a][r][sa * DOF + k] * im[k] * j.jac[b][c][sb * DOF + k];
-                        }
-                        blk[r][c] += s * ma[r] * mb[c];
-                    }
-                }
-            }
-        }
-    }
-    let mut out = DelassusOp { row_ptr: vec![0], q: p.q(), ..DelassusOp::default() };
-    for row in rows {
-        for (c, blk) in row {
-            out.cols.push(c);
-            out.blocks.push(blk);
-        }
-        out.row_ptr.push(out.cols.len());
-    }
-    out
 }
 
 /// Format `x` so that parsing gives back the same bits (Rust's shortest round-trip form).

@@ -31,8 +31,8 @@
 
 use std::io::{BufRead, Write};
 
-use super::{check_symmetric, fmt_f64, parse_f64, parse_usize, IoError, Meta};
-use crate::problem::{Ccp, ContactLaw, DelassusOp, JacobianOp, Operator, Rows, DOF};
+use super::{IoError, Meta, check_symmetric, fmt_f64, parse_f64, parse_usize};
+use crate::problem::{Ccp, ContactLaw, DOF, DelassusOp, JacobianOp, Operator, Rows};
 
 /// First word of a native file.
 pub const MAGIC: &str = "kneader-ccp";
@@ -217,9 +217,7 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
     match head.next().map(|v| v.parse::<u32>()) {
         Some(Ok(VERSION)) if head.next().is_none() => {}
         Some(Ok(v)) if head.next().is_none() => {
-            return Err(IoError::Unsupported(format!(
-                "native format version {v}; this build reads version {VERSION}"
-            )));
+            return Err(IoError::Unsupported(format!("native format version {v}; this build reads version {VERSION}")));
         }
         _ => return Err(IoError::syntax(1, format!("expected '{MAGIC} {VERSION}', found '{}'", first.trim()))),
     }

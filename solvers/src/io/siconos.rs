@@ -34,10 +34,14 @@
 //! form with zero cohesion (Siconos's `q` already contains it). `W` must be symmetric
 //! (see [`super::check_symmetric`]), every diagonal block present, μ, μ_R ≥ 0 and finite.
 
+// Index loops mirror the matrix layout (row i, column j of a block).
+#![allow(clippy::needless_range_loop)]
+
 use std::io::{BufRead, Write};
 
-use super::{check_symmetric, delassus_of, parse_f64, parse_usize, IoError};
-use crate::problem::{Ccp, ContactLaw, DelassusOp, Operator, Rows, N, R, T};
+use super::{IoError, check_symmetric, parse_f64, parse_usize};
+// Siconos's row order n, t, r is the crate's N = 0, T = 1, R = 2: row k of a contact is slot k.
+use crate::problem::{Ccp, ContactLaw, DelassusOp, N, Operator, Rows};
 
 /// Matrix storage of a Siconos file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -102,7 +106,10 @@ pub fn write_siconos(mut w: impl Write, p: &Ccp, storage: Storage) -> Result<usi
     let d = siconos_dimension(p);
     let nc = p.len();
     let n = d * nc;
-    let del = delassus_of(p);
+    // W and q (assembled from the Jacobian form when needed, see `Ccp::to_delassus`).
+    let Operator::Delassus(del) = p.to_delassus().op else {
+        return Err(IoError::Unsupported("internal: to_delassus returned no Delassus operator".into()));
+    };
     let wnn: Vec<f64> = (0..nc).map(|a| p.diagonal_block(a)[N][N]).collect();
     // The d×d block written for stored block k = (a, b): present rows copied, padding rows
     // decoupled with W_nn on the diagonal.
@@ -250,9 +257,10 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
         return Err(IoError::syntax(line, format!("dimension {d}: expected 2 (fc2d) or 3 (rolling fc2d)")));
     }
     let (_, nc) = tk.int(&"the number of contacts")?;
-    let n = d.checked_mul(nc).filter(|&n| n < (1 << 26)).ok_or_else(|| {
-        IoError::syntax(line, format!("{nc} contacts is not a plausible problem size"))
-    })?;
+    let n = d
+        .checked_mul(nc)
+        .filter(|&n| n < (1 << 26))
+        .ok_or_else(|| IoError::syntax(line, format!("{nc} contacts is not a plausible problem size")))?;
     let (line, st) = tk.int(&"the storage type")?;
     let storage = match st {
         0 => Storage::Dense,
@@ -392,6 +400,5 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
     if let Operator::Delassus(del) = &p.op {
         check_symmetric(&p.laws, del)?;
     }
-    debug_assert!(N == 0 && T == 1 && R == 2, "Siconos row order is n, t, r");
     Ok((p, SiconosHeader { dimension: d, storage }))
 }
