@@ -64,6 +64,8 @@ pub(crate) struct LocalBlock {
     pub ht: bool,
     /// Rolling row present.
     pub hr: bool,
+    /// `1/(1 + μ² + μ_R²)`, `1/(1 + μ²)`, `1/(1 + μ_R²)`: the projection's regime divisors.
+    pub inv_den: [f64; 3],
 }
 
 impl LocalBlock {
@@ -76,12 +78,15 @@ impl LocalBlock {
                 *x = w[r][c] * m[r] * m[c];
             }
         }
+        let mu = if law.rows.has_t() { law.mu } else { 0.0 };
+        let mr = if law.rows.has_r() { law.mu_r } else { 0.0 };
         LocalBlock {
             w: wm,
-            mu: if law.rows.has_t() { law.mu } else { 0.0 },
-            mr: if law.rows.has_r() { law.mu_r } else { 0.0 },
+            mu,
+            mr,
             ht: law.rows.has_t(),
             hr: law.rows.has_r(),
+            inv_den: [1.0 / (1.0 + mu * mu + mr * mr), 1.0 / (1.0 + mu * mu), 1.0 / (1.0 + mr * mr)],
         }
     }
 

@@ -179,7 +179,7 @@ pub(crate) struct SweepResult {
 
 /// `|e|²` of the exact-law natural map `e = r − Π_K(r − û)` of one contact, specialised from
 /// [`crate::cone::natural_map`] (same projection: the root of the convex piecewise quadratic in
-/// the normal component, found by testing its three regimes without divisions but one).
+/// the normal component, found by testing its regimes, with precomputed divisors).
 /// Absent rows have zero coefficient and zero `r`, `u`.
 #[inline(always)]
 pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f64 {
@@ -196,15 +196,15 @@ pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f6
         let (en, et, er) = (r[0] - a, r[1] - b, r[2] - c);
         return en * en + et * et + er * er;
     } else {
-        let s_all = total / (1.0 + mu * mu + mr * mr);
+        let s_all = total * blk.inv_den[0];
         if mu * s_all <= ab && mr * s_all <= ac {
             s_all
         } else {
-            let s_t = (a + mu * ab) / (1.0 + mu * mu);
+            let s_t = (a + mu * ab) * blk.inv_den[1];
             if mu * s_t <= ab && mr * s_t >= ac {
                 s_t
             } else {
-                let s_r = (a + mr * ac) / (1.0 + mr * mr);
+                let s_r = (a + mr * ac) * blk.inv_den[2];
                 if mr * s_r <= ac && mu * s_r >= ab { s_r } else { a }
             }
         }
