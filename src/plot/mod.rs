@@ -3,6 +3,7 @@
 //! [`snapshot`]: configurations of discs in their box (the paper's Fig. 2).
 
 pub mod snapshot;
+pub mod stress;
 
 use thiserror::Error;
 
@@ -31,7 +32,11 @@ pub fn colormap(t: f64) -> (u8, u8, u8) {
         (170.0, 220.0, 50.0),
         (253.0, 231.0, 37.0),
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let s = t * (V.len() - 1) as f64;
     let k = (s.floor() as usize).min(V.len() - 2);
     let f = s - k as f64;

@@ -65,13 +65,22 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(bbox: &Rect, opts: &SnapshotOptions, range: Option<(f64, f64)>) -> Result<Self, PlotError> {
+    fn new(
+        bbox: &Rect,
+        opts: &SnapshotOptions,
+        range: Option<(f64, f64)>,
+    ) -> Result<Self, PlotError> {
         let (lx, ly) = (bbox.width(), bbox.height());
         if !(lx.is_finite() && ly.is_finite() && lx > 0.0 && ly > 0.0) {
-            return Err(PlotError::Input(format!("box {bbox:?} has no positive finite size")));
+            return Err(PlotError::Input(format!(
+                "box {bbox:?} has no positive finite size"
+            )));
         }
         if opts.size_px < 16 {
-            return Err(PlotError::Input(format!("size_px {} is below 16", opts.size_px)));
+            return Err(PlotError::Input(format!(
+                "size_px {} is below 16",
+                opts.size_px
+            )));
         }
         let scale = opts.size_px as f64 / lx.max(ly);
         let (box_w, box_h) = (lx * scale, ly * scale);
@@ -92,25 +101,52 @@ impl Layout {
     }
     /// Pixel coordinates of a world point (y up → pixel row down).
     fn px(&self, bbox: &Rect, x: f64, y: f64) -> (f64, f64) {
-        (self.ox + (x - bbox.xmin) * self.scale, self.oy + (bbox.ymax - y) * self.scale)
+        (
+            self.ox + (x - bbox.xmin) * self.scale,
+            self.oy + (bbox.ymax - y) * self.scale,
+        )
     }
 }
 
-fn disc_colours(discs: &[DiscInit], opts: &SnapshotOptions) -> Result<(Vec<(u8, u8, u8)>, Option<(f64, f64)>), PlotError> {
-    let Some(vals) = &opts.values else { return Ok((vec![opts.fill; discs.len()], None)) };
+/// Per-disc colours and the colour-scale range (None without values).
+type Colours = (Vec<(u8, u8, u8)>, Option<(f64, f64)>);
+
+fn disc_colours(discs: &[DiscInit], opts: &SnapshotOptions) -> Result<Colours, PlotError> {
+    let Some(vals) = &opts.values else {
+        return Ok((vec![opts.fill; discs.len()], None));
+    };
     if vals.len() != discs.len() {
-        return Err(PlotError::Input(format!("{} values for {} discs", vals.len(), discs.len())));
+        return Err(PlotError::Input(format!(
+            "{} values for {} discs",
+            vals.len(),
+            discs.len()
+        )));
     }
     let (lo, hi) = match opts.value_range {
         Some(r) => r,
         None => vals
             .iter()
             .filter(|v| v.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v))),
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            }),
     };
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
     let span = if hi > lo { hi - lo } else { 1.0 };
-    let cols = vals.iter().map(|&v| if v.is_finite() { colormap((v - lo) / span) } else { (200, 200, 200) }).collect();
+    let cols = vals
+        .iter()
+        .map(|&v| {
+            if v.is_finite() {
+                colormap((v - lo) / span)
+            } else {
+                (200, 200, 200)
+            }
+        })
+        .collect();
     Ok((cols, Some((lo, hi))))
 }
 
@@ -119,11 +155,20 @@ fn hex((r, g, b): (u8, u8, u8)) -> String {
 }
 
 fn fmt_value(v: f64) -> String {
-    if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-2) { format!("{v:.3e}") } else { format!("{v:.3}") }
+    if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-2) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.3}")
+    }
 }
 
 /// Write an SVG picture of the discs in the box.
-pub fn write_svg(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOptions) -> Result<(), PlotError> {
+pub fn write_svg(
+    path: &Path,
+    discs: &[DiscInit],
+    bbox: &Rect,
+    opts: &SnapshotOptions,
+) -> Result<(), PlotError> {
     let (cols, range) = disc_colours(discs, opts)?;
     let l = Layout::new(bbox, opts, range)?;
     let mut s = String::with_capacity(64 * discs.len() + 1024);
@@ -151,7 +196,11 @@ pub fn write_svg(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOp
         if uniform {
             let _ = writeln!(s, r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r:.2}"/>"#);
         } else {
-            let _ = writeln!(s, r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r:.2}" fill="{}"/>"#, hex(*c));
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r:.2}" fill="{}"/>"#,
+                hex(*c)
+            );
         }
     }
     let _ = writeln!(s, "</g>");
@@ -171,10 +220,17 @@ pub fn write_svg(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOp
     }
     if let Some((lo, hi)) = l.bar {
         let (bx, by, bw, bh) = (l.ox + l.box_w + 20.0, l.oy, 18.0, l.box_h);
-        let _ = writeln!(s, r#"<defs><linearGradient id="cbar" x1="0" y1="1" x2="0" y2="0">"#);
+        let _ = writeln!(
+            s,
+            r#"<defs><linearGradient id="cbar" x1="0" y1="1" x2="0" y2="0">"#
+        );
         for k in 0..=10 {
             let t = k as f64 / 10.0;
-            let _ = writeln!(s, r#"<stop offset="{t:.1}" stop-color="{}"/>"#, hex(colormap(t)));
+            let _ = writeln!(
+                s,
+                r#"<stop offset="{t:.1}" stop-color="{}"/>"#,
+                hex(colormap(t))
+            );
         }
         let _ = writeln!(s, "</linearGradient></defs>");
         let _ = writeln!(
@@ -182,8 +238,20 @@ pub fn write_svg(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOp
             r#"<rect x="{bx:.1}" y="{by:.1}" width="{bw:.1}" height="{bh:.1}" fill="url(#cbar)" stroke="black"/>"#
         );
         let font = r#"font-family="DejaVu Sans, sans-serif" font-size="12""#;
-        let _ = writeln!(s, r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#, bx + bw + 4.0, by + 10.0, fmt_value(hi));
-        let _ = writeln!(s, r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#, bx + bw + 4.0, by + bh, fmt_value(lo));
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#,
+            bx + bw + 4.0,
+            by + 10.0,
+            fmt_value(hi)
+        );
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#,
+            bx + bw + 4.0,
+            by + bh,
+            fmt_value(lo)
+        );
         let _ = writeln!(
             s,
             r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#,
@@ -197,11 +265,18 @@ pub fn write_svg(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOp
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Write a PNG picture of the discs in the box.
-pub fn write_png(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOptions) -> Result<(), PlotError> {
+pub fn write_png(
+    path: &Path,
+    discs: &[DiscInit],
+    bbox: &Rect,
+    opts: &SnapshotOptions,
+) -> Result<(), PlotError> {
     let (cols, range) = disc_colours(discs, opts)?;
     let l = Layout::new(bbox, opts, range)?;
     let (w, h) = (l.w as usize, l.h as usize);
@@ -232,8 +307,13 @@ pub fn write_png(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOp
             }
         }
     }
-    if let Some((lo, hi)) = l.bar {
-        let (bx, by, bw, bh) = ((cx1 + 20.0) as usize, cy0 as usize, 18usize, l.box_h as usize);
+    if l.bar.is_some() {
+        let (bx, by, bw, bh) = (
+            (cx1 + 20.0) as usize,
+            cy0 as usize,
+            18usize,
+            l.box_h as usize,
+        );
         for j in 0..bh {
             let c = colormap(1.0 - j as f64 / (bh.max(2) - 1) as f64);
             for i in 0..bw {
@@ -243,29 +323,47 @@ pub fn write_png(path: &Path, discs: &[DiscInit], bbox: &Rect, opts: &SnapshotOp
                 }
             }
         }
-        let _ = (lo, hi);
     }
     let err = |e: String| PlotError::Io(path.display().to_string(), e);
     let mut backend = BitMapBackend::new(path, (l.w, l.h));
-    backend.blit_bitmap((0, 0), (l.w, l.h), &buf).map_err(|e| err(e.to_string()))?;
+    backend
+        .blit_bitmap((0, 0), (l.w, l.h), &buf)
+        .map_err(|e| err(e.to_string()))?;
     let root = backend.into_drawing_area();
-    let frame = [(cx0.round() as i32, cy0.round() as i32), (cx1.round() as i32, cy1.round() as i32)];
-    root.draw(&Rectangle::new(frame, BLACK.stroke_width(2))).map_err(|e| err(e.to_string()))?;
+    let frame = [
+        (cx0.round() as i32, cy0.round() as i32),
+        (cx1.round() as i32, cy1.round() as i32),
+    ];
+    root.draw(&Rectangle::new(frame, BLACK.stroke_width(2)))
+        .map_err(|e| err(e.to_string()))?;
     let font = |size: f64| ("sans-serif", size).into_font().color(&BLACK);
     if !opts.title.is_empty() {
-        root.draw(&Text::new(opts.title.clone(), (l.ox as i32, (l.oy - l.title_h + 4.0) as i32), font(16.0)))
-            .map_err(|e| err(e.to_string()))?;
+        root.draw(&Text::new(
+            opts.title.clone(),
+            (l.ox as i32, (l.oy - l.title_h + 4.0) as i32),
+            font(16.0),
+        ))
+        .map_err(|e| err(e.to_string()))?;
     }
     if let Some((lo, hi)) = l.bar {
         let bx = (cx1 + 20.0 + 18.0 + 4.0) as i32;
         let by = cy0 as i32;
         let bh = l.box_h as i32;
-        root.draw(&Rectangle::new([(bx - 22, by), (bx - 4, by + bh)], BLACK.stroke_width(1)))
+        root.draw(&Rectangle::new(
+            [(bx - 22, by), (bx - 4, by + bh)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(|e| err(e.to_string()))?;
+        root.draw(&Text::new(fmt_value(hi), (bx, by), font(12.0)))
             .map_err(|e| err(e.to_string()))?;
-        root.draw(&Text::new(fmt_value(hi), (bx, by), font(12.0))).map_err(|e| err(e.to_string()))?;
-        root.draw(&Text::new(fmt_value(lo), (bx, by + bh - 12), font(12.0))).map_err(|e| err(e.to_string()))?;
-        root.draw(&Text::new(opts.value_label.clone(), (bx, by + bh / 2), font(12.0)))
+        root.draw(&Text::new(fmt_value(lo), (bx, by + bh - 12), font(12.0)))
             .map_err(|e| err(e.to_string()))?;
+        root.draw(&Text::new(
+            opts.value_label.clone(),
+            (bx, by + bh / 2),
+            font(12.0),
+        ))
+        .map_err(|e| err(e.to_string()))?;
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())

@@ -66,7 +66,14 @@ pub struct BallisticParams {
 impl BallisticParams {
     /// `n` monodisperse discs of radius 1, width for ν = 0.42 and A = 0.36 (the paper's case).
     pub fn new(n: usize) -> Self {
-        BallisticParams { n, radii: Radii::default(), width: DepositWidth::Kneading { nu: 0.42, amplitude: 0.36 } }
+        BallisticParams {
+            n,
+            radii: Radii::default(),
+            width: DepositWidth::Kneading {
+                nu: 0.42,
+                amplitude: 0.36,
+            },
+        }
     }
 }
 
@@ -86,7 +93,10 @@ pub fn deposit(params: &BallisticParams, seed: u64) -> Result<Sample, PrepareErr
         }
     };
     if !(width.is_finite() && width >= 2.0 * rmax) {
-        return Err(PrepareError::InvalidWidth { width, diameter: 2.0 * rmax });
+        return Err(PrepareError::InvalidWidth {
+            width,
+            diameter: 2.0 * rmax,
+        });
     }
 
     let col_w = 2.0 * rmax;
@@ -125,7 +135,15 @@ pub fn deposit(params: &BallisticParams, seed: u64) -> Result<Sample, PrepareErr
         col.insert(pos, k);
         top = top.max(best + r);
     }
-    Ok(Sample { discs, bbox: Rect { xmin: 0.0, xmax: width, ymin: 0.0, ymax: top } })
+    Ok(Sample {
+        discs,
+        bbox: Rect {
+            xmin: 0.0,
+            xmax: width,
+            ymin: 0.0,
+            ymax: top,
+        },
+    })
 }
 
 /// Surface profile h(x) = the highest point of the deposit above x, sampled at `m` evenly
@@ -172,5 +190,9 @@ pub fn strip_density(sample: &Sample, lo: f64, hi: f64) -> f64 {
 /// floor and from the rough, still open surface zone.
 pub fn bulk_density(sample: &Sample) -> f64 {
     let h = mean_surface_height(sample);
-    strip_density(sample, sample.bbox.ymin + 0.2 * h, sample.bbox.ymin + 0.7 * h)
+    strip_density(
+        sample,
+        sample.bbox.ymin + 0.2 * h,
+        sample.bbox.ymin + 0.7 * h,
+    )
 }

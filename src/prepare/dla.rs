@@ -67,7 +67,11 @@ pub struct DlaParams {
 impl DlaParams {
     /// `n` discs of radius 1, minimum step 0.25.
     pub fn new(n: usize) -> Self {
-        DlaParams { n, radii: Radii::default(), min_step: 0.25 }
+        DlaParams {
+            n,
+            radii: Radii::default(),
+            min_step: 0.25,
+        }
     }
 }
 
@@ -107,10 +111,14 @@ pub fn grow_with_stats(params: &DlaParams, seed: u64) -> Result<(Sample, DlaStat
     let mut stats = DlaStats::default();
     let mut grid = Grid::new(2.0 * rmax, 4.0 * rmax);
     let mut discs: Vec<DiscInit> = Vec::with_capacity(params.n);
-    discs.push(DiscInit { x: 0.0, y: 0.0, r: radii[0] });
+    discs.push(DiscInit {
+        x: 0.0,
+        y: 0.0,
+        r: radii[0],
+    });
     let mut rc = radii[0]; // cluster radius max |x_j| + r_j
-    grid.ensure(rc, &discs, &mut stats);
     grid.insert(0, &discs);
+    grid.ensure(rc, &discs, &mut stats);
 
     for &r in &radii[1..] {
         let rl = rc + r + 2.0 * rmax;
@@ -133,11 +141,16 @@ pub fn grow_with_stats(params: &DlaParams, seed: u64) -> Result<(Sample, DlaStat
                 let (wx, wy) = (hx - d.x, hy - d.y);
                 let s = (r + d.r) / (wx * wx + wy * wy).sqrt();
                 let k = discs.len();
-                discs.push(DiscInit { x: d.x + s * wx, y: d.y + s * wy, r });
+                discs.push(DiscInit {
+                    x: d.x + s * wx,
+                    y: d.y + s * wy,
+                    r,
+                });
                 let nd = &discs[k];
                 rc = rc.max((nd.x * nd.x + nd.y * nd.y).sqrt() + r);
-                grid.ensure(rc, &discs, &mut stats);
+                // The new disc is within the margin of the old grid; a rebuild re-inserts all.
                 grid.insert(k, &discs);
+                grid.ensure(rc, &discs, &mut stats);
                 break;
             } else {
                 px += ell * ex;
@@ -162,7 +175,12 @@ pub fn grow_with_stats(params: &DlaParams, seed: u64) -> Result<(Sample, DlaStat
 /// Translate the discs so that their bounding box is centred in the smallest enclosing
 /// axis-aligned square, placed at [0, L]².
 pub fn centre_in_square(mut discs: Vec<DiscInit>) -> Sample {
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for d in &discs {
         x0 = x0.min(d.x - d.r);
         y0 = y0.min(d.y - d.r);
@@ -175,15 +193,29 @@ pub fn centre_in_square(mut discs: Vec<DiscInit>) -> Sample {
         d.x += sx;
         d.y += sy;
     }
-    Sample { discs, bbox: Rect { xmin: 0.0, xmax: side, ymin: 0.0, ymax: side } }
+    Sample {
+        discs,
+        bbox: Rect {
+            xmin: 0.0,
+            xmax: side,
+            ymin: 0.0,
+            ymax: side,
+        },
+    }
 }
 
 /// Number of disc centres within distance ρ of (cx, cy), for each ρ in `radii` (sorted
 /// ascending not required).
 pub fn mass_radius(discs: &[DiscInit], cx: f64, cy: f64, radii: &[f64]) -> Vec<usize> {
-    let mut d2: Vec<f64> = discs.iter().map(|d| (d.x - cx).powi(2) + (d.y - cy).powi(2)).collect();
+    let mut d2: Vec<f64> = discs
+        .iter()
+        .map(|d| (d.x - cx).powi(2) + (d.y - cy).powi(2))
+        .collect();
     d2.sort_by(f64::total_cmp);
-    radii.iter().map(|&rho| d2.partition_point(|&x| x <= rho * rho)).collect()
+    radii
+        .iter()
+        .map(|&rho| d2.partition_point(|&x| x <= rho * rho))
+        .collect()
 }
 
 /// Radius of gyration about the centre of mass (discs weighted by area).
@@ -191,7 +223,12 @@ pub fn radius_of_gyration(discs: &[DiscInit]) -> f64 {
     let w: f64 = discs.iter().map(|d| d.r * d.r).sum();
     let cx = discs.iter().map(|d| d.r * d.r * d.x).sum::<f64>() / w;
     let cy = discs.iter().map(|d| d.r * d.r * d.y).sum::<f64>() / w;
-    (discs.iter().map(|d| d.r * d.r * ((d.x - cx).powi(2) + (d.y - cy).powi(2))).sum::<f64>() / w).sqrt()
+    (discs
+        .iter()
+        .map(|d| d.r * d.r * ((d.x - cx).powi(2) + (d.y - cy).powi(2)))
+        .sum::<f64>()
+        / w)
+        .sqrt()
 }
 
 /// Mass–radius fractal dimension: the least-squares slope of ln N(ρ) against ln ρ, N(ρ) the
@@ -203,11 +240,36 @@ pub fn mass_radius_dimension(discs: &[DiscInit], rho_lo: f64, rho_hi: f64, npts:
         .map(|k| rho_lo * (rho_hi / rho_lo).powf(k as f64 / (npts - 1).max(1) as f64))
         .collect();
     let ns = mass_radius(discs, cx, cy, &rhos);
-    let xs: Vec<f64> = rhos.iter().map(|r| r.ln()).collect();
-    let ys: Vec<f64> = ns.iter().map(|&n| (n.max(1) as f64).ln()).collect();
-    let (mx, my) = (xs.iter().sum::<f64>() / npts as f64, ys.iter().sum::<f64>() / npts as f64);
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    let pts: Vec<(f64, f64)> = rhos
+        .iter()
+        .zip(&ns)
+        .map(|(r, &n)| (r.ln(), (n.max(1) as f64).ln()))
+        .collect();
+    least_squares_slope(&pts)
+}
+
+/// Gyration-radius fractal dimension: the discs are in sticking order, so `discs[..k]` is the
+/// cluster when it had k discs; returns the least-squares slope of ln k against ln R_g(k) at
+/// `npts` log-spaced k in [k_lo, k_hi] (M ∝ R_g^D).
+pub fn gyration_dimension(discs: &[DiscInit], k_lo: usize, k_hi: usize, npts: usize) -> f64 {
+    let k_lo = k_lo.max(2) as f64;
+    let k_hi = k_hi.min(discs.len()) as f64;
+    let pts: Vec<(f64, f64)> = (0..npts)
+        .map(|i| {
+            let k =
+                (k_lo * (k_hi / k_lo).powf(i as f64 / (npts - 1).max(1) as f64)).round() as usize;
+            (radius_of_gyration(&discs[..k]).ln(), (k as f64).ln())
+        })
+        .collect();
+    least_squares_slope(&pts)
+}
+
+fn least_squares_slope(pts: &[(f64, f64)]) -> f64 {
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
     sxy / sxx
 }
 
@@ -225,7 +287,15 @@ struct Grid {
 
 impl Grid {
     fn new(c: f64, half: f64) -> Self {
-        let mut g = Grid { c, half: 0.0, n: 0, margin: 0.0, head: Vec::new(), next: Vec::new(), cheb: Vec::new() };
+        let mut g = Grid {
+            c,
+            half: 0.0,
+            n: 0,
+            margin: 0.0,
+            head: Vec::new(),
+            next: Vec::new(),
+            cheb: Vec::new(),
+        };
         g.margin = (M_CAP as f64 + 4.0) * c;
         g.resize(half.max(g.margin));
         g
@@ -239,8 +309,8 @@ impl Grid {
         self.next.clear();
     }
 
-    /// Make the grid cover the cluster radius `rc` plus a margin, rebuilding it (1.5× larger)
-    /// when needed.
+    /// Make the grid cover the cluster radius `rc` plus a margin, rebuilding it (1.5× larger,
+    /// with all of `discs` re-inserted) when needed.
     fn ensure(&mut self, rc: f64, discs: &[DiscInit], stats: &mut DlaStats) {
         if rc + self.margin <= self.half {
             return;
@@ -300,7 +370,9 @@ impl Grid {
     /// Lower bound of the gap between a walker (centre x, y, radius r) and the cluster from the
     /// grid alone (−∞ outside the grid: the far bound then applies).
     fn gap_bound(&self, x: f64, y: f64, r: f64, rmax: f64, discs: &[DiscInit]) -> f64 {
-        let Some((i, j)) = self.cell(x, y) else { return f64::NEG_INFINITY };
+        let Some((i, j)) = self.cell(x, y) else {
+            return f64::NEG_INFINITY;
+        };
         let m = self.cheb[j * self.n + i];
         if m >= 3 {
             return (m as f64 - 1.0) * self.c - rmax - r;
@@ -319,7 +391,16 @@ impl Grid {
     /// First contact of a walker moving from (x, y) along the unit vector (ex, ey) over a
     /// length ≤ `ell`: Some((t, disc index)) with the smallest t, or None.
     #[allow(clippy::too_many_arguments)]
-    fn first_hit(&self, x: f64, y: f64, ex: f64, ey: f64, ell: f64, r: f64, discs: &[DiscInit]) -> Option<(f64, usize)> {
+    fn first_hit(
+        &self,
+        x: f64,
+        y: f64,
+        ex: f64,
+        ey: f64,
+        ell: f64,
+        r: f64,
+        discs: &[DiscInit],
+    ) -> Option<(f64, usize)> {
         let (i, j) = self.cell(x, y)?;
         let mut best: Option<(f64, usize)> = None;
         self.for_near(i, j, |k| {

@@ -163,12 +163,18 @@ impl Radii {
     pub fn validate(&self) -> Result<(), PrepareError> {
         match *self {
             Radii::Mono(r) if r.is_finite() && r > 0.0 => Ok(()),
-            Radii::Mono(r) => Err(PrepareError::InvalidRadii(format!("radius {r} is not finite and > 0"))),
+            Radii::Mono(r) => Err(PrepareError::InvalidRadii(format!(
+                "radius {r} is not finite and > 0"
+            ))),
             Radii::Uniform { min, max } => {
                 if !(min.is_finite() && max.is_finite() && min > 0.0) {
-                    Err(PrepareError::InvalidRadii(format!("range [{min}, {max}] must be finite with min > 0")))
+                    Err(PrepareError::InvalidRadii(format!(
+                        "range [{min}, {max}] must be finite with min > 0"
+                    )))
                 } else if min > max {
-                    Err(PrepareError::InvalidRadii(format!("range [{min}, {max}] has min > max")))
+                    Err(PrepareError::InvalidRadii(format!(
+                        "range [{min}, {max}] has min > max"
+                    )))
                 } else {
                     Ok(())
                 }
@@ -193,7 +199,9 @@ impl Radii {
     pub fn draw(&self, n: usize, rng: &mut StdRng) -> Vec<f64> {
         match *self {
             Radii::Mono(r) => vec![r; n],
-            Radii::Uniform { min, max } => (0..n).map(|_| min + (max - min) * rng.random::<f64>()).collect(),
+            Radii::Uniform { min, max } => (0..n)
+                .map(|_| min + (max - min) * rng.random::<f64>())
+                .collect(),
         }
     }
 }
@@ -213,7 +221,11 @@ pub fn disc_area(discs: &[DiscInit]) -> f64 {
 /// (L_x, L_y). Used as the default deposition width of a ballistic deposit, so that the
 /// uniaxially compacted deposit (compressed in y, the deposition direction) is exactly the
 /// kneading rectangle: A = 0.36 for ν = 0.42, A = 0.16 for ν = 0.63 (paper §3).
-pub fn kneading_rectangle(disc_area: f64, nu: f64, amplitude: f64) -> Result<(f64, f64), PrepareError> {
+pub fn kneading_rectangle(
+    disc_area: f64,
+    nu: f64,
+    amplitude: f64,
+) -> Result<(f64, f64), PrepareError> {
     if !(disc_area.is_finite() && disc_area > 0.0) {
         return Err(PrepareError::InvalidParameter {
             name: "disc_area",
@@ -226,7 +238,10 @@ pub fn kneading_rectangle(disc_area: f64, nu: f64, amplitude: f64) -> Result<(f6
         return Err(PrepareError::InvalidAmplitude(amplitude));
     }
     let area = disc_area / nu;
-    Ok(((area * (2.0 * amplitude).exp()).sqrt(), (area * (-2.0 * amplitude).exp()).sqrt()))
+    Ok((
+        (area * (2.0 * amplitude).exp()).sqrt(),
+        (area * (-2.0 * amplitude).exp()).sqrt(),
+    ))
 }
 
 /// Kneading amplitude of the paper for a volume fraction: 0.36 at ν = 0.42, 0.16 at ν = 0.63.
@@ -242,11 +257,19 @@ pub fn paper_amplitude(nu: f64) -> Option<f64> {
 }
 
 pub(crate) fn check_nu(nu: f64) -> Result<(), PrepareError> {
-    if nu.is_finite() && nu > 0.0 && nu < 1.0 { Ok(()) } else { Err(PrepareError::InvalidVolumeFraction(nu)) }
+    if nu.is_finite() && nu > 0.0 && nu < 1.0 {
+        Ok(())
+    } else {
+        Err(PrepareError::InvalidVolumeFraction(nu))
+    }
 }
 
 pub(crate) fn check_n(n: usize) -> Result<(), PrepareError> {
-    if n >= 2 { Ok(()) } else { Err(PrepareError::TooFewDiscs(n)) }
+    if n >= 2 {
+        Ok(())
+    } else {
+        Err(PrepareError::TooFewDiscs(n))
+    }
 }
 
 /// Deepest overlap r_i + r_j − |x_i − x_j| over all pairs (0 if none), in O(N) via a cell grid
@@ -256,7 +279,12 @@ pub fn max_overlap(discs: &[DiscInit]) -> f64 {
         return 0.0;
     }
     let rmax = discs.iter().fold(0.0_f64, |m, d| m.max(d.r));
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for d in discs {
         x0 = x0.min(d.x);
         y0 = y0.min(d.y);
