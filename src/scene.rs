@@ -13,7 +13,7 @@ use crate::material::Material;
 use crate::particles::DiscSpec;
 use crate::walls::{BoxSpeeds, Wall};
 use crate::world::{World, WorldError};
-use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
+use ccp_solvers::config::{self, SolverConfig};
 use ccp_solvers::{SettingsError, Solver};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -25,7 +25,7 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("cannot read: {0}")]
+    #[error("cannot read")]
     Io(#[from] std::io::Error),
     /// TOML syntax or schema error (unknown key, missing key, wrong type).
     #[error("line {line} (`{text}`): {message}")]
@@ -38,7 +38,7 @@ pub enum SceneError {
         message: String,
     },
     /// A value out of range or an inconsistent world.
-    #[error("{0}")]
+    #[error(transparent)]
     World(#[from] WorldError),
     /// A bad key that is not about the world.
     #[error("{key}: {what}")]
@@ -49,7 +49,7 @@ pub enum SceneError {
         what: String,
     },
     /// Bad solver settings.
-    #[error("solver: {0}")]
+    #[error("[solver]")]
     Solver(#[from] SettingsError),
 }
 
@@ -192,13 +192,28 @@ pub struct DiscSection {
     pub fixed: bool,
 }
 
-/// Which solver (`[solver] kind`).
+/// Which solver (`[solver] kind`); mapped to [`ccp_solvers::config::SolverKind`].
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum SolverKind {
-    /// Nonsmooth Gauss–Seidel.
+    /// Nonsmooth Gauss–Seidel (`"nsgs"`).
     #[default]
     Nsgs,
+    /// Clarabel, exact Coulomb law by the fixed point (`"clarabel"`).
+    Clarabel,
+    /// Clarabel, one relaxed (associated) QP (`"clarabel-relaxed"`).
+    ClarabelRelaxed,
+}
+
+impl SolverKind {
+    /// The solver crate's kind.
+    pub fn config_kind(self) -> config::SolverKind {
+        match self {
+            SolverKind::Nsgs => config::SolverKind::Nsgs,
+            SolverKind::Clarabel => config::SolverKind::Clarabel,
+            SolverKind::ClarabelRelaxed => config::SolverKind::ClarabelRelaxed,
+        }
+    }
 }
 
 /// `[solver]`.
@@ -211,34 +226,33 @@ pub struct SolverSection {
     /// Tolerance on the solver's residual (default 1e-10).
     #[serde(default = "default_tol")]
     pub tol: f64,
-    /// Iteration cap (default 10000).
-    #[serde(default = "default_max_iter")]
-    pub max_iter: usize,
+    /// Iteration cap (NSGS sweeps / Clarabel interior-point iterations per QP; default: the
+    /// solver's own default).
+    #[serde(default)]
+    pub max_iter: Option<usize>,
 }
 
 fn default_tol() -> f64 {
     1e-10
 }
-fn default_max_iter() -> usize {
-    10_000
-}
 
 impl Default for SolverSection {
     fn default() -> Self {
-        SolverSection { kind: SolverKind::Nsgs, tol: default_tol(), max_iter: default_max_iter() }
+        SolverSection { kind: SolverKind::Nsgs, tol: default_tol(), max_iter: None }
     }
 }
 
 impl SolverSection {
+    /// The solver configuration (other knobs at their defaults).
+    pub fn config(&self) -> SolverConfig {
+        let mut c = SolverConfig::new(self.kind.config_kind(), self.tol);
+        c.max_iter = self.max_iter;
+        c
+    }
+
     /// Build the solver (settings validated).
-    pub fn build(&self) -> Result<Box<dyn Solver>, SettingsError> {
-        match self.kind {
-            SolverKind::Nsgs => {
-                let s = NsgsSettings { tol: self.tol, max_iter: self.max_iter, ..NsgsSettings::default() };
-                s.validate()?;
-                Ok(Box::new(Nsgs::new(s)))
-            }
-        }
+    pub fn build(&self) -> Result<Box<dyn Solver + Send>, SettingsError> {
+        self.config().build()
     }
 }
 

@@ -158,7 +158,12 @@ impl World {
             c.impulse = *r;
         }
         std::mem::swap(&mut self.contacts, &mut s.contacts);
-        self.time += h;
+        // Restart the clock when h changed or the time was set from outside.
+        let (t0, n0, h0) = self.clock;
+        if h0 != h || n0 > self.steps_done || self.time != t0 + (self.steps_done - n0) as f64 * h0 {
+            self.clock = (self.time, self.steps_done, h);
+        }
+        self.time = self.clock.0 + (step - self.clock.1) as f64 * h;
         self.steps_done = step;
         self.scratch = s;
 

@@ -122,6 +122,9 @@ pub struct World {
     pub detection: DetectionSettings,
     /// Contacts of the last step with their solved impulses, sorted by [`Contact::key`].
     pub contacts: Vec<Contact>,
+    /// Time origin of the current run of equal steps: `(t0, n0, h)`, so that
+    /// `time = t0 + (steps_done − n0)·h` carries no accumulated round-off.
+    pub(crate) clock: (f64, u64, f64),
     pub(crate) ccp: Ccp,
     pub(crate) scratch: Scratch,
 }
@@ -152,6 +155,7 @@ impl World {
             steps_done: 0,
             detection: DetectionSettings::default(),
             contacts: Vec::new(),
+            clock: (0.0, 0, dt),
             ccp: Ccp { laws: Vec::new(), op: Operator::Jacobian(JacobianOp::default()) },
             scratch: Scratch::default(),
         }

@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod run;
 pub mod solve;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
@@ -16,6 +17,8 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run a scene file (TOML) and write series.csv, final.csv and summary.md to a directory.
+    Run(run::Args),
     /// Solve one problem file (native or Siconos) and print one CSV line of results.
     Solve(solve::Args),
 }
@@ -24,6 +27,7 @@ pub enum Command {
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Run(a) => run::run(a),
         Command::Solve(a) => solve::run(a),
     }
 }
