@@ -119,6 +119,26 @@ fn packings_with_mixed_rows_and_cohesion_round_trip() {
 }
 
 #[test]
+fn padded_files_are_solved_by_clarabel_in_dual_form() {
+    // Padding rows carry μ = 0 (or μ_R = 0): their cone is x_t = 0 with x_n ≥ 0 stated
+    // explicitly (the faces μ x_n ± x_t ≥ 0 no longer imply it). Regression test.
+    use ccp_solvers::clarabel::{Clarabel, ClarabelSettings, Form};
+    for (seed, mix) in [(51, Mix::Planar), (52, Mix::Rolling)] {
+        let p = random_problem(seed, 10, 8, mix, true);
+        let (s, _) = import(&export(&p, Storage::SparseBlock)).unwrap();
+        for exact in [false, true] {
+            let mut c = Clarabel::new(ClarabelSettings { exact, form: Form::Dual, tol: 1e-9, ..ClarabelSettings::default() });
+            let mut r = vec![[0.0; 3]; s.len()];
+            let info = c.solve(&s, &mut r).expect("solve");
+            let res = residuals(&s, &r);
+            assert_eq!(info.status, Status::Converged, "seed {seed} exact {exact}: {info:?}");
+            let judged = if exact { res.exact } else { res.relaxed };
+            assert!(judged < 1e-7 && res.max_cone_violation < 1e-9, "seed {seed} exact {exact}: {res:?}");
+        }
+    }
+}
+
+#[test]
 fn padding_leaves_the_solution_and_the_error_unchanged() {
     for (seed, mix) in [(31, Mix::Planar), (32, Mix::Rolling)] {
         let p = random_problem(seed, 10, 8, mix, true);
@@ -340,5 +360,33 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
         for n in *needles {
             assert!(err.contains(n), "{name}: '{err}' lacks '{n}'");
         }
+    }
+}
+
+/// Writes a ~1000-contact packing (`testing::random_ccp`, 18 × 18 discs, cohesion; with and
+/// without rolling) as native and Siconos sparse-block files into `$KNEADER_IO_EXPORT` (for the
+/// measurements in `notes/problem-files.md`). Run with
+/// `KNEADER_IO_EXPORT=/tmp/pk cargo test --release -p ccp-solvers --test io_siconos -- --ignored --nocapture`.
+#[test]
+#[ignore = "writes measurement files; needs KNEADER_IO_EXPORT"]
+fn export_packing_for_measurements() {
+    use ccp_solvers::io::{write_native_file, write_siconos_file, Meta};
+    use ccp_solvers::testing::{random_ccp, RandomCcpOptions};
+    let Some(dir) = std::env::var_os("KNEADER_IO_EXPORT") else {
+        eprintln!("set KNEADER_IO_EXPORT to a directory");
+        return;
+    };
+    let dir = std::path::PathBuf::from(dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, mu_r) in [("packing18", 0.2), ("packing18-fc2d", 0.0)] {
+        let p = random_ccp(1, RandomCcpOptions { mu_r, cohesion: 0.02, ..RandomCcpOptions::packing(18, 18) });
+        let meta = Meta { source: Some(format!("testing::random_ccp seed 1, 18x18, mu_r {mu_r}")), ..Meta::default() };
+        let t = std::time::Instant::now();
+        write_native_file(dir.join(format!("{name}.ccp")), &p, &meta).unwrap();
+        let t_native = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        write_siconos_file(dir.join(format!("{name}_sbm.dat")), &p, Storage::SparseBlock).unwrap();
+        let t_sbm = t.elapsed().as_secs_f64();
+        eprintln!("{name}: {} contacts, {} rows; write native {t_native:.3} s, sbm {t_sbm:.3} s", p.len(), p.row_count());
     }
 }

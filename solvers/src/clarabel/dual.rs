@@ -50,7 +50,15 @@ pub(super) fn build(p: &Ccp) -> Result<(Qp, DualMap), BuildError> {
     for law in &p.laws {
         let mut idx = [usize::MAX; 3];
         for (row, slot) in idx.iter_mut().enumerate() {
-            if law.rows.has(row) {
+            // A tangential or rolling row with coefficient 0 (Siconos files, padding rows) has
+            // impulse 0 (its cone is x_t = 0): it is left out like an absent row, rather than
+            // stated by two opposite faces, which leave the QP without interior and x_n unbounded.
+            let coefficient = match row {
+                T => law.mu,
+                R => law.mu_r,
+                _ => 1.0,
+            };
+            if law.rows.has(row) && coefficient > 0.0 {
                 *slot = n;
                 n += 1;
             }
@@ -83,7 +91,7 @@ pub(super) fn build(p: &Ccp) -> Result<(Qp, DualMap), BuildError> {
         m += 1;
     };
     for (law, idx) in p.laws.iter().zip(&index) {
-        let (has_t, has_r) = (law.rows.has_t(), law.rows.has_r());
+        let (has_t, has_r) = (idx[T] != usize::MAX, idx[R] != usize::MAX);
         if !has_t && !has_r {
             face(&[(idx[N], 1.0)]);
         }
