@@ -23,3 +23,4 @@ pub mod world;
 pub mod output;
 pub mod plot;
 pub mod prepare;
+pub mod knead;

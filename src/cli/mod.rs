@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 pub mod run;
 pub mod solve;
+pub mod knead;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]
@@ -21,6 +22,8 @@ pub enum Command {
     Run(run::Args),
     /// Solve one problem file (native or Siconos) and print one CSV line of results.
     Solve(solve::Args),
+    /// Knead a prepared state at constant volume and write the stress time series.
+    Knead(knead::Args),
 }
 
 /// Parse the command line and run; errors are printed on one line by `main`.
@@ -29,5 +32,6 @@ pub fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Run(a) => run::run(a),
         Command::Solve(a) => solve::run(a),
+        Command::Knead(a) => knead::run(a),
     }
 }

@@ -43,19 +43,37 @@ pub struct Panel {
 }
 
 /// Colours for curves: σ_x blue, σ_y red, then others.
-pub const PALETTE: [(u8, u8, u8); 6] = [(31, 90, 180), (200, 50, 40), (30, 140, 60), (120, 60, 160), (220, 140, 20), (90, 90, 90)];
+pub const PALETTE: [(u8, u8, u8); 6] = [
+    (31, 90, 180),
+    (200, 50, 40),
+    (30, 140, 60),
+    (120, 60, 160),
+    (220, 140, 20),
+    (90, 90, 90),
+];
 
 fn range_of(panel: &Panel) -> Result<((f64, f64), (f64, f64)), PlotError> {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for c in &panel.curves {
         if c.x.len() != c.y.len() || c.band.as_ref().is_some_and(|b| b.len() != c.y.len()) {
-            return Err(PlotError::Input(format!("curve '{}': x, y, band lengths differ", c.label)));
+            return Err(PlotError::Input(format!(
+                "curve '{}': x, y, band lengths differ",
+                c.label
+            )));
         }
         for (k, (&x, &y)) in c.x.iter().zip(&c.y).enumerate() {
             if !(x.is_finite() && y.is_finite()) {
                 continue;
             }
-            let b = c.band.as_ref().map_or(0.0, |b| if b[k].is_finite() { b[k] } else { 0.0 });
+            let b = c
+                .band
+                .as_ref()
+                .map_or(0.0, |b| if b[k].is_finite() { b[k] } else { 0.0 });
             x0 = x0.min(x);
             x1 = x1.max(x);
             y0 = y0.min(y - b);
@@ -63,7 +81,10 @@ fn range_of(panel: &Panel) -> Result<((f64, f64), (f64, f64)), PlotError> {
         }
     }
     if !(x0.is_finite() && y0.is_finite()) {
-        return Err(PlotError::Input(format!("panel '{}' has no finite points", panel.title)));
+        return Err(PlotError::Input(format!(
+            "panel '{}' has no finite points",
+            panel.title
+        )));
     }
     if x1 <= x0 {
         x1 = x0 + 1.0;
@@ -72,7 +93,10 @@ fn range_of(panel: &Panel) -> Result<((f64, f64), (f64, f64)), PlotError> {
     Ok(((x0, x1), (y0 - pad, y1 + pad)))
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> Result<(), String> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = range_of(panel).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 18))
@@ -92,7 +116,12 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
         .map_err(|e| e.to_string())?;
     for &v in &panel.vlines {
         chart
-            .draw_series(DashedLineSeries::new(vec![(v, y0), (v, y1)], 4, 4, BLACK.mix(0.5).stroke_width(1)))
+            .draw_series(DashedLineSeries::new(
+                vec![(v, y0), (v, y1)],
+                4,
+                4,
+                BLACK.mix(0.5).stroke_width(1),
+            ))
             .map_err(|e| e.to_string())?;
     }
     for c in &panel.curves {
@@ -105,17 +134,27 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             for k in (0..c.x.len()).rev() {
                 poly.push((c.x[k], c.y[k] - b[k]));
             }
-            chart.draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18).filled()))).map_err(|e| e.to_string())?;
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18).filled())))
+                .map_err(|e| e.to_string())?;
         }
-        let pts: Vec<(f64, f64)> = c.x.iter().copied().zip(c.y.iter().copied()).filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+        let pts: Vec<(f64, f64)> =
+            c.x.iter()
+                .copied()
+                .zip(c.y.iter().copied())
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
         let style = col.stroke_width(2);
         let series = if c.dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 7, 5, style)).map_err(|e| e.to_string())?
+            chart
+                .draw_series(DashedLineSeries::new(pts, 7, 5, style))
+                .map_err(|e| e.to_string())?
         } else {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(|e| e.to_string())?
         };
         if !c.label.is_empty() {
-            let dashed = c.dashed;
             // Two segments, contiguous for a solid line, with a gap for a dashed one.
             let gap = if c.dashed { (7, 13) } else { (10, 10) };
             series.label(c.label.as_str()).legend(move |(x, y)| {
@@ -138,7 +177,10 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
     Ok(())
 }
 
-fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<(), String> {
+fn draw_all<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    panels: &[Panel],
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let areas = root.split_evenly((1, panels.len()));
     for (a, p) in areas.iter().zip(panels) {
@@ -158,7 +200,9 @@ pub fn write_figure(stem: &Path, panels: &[Panel], panel_px: (u32, u32)) -> Resu
     let size = (panel_px.0 * panels.len() as u32, panel_px.1);
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    draw_all(SVGBackend::new(&svg, size).into_drawing_area(), panels).map_err(|e| PlotError::Io(svg.display().to_string(), e))?;
-    draw_all(BitMapBackend::new(&png, size).into_drawing_area(), panels).map_err(|e| PlotError::Io(png.display().to_string(), e))?;
+    draw_all(SVGBackend::new(&svg, size).into_drawing_area(), panels)
+        .map_err(|e| PlotError::Io(svg.display().to_string(), e))?;
+    draw_all(BitMapBackend::new(&png, size).into_drawing_area(), panels)
+        .map_err(|e| PlotError::Io(png.display().to_string(), e))?;
     Ok(())
 }

@@ -1,0 +1,290 @@
+//! `kneader knead`: knead one prepared state (`state.csv` + `box.csv`) at constant volume and
+//! write the time series, the states after one cycle and at the end, and a stress figure.
+//!
+//! Output directory (written atomically: it appears complete or not at all):
+//! `series.csv` (columns [`crate::knead::COLUMNS`]), `summary.md`, `state.csv` + `box.csv` (final
+//! state, can be kneaded further), `cycle1/{state.csv,box.csv,snapshot.svg,snapshot.png}` (t = T)
+//! and `stress.svg` / `stress.png` (σ_x, σ_y vs t/T).
+
+use crate::knead::physics::{CohesionMapping, IC_PLATEAU_MAX, cohesion_of_ic, map_cohesion};
+use crate::knead::{
+    DEFAULT_DT, DEFAULT_EVERY, DEFAULT_IC, DEFAULT_TOL, KneadPhysics, KneadSettings, KneadSignal,
+    State, StrainMeasure, knead, observe, paper_amplitude_near, steps_per_period,
+};
+use crate::output::AtomicDir;
+use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
+use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
+use anyhow::{Context, Result, bail};
+use ccp_solvers::{SolverConfig, SolverKind};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Simulation options shared by `knead` and `experiment`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SimOpts {
+    /// Solver: nsgs, clarabel (exact law by fixed point) or clarabel-relaxed (one QP).
+    #[arg(long, default_value = "nsgs")]
+    pub solver: SolverKind,
+    /// Solver tolerance (dimensionless; NSGS: max-norm exact-law residual).
+    #[arg(long, default_value_t = DEFAULT_TOL)]
+    pub tol: f64,
+    /// Iteration cap (NSGS sweeps; count); default: the solver's.
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// Time step (units 1/|eps_dot|, i.e. strain per step); rounded down so that a period is a
+    /// whole multiple of 4 x every steps.
+    #[arg(long, default_value_t = DEFAULT_DT, allow_negative_numbers = true)]
+    pub dt: f64,
+    /// Steps per sample row (count); observables are averaged over these steps.
+    #[arg(long, default_value_t = DEFAULT_EVERY)]
+    pub every: usize,
+    /// Rate number I_c = eps_dot sqrt(m r / F_c) (dimensionless); sets F_c = pi / I_c^2.
+    #[arg(long, conflicts_with = "cohesion", allow_negative_numbers = true)]
+    pub ic: Option<f64>,
+    /// Cohesion F_c (units rho r^4 eps_dot^2, e.g. the paper's 1e22); mapped to a rate number,
+    /// clamped into the quasi-static plateau when unresolvable (printed).
+    #[arg(long, allow_negative_numbers = true)]
+    pub cohesion: Option<f64>,
+    /// What the amplitude means: natural (ln L/L0) or engineering (L/L0 - 1 of the longer side).
+    #[arg(long, default_value = "natural")]
+    pub strain: StrainMeasure,
+}
+
+impl SimOpts {
+    /// Physics and the cohesion mapping (if `--cohesion` was given); prints warnings.
+    pub fn physics(&self) -> Result<(KneadPhysics, Option<CohesionMapping>)> {
+        let (ic, mapping) = match (self.ic, self.cohesion) {
+            (Some(ic), _) => (ic, None),
+            (None, Some(fc)) => {
+                let m = map_cohesion(fc).map_err(|e| anyhow::anyhow!("--cohesion: {e}"))?;
+                (m.ic, Some(m))
+            }
+            (None, None) => (DEFAULT_IC, None),
+        };
+        let p = KneadPhysics {
+            ic,
+            ..Default::default()
+        };
+        p.validate().map_err(|e| anyhow::anyhow!("--ic: {e}"))?;
+        Ok((p, mapping))
+    }
+
+    /// The solver configuration.
+    pub fn solver_config(&self) -> Result<SolverConfig> {
+        let mut c = SolverConfig::new(self.solver, self.tol);
+        c.max_iter = self.max_iter;
+        c.validate()
+            .map_err(|e| anyhow::anyhow!("--tol/--max-iter: {e}"))?;
+        Ok(c)
+    }
+
+    /// Describe the rate and warn above the plateau.
+    pub fn report_physics(&self, p: &KneadPhysics, m: &Option<CohesionMapping>) -> String {
+        let mut s = match m {
+            Some(m) => m.describe(),
+            None => format!(
+                "I_c = {:e} (F_c = {:.4e} rho r^4 eps_dot^2)",
+                p.ic,
+                cohesion_of_ic(p.ic)
+            ),
+        };
+        if p.ic > IC_PLATEAU_MAX {
+            let _ = write!(
+                s,
+                "; WARNING: I_c above {IC_PLATEAU_MAX:e} is outside the quasi-static plateau, stresses are rate dependent"
+            );
+        }
+        s
+    }
+}
+
+/// Arguments of `kneader knead`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Directory with the prepared state (state.csv, box.csv), e.g. from `kneader prepare`.
+    #[arg(long)]
+    pub init: PathBuf,
+    /// Output directory (replaced atomically).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Periods after t = 0 (count); the run ends at t = periods x T.
+    #[arg(long, default_value_t = 10)]
+    pub periods: usize,
+    /// Strain amplitude A (in the --strain measure); default: the paper's for the state's
+    /// volume fraction (0.36 near nu = 0.42, 0.16 near nu = 0.63).
+    #[arg(long, allow_negative_numbers = true)]
+    pub amplitude: Option<f64>,
+    /// Simulation options.
+    #[command(flatten)]
+    pub sim: SimOpts,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Amplitude for a state: given, or the paper's for its ν.
+pub fn amplitude_for(given: Option<f64>, nu: f64) -> Result<f64> {
+    match given {
+        Some(a) => Ok(a),
+        None => match paper_amplitude_near(nu) {
+            Some(a) => Ok(a),
+            None => bail!(
+                "no paper amplitude for volume fraction {nu:.4} (paper: 0.42 -> 0.36, 0.63 -> 0.16); give --amplitude"
+            ),
+        },
+    }
+}
+
+/// Write snapshot pictures of a state (`stem.svg`, `stem.png`).
+pub fn write_snapshot(stem: &Path, st: &State, title: &str) -> Result<()> {
+    let opts = SnapshotOptions {
+        title: title.to_string(),
+        size_px: 600,
+        ..Default::default()
+    };
+    let discs = st.disc_inits();
+    write_svg(&stem.with_extension("svg"), &discs, &st.bbox, &opts)?;
+    write_png(&stem.with_extension("png"), &discs, &st.bbox, &opts)?;
+    Ok(())
+}
+
+/// Run `kneader knead`.
+pub fn run(a: Args) -> Result<()> {
+    let state = State::read(&a.init).with_context(|| format!("--init {}", a.init.display()))?;
+    let nu = state.volume_fraction();
+    let amp = amplitude_for(a.amplitude, nu)?;
+    let signal = KneadSignal::new(amp, a.sim.strain).context("--amplitude")?;
+    if a.periods == 0 {
+        bail!("--periods must be at least 1");
+    }
+    let (physics, mapping) = a.sim.physics()?;
+    let solver = a.sim.solver_config()?;
+    let spp = steps_per_period(signal.period(), a.sim.dt, a.sim.every)
+        .map_err(|e| anyhow::anyhow!("--dt/--every: {e}"))?;
+    let settings = KneadSettings {
+        signal,
+        periods: a.periods,
+        steps_per_period: spp,
+        every: a.sim.every,
+        solver,
+        physics,
+        snapshot_periods: vec![1],
+    };
+    let rate = a.sim.report_physics(&physics, &mapping);
+    eprintln!("kneader knead: {rate}");
+    let mut world = state
+        .to_world(
+            settings.dt(),
+            physics.disc_material(),
+            physics.wall_material(),
+        )
+        .with_context(|| format!("--init {}", a.init.display()))?;
+    let total = {
+        let (lx, ly) = (state.bbox.width(), state.bbox.height());
+        let (n0, _) = crate::knead::run::start_step(lx, ly, &signal, settings.dt())?;
+        (a.periods as i64 * spp as i64 - n0) as u64
+    };
+    let pb = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
+    pb.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps ({eta} left)")
+            .expect("template"),
+    );
+    let out = knead(&mut world, &settings, |s| pb.set_position(s))?;
+    pb.finish_and_clear();
+
+    let dir = AtomicDir::create(&a.out)?;
+    crate::output::write_atomic(
+        &dir.file("series.csv"),
+        observe::series_csv(&out.rows).as_bytes(),
+    )?;
+    State::of_world(&world).expect("box").write(dir.path())?;
+    for (k, st) in &out.snapshots {
+        let sub = dir.file(&format!("cycle{k}"));
+        std::fs::create_dir_all(&sub)?;
+        st.write(&sub)?;
+        write_snapshot(
+            &sub.join("snapshot"),
+            st,
+            &format!("after {k} cycle(s), t = {k} T"),
+        )?;
+    }
+    let curve = |label: &str, y: Vec<f64>, c: usize| Curve {
+        label: label.into(),
+        x: out.rows.iter().map(|r| r.t_over_t).collect(),
+        y,
+        band: None,
+        color: PALETTE[c],
+        dashed: false,
+    };
+    let panel = Panel {
+        title: format!("kneading, nu = {nu:.3}, A = {amp}"),
+        x_label: "t / T".into(),
+        y_label: "sigma r / F_c".into(),
+        curves: vec![
+            curve("sigma_x", out.rows.iter().map(|r| r.sigma_x).collect(), 0),
+            curve("sigma_y", out.rows.iter().map(|r| r.sigma_y).collect(), 1),
+        ],
+        vlines: vec![0.0],
+    };
+    write_figure(&dir.file("stress"), &[panel], (900, 420))?;
+    let mut md = String::new();
+    let _ = writeln!(md, "# kneader knead\n");
+    let _ = writeln!(
+        md,
+        "- init: `{}` ({} discs, nu = {nu:.5})",
+        a.init.display(),
+        state.discs.len()
+    );
+    let _ = writeln!(
+        md,
+        "- amplitude A = {amp} ({}), natural amplitude {:.6}, period T = {:.6}",
+        a.sim.strain,
+        signal.amplitude,
+        signal.period()
+    );
+    let _ = writeln!(
+        md,
+        "- start t0 = {:.6} (eps_0 = {:.6}), end t = {} T, L_0 = {:.6}",
+        out.t_start, out.eps0, a.periods, out.l0
+    );
+    let _ = writeln!(md, "- rate: {rate}");
+    let _ = writeln!(
+        md,
+        "- solver {} tol {:e}, dt = {:.6e} ({} steps/period), every {} steps",
+        settings.solver.label(),
+        settings.solver.tol,
+        settings.dt(),
+        spp,
+        settings.every
+    );
+    let _ = writeln!(
+        md,
+        "- {} steps in {:.2} s ({:.2} s in the solver), {:.1} iterations/step, {} steps not converged",
+        out.steps,
+        out.wall_s,
+        out.solve_s,
+        out.iterations as f64 / out.steps.max(1) as f64,
+        out.nonconverged
+    );
+    let area_err = out.rows.iter().map(|r| r.area_rel_err).fold(0.0, f64::max);
+    let _ = writeln!(
+        md,
+        "- constant volume: max |L_x L_y - L_0^2| / L_0^2 = {area_err:.3e}"
+    );
+    crate::output::write_atomic(&dir.file("summary.md"), md.as_bytes())?;
+    let fin = dir.commit()?;
+    eprintln!(
+        "kneader knead: {} steps in {:.1} s, {:.1} it/step, {} not converged -> {}",
+        out.steps,
+        out.wall_s,
+        out.iterations as f64 / out.steps.max(1) as f64,
+        out.nonconverged,
+        fin.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,43 @@
+//! # Periodic kneading at constant volume (paper §3)
+//!
+//! A prepared sample (discs in a box) is sheared at constant area with `ε̇_x = −ε̇_y = ±1`,
+//! switching at `ε_x = ±A` (natural strain w.r.t. the square of the same area), period `T = 4A`:
+//!
+//! - [`signal`]: the triangle-wave strain signal and the strain measures;
+//! - [`physics`]: the paper's material, the rate number `I_c = ε̇ √(m r/F_c)` and the mapping of
+//!   the paper's `F_c = 1e22` into the quasi-static plateau;
+//! - [`run`]: the time grid, the wall kinematics (exact positions, consistent velocities) and
+//!   the stepping loop;
+//! - [`observe`]: block-averaged observables (wall stresses, Love–Weber tensor, coordination,
+//!   fabric, solver statistics) and the `series.csv` format;
+//! - [`state`]: `state.csv` / `box.csv` reading and writing.
+//!
+//! Stresses are reported reduced, `σ·r/F_c` (compressive positive).
+
+pub mod observe;
+pub mod physics;
+pub mod run;
+pub mod signal;
+pub mod state;
+
+/// Default NSGS tolerance of kneading runs (max-norm exact residual; plateau evidence in
+/// `notes/kneading.md`).
+pub const DEFAULT_TOL: f64 = 1e-3;
+/// Default time step (units 1/|ε̇|, i.e. strain per step).
+pub const DEFAULT_DT: f64 = 4e-4;
+/// Default steps per sample row.
+pub const DEFAULT_EVERY: usize = 10;
+
+/// The paper's amplitude for a volume fraction near 0.42 (0.36) or 0.63 (0.16), within 0.02.
+pub fn paper_amplitude_near(nu: f64) -> Option<f64> {
+    [(0.42, 0.36), (0.63, 0.16)]
+        .into_iter()
+        .find(|(n, _)| (nu - n).abs() <= 0.02)
+        .map(|(_, a)| a)
+}
+
+pub use observe::{COLUMNS, SampleRow};
+pub use physics::{CohesionMapping, DEFAULT_IC, KneadPhysics, map_cohesion};
+pub use run::{KneadError, KneadOutput, KneadSettings, knead, steps_per_period};
+pub use signal::{KneadSignal, SignalError, StrainMeasure};
+pub use state::State;

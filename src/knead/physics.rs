@@ -1,0 +1,187 @@
+//! The paper's material and the quasi-static scale (design.md §1).
+//!
+//! Units: length r (disc radius 1), mass ρ r³ (a disc has m = π), time 1/|ε̇| (ε̇ = 1 during
+//! kneading). The only force scale of a rigid, cohesive, gravity-free packing is the cohesion
+//! F_c, so in the quasi-static limit the reduced stress σ·r/F_c depends on the rate only through
+//! the **rate number**
+//!
+//! ```text
+//!   I_c = ε̇ √(m r / F_c)     ⇔     F_c = m r ε̇² / I_c² = π / I_c²   (paper units)
+//! ```
+//!
+//! and tends to a limit as I_c → 0. The paper's F_c = 1e22 ρ r⁴ ε̇² is I_c ≈ 1.8e-11: the impulse
+//! F_c h of one step is then ~1e20 times the momentum of a moving disc, and no double-precision
+//! solver can resolve the disc velocities against it (design.md §1). We therefore simulate at a
+//! rate number in the quasi-static plateau ([`DEFAULT_IC`]; evidence in `notes/kneading.md`,
+//! `kneader experiment --preset limit`) and report σ·r/F_c.
+//!
+//! **Mapping of a requested F_c** ([`map_cohesion`]): I_c(F_c) = √(π/F_c). If it is below
+//! [`IC_FLOOR`] (the smallest rate number this code resolves reliably with the default solver
+//! tolerance) it is *clamped* to [`DEFAULT_IC`] — legitimate because σ r/F_c no longer depends on
+//! I_c there — and the mapping is printed. A requested I_c at or above the floor is simulated as
+//! asked (above the plateau the results are rate dependent; the CLI warns).
+
+use crate::material::Material;
+use std::f64::consts::PI;
+
+/// Default rate number of the experiment (inside the quasi-static plateau).
+pub const DEFAULT_IC: f64 = 1e-3;
+/// Smallest rate number simulated as asked; smaller requests are clamped to [`DEFAULT_IC`].
+pub const IC_FLOOR: f64 = 1e-5;
+/// Largest rate number considered quasi-static (above it the CLI warns).
+pub const IC_PLATEAU_MAX: f64 = 3e-3;
+
+/// Material of the kneading scenes: the paper's contact law with cohesion set by the rate
+/// number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KneadPhysics {
+    /// Rate number I_c = ε̇ √(m r / F_c) (dimensionless).
+    pub ic: f64,
+    /// Disc–disc Coulomb coefficient μ (paper: 0.3).
+    pub mu: f64,
+    /// Rolling resistance μ_R in units of r (paper: 0.2).
+    pub mu_roll: f64,
+    /// Cohesive range d in units of r (paper: 1e-4).
+    pub range: f64,
+}
+
+impl Default for KneadPhysics {
+    fn default() -> Self {
+        KneadPhysics {
+            ic: DEFAULT_IC,
+            mu: 0.3,
+            mu_roll: 0.2,
+            range: 1e-4,
+        }
+    }
+}
+
+impl KneadPhysics {
+    /// Cohesive force F_c = π / I_c² (units ρ r⁴ ε̇²; a disc of radius 1 has m = π).
+    pub fn cohesion(&self) -> f64 {
+        cohesion_of_ic(self.ic)
+    }
+
+    /// Disc–disc material: μ, μ_R, F_c within d.
+    pub fn disc_material(&self) -> Material {
+        Material {
+            mu: self.mu,
+            mu_roll: self.mu_roll,
+            cohesion: self.cohesion(),
+            cohesion_range: self.range,
+        }
+    }
+
+    /// Disc–wall material: cohesive but frictionless (paper), so wall contacts have a normal
+    /// row only and the walls carry no shear.
+    pub fn wall_material(&self) -> Material {
+        Material {
+            mu: 0.0,
+            mu_roll: 0.0,
+            cohesion: self.cohesion(),
+            cohesion_range: self.range,
+        }
+    }
+
+    /// Check the parameters (bad input → message naming the parameter).
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.ic.is_finite() && self.ic > 0.0) {
+            return Err(format!(
+                "rate number I_c = {} must be finite and > 0",
+                self.ic
+            ));
+        }
+        for (k, v) in [
+            ("mu", self.mu),
+            ("mu_roll", self.mu_roll),
+            ("cohesion range", self.range),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{k} = {v} must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// F_c = π / I_c².
+pub fn cohesion_of_ic(ic: f64) -> f64 {
+    PI / (ic * ic)
+}
+
+/// I_c = √(π / F_c).
+pub fn ic_of_cohesion(fc: f64) -> f64 {
+    (PI / fc).sqrt()
+}
+
+/// How a requested cohesion became the simulated rate number.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CohesionMapping {
+    /// Requested F_c (ρ r⁴ ε̇²).
+    pub requested_fc: f64,
+    /// Its rate number.
+    pub requested_ic: f64,
+    /// Simulated rate number.
+    pub ic: f64,
+    /// Whether the request was clamped.
+    pub clamped: bool,
+}
+
+impl CohesionMapping {
+    /// One line for the terminal and summary.md.
+    pub fn describe(&self) -> String {
+        if self.clamped {
+            format!(
+                "F_c = {:e} rho r^4 eps_dot^2 means I_c = eps_dot sqrt(m r/F_c) = {:.2e}, below the resolvable floor {:e} \
+                 (double precision cannot resolve disc momenta against F_c h); in the quasi-static plateau sigma r/F_c \
+                 does not depend on I_c, so simulating at I_c = {:e} (F_c = {:.4e}) and reporting sigma r/F_c",
+                self.requested_fc,
+                self.requested_ic,
+                IC_FLOOR,
+                self.ic,
+                cohesion_of_ic(self.ic)
+            )
+        } else {
+            format!(
+                "F_c = {:e} rho r^4 eps_dot^2 simulated as asked: I_c = {:.3e}",
+                self.requested_fc, self.ic
+            )
+        }
+    }
+}
+
+/// Map a requested cohesion F_c (paper units) to the simulated rate number (see the module
+/// docs). Errors on a non-finite or non-positive F_c.
+pub fn map_cohesion(fc: f64) -> Result<CohesionMapping, String> {
+    if !(fc.is_finite() && fc > 0.0) {
+        return Err(format!(
+            "cohesion F_c = {fc} must be finite and > 0 (units rho r^4 eps_dot^2)"
+        ));
+    }
+    let ic = ic_of_cohesion(fc);
+    let clamped = ic < IC_FLOOR;
+    Ok(CohesionMapping {
+        requested_fc: fc,
+        requested_ic: ic,
+        ic: if clamped { DEFAULT_IC } else { ic },
+        clamped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_cohesion_is_clamped_into_the_plateau() {
+        let m = map_cohesion(1e22).unwrap();
+        assert!((m.requested_ic - 1.772e-11).abs() < 1e-14);
+        assert!(m.clamped);
+        assert_eq!(m.ic, DEFAULT_IC);
+        let m = map_cohesion(cohesion_of_ic(1e-4)).unwrap();
+        assert!(!m.clamped);
+        assert!((m.ic - 1e-4).abs() < 1e-16);
+        assert!(map_cohesion(-1.0).is_err());
+        assert!(map_cohesion(f64::NAN).is_err());
+    }
+}

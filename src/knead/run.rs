@@ -1,0 +1,284 @@
+//! Driving a world through the kneading signal.
+//!
+//! **Time grid.** The time step is `h = T / S` with `S` (steps per period) a multiple of
+//! `4K` (K = steps per sample), so the switching points `t = kT/4` and the sample blocks fall on
+//! the grid for every preparation: step `n` runs from `t_n = n h` to `t_{n+1}`, and times are
+//! computed as `n h` (never accumulated), so both preparations sample at identical phases.
+//!
+//! **Start.** The initial box (from the preparation) defines the centre `(c_x, c_y)`, the
+//! square side `L_0 = √(L_x L_y)` and the initial strain `ε_0 = ½ ln(L_x/L_y)`, which must lie in
+//! `[−A, A]`. Kneading starts on the rising branch where `ε_x(t) = ε_0`, `t_0 = ε_0 − A`, rounded
+//! to the grid: a compacted ballistic rectangle (`ε_0 = A`) starts at `t_0 = 0`, a square DLA
+//! sample (`ε_0 = 0`) at `t_0 = −T/4` (paper, Fig. 3). The run ends at `t = P·T`.
+//!
+//! **Walls** move symmetrically about the fixed centre. Before step n the velocities are set to
+//! `v = (p(t_{n+1}) − p_current) / h` for every wall (left/right at `∓L̇_x/2`, bottom/top at
+//! `∓L̇_y/2`; the mean velocity of the step along the exact exponential), and after the step
+//! the positions are set exactly to `p(t_{n+1})` from the analytic `L_x(t) = L_0 e^{ε_x(t)}`,
+//! `L_y = L_0 e^{−ε_x(t)}`. So positions never accumulate round-off and the area is `L_0²` to a
+//! few ulps at every step (checked in `area_rel_err` and in `tests/knead_protocol.rs`).
+
+use super::observe::{Accumulator, SampleRow};
+use super::physics::KneadPhysics;
+use super::signal::KneadSignal;
+use super::state::State;
+use crate::step::StepError;
+use crate::world::World;
+use ccp_solvers::{SettingsError, SolverConfig};
+use std::time::Instant;
+use thiserror::Error;
+
+/// A kneading run that could not be done.
+#[derive(Debug, Error)]
+pub enum KneadError {
+    /// The world has no box.
+    #[error("the initial state has no box")]
+    NoBox,
+    /// The initial box is not a kneading rectangle of this amplitude.
+    #[error(
+        "initial box {lx} x {ly} has strain eps_0 = ln(Lx/Ly)/2 = {eps0:.6}, outside the kneading range +-{amplitude} \
+         (natural strain); use a larger amplitude or a box prepared for this one"
+    )]
+    BoxOutOfRange {
+        /// Box width.
+        lx: f64,
+        /// Box height.
+        ly: f64,
+        /// Its strain.
+        eps0: f64,
+        /// Natural amplitude.
+        amplitude: f64,
+    },
+    /// Bad settings.
+    #[error("{0}")]
+    Settings(String),
+    /// Bad solver settings.
+    #[error("solver: {0}")]
+    Solver(#[from] SettingsError),
+    /// A step failed.
+    #[error("{0}")]
+    Step(#[from] StepError),
+}
+
+/// Settings of one kneading run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KneadSettings {
+    /// The strain signal.
+    pub signal: KneadSignal,
+    /// Periods after t = 0 (the run ends at P·T).
+    pub periods: usize,
+    /// Steps per period S (a multiple of 4·every; see [`steps_per_period`]).
+    pub steps_per_period: usize,
+    /// Steps per sample row K.
+    pub every: usize,
+    /// Solver.
+    pub solver: SolverConfig,
+    /// Material and rate number.
+    pub physics: KneadPhysics,
+    /// Record the state at t = k·T for these k.
+    pub snapshot_periods: Vec<usize>,
+}
+
+/// Steps per period for a requested time step: the smallest multiple of `4·every` with
+/// `T/S ≤ dt`.
+pub fn steps_per_period(period: f64, dt: f64, every: usize) -> Result<usize, String> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(format!(
+            "time step dt = {dt} must be finite and > 0 (units 1/|eps_dot|)"
+        ));
+    }
+    if every == 0 {
+        return Err("sampling interval --every must be at least 1 step".into());
+    }
+    let q = 4 * every;
+    let s = (period / dt / q as f64).ceil().max(1.0);
+    if s > 1e9 {
+        return Err(format!(
+            "time step dt = {dt} gives more than 1e9 steps per period"
+        ));
+    }
+    Ok(s as usize * q)
+}
+
+impl KneadSettings {
+    /// Time step h = T / S.
+    pub fn dt(&self) -> f64 {
+        self.signal.period() / self.steps_per_period as f64
+    }
+
+    /// Check the settings.
+    pub fn validate(&self) -> Result<(), KneadError> {
+        let bad = |s: String| Err(KneadError::Settings(s));
+        if self.every == 0 {
+            return bad("sampling interval every must be at least 1 step".into());
+        }
+        if self.steps_per_period == 0 || self.steps_per_period % (4 * self.every) != 0 {
+            return bad(format!(
+                "steps per period {} must be a positive multiple of 4 x every = {}",
+                self.steps_per_period,
+                4 * self.every
+            ));
+        }
+        if self.periods == 0 {
+            return bad("periods must be at least 1".into());
+        }
+        self.physics.validate().map_err(KneadError::Settings)?;
+        self.solver.validate()?;
+        Ok(())
+    }
+}
+
+/// What a kneading run produced.
+#[derive(Clone, Debug)]
+pub struct KneadOutput {
+    /// Sample rows in time order.
+    pub rows: Vec<SampleRow>,
+    /// States at t = k·T (k, state).
+    pub snapshots: Vec<(usize, State)>,
+    /// Start time t_0.
+    pub t_start: f64,
+    /// Initial strain ε_0.
+    pub eps0: f64,
+    /// Square side L_0.
+    pub l0: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Solver iterations, summed over steps.
+    pub iterations: u64,
+    /// Steps whose solve did not converge.
+    pub nonconverged: u64,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Of which in the solver (s).
+    pub solve_s: f64,
+}
+
+/// Where a box wall has to be at time t.
+#[derive(Clone, Copy, Debug)]
+struct BoxPath {
+    cx: f64,
+    cy: f64,
+    l0: f64,
+    signal: KneadSignal,
+}
+
+impl BoxPath {
+    /// (left, right, bottom, top) at t.
+    fn walls_at(&self, t: f64) -> [f64; 4] {
+        let (lx, ly) = self.signal.lengths(self.l0, t);
+        [
+            self.cx - 0.5 * lx,
+            self.cx + 0.5 * lx,
+            self.cy - 0.5 * ly,
+            self.cy + 0.5 * ly,
+        ]
+    }
+}
+
+/// The start step `n_0` (t_0 = n_0 h) and ε_0 of a box for a signal.
+pub fn start_step(
+    lx: f64,
+    ly: f64,
+    signal: &KneadSignal,
+    h: f64,
+) -> Result<(i64, f64), KneadError> {
+    let a = signal.amplitude;
+    let eps0 = 0.5 * (lx / ly).ln();
+    // Compaction stops within a step of its target: allow 1e-3 relative slack on the range.
+    if !(eps0.abs() <= a * (1.0 + 1e-3)) {
+        return Err(KneadError::BoxOutOfRange {
+            lx,
+            ly,
+            eps0,
+            amplitude: a,
+        });
+    }
+    let t0 = eps0.min(a) - a;
+    Ok(((t0 / h).round() as i64, eps0))
+}
+
+/// Knead `world` (discs in a box, materials set) with `settings`, calling `progress(steps)`
+/// after every sample block. The world's dt is set to the settings' h.
+pub fn knead(
+    world: &mut World,
+    settings: &KneadSettings,
+    mut progress: impl FnMut(u64),
+) -> Result<KneadOutput, KneadError> {
+    settings.validate()?;
+    let start = Instant::now();
+    let bw = world.box_walls.ok_or(KneadError::NoBox)?;
+    let (x0, x1, y0, y1) = world.box_extent().ok_or(KneadError::NoBox)?;
+    let (lx, ly) = (x1 - x0, y1 - y0);
+    let h = settings.dt();
+    let sig = settings.signal;
+    let period = sig.period();
+    let s = settings.steps_per_period as i64;
+    let (n0, eps0) = start_step(lx, ly, &sig, h)?;
+    let path = BoxPath {
+        cx: 0.5 * (x0 + x1),
+        cy: 0.5 * (y0 + y1),
+        l0: (lx * ly).sqrt(),
+        signal: sig,
+    };
+    let area0 = path.l0 * path.l0;
+    let fc = settings.physics.cohesion();
+    world.dt = h;
+    world.time = n0 as f64 * h;
+    let mut solver = settings.solver.build()?;
+    let n_end = settings.periods as i64 * s;
+    let k = settings.every as i64;
+    let mut acc = Accumulator::default();
+    let mut out = KneadOutput {
+        rows: Vec::with_capacity(((n_end - n0) / k + 1) as usize),
+        snapshots: Vec::new(),
+        t_start: n0 as f64 * h,
+        eps0,
+        l0: path.l0,
+        steps: 0,
+        iterations: 0,
+        nonconverged: 0,
+        wall_s: 0.0,
+        solve_s: 0.0,
+    };
+    let idx = [bw.left, bw.right, bw.bottom, bw.top];
+    let mut block_start = n0;
+    for n in n0..n_end {
+        let t1 = (n + 1) as f64 * h;
+        let target = path.walls_at(t1);
+        for (q, &wi) in idx.iter().enumerate() {
+            let axis = q / 2; // 0: x for left/right, 1: y for bottom/top
+            let w = &mut world.walls[wi];
+            w.velocity = [0.0, 0.0];
+            w.velocity[axis] = (target[q] - w.point[axis]) / h;
+        }
+        let rep = world.step(solver.as_mut())?;
+        for (q, &wi) in idx.iter().enumerate() {
+            world.walls[wi].point[q / 2] = target[q];
+        }
+        world.time = t1;
+        out.steps += 1;
+        out.iterations += rep.info.iterations as u64;
+        out.solve_s += rep.info.time_s;
+        if !rep.info.status.is_converged() {
+            out.nonconverged += 1;
+        }
+        acc.add(world, &rep, area0);
+        if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
+            let tc = 0.5 * (block_start + n + 1) as f64 * h;
+            let (lxe, lye) = (target[1] - target[0], target[3] - target[2]);
+            out.rows
+                .push(acc.take(tc, tc / period, sig.eps_x(tc), lxe, lye, fc));
+            block_start = n + 1;
+            progress(out.steps);
+        }
+        if (n + 1) > 0 && (n + 1) % s == 0 {
+            let kp = ((n + 1) / s) as usize;
+            if settings.snapshot_periods.contains(&kp) {
+                out.snapshots
+                    .push((kp, State::of_world(world).expect("box")));
+            }
+        }
+    }
+    out.wall_s = start.elapsed().as_secs_f64();
+    Ok(out)
+}

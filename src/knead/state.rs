@@ -1,0 +1,279 @@
+//! Reading and writing a prepared state: `state.csv` (one row per disc,
+//! `id,x,y,theta,vx,vy,omega,r`) and `box.csv` (one row, `xmin,xmax,ymin,ymax`), the files
+//! `kneader prepare` writes (issue 4) and `kneader knead` reads and writes.
+//!
+//! Numbers are written with Rust's shortest round-trip formatting, so a state read back has the
+//! same bits as the one written (resume and aggregation rely on that).
+
+use crate::material::Material;
+use crate::particles::DiscSpec;
+use crate::prepare::{DiscInit, Rect};
+use crate::walls::BoxSpeeds;
+use crate::world::World;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// A state file that cannot be used.
+#[derive(Debug, Error)]
+pub enum StateError {
+    /// A file is missing or unreadable.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// Bad CSV content.
+    #[error("{path}: {what}")]
+    Content {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (row, column).
+        what: String,
+    },
+}
+
+/// One disc of a state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiscState {
+    /// Centre x.
+    pub x: f64,
+    /// Centre y.
+    pub y: f64,
+    /// Angle.
+    pub theta: f64,
+    /// Velocity x.
+    pub vx: f64,
+    /// Velocity y.
+    pub vy: f64,
+    /// Angular velocity.
+    pub omega: f64,
+    /// Radius.
+    pub r: f64,
+}
+
+/// A prepared state: discs and the box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Discs in id order.
+    pub discs: Vec<DiscState>,
+    /// The box.
+    pub bbox: Rect,
+}
+
+impl State {
+    /// The state of a world's discs and box (`None` without a box).
+    pub fn of_world(w: &World) -> Option<State> {
+        let (xmin, xmax, ymin, ymax) = w.box_extent()?;
+        let d = &w.discs;
+        let discs = (0..d.len())
+            .map(|i| DiscState {
+                x: d.x[i],
+                y: d.y[i],
+                theta: d.theta[i],
+                vx: d.vx[i],
+                vy: d.vy[i],
+                omega: d.omega[i],
+                r: d.r[i],
+            })
+            .collect();
+        Some(State {
+            discs,
+            bbox: Rect {
+                xmin,
+                xmax,
+                ymin,
+                ymax,
+            },
+        })
+    }
+
+    /// Disc centres and radii (for pictures).
+    pub fn disc_inits(&self) -> Vec<DiscInit> {
+        self.discs
+            .iter()
+            .map(|d| DiscInit {
+                x: d.x,
+                y: d.y,
+                r: d.r,
+            })
+            .collect()
+    }
+
+    /// Volume fraction Σ π r² / (L_x L_y).
+    pub fn volume_fraction(&self) -> f64 {
+        self.discs
+            .iter()
+            .map(|d| std::f64::consts::PI * d.r * d.r)
+            .sum::<f64>()
+            / self.bbox.area()
+    }
+
+    /// A world with these discs inside the four box walls (at rest), time step `dt` and the
+    /// given materials; validated (radii, finite numbers, overlaps).
+    pub fn to_world(
+        &self,
+        dt: f64,
+        material: Material,
+        wall_material: Material,
+    ) -> Result<World, crate::world::WorldError> {
+        let mut w = World::new(dt);
+        w.material = material;
+        w.wall_material = wall_material;
+        for d in &self.discs {
+            w.add_disc(DiscSpec {
+                x: d.x,
+                y: d.y,
+                r: d.r,
+                theta: d.theta,
+                vx: d.vx,
+                vy: d.vy,
+                omega: d.omega,
+                ..Default::default()
+            });
+        }
+        let b = self.bbox;
+        w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());
+        w.validate()?;
+        Ok(w)
+    }
+
+    /// `state.csv` text.
+    pub fn state_csv(&self) -> String {
+        let mut s = String::from("id,x,y,theta,vx,vy,omega,r\n");
+        for (i, d) in self.discs.iter().enumerate() {
+            s.push_str(&format!(
+                "{i},{},{},{},{},{},{},{}\n",
+                d.x, d.y, d.theta, d.vx, d.vy, d.omega, d.r
+            ));
+        }
+        s
+    }
+
+    /// `box.csv` text.
+    pub fn box_csv(&self) -> String {
+        let b = self.bbox;
+        format!(
+            "xmin,xmax,ymin,ymax\n{},{},{},{}\n",
+            b.xmin, b.xmax, b.ymin, b.ymax
+        )
+    }
+
+    /// Write `state.csv` and `box.csv` into `dir`.
+    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        crate::output::write_atomic(&dir.join("state.csv"), self.state_csv().as_bytes())?;
+        crate::output::write_atomic(&dir.join("box.csv"), self.box_csv().as_bytes())?;
+        Ok(())
+    }
+
+    /// Read `dir/state.csv` and `dir/box.csv`.
+    pub fn read(dir: &Path) -> Result<State, StateError> {
+        let sp = dir.join("state.csv");
+        let bp = dir.join("box.csv");
+        let rows = read_table(&sp, &["id", "x", "y", "theta", "vx", "vy", "omega", "r"])?;
+        let brows = read_table(&bp, &["xmin", "xmax", "ymin", "ymax"])?;
+        let bad = |p: &Path, what: String| StateError::Content {
+            path: p.to_path_buf(),
+            what,
+        };
+        if brows.len() != 1 {
+            return Err(bad(
+                &bp,
+                format!("expected one box row, found {}", brows.len()),
+            ));
+        }
+        let b = &brows[0];
+        let bbox = Rect {
+            xmin: b[0],
+            xmax: b[1],
+            ymin: b[2],
+            ymax: b[3],
+        };
+        if !(bbox.width() > 0.0 && bbox.height() > 0.0) {
+            return Err(bad(&bp, format!("box {bbox:?} has no positive size")));
+        }
+        if rows.len() < 2 {
+            return Err(bad(
+                &sp,
+                format!("need at least 2 discs, found {}", rows.len()),
+            ));
+        }
+        let mut discs = Vec::with_capacity(rows.len());
+        for (k, r) in rows.iter().enumerate() {
+            if r[0] != k as f64 {
+                return Err(bad(
+                    &sp,
+                    format!("row {}: id {} out of order (expected {k})", k + 1, r[0]),
+                ));
+            }
+            if !(r[7] > 0.0) {
+                return Err(bad(
+                    &sp,
+                    format!("row {}: radius {} must be positive", k + 1, r[7]),
+                ));
+            }
+            discs.push(DiscState {
+                x: r[1],
+                y: r[2],
+                theta: r[3],
+                vx: r[4],
+                vy: r[5],
+                omega: r[6],
+                r: r[7],
+            });
+        }
+        Ok(State { discs, bbox })
+    }
+}
+
+/// Read a CSV file whose header starts with `cols` (extra columns are ignored); every value
+/// must be a finite number.
+pub(crate) fn read_table(path: &Path, cols: &[&str]) -> Result<Vec<Vec<f64>>, StateError> {
+    let text = std::fs::read_to_string(path).map_err(|source| StateError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |what: String| StateError::Content {
+        path: path.to_path_buf(),
+        what,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = rdr
+        .headers()
+        .map_err(|e| bad(format!("bad header: {e}")))?
+        .clone();
+    let mut idx = Vec::with_capacity(cols.len());
+    for c in cols {
+        let k = header
+            .iter()
+            .position(|h| h.trim() == *c)
+            .ok_or_else(|| bad(format!("missing column '{c}'")))?;
+        idx.push(k);
+    }
+    let mut out = Vec::new();
+    for (line, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| bad(format!("row {}: {e}", line + 1)))?;
+        let mut row = Vec::with_capacity(cols.len());
+        for (c, &k) in cols.iter().zip(&idx) {
+            let s = rec.get(k).unwrap_or("").trim();
+            let v: f64 = s.parse().map_err(|_| {
+                bad(format!(
+                    "row {}: column '{c}': '{s}' is not a number",
+                    line + 1
+                ))
+            })?;
+            if !v.is_finite() {
+                return Err(bad(format!(
+                    "row {}: column '{c}': {v} is not finite",
+                    line + 1
+                )));
+            }
+            row.push(v);
+        }
+        out.push(row);
+    }
+    Ok(out)
+}
