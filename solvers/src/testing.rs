@@ -93,7 +93,7 @@ fn jacobian(n: [f64; 2], ri: f64, rj: f64) -> [[f64; 6]; 3] {
 
 /// A random Jacobian-form CCP looking like a disc packing (see the module docs).
 pub fn random_ccp(seed: u64, opts: RandomCcpOptions) -> Ccp {
-    let mut rng = SplitMix64(seed ^ 0x5EED_CC9_0000);
+    let mut rng = SplitMix64(seed ^ 0x05EE_DCC9_0000);
     let (nx, ny) = (opts.nx, opts.ny);
     let nd = nx * ny;
     let nb = nd + 4;

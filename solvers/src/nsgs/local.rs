@@ -402,4 +402,40 @@ mod tests {
         // Every case must have been exercised.
         assert!(seen.iter().all(|&k| k > 50), "cases seen: {seen:?}");
     }
+
+    #[test]
+    fn fallback_picks_a_solution_when_one_exists() {
+        // The fallback ranks all candidates by their natural-map residual; where a consistent
+        // case exists, it must find a candidate as good as the exact one.
+        let mut rng = SplitMix64(11);
+        for it in 0..5_000 {
+            let law = random_law(&mut rng);
+            let w = random_block(&mut rng, it % 2 == 1);
+            let q = [sym(&mut rng), sym(&mut rng), sym(&mut rng)];
+            let blk = LocalBlock::new(&law, &w);
+            let qm = [q[0], q[1] * law.rows.mask()[1], q[2] * law.rows.mask()[2]];
+            let mut hint = OPEN;
+            let r = blk.fallback(&qm, &mut hint);
+            let e = relative_residual(&law, &w, q, r);
+            assert!(e < 1e-12, "fallback residual {e:e}: law {law:?} w {w:?} q {q:?}");
+        }
+    }
+
+    #[test]
+    fn boundary_cases_are_solved() {
+        // Right at the stick/slip threshold and at grazing contact, where roundoff decides
+        // between two cases (and possibly rejects both).
+        let law = ContactLaw::new(0.5, 0.25, 0.0);
+        let w = [[1.0, 0.0, 0.0], [0.0, 3.0, 0.7], [0.0, 0.7, 2.0]];
+        for k in 0..2000 {
+            let eps = (k as f64 - 1000.0) * 1e-16;
+            // Stick solution r = −W⁻¹q with r_t = μ r_n (1 + ε): choose r, set q = −W r.
+            let r = [1.0, 0.5 * (1.0 + eps), 0.1];
+            let q: [f64; 3] = std::array::from_fn(|i| -(0..3).map(|j| w[i][j] * r[j]).sum::<f64>());
+            let e = relative_residual(&law, &w, q, solve_local(&law, &w, q));
+            assert!(e < 1e-12, "eps {eps:e}: residual {e:e}");
+            let e = relative_residual(&law, &w, [eps, 0.3, -0.2], solve_local(&law, &w, [eps, 0.3, -0.2]));
+            assert!(e < 1e-12, "grazing eps {eps:e}: residual {e:e}");
+        }
+    }
 }
