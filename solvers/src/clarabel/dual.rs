@@ -29,7 +29,7 @@ use faer::sparse::{SparseColMat, Triplet};
 
 use super::{BuildError, Qp};
 use crate::error::ProblemError;
-use crate::problem::{Ccp, DelassusOp, DOF, JacobianOp, N, Operator, R, T};
+use crate::problem::{Ccp, DOF, DelassusOp, JacobianOp, N, Operator, R, T};
 
 /// Relative tolerance of the symmetry check of an explicit `W`.
 const SYMMETRY_TOL: f64 = 1e-10;
@@ -68,9 +68,9 @@ pub(super) fn build(p: &Ccp) -> Result<(Qp, DualMap), BuildError> {
     let qfull = p.q();
     let mut q0 = vec![0.0; n];
     for (idx, qa) in index.iter().zip(&qfull) {
-        for row in 0..3 {
-            if idx[row] != usize::MAX {
-                q0[idx[row]] = qa[row];
+        for (&i, &qr) in idx.iter().zip(qa) {
+            if i != usize::MAX {
+                q0[i] = qr;
             }
         }
     }
@@ -105,12 +105,22 @@ pub(super) fn build(p: &Ccp) -> Result<(Qp, DualMap), BuildError> {
         }
     }
     let amat = CscMatrix::new_from_triplets(m, n, ai, aj, av);
-    let qp = Qp { p: pmat, q: q0.clone(), a: amat, b: vec![0.0; m], cones: vec![SupportedConeT::NonnegativeConeT(m)] };
+    let qp = Qp {
+        p: pmat,
+        q: q0.clone(),
+        a: amat,
+        b: vec![0.0; m],
+        cones: vec![SupportedConeT::NonnegativeConeT(m)],
+    };
     Ok((qp, DualMap { index, q0 }))
 }
 
 /// `W = G Gᵀ` with `G = H M^{-1/2}` over the movable dofs, upper triangle in Clarabel's CSC.
-fn delassus_from_jacobian(j: &JacobianOp, index: &[[usize; 3]], n: usize) -> Result<CscMatrix<f64>, BuildError> {
+fn delassus_from_jacobian(
+    j: &JacobianOp,
+    index: &[[usize; 3]],
+    n: usize,
+) -> Result<CscMatrix<f64>, BuildError> {
     let mut col_of = vec![usize::MAX; j.inv_mass.len()];
     let mut nd = 0;
     for (d, &im) in j.inv_mass.iter().enumerate() {
@@ -123,27 +133,38 @@ fn delassus_from_jacobian(j: &JacobianOp, index: &[[usize; 3]], n: usize) -> Res
     let mut gt = Vec::new();
     for (a, idx) in index.iter().enumerate() {
         let [bi, bj] = j.bodies[a];
-        for row in 0..3 {
-            if idx[row] == usize::MAX {
+        for (&i, hrow) in idx.iter().zip(&j.jac[a]) {
+            if i == usize::MAX {
                 continue;
             }
-            for k in 0..2 * DOF {
-                let d = if k < DOF { bi as usize * DOF + k } else { bj as usize * DOF + k - DOF };
-                let h = j.jac[a][row][k];
+            for (k, &h) in hrow.iter().enumerate() {
+                let d = if k < DOF {
+                    bi as usize * DOF + k
+                } else {
+                    bj as usize * DOF + k - DOF
+                };
                 if col_of[d] == usize::MAX || h == 0.0 {
                     continue;
                 }
                 let v = h * j.inv_mass[d].sqrt();
-                g.push(Triplet::new(idx[row], col_of[d], v));
-                gt.push(Triplet::new(col_of[d], idx[row], v));
+                g.push(Triplet::new(i, col_of[d], v));
+                gt.push(Triplet::new(col_of[d], i, v));
             }
         }
     }
-    let fail = |e: String| BuildError::Numerical(format!("assembling W = H M^-1 H^T with faer: {e}"));
-    let gm = SparseColMat::<usize, f64>::try_new_from_triplets(n, nd, &g).map_err(|e| fail(format!("{e:?}")))?;
-    let gtm = SparseColMat::<usize, f64>::try_new_from_triplets(nd, n, &gt).map_err(|e| fail(format!("{e:?}")))?;
-    let w = faer::sparse::linalg::matmul::sparse_sparse_matmul(gm.as_ref(), gtm.as_ref(), 1.0, faer::Par::Seq)
+    let fail =
+        |e: String| BuildError::Numerical(format!("assembling W = H M^-1 H^T with faer: {e}"));
+    let gm = SparseColMat::<usize, f64>::try_new_from_triplets(n, nd, &g)
         .map_err(|e| fail(format!("{e:?}")))?;
+    let gtm = SparseColMat::<usize, f64>::try_new_from_triplets(nd, n, &gt)
+        .map_err(|e| fail(format!("{e:?}")))?;
+    let w = faer::sparse::linalg::matmul::sparse_sparse_matmul(
+        gm.as_ref(),
+        gtm.as_ref(),
+        1.0,
+        faer::Par::Seq,
+    )
+    .map_err(|e| fail(format!("{e:?}")))?;
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
     let (colptr, rowidx, val) = (w.symbolic().col_ptr(), w.symbolic().row_idx(), w.val());
     for c in 0..n {
@@ -159,7 +180,11 @@ fn delassus_from_jacobian(j: &JacobianOp, index: &[[usize; 3]], n: usize) -> Res
 }
 
 /// Upper triangle of an explicit block-sparse `W`, after a symmetry check.
-fn delassus_from_blocks(d: &DelassusOp, index: &[[usize; 3]], n: usize) -> Result<CscMatrix<f64>, BuildError> {
+fn delassus_from_blocks(
+    d: &DelassusOp,
+    index: &[[usize; 3]],
+    n: usize,
+) -> Result<CscMatrix<f64>, BuildError> {
     // (row, col) → (value, block row, block column); BTreeMap for a deterministic order.
     let mut entries: BTreeMap<(usize, usize), (f64, usize, usize)> = BTreeMap::new();
     let mut wmax = 0.0f64;
@@ -167,14 +192,13 @@ fn delassus_from_blocks(d: &DelassusOp, index: &[[usize; 3]], n: usize) -> Resul
         for k in d.row_ptr[a]..d.row_ptr[a + 1] {
             let b = d.cols[k] as usize;
             let ib = &index[b];
-            for row in 0..3 {
-                for col in 0..3 {
-                    if ia[row] == usize::MAX || ib[col] == usize::MAX {
+            for (&i, brow) in ia.iter().zip(&d.blocks[k]) {
+                for (&j, &v) in ib.iter().zip(brow) {
+                    if i == usize::MAX || j == usize::MAX {
                         continue;
                     }
-                    let v = d.blocks[k][row][col];
                     wmax = wmax.max(v.abs());
-                    *entries.entry((ia[row], ib[col])).or_insert((0.0, a, b)) = (v, a, b);
+                    entries.insert((i, j), (v, a, b));
                 }
             }
         }
@@ -202,7 +226,11 @@ fn delassus_from_blocks(d: &DelassusOp, index: &[[usize; 3]], n: usize) -> Resul
         pv.push(if i == j { v } else { 0.5 * (v + vt) });
     }
     if let Some((diff, a, b)) = worst {
-        return Err(BuildError::Problem(ProblemError::NotSymmetric { a, b, diff }));
+        return Err(BuildError::Problem(ProblemError::NotSymmetric {
+            a,
+            b,
+            diff,
+        }));
     }
     Ok(CscMatrix::new_from_triplets(n, n, pi, pj, pv))
 }
@@ -220,7 +248,13 @@ impl DualMap {
     /// Impulses from the QP's unknowns.
     pub(super) fn impulses(&self, x: &[f64], r: &mut [[f64; 3]]) {
         for (ra, idx) in r.iter_mut().zip(&self.index) {
-            *ra = std::array::from_fn(|row| if idx[row] == usize::MAX { 0.0 } else { x[idx[row]] });
+            *ra = std::array::from_fn(|row| {
+                if idx[row] == usize::MAX {
+                    0.0
+                } else {
+                    x[idx[row]]
+                }
+            });
         }
     }
 }

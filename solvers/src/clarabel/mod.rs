@@ -83,7 +83,7 @@ pub mod dual;
 pub mod primal;
 pub mod settings;
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 
 use ::clarabel::algebra::CscMatrix;
@@ -93,7 +93,7 @@ pub use settings::{ClarabelSettings, Form, LinearSolver};
 
 use crate::error::ProblemError;
 use crate::problem::{Operator, R, T};
-use crate::{residuals, Ccp, SolveError, SolveInfo, Solver, Status};
+use crate::{Ccp, SolveError, SolveInfo, Solver, Status, residuals};
 
 /// The fixed point is declared `Stalled` when `STALL_WINDOW` consecutive QPs fail to bring
 /// the exact residual below `STALL_FACTOR` × the best so far: it has reached the accuracy
@@ -163,14 +163,15 @@ impl Clarabel {
         }
     }
 
-    fn clarabel_settings(&self) -> DefaultSettings<f64> {
+    fn clarabel_settings(&self, form: Form) -> DefaultSettings<f64> {
         let s = &self.settings;
+        let tol = s.effective_ipm_tol(form);
         DefaultSettings {
             max_iter: s.max_iter,
             verbose: s.verbose,
-            tol_gap_abs: s.effective_ipm_tol(),
-            tol_gap_rel: s.effective_ipm_tol(),
-            tol_feas: s.effective_ipm_tol(),
+            tol_gap_abs: tol,
+            tol_gap_rel: tol,
+            tol_feas: tol,
             direct_solve_method: s.linear_solver.as_str().to_string(),
             // Data updates (b or q between fixed-point iterations) need the original structure.
             presolve_enable: false,
@@ -208,14 +209,21 @@ fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
 
 impl Solver for Clarabel {
     fn name(&self) -> String {
-        if self.settings.exact { "clarabel".into() } else { "clarabel-relaxed".into() }
+        if self.settings.exact {
+            "clarabel".into()
+        } else {
+            "clarabel-relaxed".into()
+        }
     }
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         let start = Instant::now();
         self.settings.validate()?;
         if r.len() != p.len() {
-            return Err(SolveError::ImpulseLength { expected: p.len(), found: r.len() });
+            return Err(SolveError::ImpulseLength {
+                expected: p.len(),
+                found: r.len(),
+            });
         }
         p.validate()?;
         let form = self.form_for(p);
@@ -258,7 +266,7 @@ impl Solver for Clarabel {
             }
         };
 
-        let settings = self.clarabel_settings();
+        let settings = self.clarabel_settings(form);
         let created = catch_unwind(AssertUnwindSafe(|| {
             DefaultSolver::new(&qp.p, &qp.q, &qp.a, &qp.b, &qp.cones, settings)
         }));
@@ -272,7 +280,10 @@ impl Solver for Clarabel {
             }
             Err(e) => {
                 info.status = Status::NumericalFailure;
-                info.detail = format!("{detail}: clarabel panicked in setup: {}", panic_message(&*e));
+                info.detail = format!(
+                    "{detail}: clarabel panicked in setup: {}",
+                    panic_message(&*e)
+                );
                 info.time_s = start.elapsed().as_secs_f64();
                 return Ok(info);
             }
@@ -285,7 +296,11 @@ impl Solver for Clarabel {
         // Shift of the free velocities, used to restore feasibility.
         let s_free = normal_shift(p, &zero);
         let warm = exact && self.settings.warm_start && r.iter().flatten().all(|x| x.is_finite());
-        let mut shift = if warm { normal_shift(p, r) } else { vec![0.0; p.len()] };
+        let mut shift = if warm {
+            normal_shift(p, r)
+        } else {
+            vec![0.0; p.len()]
+        };
         // The last feasible QP's shift and the shift its solution asks for.
         let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
         let mut restorations = 0;
@@ -299,12 +314,10 @@ impl Solver for Clarabel {
         };
         let mut pending_update = shift.iter().any(|&x| x != 0.0);
         loop {
-            if pending_update {
-                if let Err(e) = update(&mut solver, &shift) {
-                    info.status = Status::NumericalFailure;
-                    notes.push(format!("clarabel data update failed: {e}"));
-                    break;
-                }
+            if pending_update && let Err(e) = update(&mut solver, &shift) {
+                info.status = Status::NumericalFailure;
+                notes.push(format!("clarabel data update failed: {e}"));
+                break;
             }
             pending_update = true;
             info.iterations += 1;
@@ -318,7 +331,10 @@ impl Solver for Clarabel {
             let status = map_status(sol.status);
             if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
                 info.status = Status::NumericalFailure;
-                notes.push(format!("non-finite solution (clarabel {:?}) in QP {}", sol.status, info.iterations));
+                notes.push(format!(
+                    "non-finite solution (clarabel {:?}) in QP {}",
+                    sol.status, info.iterations
+                ));
                 break;
             }
             if exact && status == Status::Infeasible && info.iterations < self.settings.max_outer {
@@ -345,7 +361,10 @@ impl Solver for Clarabel {
             if status == Status::Infeasible {
                 // A certificate, not a solution: keep the last solution.
                 info.status = status;
-                notes.push(format!("clarabel {:?} in QP {}", sol.status, info.iterations));
+                notes.push(format!(
+                    "clarabel {:?} in QP {}",
+                    sol.status, info.iterations
+                ));
                 break;
             }
             // The last finite iterate is returned even when the QP failed (status says so).
@@ -356,13 +375,22 @@ impl Solver for Clarabel {
             have_solution = true;
             // Exact law: the external residual decides, so an inner solve that stopped close
             // to its tolerance (AlmostSolved, InsufficientProgress) still feeds the fixed point.
-            let usable = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-                || (exact && sol.status == SolverStatus::InsufficientProgress);
+            let usable = matches!(
+                sol.status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            ) || (exact && sol.status == SolverStatus::InsufficientProgress);
             if !exact || !usable {
                 info.status = status;
-                info.solver_residual = if exact { residuals(p, &rk).exact } else { sol.r_prim.max(sol.r_dual) };
+                info.solver_residual = if exact {
+                    residuals(p, &rk).exact
+                } else {
+                    sol.r_prim.max(sol.r_dual)
+                };
                 if !usable {
-                    notes.push(format!("clarabel {:?} in QP {}", sol.status, info.iterations));
+                    notes.push(format!(
+                        "clarabel {:?} in QP {}",
+                        sol.status, info.iterations
+                    ));
                 }
                 break;
             }
@@ -392,7 +420,11 @@ impl Solver for Clarabel {
             }
             // Adaptive damping: an increase of the residual (typically a 2-cycle of contacts
             // switching between stick and slip) halves θ, a decrease lets it grow back.
-            theta = if res > prev_res { (0.5 * theta).max(theta_max / 16.0) } else { (1.25 * theta).min(theta_max) };
+            theta = if res > prev_res {
+                (0.5 * theta).max(theta_max / 16.0)
+            } else {
+                (1.25 * theta).min(theta_max)
+            };
             prev_res = res;
             let target = normal_shift(p, &rk);
             accepted = Some((shift.clone(), target.clone()));

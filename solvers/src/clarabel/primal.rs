@@ -61,12 +61,20 @@ pub(super) fn build(p: &Ccp, j: &JacobianOp) -> (Qp, PrimalMap) {
     let pmat = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), mass);
 
     let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-    let mut map = PrimalMap { contact: Vec::new(), phi: Vec::new(), b0: Vec::new() };
+    let mut map = PrimalMap {
+        contact: Vec::new(),
+        phi: Vec::new(),
+        b0: Vec::new(),
+    };
     for (a, law) in p.laws.iter().enumerate() {
         let mask = law.rows.mask();
         let [bi, bj] = j.bodies[a];
         let dofs: [usize; 6] = std::array::from_fn(|k| {
-            if k < DOF { bi as usize * DOF + k } else { bj as usize * DOF + k - DOF }
+            if k < DOF {
+                bi as usize * DOF + k
+            } else {
+                bj as usize * DOF + k - DOF
+            }
         });
         // Constant part of the contact velocity: gap term + kinematic dofs.
         let mut c = [0.0; 3];
@@ -88,7 +96,9 @@ pub(super) fn build(p: &Ccp, j: &JacobianOp) -> (Qp, PrimalMap) {
                 if col_of[d] == usize::MAX {
                     continue;
                 }
-                let g: f64 = (0..3).map(|row| phi[row] * mask[row] * j.jac[a][row][k]).sum();
+                let g: f64 = (0..3)
+                    .map(|row| phi[row] * mask[row] * j.jac[a][row][k])
+                    .sum();
                 if g != 0.0 {
                     ai.push(f);
                     aj.push(col_of[d]);
@@ -102,14 +112,24 @@ pub(super) fn build(p: &Ccp, j: &JacobianOp) -> (Qp, PrimalMap) {
     }
     let m = map.contact.len();
     let amat = CscMatrix::new_from_triplets(m, n, ai, aj, av);
-    let qp = Qp { p: pmat, q, a: amat, b: map.b0.clone(), cones: vec![SupportedConeT::NonnegativeConeT(m)] };
+    let qp = Qp {
+        p: pmat,
+        q,
+        a: amat,
+        b: map.b0.clone(),
+        cones: vec![SupportedConeT::NonnegativeConeT(m)],
+    };
     (qp, map)
 }
 
 impl PrimalMap {
     /// Right-hand side `b` with the normal shifts `s_α` added to every face of contact α.
     pub(super) fn shifted_b(&self, shift: &[f64]) -> Vec<f64> {
-        self.b0.iter().zip(&self.contact).map(|(b, &a)| b + shift[a as usize]).collect()
+        self.b0
+            .iter()
+            .zip(&self.contact)
+            .map(|(b, &a)| b + shift[a as usize])
+            .collect()
     }
 
     /// Impulses `r̃_α = Σ_f z_f φ_f` from the face multipliers `z`.

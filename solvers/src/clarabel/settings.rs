@@ -57,11 +57,12 @@ pub struct ClarabelSettings {
     /// Target of the exact-law residual [`crate::residuals`]`.exact` for the fixed point (the
     /// relaxed solver only uses it through [`Self::ipm_tol`]).
     pub tol: f64,
-    /// Clarabel's own `tol_gap_abs`, `tol_gap_rel` and `tol_feas`. `None`: `tol/100`, but
-    /// not below `1e-13`. The external residual of an interior-point solution was measured at
-    /// 1–10× Clarabel's tolerance (`notes/clarabel.md`), and two more orders of magnitude cost
-    /// about two interior-point iterations, so the inner solves are made tighter than the
-    /// target to let the fixed point reach it.
+    /// Clarabel's own `tol_gap_abs`, `tol_gap_rel` and `tol_feas`. `None`: `tol/100` (not
+    /// below `1e-13`) in the primal form, `tol/10⁴` (not below `1e-14`) in the dual form. The
+    /// external residual of an interior-point solution was measured at 1–10× Clarabel's
+    /// tolerance in the primal form and up to 100× in the dual form (`notes/clarabel.md`),
+    /// and two more orders of magnitude cost about two interior-point iterations, so the
+    /// inner solves are made tighter than the target to let the fixed point reach it.
     pub ipm_tol: Option<f64>,
     /// Interior-point iteration cap of each inner solve.
     pub max_iter: u32,
@@ -98,9 +99,12 @@ impl Default for ClarabelSettings {
 }
 
 impl ClarabelSettings {
-    /// Clarabel's tolerance actually used (resolves `ipm_tol = None`).
-    pub fn effective_ipm_tol(&self) -> f64 {
-        self.ipm_tol.unwrap_or((0.01 * self.tol).max(1e-13))
+    /// Clarabel's tolerance actually used in `form` (resolves `ipm_tol = None`).
+    pub fn effective_ipm_tol(&self, form: Form) -> f64 {
+        self.ipm_tol.unwrap_or(match form {
+            Form::Dual => (1e-4 * self.tol).max(1e-14),
+            Form::Primal | Form::Auto => (1e-2 * self.tol).max(1e-13),
+        })
     }
 
     /// Check every setting; the first invalid one is reported.
@@ -112,14 +116,14 @@ impl ClarabelSettings {
                 why: "must be finite and in (0, 1)",
             });
         }
-        if let Some(t) = self.ipm_tol {
-            if !(t.is_finite() && t > 0.0 && t < 1.0) {
-                return Err(SettingsError::OutOfRange {
-                    name: "ipm_tol",
-                    value: t.to_string(),
-                    why: "must be finite and in (0, 1)",
-                });
-            }
+        if let Some(t) = self.ipm_tol
+            && !(t.is_finite() && t > 0.0 && t < 1.0)
+        {
+            return Err(SettingsError::OutOfRange {
+                name: "ipm_tol",
+                value: t.to_string(),
+                why: "must be finite and in (0, 1)",
+            });
         }
         if self.max_iter == 0 {
             return Err(SettingsError::OutOfRange {
