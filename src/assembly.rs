@@ -25,10 +25,16 @@
 use crate::contacts::{Contact, Partner};
 use crate::particles::Discs;
 use crate::walls::Wall;
-use ccp_solvers::{Ccp, ContactLaw, JacobianOp, Operator, DOF, N, R, T};
+use ccp_solvers::{Ccp, ContactLaw, DOF, JacobianOp, N, Operator, R, T};
 
 /// Free velocities without cohesion, per dof (discs then walls): `v + h M⁻¹ f_ext`.
-pub fn free_velocities(discs: &Discs, walls: &[Wall], gravity: [f64; 2], h: f64, out: &mut Vec<f64>) {
+pub fn free_velocities(
+    discs: &Discs,
+    walls: &[Wall],
+    gravity: [f64; 2],
+    h: f64,
+    out: &mut Vec<f64>,
+) {
     out.clear();
     for i in 0..discs.len() {
         if discs.fixed[i] {
@@ -75,13 +81,22 @@ pub fn jacobian_rows(c: &Contact) -> [[f64; 6]; 3] {
 
 /// Fill `ccp` (reusing its storage) with the problem of the step: `v_free0` are the free
 /// velocities without cohesion ([`free_velocities`]), `contacts` the detected contacts.
-pub fn assemble(discs: &Discs, walls: &[Wall], contacts: &[Contact], v_free0: &[f64], h: f64, ccp: &mut Ccp) {
+pub fn assemble(
+    discs: &Discs,
+    walls: &[Wall],
+    contacts: &[Contact],
+    v_free0: &[f64],
+    h: f64,
+    ccp: &mut Ccp,
+) {
     let nd = discs.len();
     let nb = nd + walls.len();
     if !matches!(ccp.op, Operator::Jacobian(_)) {
         ccp.op = Operator::Jacobian(JacobianOp::default());
     }
-    let Operator::Jacobian(op) = &mut ccp.op else { unreachable!() };
+    let Operator::Jacobian(op) = &mut ccp.op else {
+        unreachable!()
+    };
     ccp.laws.clear();
     op.inv_mass.clear();
     op.bodies.clear();
@@ -103,7 +118,8 @@ pub fn assemble(discs: &Discs, walls: &[Wall], contacts: &[Contact], v_free0: &[
         if law.cohesion > 0.0 {
             for k in 0..DOF {
                 op.v_free[bi * DOF + k] -= op.inv_mass[bi * DOF + k] * jac[N][k] * law.cohesion;
-                op.v_free[bj * DOF + k] -= op.inv_mass[bj * DOF + k] * jac[N][DOF + k] * law.cohesion;
+                op.v_free[bj * DOF + k] -=
+                    op.inv_mass[bj * DOF + k] * jac[N][DOF + k] * law.cohesion;
             }
         }
         ccp.laws.push(law);
@@ -115,7 +131,9 @@ pub fn assemble(discs: &Discs, walls: &[Wall], contacts: &[Contact], v_free0: &[
 
 /// Body velocities `v⁺ = v_free + M⁻¹ Hᵀ r̃` written into `v` (per dof), for impulses `r`.
 pub fn apply_impulses(ccp: &Ccp, r: &[[f64; 3]], v: &mut Vec<f64>) {
-    let Operator::Jacobian(op) = &ccp.op else { panic!("apply_impulses needs the Jacobian form") };
+    let Operator::Jacobian(op) = &ccp.op else {
+        panic!("apply_impulses needs the Jacobian form")
+    };
     v.clear();
     v.extend_from_slice(&op.v_free);
     for (a, ra) in r.iter().enumerate() {
@@ -145,7 +163,10 @@ mod tests {
     use ccp_solvers::Rows;
 
     fn rot(a: f64, v: [f64; 2]) -> [f64; 2] {
-        [a.cos() * v[0] - a.sin() * v[1], a.sin() * v[0] + a.cos() * v[1]]
+        [
+            a.cos() * v[0] - a.sin() * v[1],
+            a.sin() * v[0] + a.cos() * v[1],
+        ]
     }
 
     #[test]
@@ -165,11 +186,20 @@ mod tests {
             gap: dist - ri - rj,
             arm_i: ri,
             arm_j: rj,
-            law: ContactLaw { rows: Rows::NTR, mu: 0.3, mu_r: 0.2, cohesion: 0.0 },
+            law: ContactLaw {
+                rows: Rows::NTR,
+                mu: 0.3,
+                mu_r: 0.2,
+                cohesion: 0.0,
+            },
             impulse: [0.0; 3],
         };
         let jac = jacobian_rows(&c);
-        let u = |row: usize| (0..3).map(|k| jac[row][k] * vi[k] + jac[row][3 + k] * vj[k]).sum::<f64>();
+        let u = |row: usize| {
+            (0..3)
+                .map(|k| jac[row][k] * vi[k] + jac[row][3 + k] * vj[k])
+                .sum::<f64>()
+        };
         let eps = 1e-6;
         let at = |e: f64| {
             let pi = [xi[0] + e * vi[0], xi[1] + e * vi[1]];
@@ -178,19 +208,35 @@ mod tests {
             let ci = rot(e * vi[2], [ri * n[0], ri * n[1]]);
             let cj = rot(e * vj[2], [-rj * n[0], -rj * n[1]]);
             let gap = (pj[0] - pi[0]).hypot(pj[1] - pi[1]) - ri - rj;
-            let (mi, mj) = ([pi[0] + ci[0], pi[1] + ci[1]], [pj[0] + cj[0], pj[1] + cj[1]]);
+            let (mi, mj) = (
+                [pi[0] + ci[0], pi[1] + ci[1]],
+                [pj[0] + cj[0], pj[1] + cj[1]],
+            );
             (gap, mi, mj)
         };
         let (gp, mip, mjp) = at(eps);
         let (gm, mim, mjm) = at(-eps);
         let t = [-n[1], n[0]];
-        let slip = (t[0] * ((mjp[0] - mip[0]) - (mjm[0] - mim[0])) + t[1] * ((mjp[1] - mip[1]) - (mjm[1] - mim[1]))) / (2.0 * eps);
-        assert!((u(N) - (gp - gm) / (2.0 * eps)).abs() < 1e-8, "u_n {} vs fd {}", u(N), (gp - gm) / (2.0 * eps));
+        let slip = (t[0] * ((mjp[0] - mip[0]) - (mjm[0] - mim[0]))
+            + t[1] * ((mjp[1] - mip[1]) - (mjm[1] - mim[1])))
+            / (2.0 * eps);
+        assert!(
+            (u(N) - (gp - gm) / (2.0 * eps)).abs() < 1e-8,
+            "u_n {} vs fd {}",
+            u(N),
+            (gp - gm) / (2.0 * eps)
+        );
         assert!((u(T) - slip).abs() < 1e-8, "u_t {} vs fd {}", u(T), slip);
         assert_eq!(u(R), vj[2] - vi[2]);
         // A rolling disc on a floor: disc i above the floor (wall j), moving +x with ω = −v/R,
         // has zero slip.
-        let floor = Contact { normal: [0.0, -1.0], arm_i: 1.0, arm_j: 0.0, partner: Partner::Wall(0), ..c };
+        let floor = Contact {
+            normal: [0.0, -1.0],
+            arm_i: 1.0,
+            arm_j: 0.0,
+            partner: Partner::Wall(0),
+            ..c
+        };
         let jf = jacobian_rows(&floor);
         let v = [0.5, 0.0, -0.5];
         let ut: f64 = (0..3).map(|k| jf[T][k] * v[k]).sum();
@@ -215,7 +261,10 @@ mod tests {
         };
         let mut v0 = Vec::new();
         free_velocities(&discs, &walls, [0.0, -1.0], h, &mut v0);
-        let mut ccp = Ccp { laws: vec![], op: Operator::Jacobian(JacobianOp::default()) };
+        let mut ccp = Ccp {
+            laws: vec![],
+            op: Operator::Jacobian(JacobianOp::default()),
+        };
         assemble(&discs, &walls, &[c], &v0, h, &mut ccp);
         ccp.validate().unwrap();
         let m = discs.mass(0);

@@ -78,7 +78,11 @@ impl Contact {
     /// Physical impulses `(r_n, r_t, m_r)` with `r_n = r̃_n − c` (negative under cohesive pull).
     #[inline]
     pub fn physical_impulse(&self) -> [f64; 3] {
-        [self.impulse[N] - self.law.cohesion, self.impulse[T], self.impulse[R]]
+        [
+            self.impulse[N] - self.law.cohesion,
+            self.impulse[T],
+            self.impulse[R],
+        ]
     }
 
     /// Impulse vector (linear part) acting on side j; side i receives its opposite.
@@ -86,7 +90,10 @@ impl Contact {
     pub fn impulse_on_j(&self) -> [f64; 2] {
         let p = self.physical_impulse();
         let t = self.tangent();
-        [p[N] * self.normal[0] + p[T] * t[0], p[N] * self.normal[1] + p[T] * t[1]]
+        [
+            p[N] * self.normal[0] + p[T] * t[0],
+            p[N] * self.normal[1] + p[T] * t[1],
+        ]
     }
 
     /// Is it a disc–wall contact?
@@ -116,7 +123,13 @@ pub struct Detection<'a> {
 
 /// Find all contacts with `g ≤ alert`, sorted by key, into `out`; warm-start their impulses
 /// from `prev` (sorted by key, the previous step's solution).
-pub fn detect(d: &Detection<'_>, grid: &mut CellGrid, pairs: &mut Vec<(u32, u32)>, prev: &[Contact], out: &mut Vec<Contact>) {
+pub fn detect(
+    d: &Detection<'_>,
+    grid: &mut CellGrid,
+    pairs: &mut Vec<(u32, u32)>,
+    prev: &[Contact],
+    out: &mut Vec<Contact>,
+) {
     out.clear();
     let discs = d.discs;
     grid.candidate_pairs(&discs.x, &discs.y, &discs.r, d.alert_disc, pairs);
@@ -132,7 +145,11 @@ pub fn detect(d: &Detection<'_>, grid: &mut CellGrid, pairs: &mut Vec<(u32, u32)
             continue;
         }
         // Coincident centres: any direction is a valid normal; take +x for determinism.
-        let normal = if dist > 0.0 { [dx / dist, dy / dist] } else { [1.0, 0.0] };
+        let normal = if dist > 0.0 {
+            [dx / dist, dy / dist]
+        } else {
+            [1.0, 0.0]
+        };
         out.push(Contact {
             i,
             partner: Partner::Disc(j),
@@ -197,13 +214,35 @@ mod tests {
         discs.push(DiscSpec::at(3.0, 1.0, 1.0)); // touches disc 0, 0.5 away from disc 2
         discs.push(DiscSpec::at(5.5, 1.2, 1.0));
         let walls = [Wall::new([0.0, 0.0], [0.0, 1.0])];
-        let mat = Material { mu: 0.3, ..Material::FRICTIONLESS };
-        let wmat = Material { cohesion: 2.0, cohesion_range: 0.1, ..Material::FRICTIONLESS };
-        let det = Detection { discs: &discs, walls: &walls, material: &mat, wall_material: &wmat, alert_disc: 0.1, alert_wall: 0.1, h: 0.01 };
+        let mat = Material {
+            mu: 0.3,
+            ..Material::FRICTIONLESS
+        };
+        let wmat = Material {
+            cohesion: 2.0,
+            cohesion_range: 0.1,
+            ..Material::FRICTIONLESS
+        };
+        let det = Detection {
+            discs: &discs,
+            walls: &walls,
+            material: &mat,
+            wall_material: &wmat,
+            alert_disc: 0.1,
+            alert_wall: 0.1,
+            h: 0.01,
+        };
         let mut out = Vec::new();
         detect(&det, &mut CellGrid::new(), &mut Vec::new(), &[], &mut out);
         let keys: Vec<(u32, Partner)> = out.iter().map(|c| (c.i, c.partner)).collect();
-        assert_eq!(keys, vec![(0, Partner::Disc(1)), (0, Partner::Wall(0)), (1, Partner::Wall(0))]);
+        assert_eq!(
+            keys,
+            vec![
+                (0, Partner::Disc(1)),
+                (0, Partner::Wall(0)),
+                (1, Partner::Wall(0))
+            ]
+        );
         assert_eq!(out[0].normal, [1.0, 0.0]);
         assert_eq!(out[0].gap, 0.0);
         assert_eq!(out[1].normal, [0.0, -1.0]);
@@ -215,9 +254,22 @@ mod tests {
     #[test]
     fn warm_start_reshifts_the_physical_impulse() {
         let law = |c| ContactLaw::new(0.5, 0.0, c);
-        let mk = |i, c, imp| Contact { i, partner: Partner::Disc(i + 1), normal: [1.0, 0.0], gap: 0.0, arm_i: 1.0, arm_j: 1.0, law: law(c), impulse: imp };
+        let mk = |i, c, imp| Contact {
+            i,
+            partner: Partner::Disc(i + 1),
+            normal: [1.0, 0.0],
+            gap: 0.0,
+            arm_i: 1.0,
+            arm_j: 1.0,
+            law: law(c),
+            impulse: imp,
+        };
         let prev = [mk(0, 1.0, [3.0, 0.5, 0.0]), mk(2, 1.0, [0.5, 0.1, 0.0])];
-        let mut cur = [mk(0, 0.0, [0.0; 3]), mk(1, 0.0, [0.0; 3]), mk(2, 0.0, [0.0; 3])];
+        let mut cur = [
+            mk(0, 0.0, [0.0; 3]),
+            mk(1, 0.0, [0.0; 3]),
+            mk(2, 0.0, [0.0; 3]),
+        ];
         warm_start(&prev, &mut cur);
         assert_eq!(cur[0].impulse, [2.0, 0.5, 0.0]);
         assert_eq!(cur[1].impulse, [0.0; 3]);

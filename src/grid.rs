@@ -27,14 +27,26 @@ impl CellGrid {
 
     /// All pairs `(i, j)`, `i < j`, whose centre distance is at most `r_i + r_j + alert`,
     /// sorted by `(i, j)`, appended to `out` (which is cleared first).
-    pub fn candidate_pairs(&mut self, x: &[f64], y: &[f64], r: &[f64], alert: f64, out: &mut Vec<(u32, u32)>) {
+    pub fn candidate_pairs(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        r: &[f64],
+        alert: f64,
+        out: &mut Vec<(u32, u32)>,
+    ) {
         out.clear();
         let n = x.len();
         if n < 2 {
             return;
         }
         let rmax = r.iter().copied().fold(0.0, f64::max);
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for i in 0..n {
             x0 = x0.min(x[i]);
             x1 = x1.max(x[i]);

@@ -22,7 +22,12 @@ pub struct Material {
 
 impl Material {
     /// Frictionless, non-cohesive.
-    pub const FRICTIONLESS: Material = Material { mu: 0.0, mu_roll: 0.0, cohesion: 0.0, cohesion_range: 0.0 };
+    pub const FRICTIONLESS: Material = Material {
+        mu: 0.0,
+        mu_roll: 0.0,
+        cohesion: 0.0,
+        cohesion_range: 0.0,
+    };
 
     /// Is cohesion active at gap `g`? (F_c > 0 and g ≤ d.)
     #[inline]
@@ -34,14 +39,23 @@ impl Material {
     /// need, and the shift `c = F_c h` when cohesion acts.
     #[inline]
     pub fn law(&self, g: f64, h: f64) -> ContactLaw {
-        let c = if self.cohesive_at(g) { self.cohesion * h } else { 0.0 };
+        let c = if self.cohesive_at(g) {
+            self.cohesion * h
+        } else {
+            0.0
+        };
         ContactLaw::new(self.mu, self.mu_roll, c)
     }
 
     /// The first invalid field (name, value), if any: all fields must be finite and ≥ 0.
     pub fn invalid_field(&self) -> Option<(&'static str, f64)> {
-        [("mu", self.mu), ("mu_roll", self.mu_roll), ("cohesion", self.cohesion), ("cohesion_range", self.cohesion_range)]
-            .into_iter()
-            .find(|(_, v)| !v.is_finite() || *v < 0.0)
+        [
+            ("mu", self.mu),
+            ("mu_roll", self.mu_roll),
+            ("cohesion", self.cohesion),
+            ("cohesion_range", self.cohesion_range),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite() || *v < 0.0)
     }
 }

@@ -62,7 +62,13 @@ pub fn box_stress(w: &World) -> Option<BoxStress> {
     let out = |k: usize| -(w.walls[k].normal[0] * f[k][0] + w.walls[k].normal[1] * f[k][1]);
     let nf = [out(b.left), out(b.right), out(b.bottom), out(b.top)];
     let (lx, ly) = (x1 - x0, y1 - y0);
-    Some(BoxStress { sigma_x: 0.5 * (nf[0] + nf[1]) / ly, sigma_y: 0.5 * (nf[2] + nf[3]) / lx, lx, ly, wall_normal_forces: nf })
+    Some(BoxStress {
+        sigma_x: 0.5 * (nf[0] + nf[1]) / ly,
+        sigma_y: 0.5 * (nf[2] + nf[3]) / lx,
+        lx,
+        ly,
+        wall_normal_forces: nf,
+    })
 }
 
 /// Love–Weber average stress `(1/area) Σ_c f_c ⊗ ℓ_c` (compressive positive), `s[a][b] = Σ f_a ℓ_b / A`.
@@ -75,7 +81,10 @@ pub fn love_weber_stress(w: &World, area: f64) -> [[f64; 2]; 2] {
         let i = c.i as usize;
         let l = match c.partner {
             Partner::Disc(j) => [d.x[j as usize] - d.x[i], d.y[j as usize] - d.y[i]],
-            Partner::Wall(_) => [(c.arm_i + c.gap) * c.normal[0], (c.arm_i + c.gap) * c.normal[1]],
+            Partner::Wall(_) => [
+                (c.arm_i + c.gap) * c.normal[0],
+                (c.arm_i + c.gap) * c.normal[1],
+            ],
         };
         for a in 0..2 {
             for b in 0..2 {
@@ -116,5 +125,13 @@ pub fn coordination(w: &World) -> Coordination {
         }
     }
     let n = w.discs.len();
-    Coordination { disc_contacts: dc, wall_contacts: wc, z: if n > 0 { 2.0 * dc as f64 / n as f64 } else { 0.0 } }
+    Coordination {
+        disc_contacts: dc,
+        wall_contacts: wc,
+        z: if n > 0 {
+            2.0 * dc as f64 / n as f64
+        } else {
+            0.0
+        },
+    }
 }

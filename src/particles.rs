@@ -65,7 +65,12 @@ pub struct DiscSpec {
 impl DiscSpec {
     /// A disc at rest at `(x, y)` with radius `r`.
     pub fn at(x: f64, y: f64, r: f64) -> Self {
-        DiscSpec { x, y, r, ..Default::default() }
+        DiscSpec {
+            x,
+            y,
+            r,
+            ..Default::default()
+        }
     }
 }
 
@@ -116,13 +121,21 @@ impl Discs {
     /// Inverse mass (0 for a fixed disc).
     #[inline]
     pub fn inv_mass(&self, i: usize) -> f64 {
-        if self.fixed[i] { 0.0 } else { 1.0 / self.mass(i) }
+        if self.fixed[i] {
+            0.0
+        } else {
+            1.0 / self.mass(i)
+        }
     }
 
     /// Inverse moment of inertia (0 for a fixed disc).
     #[inline]
     pub fn inv_inertia(&self, i: usize) -> f64 {
-        if self.fixed[i] { 0.0 } else { 1.0 / self.inertia(i) }
+        if self.fixed[i] {
+            0.0
+        } else {
+            1.0 / self.inertia(i)
+        }
     }
 
     /// Largest radius (0 when empty).
@@ -133,9 +146,16 @@ impl Discs {
     /// Index of the first disc with a non-finite state, if any.
     pub fn first_non_finite(&self) -> Option<usize> {
         (0..self.len()).find(|&i| {
-            ![self.x[i], self.y[i], self.theta[i], self.vx[i], self.vy[i], self.omega[i]]
-                .iter()
-                .all(|v| v.is_finite())
+            ![
+                self.x[i],
+                self.y[i],
+                self.theta[i],
+                self.vx[i],
+                self.vy[i],
+                self.omega[i],
+            ]
+            .iter()
+            .all(|v| v.is_finite())
         })
     }
 }

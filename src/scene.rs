@@ -113,7 +113,12 @@ pub struct MaterialSection {
 impl MaterialSection {
     /// As an engine material.
     pub fn material(&self) -> Material {
-        Material { mu: self.mu, mu_roll: self.mu_roll, cohesion: self.cohesion, cohesion_range: self.cohesion_range }
+        Material {
+            mu: self.mu,
+            mu_roll: self.mu_roll,
+            cohesion: self.cohesion,
+            cohesion_range: self.cohesion_range,
+        }
     }
 }
 
@@ -238,7 +243,11 @@ fn default_tol() -> f64 {
 
 impl Default for SolverSection {
     fn default() -> Self {
-        SolverSection { kind: SolverKind::Nsgs, tol: default_tol(), max_iter: None }
+        SolverSection {
+            kind: SolverKind::Nsgs,
+            tol: default_tol(),
+            max_iter: None,
+        }
     }
 }
 
@@ -280,7 +289,11 @@ impl Scene {
             let start = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
             let line = text[..start].matches('\n').count() + 1;
             let line_text = text.lines().nth(line - 1).unwrap_or("").trim().to_string();
-            SceneError::Parse { line, text: line_text, message: e.message().replace('\n', " ") }
+            SceneError::Parse {
+                line,
+                text: line_text,
+                message: e.message().replace('\n', " "),
+            }
         })?;
         Scene::from_file(&file)
     }
@@ -288,7 +301,10 @@ impl Scene {
     /// Build and validate the world of a parsed file.
     pub fn from_file(f: &SceneFile) -> Result<Scene, SceneError> {
         if f.time.steps < 1 {
-            return Err(SceneError::Key { key: "time.steps", what: "must be at least 1".into() });
+            return Err(SceneError::Key {
+                key: "time.steps",
+                what: "must be at least 1".into(),
+            });
         }
         let mut w = World::new(f.time.dt);
         w.gravity = f.gravity;
@@ -297,19 +313,36 @@ impl Scene {
         for (k, s) in f.walls.iter().enumerate() {
             let l = s.normal[0].hypot(s.normal[1]);
             if !(l.is_finite() && l > 0.0) {
-                return Err(WorldError::Wall { wall: k, what: format!("normal {:?} must be non-zero and finite", s.normal) }.into());
+                return Err(WorldError::Wall {
+                    wall: k,
+                    what: format!("normal {:?} must be non-zero and finite", s.normal),
+                }
+                .into());
             }
             w.add_wall(Wall::new(s.point, s.normal).with_velocity(s.velocity));
         }
         if let Some(b) = &f.box_ {
-            let v = [b.xmin, b.xmax, b.ymin, b.ymax, b.left, b.right, b.bottom, b.top];
+            let v = [
+                b.xmin, b.xmax, b.ymin, b.ymax, b.left, b.right, b.bottom, b.top,
+            ];
             if !v.iter().all(|x| x.is_finite()) {
-                return Err(SceneError::Key { key: "box", what: "all values must be finite".into() });
+                return Err(SceneError::Key {
+                    key: "box",
+                    what: "all values must be finite".into(),
+                });
             }
             if !(b.xmin < b.xmax && b.ymin < b.ymax) {
-                return Err(SceneError::Key { key: "box", what: "needs xmin < xmax and ymin < ymax".into() });
+                return Err(SceneError::Key {
+                    key: "box",
+                    what: "needs xmin < xmax and ymin < ymax".into(),
+                });
             }
-            let speeds = BoxSpeeds { left: b.left, right: b.right, bottom: b.bottom, top: b.top };
+            let speeds = BoxSpeeds {
+                left: b.left,
+                right: b.right,
+                bottom: b.bottom,
+                top: b.top,
+            };
             w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, speeds);
         }
         for d in &f.discs {
@@ -329,7 +362,11 @@ impl Scene {
         }
         w.validate()?;
         f.solver.build()?;
-        Ok(Scene { world: w, steps: f.time.steps, solver: f.solver.clone() })
+        Ok(Scene {
+            world: w,
+            steps: f.time.steps,
+            solver: f.solver.clone(),
+        })
     }
 }
 
@@ -365,7 +402,12 @@ pub fn dense_packing(n: usize, seed: u64) -> World {
     }
     let mut w = World::new(1e-3);
     w.gravity = [0.0, -1.0];
-    w.material = Material { mu: 0.3, mu_roll: 0.2, cohesion: 1.0, cohesion_range: 1e-4 };
+    w.material = Material {
+        mu: 0.3,
+        mu_roll: 0.2,
+        cohesion: 1.0,
+        cohesion_range: 1e-4,
+    };
     w.wall_material = Material::FRICTIONLESS;
     w.add_wall(Wall::new([0.0, 0.0], [0.0, 1.0]));
     w.add_wall(Wall::new([0.0, 0.0], [1.0, 0.0]));
@@ -415,7 +457,11 @@ fn deposit(placed: &[[f64; 3]], r: f64, x0: f64, width: f64, tie_right: bool) ->
         if y < c[1] {
             return [x, y]; // below the support's equator: wedged, stay
         }
-        let dir = if phi0 > 0.0 || (phi0 == 0.0 && tie_right) { 1.0 } else { -1.0 };
+        let dir = if phi0 > 0.0 || (phi0 == 0.0 && tie_right) {
+            1.0
+        } else {
+            -1.0
+        };
         let phi_end = dir * std::f64::consts::FRAC_PI_2;
         let at = |phi: f64| [c[0] + rho * phi.sin(), c[1] + rho * phi.cos()];
         // Earliest obstacle on the arc phi0 → phi_end.
@@ -488,7 +534,8 @@ fn deposit(placed: &[[f64; 3]], r: f64, x0: f64, width: f64, tie_right: bool) ->
                 let dk = r + q[2];
                 let nk = [(x - q[0]) / dk, (y - q[1]) / dk];
                 let opposite = ns[0] * nk[0] < 0.0;
-                let up = opposite && ns[1] / ns[0].abs().max(1e-300) + nk[1] / nk[0].abs().max(1e-300) > 0.0;
+                let up = opposite
+                    && ns[1] / ns[0].abs().max(1e-300) + nk[1] / nk[0].abs().max(1e-300) > 0.0;
                 if up {
                     return [x, y];
                 }
@@ -518,7 +565,11 @@ mod tests {
         let mut w2 = w.clone();
         let mut solver = ccp_solvers::nsgs::Nsgs::default();
         w2.step(&mut solver).unwrap();
-        assert!(w2.contacts.len() >= 2 * 300 - 50, "{} contacts", w2.contacts.len());
+        assert!(
+            w2.contacts.len() >= 2 * 300 - 50,
+            "{} contacts",
+            w2.contacts.len()
+        );
     }
 
     #[test]
@@ -526,12 +577,22 @@ mod tests {
         let base = "[time]\ndt = 1e-3\nsteps = 10\n";
         let err = |s: &str| Scene::from_toml(s).unwrap_err().to_string();
         assert!(err("[time]\ndt = 1e-3\n").contains("missing field `steps`"));
-        assert!(err(&format!("{base}[[disc]]\nx = 0.0\ny = 0.0\nr = -1.0\n")).contains("disc 0: radius -1"));
+        assert!(
+            err(&format!("{base}[[disc]]\nx = 0.0\ny = 0.0\nr = -1.0\n"))
+                .contains("disc 0: radius -1")
+        );
         assert!(err(&format!("{base}foo = 1\n")).contains("line 4"));
-        assert!(err(&format!("{base}[[disc]]\nx = nan\ny = 0.0\nr = 1.0\n")).contains("disc 0: x = NaN"));
-        let e = err(&format!("{base}[[disc]]\nx = 0.0\ny = 0.0\nr = 1.0\n[[disc]]\nx = 1.0\ny = 0.0\nr = 1.0\n"));
+        assert!(
+            err(&format!("{base}[[disc]]\nx = nan\ny = 0.0\nr = 1.0\n"))
+                .contains("disc 0: x = NaN")
+        );
+        let e = err(&format!(
+            "{base}[[disc]]\nx = 0.0\ny = 0.0\nr = 1.0\n[[disc]]\nx = 1.0\ny = 0.0\nr = 1.0\n"
+        ));
         assert!(e.contains("discs 0 and 1 overlap"), "{e}");
         assert!(err("[time]\ndt = 0.0\nsteps = 3\n").contains("time.dt"));
-        assert!(err(&format!("{base}[solver]\nkind = \"magic\"\n")).contains("unknown variant `magic`"));
+        assert!(
+            err(&format!("{base}[solver]\nkind = \"magic\"\n")).contains("unknown variant `magic`")
+        );
     }
 }

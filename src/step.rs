@@ -18,9 +18,10 @@
 //! the disc.
 
 use crate::assembly::{apply_impulses, assemble, free_velocities};
-use crate::contacts::{detect, Detection};
-use crate::world::World;
-use ccp_solvers::{residuals, Residuals, SolveError, SolveInfo, Solver, Status, DOF};
+use crate::contacts::Contact;
+use crate::contacts::{Detection, detect};
+use crate::world::{Scratch, World};
+use ccp_solvers::{Ccp, DOF, Residuals, SolveError, SolveInfo, Solver, Status, residuals};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -93,33 +94,7 @@ impl World {
         let nd = self.discs.len();
         let mut s = std::mem::take(&mut self.scratch);
 
-        // ---- 1. free velocities ----
-        free_velocities(&self.discs, &self.walls, self.gravity, h, &mut s.v_free0);
-
-        // ---- 2. detect ----
-        let mut vmax = 0.0f64;
-        for i in 0..nd {
-            let (vx, vy) = (s.v_free0[i * DOF], s.v_free0[i * DOF + 1]);
-            vmax = vmax.max((vx * vx + vy * vy).sqrt());
-        }
-        let wmax = self.walls.iter().map(|w| w.velocity[0].hypot(w.velocity[1])).fold(0.0, f64::max);
-        let ds = self.detection;
-        let alert_disc = (ds.alert_factor * h * 2.0 * vmax).max(self.material.cohesion_range).max(ds.alert_min);
-        let alert_wall = (ds.alert_factor * h * (vmax + wmax)).max(self.wall_material.cohesion_range).max(ds.alert_min);
-        let det = Detection {
-            discs: &self.discs,
-            walls: &self.walls,
-            material: &self.material,
-            wall_material: &self.wall_material,
-            alert_disc,
-            alert_wall,
-            h,
-        };
-        detect(&det, &mut s.grid, &mut s.pairs, &self.contacts, &mut s.contacts);
-        let max_penetration = s.contacts.iter().map(|c| -c.gap).fold(0.0, f64::max);
-
-        // ---- 3. assemble ----
-        assemble(&self.discs, &self.walls, &s.contacts, &s.v_free0, h, &mut self.ccp);
+        let (alert_disc, max_penetration) = self.prepare(&mut s);
 
         // ---- 4. solve ----
         s.r.clear();
@@ -131,13 +106,21 @@ impl World {
                 Ok(info) => info,
                 Err(source) => {
                     self.scratch = s;
-                    return Err(StepError::Solve { step, solver: solver.name(), source });
+                    return Err(StepError::Solve {
+                        step,
+                        solver: solver.name(),
+                        source,
+                    });
                 }
             }
         };
 
         // ---- 5. measure ----
-        let res = if s.contacts.is_empty() { Residuals::default() } else { residuals(&self.ccp, &s.r) };
+        let res = if s.contacts.is_empty() {
+            Residuals::default()
+        } else {
+            residuals(&self.ccp, &s.r)
+        };
 
         // ---- 6. integrate ----
         apply_impulses(&self.ccp, &s.r, &mut s.v);
@@ -168,7 +151,11 @@ impl World {
         self.scratch = s;
 
         if let Some(disc) = self.discs.first_non_finite() {
-            return Err(StepError::NonFinite { step, disc, status: info.status });
+            return Err(StepError::NonFinite {
+                step,
+                disc,
+                status: info.status,
+            });
         }
         Ok(StepReport {
             step,
@@ -181,5 +168,70 @@ impl World {
             alert: alert_disc,
             time_s: start.elapsed().as_secs_f64(),
         })
+    }
+
+    /// Stages 1–3 (free velocities, detection with warm start, assembly into `self.ccp`);
+    /// the contacts go to `s.contacts`. Returns (disc alert distance, max overlap).
+    fn prepare(&mut self, s: &mut Scratch) -> (f64, f64) {
+        let h = self.dt;
+        let nd = self.discs.len();
+        // ---- 1. free velocities ----
+        free_velocities(&self.discs, &self.walls, self.gravity, h, &mut s.v_free0);
+
+        // ---- 2. detect ----
+        let mut vmax = 0.0f64;
+        for i in 0..nd {
+            let (vx, vy) = (s.v_free0[i * DOF], s.v_free0[i * DOF + 1]);
+            vmax = vmax.max((vx * vx + vy * vy).sqrt());
+        }
+        let wmax = self
+            .walls
+            .iter()
+            .map(|w| w.velocity[0].hypot(w.velocity[1]))
+            .fold(0.0, f64::max);
+        let ds = self.detection;
+        let alert_disc = (ds.alert_factor * h * 2.0 * vmax)
+            .max(self.material.cohesion_range)
+            .max(ds.alert_min);
+        let alert_wall = (ds.alert_factor * h * (vmax + wmax))
+            .max(self.wall_material.cohesion_range)
+            .max(ds.alert_min);
+        let det = Detection {
+            discs: &self.discs,
+            walls: &self.walls,
+            material: &self.material,
+            wall_material: &self.wall_material,
+            alert_disc,
+            alert_wall,
+            h,
+        };
+        detect(
+            &det,
+            &mut s.grid,
+            &mut s.pairs,
+            &self.contacts,
+            &mut s.contacts,
+        );
+        let max_penetration = s.contacts.iter().map(|c| -c.gap).fold(0.0, f64::max);
+
+        // ---- 3. assemble ----
+        assemble(
+            &self.discs,
+            &self.walls,
+            &s.contacts,
+            &s.v_free0,
+            h,
+            &mut self.ccp,
+        );
+        (alert_disc, max_penetration)
+    }
+
+    /// The CCP the next step would solve from the current state, with its contacts (impulses
+    /// = the warm start), without advancing the world: for benches and for recording problems.
+    pub fn next_problem(&self) -> (Ccp, Vec<Contact>) {
+        let mut w = self.clone();
+        let mut s = std::mem::take(&mut w.scratch);
+        w.prepare(&mut s);
+        (w.ccp, s.contacts)
     }
 }

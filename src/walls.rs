@@ -25,7 +25,11 @@ impl Wall {
     /// and finite — checked by callers that read user input), at rest.
     pub fn new(point: [f64; 2], normal: [f64; 2]) -> Self {
         let l = (normal[0] * normal[0] + normal[1] * normal[1]).sqrt();
-        Wall { point, normal: [normal[0] / l, normal[1] / l], velocity: [0.0, 0.0] }
+        Wall {
+            point,
+            normal: [normal[0] / l, normal[1] / l],
+            velocity: [0.0, 0.0],
+        }
     }
 
     /// The same wall moving with `velocity`.

@@ -10,7 +10,7 @@ use crate::contacts::{Contact, Partner};
 use crate::grid::CellGrid;
 use crate::material::Material;
 use crate::particles::{DiscSpec, Discs};
-use crate::walls::{box_walls, BoxSpeeds, BoxWalls, Wall};
+use crate::walls::{BoxSpeeds, BoxWalls, Wall, box_walls};
 use ccp_solvers::{Ccp, JacobianOp, Operator};
 use thiserror::Error;
 
@@ -40,7 +40,10 @@ pub struct DetectionSettings {
 
 impl Default for DetectionSettings {
     fn default() -> Self {
-        DetectionSettings { alert_factor: 2.0, alert_min: 0.0 }
+        DetectionSettings {
+            alert_factor: 2.0,
+            alert_min: 0.0,
+        }
     }
 }
 
@@ -156,7 +159,10 @@ impl World {
             detection: DetectionSettings::default(),
             contacts: Vec::new(),
             clock: (0.0, 0, dt),
-            ccp: Ccp { laws: Vec::new(), op: Operator::Jacobian(JacobianOp::default()) },
+            ccp: Ccp {
+                laws: Vec::new(),
+                op: Operator::Jacobian(JacobianOp::default()),
+            },
             scratch: Scratch::default(),
         }
     }
@@ -174,9 +180,21 @@ impl World {
 
     /// Add the four walls of the box `[xmin, xmax] × [ymin, ymax]` (inward normal speeds
     /// `speeds`) and remember them as the world's box.
-    pub fn add_box(&mut self, xmin: f64, xmax: f64, ymin: f64, ymax: f64, speeds: BoxSpeeds) -> BoxWalls {
+    pub fn add_box(
+        &mut self,
+        xmin: f64,
+        xmax: f64,
+        ymin: f64,
+        ymax: f64,
+        speeds: BoxSpeeds,
+    ) -> BoxWalls {
         let [l, r, b, t] = box_walls(xmin, xmax, ymin, ymax, speeds);
-        let bw = BoxWalls { left: self.add_wall(l), right: self.add_wall(r), bottom: self.add_wall(b), top: self.add_wall(t) };
+        let bw = BoxWalls {
+            left: self.add_wall(l),
+            right: self.add_wall(r),
+            bottom: self.add_wall(b),
+            top: self.add_wall(t),
+        };
         self.box_walls = Some(bw);
         bw
     }
@@ -184,7 +202,12 @@ impl World {
     /// Current box extents `(xmin, xmax, ymin, ymax)` from the box walls' positions.
     pub fn box_extent(&self) -> Option<(f64, f64, f64, f64)> {
         let b = self.box_walls?;
-        Some((self.walls[b.left].point[0], self.walls[b.right].point[0], self.walls[b.bottom].point[1], self.walls[b.top].point[1]))
+        Some((
+            self.walls[b.left].point[0],
+            self.walls[b.right].point[0],
+            self.walls[b.bottom].point[1],
+            self.walls[b.top].point[1],
+        ))
     }
 
     /// Set the inward normal speeds of the box walls (for kinematic driving between steps).
@@ -230,7 +253,10 @@ impl World {
         let d = &self.discs;
         (0..d.len())
             .filter(|&i| !d.fixed[i])
-            .map(|i| 0.5 * d.mass(i) * (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) + 0.5 * d.inertia(i) * d.omega[i] * d.omega[i])
+            .map(|i| {
+                0.5 * d.mass(i) * (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i])
+                    + 0.5 * d.inertia(i) * d.omega[i] * d.omega[i]
+            })
             .sum()
     }
 
@@ -239,12 +265,18 @@ impl World {
     pub fn validate(&self) -> Result<(), WorldError> {
         let par = |name: &'static str, what: String| Err(WorldError::Parameter { name, what });
         if !(self.dt.is_finite() && self.dt > 0.0) {
-            return par("time.dt", format!("{} must be positive and finite", self.dt));
+            return par(
+                "time.dt",
+                format!("{} must be positive and finite", self.dt),
+            );
         }
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return par("gravity", format!("{:?} must be finite", self.gravity));
         }
-        for (name, m) in [("material", &self.material), ("wall_material", &self.wall_material)] {
+        for (name, m) in [
+            ("material", &self.material),
+            ("wall_material", &self.wall_material),
+        ] {
             if let Some((k, v)) = m.invalid_field() {
                 return par(name, format!("{k} = {v} must be finite and >= 0"));
             }
@@ -273,7 +305,12 @@ impl World {
         }
         for (w, wall) in self.walls.iter().enumerate() {
             let bad = |what: String| Err(WorldError::Wall { wall: w, what });
-            if !wall.point.iter().chain(&wall.velocity).all(|v| v.is_finite()) {
+            if !wall
+                .point
+                .iter()
+                .chain(&wall.velocity)
+                .all(|v| v.is_finite())
+            {
                 return bad("point and velocity must be finite".into());
             }
             let l = (wall.normal[0].powi(2) + wall.normal[1].powi(2)).sqrt();
@@ -299,7 +336,12 @@ impl World {
                 let overlap = -wall.gap(d.x[i], d.y[i], d.r[i]);
                 let tol = OVERLAP_TOL * d.r[i];
                 if overlap > tol {
-                    return Err(WorldError::WallOverlap { disc: i, wall: w, overlap, tol });
+                    return Err(WorldError::WallOverlap {
+                        disc: i,
+                        wall: w,
+                        overlap,
+                        tol,
+                    });
                 }
             }
         }

@@ -64,11 +64,23 @@ fn good_scene_writes_series_and_final() {
     std::fs::write(&scene, GOOD).unwrap();
     let out = d.join("out");
     let o = run(&scene, &out);
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let mut lines = series.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for col in ["step", "t", "kinetic_energy", "contacts", "iterations", "residual", "status"] {
+    for col in [
+        "step",
+        "t",
+        "kinetic_energy",
+        "contacts",
+        "iterations",
+        "residual",
+        "status",
+    ] {
         assert!(header.contains(&col), "missing column {col}: {header:?}");
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -85,9 +97,18 @@ fn good_scene_writes_series_and_final() {
     let fin = std::fs::read_to_string(out.join("final.csv")).unwrap();
     let mut fl = fin.lines();
     assert_eq!(fl.next().unwrap(), "id,x,y,theta,vx,vy,omega,r");
-    let d0: Vec<f64> = fl.next().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let d0: Vec<f64> = fl
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
     assert_eq!(d0[0], 0.0);
-    assert!((d0[2] - 1.0).abs() < 1e-12, "disc 0 stays on the floor: y = {}", d0[2]);
+    assert!(
+        (d0[2] - 1.0).abs() < 1e-12,
+        "disc 0 stays on the floor: y = {}",
+        d0[2]
+    );
     assert!(out.join("summary.md").exists() && out.join("scene.toml").exists());
     std::fs::remove_dir_all(&d).ok();
 }
@@ -95,16 +116,52 @@ fn good_scene_writes_series_and_final() {
 #[test]
 fn bad_scenes_fail_on_one_line_without_output() {
     let cases: &[(&str, String, &str)] = &[
-        ("unknown-key", GOOD.replace("mu_roll = 0.2", "mu_rol = 0.2"), "unknown field `mu_rol`"),
-        ("missing-dt", GOOD.replace("dt = 1e-3\n", ""), "missing field `dt`"),
-        ("negative-radius", GOOD.replace("y = 3.0\nr = 1.0", "y = 3.0\nr = -1.0"), "disc 1: radius -1 must be positive"),
-        ("zero-dt", GOOD.replace("dt = 1e-3", "dt = 0.0"), "time.dt: 0 must be positive"),
-        ("nan", GOOD.replace("vx = 0.1", "vx = nan"), "disc 1: vx = NaN must be finite"),
-        ("overlap-disc", GOOD.replace("y = 3.0", "y = 2.5"), "discs 0 and 1 overlap"),
-        ("overlap-wall", GOOD.replace("y = 1.0\nr = 1.0", "y = 0.5\nr = 1.0"), "disc 0 overlaps wall 0"),
-        ("bad-solver", GOOD.replace("kind = \"nsgs\"", "kind = \"magic\""), "unknown variant `magic`"),
+        (
+            "unknown-key",
+            GOOD.replace("mu_roll = 0.2", "mu_rol = 0.2"),
+            "unknown field `mu_rol`",
+        ),
+        (
+            "missing-dt",
+            GOOD.replace("dt = 1e-3\n", ""),
+            "missing field `dt`",
+        ),
+        (
+            "negative-radius",
+            GOOD.replace("y = 3.0\nr = 1.0", "y = 3.0\nr = -1.0"),
+            "disc 1: radius -1 must be positive",
+        ),
+        (
+            "zero-dt",
+            GOOD.replace("dt = 1e-3", "dt = 0.0"),
+            "time.dt: 0 must be positive",
+        ),
+        (
+            "nan",
+            GOOD.replace("vx = 0.1", "vx = nan"),
+            "disc 1: vx = NaN must be finite",
+        ),
+        (
+            "overlap-disc",
+            GOOD.replace("y = 3.0", "y = 2.5"),
+            "discs 0 and 1 overlap",
+        ),
+        (
+            "overlap-wall",
+            GOOD.replace("y = 1.0\nr = 1.0", "y = 0.5\nr = 1.0"),
+            "disc 0 overlaps wall 0",
+        ),
+        (
+            "bad-solver",
+            GOOD.replace("kind = \"nsgs\"", "kind = \"magic\""),
+            "unknown variant `magic`",
+        ),
         ("bad-tol", GOOD.replace("tol = 1e-10", "tol = -1.0"), "tol"),
-        ("bad-type", GOOD.replace("steps = 50", "steps = \"many\""), "steps"),
+        (
+            "bad-type",
+            GOOD.replace("steps = 50", "steps = \"many\""),
+            "steps",
+        ),
     ];
     for (name, text, expect) in cases {
         let d = tmp(name);
@@ -115,12 +172,20 @@ fn bad_scenes_fail_on_one_line_without_output() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{name}: should fail");
         assert_eq!(o.status.code(), Some(1), "{name}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{name}: not one line: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{name}: not one line: {err}"
+        );
         assert!(err.contains(expect), "{name}: {err}");
         assert!(err.contains("scene.toml"), "{name}: names the file: {err}");
         assert!(!out.exists(), "{name}: output dir written");
         // No temporary sibling left behind either.
-        let leftovers: Vec<_> = std::fs::read_dir(&d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name() != "scene.toml").collect();
+        let leftovers: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name() != "scene.toml")
+            .collect();
         assert!(leftovers.is_empty(), "{name}: leftovers {leftovers:?}");
         std::fs::remove_dir_all(&d).ok();
     }

@@ -14,7 +14,7 @@
 //! ~10 % in these runs), hence the stated factor 1.5 on the recomputed value.
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
-use ccp_solvers::{residuals, Status};
+use ccp_solvers::{Status, residuals};
 use kneader::material::Material;
 use kneader::scene::dense_packing;
 
@@ -22,7 +22,11 @@ fn check(material: Material, tol: f64, seeds: &[u64]) {
     for &seed in seeds {
         let mut w = dense_packing(300, seed);
         w.material = material;
-        let mut s = Nsgs::new(NsgsSettings { tol, max_iter: 50_000, ..NsgsSettings::default() });
+        let mut s = Nsgs::new(NsgsSettings {
+            tol,
+            max_iter: 50_000,
+            ..NsgsSettings::default()
+        });
         for k in 0..3 {
             let rep = w.step(&mut s).unwrap();
             let tag = format!("{material:?} seed {seed} step {k}");
@@ -30,28 +34,67 @@ fn check(material: Material, tol: f64, seeds: &[u64]) {
             assert_eq!(rep.info.status, Status::Converged, "{tag}: {:?}", rep.info);
             assert!(rep.info.solver_residual <= tol, "{tag}");
             let res = residuals(w.last_problem(), &w.last_impulses());
-            assert_eq!(res, rep.residuals, "{tag}: the report holds the recomputed residuals");
-            assert!(res.exact_max <= 1.5 * tol, "{tag}: exact_max {:e} vs tol {tol:e}", res.exact_max);
+            assert_eq!(
+                res, rep.residuals,
+                "{tag}: the report holds the recomputed residuals"
+            );
+            assert!(
+                res.exact_max <= 1.5 * tol,
+                "{tag}: exact_max {:e} vs tol {tol:e}",
+                res.exact_max
+            );
             // Physical errors: the penetration velocity max(−u_n) is bounded by the natural
             // map (|e_n| ≥ −u_n when the contact is open, = −u_n when closed), so by
             // exact_max × the residual's scale; the impulses lie in the cone.
             let p = w.last_problem();
             let r = w.last_impulses();
             let norm = |x: &[f64; 3]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-            let scale = p.velocities(&r).iter().chain(p.q().iter()).chain(r.iter()).map(norm).fold(0.0, f64::max);
-            assert!(res.max_penetration_velocity <= 1.5 * tol * scale, "{tag}: penetration velocity {:e}", res.max_penetration_velocity);
+            let scale = p
+                .velocities(&r)
+                .iter()
+                .chain(p.q().iter())
+                .chain(r.iter())
+                .map(norm)
+                .fold(0.0, f64::max);
+            assert!(
+                res.max_penetration_velocity <= 1.5 * tol * scale,
+                "{tag}: penetration velocity {:e}",
+                res.max_penetration_velocity
+            );
             let rmax = r.iter().map(norm).fold(0.0, f64::max);
-            assert!(res.max_cone_violation <= 1e-12 * rmax, "{tag}: cone violation {:e}", res.max_cone_violation);
+            assert!(
+                res.max_cone_violation <= 1e-12 * rmax,
+                "{tag}: cone violation {:e}",
+                res.max_cone_violation
+            );
         }
     }
 }
 
 #[test]
 fn nsgs_reaches_1e_10_on_a_frictionless_cohesive_packing() {
-    check(Material { mu: 0.0, mu_roll: 0.0, cohesion: 1.0, cohesion_range: 1e-4 }, 1e-10, &[11, 12]);
+    check(
+        Material {
+            mu: 0.0,
+            mu_roll: 0.0,
+            cohesion: 1.0,
+            cohesion_range: 1e-4,
+        },
+        1e-10,
+        &[11, 12],
+    );
 }
 
 #[test]
 fn nsgs_reaches_1e_4_on_a_packing_with_the_paper_law() {
-    check(Material { mu: 0.3, mu_roll: 0.2, cohesion: 1.0, cohesion_range: 1e-4 }, 1e-4, &[11, 12, 13]);
+    check(
+        Material {
+            mu: 0.3,
+            mu_roll: 0.2,
+            cohesion: 1.0,
+            cohesion_range: 1e-4,
+        },
+        1e-4,
+        &[11, 12, 13],
+    );
 }

@@ -40,20 +40,29 @@ pub struct Args {
 /// otherwise (never a fixed number of digits).
 fn num(x: f64) -> String {
     let a = x.abs();
-    if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() { format!("{x}") } else { format!("{x:e}") }
+    if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// Run the scene.
 pub fn run(args: Args) -> Result<()> {
     let name = args.scene.display().to_string();
-    let text = std::fs::read_to_string(&args.scene).with_context(|| format!("{name}: cannot read"))?;
+    let text =
+        std::fs::read_to_string(&args.scene).with_context(|| format!("{name}: cannot read"))?;
     let scene = Scene::from_toml(&text).with_context(|| name.clone())?;
-    let mut solver = scene.solver.build().with_context(|| format!("{name}: solver"))?;
+    let mut solver = scene
+        .solver
+        .build()
+        .with_context(|| format!("{name}: solver"))?;
     let mut world = scene.world;
 
     let dir = AtomicDir::create(&args.out)?;
     std::fs::write(dir.file("scene.toml"), &text).context("cannot copy the scene")?;
-    let mut series = csv::Writer::from_path(dir.file("series.csv")).context("cannot create series.csv")?;
+    let mut series =
+        csv::Writer::from_path(dir.file("series.csv")).context("cannot create series.csv")?;
     series.write_record([
         "step",
         "t",
@@ -73,8 +82,15 @@ pub fn run(args: Args) -> Result<()> {
         "step_time_s",
     ])?;
 
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(scene.steps) };
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {elapsed} < {eta}  {msg}").expect("valid template"));
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(scene.steps)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {elapsed} < {eta}  {msg}")
+            .expect("valid template"),
+    );
     let (mut worst, mut not_converged, mut max_iters) = (0.0f64, 0u64, 0usize);
     for _ in 0..scene.steps {
         let rep = world.step(solver.as_mut()).with_context(|| name.clone())?;
@@ -107,18 +123,31 @@ pub fn run(args: Args) -> Result<()> {
         }
         bar.inc(1);
         if rep.step % 100 == 0 {
-            bar.set_message(format!("{} contacts, {} iterations", rep.contacts, rep.info.iterations));
+            bar.set_message(format!(
+                "{} contacts, {} iterations",
+                rep.contacts, rep.info.iterations
+            ));
         }
     }
     bar.finish_and_clear();
     series.flush()?;
     drop(series);
 
-    let mut fin = csv::Writer::from_path(dir.file("final.csv")).context("cannot create final.csv")?;
+    let mut fin =
+        csv::Writer::from_path(dir.file("final.csv")).context("cannot create final.csv")?;
     fin.write_record(["id", "x", "y", "theta", "vx", "vy", "omega", "r"])?;
     let d = &world.discs;
     for i in 0..d.len() {
-        fin.write_record([i.to_string(), num(d.x[i]), num(d.y[i]), num(d.theta[i]), num(d.vx[i]), num(d.vy[i]), num(d.omega[i]), num(d.r[i])])?;
+        fin.write_record([
+            i.to_string(),
+            num(d.x[i]),
+            num(d.y[i]),
+            num(d.theta[i]),
+            num(d.vx[i]),
+            num(d.vy[i]),
+            num(d.omega[i]),
+            num(d.r[i]),
+        ])?;
     }
     fin.flush()?;
     drop(fin);
@@ -137,7 +166,11 @@ pub fn run(args: Args) -> Result<()> {
     std::fs::write(dir.file("summary.md"), summary).context("cannot write summary.md")?;
     let out = dir.commit()?;
     if !args.quiet {
-        eprintln!("kneader: wrote {} ({} steps, {not_converged} not converged, worst residual {worst:e})", out.display(), scene.steps);
+        eprintln!(
+            "kneader: wrote {} ({} steps, {not_converged} not converged, worst residual {worst:e})",
+            out.display(),
+            scene.steps
+        );
     }
     Ok(())
 }
