@@ -127,7 +127,8 @@ fn padded_files_are_solved_by_clarabel_in_dual_form() {
         let p = random_problem(seed, 10, 8, mix, true);
         let (s, _) = import(&export(&p, Storage::SparseBlock)).unwrap();
         for exact in [false, true] {
-            let mut c = Clarabel::new(ClarabelSettings { exact, form: Form::Dual, tol: 1e-9, ..ClarabelSettings::default() });
+            let mut c =
+                Clarabel::new(ClarabelSettings { exact, form: Form::Dual, tol: 1e-9, ..ClarabelSettings::default() });
             let mut r = vec![[0.0; 3]; s.len()];
             let info = c.solve(&s, &mut r).expect("solve");
             let res = residuals(&s, &r);
@@ -311,6 +312,12 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
         ("wrong nc", edit(&dense, "2\n2\n0\n4", "2\n3\n0\n4"), &["line 4", "row count", "expected 6"]),
         ("dimension", edit(&dense, "2\n2\n0", "4\n2\n0"), &["line 1", "dimension 4"]),
         (
+            "huge nc",
+            edit(&dense, "2\n2\n0", "2\n100000000000\n0"),
+            &["unexpected end of file", "100000000000 contacts"],
+        ),
+        ("huge dense", edit(&dense, "2\n2\n0\n4\n4\n4\t4", "2\n20\n0\n40\n40\n40\t40"), &["40×40 dense"]),
+        (
             "csparse",
             edit(&dense, "2\n2\n0\n", "2\n2\n2\n"),
             &["storage type 2", "CSparse", "dense (0) or sparse-block (1)"],
@@ -370,8 +377,8 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
 #[test]
 #[ignore = "writes measurement files; needs KNEADER_IO_EXPORT"]
 fn export_packing_for_measurements() {
-    use ccp_solvers::io::{write_native_file, write_siconos_file, Meta};
-    use ccp_solvers::testing::{random_ccp, RandomCcpOptions};
+    use ccp_solvers::io::{Meta, write_native_file, write_siconos_file};
+    use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
     let Some(dir) = std::env::var_os("KNEADER_IO_EXPORT") else {
         eprintln!("set KNEADER_IO_EXPORT to a directory");
         return;
@@ -387,6 +394,10 @@ fn export_packing_for_measurements() {
         let t = std::time::Instant::now();
         write_siconos_file(dir.join(format!("{name}_sbm.dat")), &p, Storage::SparseBlock).unwrap();
         let t_sbm = t.elapsed().as_secs_f64();
-        eprintln!("{name}: {} contacts, {} rows; write native {t_native:.3} s, sbm {t_sbm:.3} s", p.len(), p.row_count());
+        eprintln!(
+            "{name}: {} contacts, {} rows; write native {t_native:.3} s, sbm {t_sbm:.3} s",
+            p.len(),
+            p.row_count()
+        );
     }
 }

@@ -257,10 +257,12 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
         return Err(IoError::syntax(line, format!("dimension {d}: expected 2 (fc2d) or 3 (rolling fc2d)")));
     }
     let (_, nc) = tk.int(&"the number of contacts")?;
-    let n = d
-        .checked_mul(nc)
-        .filter(|&n| n < (1 << 26))
-        .ok_or_else(|| IoError::syntax(line, format!("{nc} contacts is not a plausible problem size")))?;
+    // Every announced value takes at least 2 bytes (digit + separator): sizes beyond what the
+    // file can hold are refused before anything is allocated.
+    let room = text.len() / 2;
+    let n = d.checked_mul(nc).filter(|&n| n <= room).ok_or_else(|| {
+        IoError::truncated(format!("q and mu of {nc} contacts (the file has only {} bytes)", text.len()))
+    })?;
     let (line, st) = tk.int(&"the storage type")?;
     let storage = match st {
         0 => Storage::Dense,
@@ -282,6 +284,12 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
         Storage::Dense => {
             tk.int_eq(n, &"the dense row count")?;
             tk.int_eq(n, &"the dense column count")?;
+            if n * n > room {
+                let len = text.len();
+                return Err(IoError::truncated(format!(
+                    "{n}×{n} dense matrix entries (the file has only {len} bytes)"
+                )));
+            }
             let mut m = vec![0.0; n * n]; // column-major
             for (k, x) in m.iter_mut().enumerate() {
                 *x = tk.float(&format_args!("W entry (row {}, column {}) of the dense matrix", k % n, k / n))?;
@@ -303,7 +311,10 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
             }
         }
         Storage::SparseBlock => {
-            let (_, nb) = tk.int(&"the number of stored blocks")?;
+            let (line, nb) = tk.int(&"the number of stored blocks")?;
+            if nb > room {
+                return Err(IoError::syntax(line, format!("{nb} blocks cannot fit in a file of {} bytes", text.len())));
+            }
             tk.int_eq(nc, &"the number of block rows")?;
             tk.int_eq(nc, &"the number of block columns")?;
             for what in ["row", "column"] {
