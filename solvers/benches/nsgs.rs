@@ -8,16 +8,22 @@
 use std::hint::black_box;
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings, Order};
-use ccp_solvers::testing::{random_ccp, RandomCcpOptions};
+use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
 use ccp_solvers::{Ccp, Solver};
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 const SWEEPS: usize = 100;
 
 fn bench_problem(c: &mut Criterion, name: &str, p: &Ccp, order: Order) {
     let mut group = c.benchmark_group("nsgs");
     group.throughput(Throughput::Elements((p.len() * SWEEPS) as u64));
-    let settings = NsgsSettings { tol: 1e-300, max_iter: SWEEPS, order, warm_start: false, ..Default::default() };
+    let settings = NsgsSettings {
+        tol: 1e-300,
+        max_iter: SWEEPS,
+        order,
+        warm_start: false,
+        ..Default::default()
+    };
     let mut solver = Nsgs::new(settings);
     let mut r = vec![[0.0; 3]; p.len()];
     group.bench_function(name, |b| {
@@ -32,12 +38,34 @@ fn bench_problem(c: &mut Criterion, name: &str, p: &Ccp, order: Order) {
 
 fn nsgs(c: &mut Criterion) {
     let ntr = random_ccp(1, RandomCcpOptions::packing(26, 26));
-    let nt = random_ccp(1, RandomCcpOptions { mu_r: 0.0, ..RandomCcpOptions::packing(26, 26) });
-    eprintln!("ntr: {} contacts, {} rows; nt: {} contacts, {} rows", ntr.len(), ntr.row_count(), nt.len(), nt.row_count());
+    let nt = random_ccp(
+        1,
+        RandomCcpOptions {
+            mu_r: 0.0,
+            ..RandomCcpOptions::packing(26, 26)
+        },
+    );
+    eprintln!(
+        "ntr: {} contacts, {} rows; nt: {} contacts, {} rows",
+        ntr.len(),
+        ntr.row_count(),
+        nt.len(),
+        nt.row_count()
+    );
     bench_problem(c, "jacobian_ntr_2000", &ntr, Order::Sequential);
     bench_problem(c, "jacobian_nt_2000", &nt, Order::Sequential);
-    bench_problem(c, "jacobian_ntr_2000_random_order", &ntr, Order::Random { seed: 1 });
-    bench_problem(c, "delassus_ntr_2000", &ntr.to_delassus(), Order::Sequential);
+    bench_problem(
+        c,
+        "jacobian_ntr_2000_random_order",
+        &ntr,
+        Order::Random { seed: 1 },
+    );
+    bench_problem(
+        c,
+        "delassus_ntr_2000",
+        &ntr.to_delassus(),
+        Order::Sequential,
+    );
 }
 
 criterion_group! {

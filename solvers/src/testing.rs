@@ -17,7 +17,7 @@
 //! a seed gives the same problem bits on every platform and crate version.
 
 use crate::nsgs::sweep::SplitMix64;
-use crate::problem::{Ccp, ContactLaw, JacobianOp, Operator, DOF};
+use crate::problem::{Ccp, ContactLaw, DOF, JacobianOp, Operator};
 
 /// Options of [`random_ccp`].
 #[derive(Clone, Debug, PartialEq)]
@@ -77,7 +77,11 @@ impl Default for RandomCcpOptions {
 impl RandomCcpOptions {
     /// A packing of `nx × ny` discs with the default materials.
     pub fn packing(nx: usize, ny: usize) -> Self {
-        RandomCcpOptions { nx, ny, ..Default::default() }
+        RandomCcpOptions {
+            nx,
+            ny,
+            ..Default::default()
+        }
     }
 }
 
@@ -133,19 +137,34 @@ pub fn random_ccp(seed: u64, opts: RandomCcpOptions) -> Ccp {
     }
     // Walls: left, right, bottom, top (bodies nd..nd+4); inward normals; the top one descends.
     let (xmax, ymax) = ((nx as f64 - 0.5) * a, (ny as f64 - 1.0) * dy);
-    let walls: [([f64; 2], [f64; 2]); 4] =
-        [([1.0, 0.0], [-1.0, 0.0]), ([-1.0, 0.0], [xmax + 1.0, 0.0]), ([0.0, 1.0], [0.0, -1.0]), ([0.0, -1.0], [0.0, ymax + 1.0])];
+    let walls: [([f64; 2], [f64; 2]); 4] = [
+        ([1.0, 0.0], [-1.0, 0.0]),
+        ([-1.0, 0.0], [xmax + 1.0, 0.0]),
+        ([0.0, 1.0], [0.0, -1.0]),
+        ([0.0, -1.0], [0.0, ymax + 1.0]),
+    ];
     v_free[(nd + 3) * DOF + 1] = -opts.compression;
 
     let mut laws = Vec::new();
     let mut bodies = Vec::new();
     let mut jac = Vec::new();
     let mut b = Vec::new();
-    let mut add = |rng: &mut SplitMix64, bi: usize, bj: usize, n: [f64; 2], ri: f64, rj: f64, gap: f64, wall: bool| {
+    let mut add = |rng: &mut SplitMix64,
+                   bi: usize,
+                   bj: usize,
+                   n: [f64; 2],
+                   ri: f64,
+                   rj: f64,
+                   gap: f64,
+                   wall: bool| {
         if gap > opts.range {
             return;
         }
-        let (mut mu, mut mu_r) = if wall { (opts.wall_mu, opts.wall_mu_r) } else { (opts.mu, opts.mu_r) };
+        let (mut mu, mut mu_r) = if wall {
+            (opts.wall_mu, opts.wall_mu_r)
+        } else {
+            (opts.mu, opts.mu_r)
+        };
         if opts.mixed_rows {
             let pick = rng.below(4);
             if pick & 1 == 0 {
@@ -155,7 +174,11 @@ pub fn random_ccp(seed: u64, opts: RandomCcpOptions) -> Ccp {
                 mu_r = 0.0;
             }
         }
-        let c = if gap <= opts.cohesion_range { opts.cohesion } else { 0.0 };
+        let c = if gap <= opts.cohesion_range {
+            opts.cohesion
+        } else {
+            0.0
+        };
         laws.push(ContactLaw::new(mu, mu_r, c));
         bodies.push([bi as u32, bj as u32]);
         jac.push(jacobian(n, ri, rj));
@@ -169,7 +192,11 @@ pub fn random_ccp(seed: u64, opts: RandomCcpOptions) -> Ccp {
                 nbrs[0] = Some(k + 1);
             }
             if j + 1 < ny {
-                let (lo, hi) = if j % 2 == 0 { (i.checked_sub(1), Some(i)) } else { (Some(i), Some(i + 1)) };
+                let (lo, hi) = if j % 2 == 0 {
+                    (i.checked_sub(1), Some(i))
+                } else {
+                    (Some(i), Some(i + 1))
+                };
                 nbrs[1] = lo.map(|c| (j + 1) * nx + c);
                 nbrs[2] = hi.filter(|&c| c < nx).map(|c| (j + 1) * nx + c);
             }
@@ -179,7 +206,16 @@ pub fn random_ccp(seed: u64, opts: RandomCcpOptions) -> Ccp {
                 let n = [d[0] / dist, d[1] / dist];
                 let both_fixed = inv_mass[k * DOF] == 0.0 && inv_mass[l * DOF] == 0.0;
                 if !both_fixed {
-                    add(&mut rng, k, l, n, rad[k], rad[l], dist - rad[k] - rad[l], false);
+                    add(
+                        &mut rng,
+                        k,
+                        l,
+                        n,
+                        rad[k],
+                        rad[l],
+                        dist - rad[k] - rad[l],
+                        false,
+                    );
                 }
             }
             for (w, &(n, p0)) in walls.iter().enumerate() {
@@ -204,5 +240,14 @@ pub fn random_ccp(seed: u64, opts: RandomCcpOptions) -> Ccp {
             }
         }
     }
-    Ccp { laws, op: Operator::Jacobian(JacobianOp { inv_mass, v_free, bodies, jac, b }) }
+    Ccp {
+        laws,
+        op: Operator::Jacobian(JacobianOp {
+            inv_mass,
+            v_free,
+            bodies,
+            jac,
+            b,
+        }),
+    }
 }

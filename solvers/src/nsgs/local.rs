@@ -86,7 +86,11 @@ impl LocalBlock {
             mr,
             ht: law.rows.has_t(),
             hr: law.rows.has_r(),
-            inv_den: [1.0 / (1.0 + mu * mu + mr * mr), 1.0 / (1.0 + mu * mu), 1.0 / (1.0 + mr * mr)],
+            inv_den: [
+                1.0 / (1.0 + mu * mu + mr * mr),
+                1.0 / (1.0 + mu * mu),
+                1.0 / (1.0 + mr * mr),
+            ],
         }
     }
 
@@ -177,7 +181,11 @@ impl LocalBlock {
             return false;
         }
         let needs_u = (self.ht && mt != STICK) || (self.hr && mr != STICK);
-        let u = if needs_u { self.velocity(r, q) } else { [0.0; 3] };
+        let u = if needs_u {
+            self.velocity(r, q)
+        } else {
+            [0.0; 3]
+        };
         let row_ok = |present: bool, m: u8, rk: f64, uk: f64, muk: f64| {
             !present
                 || match m {
@@ -196,14 +204,22 @@ impl LocalBlock {
             return if q[N] >= 0.0 { Some([0.0; 3]) } else { None };
         }
         let r = self.candidate(q, c)?;
-        if self.consistent(q, c, &r) { Some(r) } else { None }
+        if self.consistent(q, c, &r) {
+            Some(r)
+        } else {
+            None
+        }
     }
 
     /// Solve the local problem for local free velocity `q` (absent rows of `q` are ignored).
     /// `hint` is the case to try first; on return it holds the case taken.
     #[inline(always)]
     pub fn solve(&self, q: [f64; 3], hint: &mut u8) -> [f64; 3] {
-        let q = [q[0], if self.ht { q[1] } else { 0.0 }, if self.hr { q[2] } else { 0.0 }];
+        let q = [
+            q[0],
+            if self.ht { q[1] } else { 0.0 },
+            if self.hr { q[2] } else { 0.0 },
+        ];
         if self.admits(*hint)
             && let Some(r) = self.try_case(&q, *hint)
         {
@@ -247,7 +263,11 @@ impl LocalBlock {
             if !self.admits(c) {
                 continue;
             }
-            let r = if c == OPEN { Some([0.0; 3]) } else { self.candidate(q, c) };
+            let r = if c == OPEN {
+                Some([0.0; 3])
+            } else {
+                self.candidate(q, c)
+            };
             let Some(mut r) = r else { continue };
             // Put the candidate into the cone (it is at most an ulp outside).
             r[N] = r[N].max(0.0);
@@ -327,8 +347,8 @@ pub fn solve_local(law: &ContactLaw, w: &[[f64; 3]; 3], q: [f64; 3]) -> [f64; 3]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nsgs::sweep::SplitMix64;
     use crate::Rows;
+    use crate::nsgs::sweep::SplitMix64;
 
     fn sym(rng: &mut SplitMix64) -> f64 {
         2.0 * rng.unit() - 1.0
@@ -345,7 +365,8 @@ mod tests {
         let mut w = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
-                w[i][j] = (0..3).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 1e-3 } else { 0.0 };
+                w[i][j] = (0..3).map(|k| a[i][k] * a[j][k]).sum::<f64>()
+                    + if i == j { 1e-3 } else { 0.0 };
             }
         }
         if decoupled {
@@ -360,11 +381,20 @@ mod tests {
     fn random_law(rng: &mut SplitMix64) -> ContactLaw {
         let rows = [Rows::N, Rows::NT, Rows::NR, Rows::NTR][rng.below(4)];
         let coef = |rng: &mut SplitMix64, present: bool| {
-            if !present || rng.below(5) == 0 { 0.0 } else { 1.5 * rng.unit() }
+            if !present || rng.below(5) == 0 {
+                0.0
+            } else {
+                1.5 * rng.unit()
+            }
         };
         let mu = coef(rng, rows.has_t());
         let mu_r = coef(rng, rows.has_r());
-        ContactLaw { rows, mu, mu_r, cohesion: 0.0 }
+        ContactLaw {
+            rows,
+            mu,
+            mu_r,
+            cohesion: 0.0,
+        }
     }
 
     fn relative_residual(law: &ContactLaw, w: &[[f64; 3]; 3], q: [f64; 3], r: [f64; 3]) -> f64 {
@@ -392,11 +422,20 @@ mod tests {
             let mut hint = OPEN;
             let r = LocalBlock::new(&law, &w).solve(q, &mut hint);
             seen[hint as usize] += 1;
-            assert!(r.iter().all(|x| x.is_finite()), "law {law:?} w {w:?} q {q:?}");
+            assert!(
+                r.iter().all(|x| x.is_finite()),
+                "law {law:?} w {w:?} q {q:?}"
+            );
             let m = law.rows.mask();
-            assert!(r[T] * (1.0 - m[T]) == 0.0 && r[R] * (1.0 - m[R]) == 0.0, "absent rows must be zero");
+            assert!(
+                r[T] * (1.0 - m[T]) == 0.0 && r[R] * (1.0 - m[R]) == 0.0,
+                "absent rows must be zero"
+            );
             let e = relative_residual(&law, &w, q, r);
-            assert!(e < 1e-12, "residual {e:e}: law {law:?} w {w:?} q {q:?} r {r:?}");
+            assert!(
+                e < 1e-12,
+                "residual {e:e}: law {law:?} w {w:?} q {q:?} r {r:?}"
+            );
             worst = worst.max(e);
         }
         // Every case must have been exercised.
@@ -417,7 +456,10 @@ mod tests {
             let mut hint = OPEN;
             let r = blk.fallback(&qm, &mut hint);
             let e = relative_residual(&law, &w, q, r);
-            assert!(e < 1e-12, "fallback residual {e:e}: law {law:?} w {w:?} q {q:?}");
+            assert!(
+                e < 1e-12,
+                "fallback residual {e:e}: law {law:?} w {w:?} q {q:?}"
+            );
         }
     }
 
@@ -434,7 +476,12 @@ mod tests {
             let q: [f64; 3] = std::array::from_fn(|i| -(0..3).map(|j| w[i][j] * r[j]).sum::<f64>());
             let e = relative_residual(&law, &w, q, solve_local(&law, &w, q));
             assert!(e < 1e-12, "eps {eps:e}: residual {e:e}");
-            let e = relative_residual(&law, &w, [eps, 0.3, -0.2], solve_local(&law, &w, [eps, 0.3, -0.2]));
+            let e = relative_residual(
+                &law,
+                &w,
+                [eps, 0.3, -0.2],
+                solve_local(&law, &w, [eps, 0.3, -0.2]),
+            );
             assert!(e < 1e-12, "grazing eps {eps:e}: residual {e:e}");
         }
     }

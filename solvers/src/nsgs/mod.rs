@@ -71,7 +71,13 @@ pub struct NsgsSettings {
 
 impl Default for NsgsSettings {
     fn default() -> Self {
-        NsgsSettings { tol: 1e-10, max_iter: 10_000, relaxation: 1.0, order: Order::Sequential, warm_start: true }
+        NsgsSettings {
+            tol: 1e-10,
+            max_iter: 10_000,
+            relaxation: 1.0,
+            order: Order::Sequential,
+            warm_start: true,
+        }
     }
 }
 
@@ -79,10 +85,18 @@ impl NsgsSettings {
     /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < relaxation < 2`.
     pub fn validate(&self) -> Result<(), SettingsError> {
         if !(self.tol.is_finite() && self.tol > 0.0) {
-            return Err(SettingsError::OutOfRange { name: "tol", value: self.tol.to_string(), why: "must be finite and > 0" });
+            return Err(SettingsError::OutOfRange {
+                name: "tol",
+                value: self.tol.to_string(),
+                why: "must be finite and > 0",
+            });
         }
         if self.max_iter < 1 {
-            return Err(SettingsError::OutOfRange { name: "max_iter", value: self.max_iter.to_string(), why: "must be at least 1" });
+            return Err(SettingsError::OutOfRange {
+                name: "max_iter",
+                value: self.max_iter.to_string(),
+                why: "must be at least 1",
+            });
         }
         if !(self.relaxation > 0.0 && self.relaxation < 2.0) {
             return Err(SettingsError::OutOfRange {
@@ -106,7 +120,10 @@ pub struct Nsgs {
 impl Nsgs {
     /// A solver with these settings.
     pub fn new(settings: NsgsSettings) -> Self {
-        Nsgs { settings, ws: Workspace::default() }
+        Nsgs {
+            settings,
+            ws: Workspace::default(),
+        }
     }
 }
 
@@ -121,12 +138,19 @@ impl Solver for Nsgs {
         p.validate()?;
         let nc = p.len();
         if r.len() != nc {
-            return Err(SolveError::ImpulseLength { expected: nc, found: r.len() });
+            return Err(SolveError::ImpulseLength {
+                expected: nc,
+                found: r.len(),
+            });
         }
         let s = self.settings.clone();
         if s.warm_start {
             if let Some(a) = r.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
-                return Err(ProblemError::NonFinite { what: "warm-start impulse", contact: a }.into());
+                return Err(ProblemError::NonFinite {
+                    what: "warm-start impulse",
+                    contact: a,
+                }
+                .into());
             }
             for (x, l) in r.iter_mut().zip(&p.laws) {
                 let m = l.rows.mask();
@@ -174,11 +198,18 @@ impl Solver for Nsgs {
             if let Some(a) = res.failed {
                 info.status = Status::NumericalFailure;
                 info.failed_contact = Some(a);
-                info.detail = format!("non-finite local solution at contact {a} in sweep {}", info.iterations);
+                info.detail = format!(
+                    "non-finite local solution at contact {a} in sweep {}",
+                    info.iterations
+                );
                 break;
             }
             let (emax, scale) = (res.emax2.sqrt(), res.scale2.sqrt());
-            info.solver_residual = if scale > f64::EPSILON { emax / scale } else { emax };
+            info.solver_residual = if scale > f64::EPSILON {
+                emax / scale
+            } else {
+                emax
+            };
             if info.solver_residual <= s.tol {
                 info.status = Status::Converged;
                 break;

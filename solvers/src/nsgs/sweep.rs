@@ -8,7 +8,7 @@
 //! Delassus form: `u_α = q_α + Σ_β W_αβ r̃_β` from the stored block row.
 
 use super::local::LocalBlock;
-use crate::problem::{ContactLaw, DelassusOp, JacobianOp, DOF};
+use crate::problem::{ContactLaw, DOF, DelassusOp, JacobianOp};
 
 /// Per-contact data of the Jacobian form, laid out contiguously for one visit.
 #[derive(Clone, Copy, Debug, Default)]
@@ -62,7 +62,11 @@ impl Workspace {
             let m = laws[a].rows.mask();
             let [bi, bj] = j.bodies[a];
             let (di, dj) = (bi as usize * DOF, bj as usize * DOF);
-            let mut c = JacContact { di: di as u32, dj: dj as u32, ..Default::default() };
+            let mut c = JacContact {
+                di: di as u32,
+                dj: dj as u32,
+                ..Default::default()
+            };
             for row in 0..3 {
                 for k in 0..6 {
                     c.h[row][k] = j.jac[a][row][k] * m[row];
@@ -70,7 +74,11 @@ impl Workspace {
                 c.b[row] = j.b[a][row] * m[row];
             }
             for k in 0..6 {
-                let im = if k < DOF { j.inv_mass[di + k] } else { j.inv_mass[dj + k - DOF] };
+                let im = if k < DOF {
+                    j.inv_mass[di + k]
+                } else {
+                    j.inv_mass[dj + k - DOF]
+                };
                 for row in 0..3 {
                     c.g[k][row] = im * c.h[row][k];
                 }
@@ -126,7 +134,8 @@ impl Workspace {
     /// reused solver gives the same bits as a fresh one).
     pub fn init_hints(&mut self, r: &[[f64; 3]]) {
         self.hints.clear();
-        self.hints.extend(self.blocks.iter().zip(r).map(|(b, x)| b.case_of(x)));
+        self.hints
+            .extend(self.blocks.iter().zip(r).map(|(b, x)| b.case_of(x)));
     }
 
     fn common(&mut self, laws: &[ContactLaw]) {
@@ -147,7 +156,8 @@ fn contact_velocity(c: &JacContact, v: &[f64]) -> [f64; 3] {
     let mut u = c.b;
     for (row, ur) in u.iter_mut().enumerate() {
         let h = &c.h[row];
-        *ur += h[0] * vi[0] + h[1] * vi[1] + h[2] * vi[2] + h[3] * vj[0] + h[4] * vj[1] + h[5] * vj[2];
+        *ur +=
+            h[0] * vi[0] + h[1] * vi[1] + h[2] * vi[2] + h[3] * vj[0] + h[4] * vj[1] + h[5] * vj[2];
     }
     u
 }
@@ -205,7 +215,11 @@ pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f6
                 s_t
             } else {
                 let s_r = (a + mr * ac) * blk.inv_den[2];
-                if mr * s_r <= ac && mu * s_r >= ab { s_r } else { a }
+                if mr * s_r <= ac && mu * s_r >= ab {
+                    s_r
+                } else {
+                    a
+                }
             }
         }
     };
@@ -219,7 +233,14 @@ pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f6
 /// Visit one contact given its current velocity `u` and impulse `r` (masked): returns `|e|²`,
 /// the squared scale `max(|r|², |u|², |q|²)` and the new (relaxed) impulse.
 #[inline(always)]
-fn visit(blk: &LocalBlock, hint: &mut u8, qn2: f64, u: [f64; 3], r: [f64; 3], omega: f64) -> (f64, f64, [f64; 3]) {
+fn visit(
+    blk: &LocalBlock,
+    hint: &mut u8,
+    qn2: f64,
+    u: [f64; 3],
+    r: [f64; 3],
+    omega: f64,
+) -> (f64, f64, [f64; 3]) {
     let e2 = natural_map_sq(blk, &r, &u);
     let scale2 = norm3_sq(&r).max(norm3_sq(&u)).max(qn2);
     let w = &blk.w;
@@ -244,14 +265,25 @@ fn visit(blk: &LocalBlock, hint: &mut u8, qn2: f64, u: [f64; 3], r: [f64; 3], om
 impl Workspace {
     /// One sweep of the Jacobian form in the order `order` (or 0..n if `None`).
     pub fn sweep_jacobian(&mut self, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
-        let mut res = SweepResult { emax2: 0.0, scale2: 0.0, failed: None };
+        let mut res = SweepResult {
+            emax2: 0.0,
+            scale2: 0.0,
+            failed: None,
+        };
         let nc = r.len();
         for i in 0..nc {
             let a = if random { self.order[i] as usize } else { i };
             let c = &self.jac[a];
             let u = contact_velocity(c, &self.v);
             let ra = r[a];
-            let (e2, scale2, rn) = visit(&self.blocks[a], &mut self.hints[a], self.qnorm2[a], u, ra, omega);
+            let (e2, scale2, rn) = visit(
+                &self.blocks[a],
+                &mut self.hints[a],
+                self.qnorm2[a],
+                u,
+                ra,
+                omega,
+            );
             if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && e2.is_finite()) {
                 res.failed = Some(a);
                 return res;
@@ -266,8 +298,18 @@ impl Workspace {
     }
 
     /// One sweep of the Delassus form.
-    pub fn sweep_delassus(&mut self, d: &DelassusOp, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
-        let mut res = SweepResult { emax2: 0.0, scale2: 0.0, failed: None };
+    pub fn sweep_delassus(
+        &mut self,
+        d: &DelassusOp,
+        r: &mut [[f64; 3]],
+        omega: f64,
+        random: bool,
+    ) -> SweepResult {
+        let mut res = SweepResult {
+            emax2: 0.0,
+            scale2: 0.0,
+            failed: None,
+        };
         let nc = r.len();
         for i in 0..nc {
             let a = if random { self.order[i] as usize } else { i };
@@ -282,7 +324,14 @@ impl Workspace {
             let m = self.laws[a].rows.mask();
             let q = mask(d.q[a], &m);
             let u = [u[0] + q[0], u[1] + q[1], u[2] + q[2]];
-            let (e2, scale2, rn) = visit(&self.blocks[a], &mut self.hints[a], self.qnorm2[a], u, r[a], omega);
+            let (e2, scale2, rn) = visit(
+                &self.blocks[a],
+                &mut self.hints[a],
+                self.qnorm2[a],
+                u,
+                r[a],
+                omega,
+            );
             if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && e2.is_finite()) {
                 res.failed = Some(a);
                 return res;
@@ -332,8 +381,8 @@ impl SplitMix64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cone::natural_map;
     use crate::Rows;
+    use crate::cone::natural_map;
 
     #[test]
     fn specialised_natural_map_matches_the_cone_module() {
@@ -341,16 +390,36 @@ mod tests {
         let w = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         for it in 0..100_000 {
             let rows = [Rows::N, Rows::NT, Rows::NR, Rows::NTR][it % 4];
-            let coef = |rng: &mut SplitMix64| if rng.below(4) == 0 { 0.0 } else { 2.0 * rng.unit() };
-            let law = ContactLaw { rows, mu: if rows.has_t() { coef(&mut rng) } else { 0.0 }, mu_r: if rows.has_r() { coef(&mut rng) } else { 0.0 }, cohesion: 0.0 };
+            let coef = |rng: &mut SplitMix64| {
+                if rng.below(4) == 0 {
+                    0.0
+                } else {
+                    2.0 * rng.unit()
+                }
+            };
+            let law = ContactLaw {
+                rows,
+                mu: if rows.has_t() { coef(&mut rng) } else { 0.0 },
+                mu_r: if rows.has_r() { coef(&mut rng) } else { 0.0 },
+                cohesion: 0.0,
+            };
             let m = rows.mask();
-            let mut x = || if rng.below(8) == 0 { 0.0 } else { 4.0 * rng.unit() - 2.0 };
+            let mut x = || {
+                if rng.below(8) == 0 {
+                    0.0
+                } else {
+                    4.0 * rng.unit() - 2.0
+                }
+            };
             let r = mask([x(), x(), x()], &m);
             let u = mask([x(), x(), x()], &m);
             let blk = LocalBlock::new(&law, &w);
             let e = natural_map(&law, r, u, true);
             let (want, got) = (norm3_sq(&e), natural_map_sq(&blk, &r, &u));
-            assert!((want - got).abs() <= 1e-13 * (1.0 + want), "law {law:?} r {r:?} u {u:?}: {want:e} vs {got:e}");
+            assert!(
+                (want - got).abs() <= 1e-13 * (1.0 + want),
+                "law {law:?} r {r:?} u {u:?}: {want:e} vs {got:e}"
+            );
         }
     }
 }
