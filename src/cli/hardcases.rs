@@ -1,0 +1,87 @@
+//! `kneader hardcases [--solvers ...] [--size small|full] --out DIR`: the numerical-stability
+//! suite (see [`crate::hardcases`] and `hardcases/README.md`).
+//!
+//! Writes `DIR/hardcases.csv` and `DIR/hardcases.md` (into a temporary sibling directory moved
+//! into place at the end). Failing cases are results, not errors: the exit status is 0 whenever
+//! the suite ran; bad input (an unknown solver, a malformed case file) exits 1 with one line.
+
+use crate::hardcases::{self, report, Size};
+use crate::output::AtomicDir;
+use anyhow::{bail, Context, Result};
+use ccp_solvers::SolverKind;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+/// Arguments of `kneader hardcases`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Solvers, comma separated (nsgs, clarabel, clarabel-relaxed).
+    #[arg(long, value_delimiter = ',', default_value = "nsgs,clarabel,clarabel-relaxed")]
+    pub solvers: Vec<String>,
+    /// Problem sizes: `small` (the tests' versions, seconds) or `full` (minutes).
+    #[arg(long, value_enum, default_value = "full")]
+    pub size: Size,
+    /// Folder of case files (TOML).
+    #[arg(long, default_value = "hardcases")]
+    pub cases: PathBuf,
+    /// Run only these cases (comma separated names; a name without `/variant` selects all its
+    /// variants).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Wall-time budget of one run of one case with one solver, in seconds (a run over budget
+    /// stops and fails, reported as such).
+    #[arg(long)]
+    pub time_budget: Option<f64>,
+    /// Output directory (replaced if it exists, once the suite has finished).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run the suite.
+pub fn run(args: Args) -> Result<()> {
+    let mut kinds = Vec::new();
+    for s in &args.solvers {
+        let k: SolverKind = s.trim().parse().with_context(|| "--solvers")?;
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    }
+    if kinds.is_empty() {
+        bail!("--solvers: no solver given");
+    }
+    if let Some(b) = args.time_budget
+        && !(b.is_finite() && b > 0.0)
+    {
+        bail!("--time-budget: {b} must be a positive number of seconds");
+    }
+    let cases = hardcases::load_dir(&args.cases, args.size, &args.only)?;
+    if cases.is_empty() {
+        bail!("{}: no case selected", args.cases.display());
+    }
+    let dir = AtomicDir::create(&args.out)?;
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new((cases.len() * kinds.len()) as u64) };
+    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let results = hardcases::run_suite(&cases, &kinds, args.time_budget, |r| {
+        bar.set_message(format!("{} {} {}", r.case, r.solver, if r.passed { "pass" } else { "FAIL" }));
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    report::write_csv(&dir.file("hardcases.csv"), &results)?;
+    let solvers: Vec<&str> = kinds.iter().map(|k| k.as_str()).collect();
+    let budget = args.time_budget.map_or("none".to_string(), |b| format!("{b} s per run"));
+    let header = format!(
+        "Command: `kneader hardcases --size {} --solvers {}{}` (cases from `{}`, time budget {budget}).",
+        args.size.key(),
+        solvers.join(","),
+        args.time_budget.map_or(String::new(), |b| format!(" --time-budget {b}")),
+        args.cases.display()
+    );
+    std::fs::write(dir.file("hardcases.md"), report::markdown(&results, &cases, &header)).context("cannot write hardcases.md")?;
+    let out = dir.commit()?;
+    let passed = results.iter().filter(|r| r.passed).count();
+    println!("{passed} of {} runs passed; wrote {}/hardcases.csv and hardcases.md", results.len(), out.display());
+    Ok(())
+}

@@ -1,0 +1,63 @@
+//! # Hard cases: a numerical-stability suite every solver runs, with honest verdicts
+//!
+//! A *case* is a TOML file in `hardcases/` (format: `hardcases/README.md`): a scene written with
+//! the keys of [`crate::scene`] (or built by a [`generators`] kind for large scenes), one or
+//! more physical *checks* — a measured quantity, a target (a number, the analytic value, or the
+//! same quantity on a reference run) and a tolerance — and `[small]` / `[full]` sizes. Each
+//! case runs with each solver ([`runner::run_case`]); a failed check, a run that ends early
+//! (solver error, NaN, divergence, time budget) or a missing measurement is a failing result,
+//! reported as such ([`report`]), never an error of the program.
+//!
+//! - [`case`]: loading, size and variant merges, check specifications;
+//! - [`generators`]: column, pyramid, heavy disc on a bed, confined packing, tilted-floor disc,
+//!   hanging cohesive chain, DLA arm (with its statically determinate load limit),
+//!   overlapping lattice;
+//! - [`runner`]: building the world, stepping, sampling and judging checks, statistics;
+//! - [`report`]: `hardcases.csv` and `hardcases.md`.
+//!
+//! [`run_suite`] runs a list of cases with a list of solvers, in a fixed order.
+
+pub mod case;
+pub mod generators;
+pub mod report;
+pub mod runner;
+
+pub use case::{load_case, CaseError, CaseInstance, Size};
+pub use runner::{run_case, CaseResult};
+
+use ccp_solvers::SolverKind;
+use std::path::Path;
+
+/// Load every case file of `dir` (sorted by file name) for `size`; `only` keeps the cases
+/// whose name (or name before `/`) is listed.
+pub fn load_dir(dir: &Path, size: Size, only: &[String]) -> Result<Vec<CaseInstance>, CaseError> {
+    let mut out = Vec::new();
+    for f in case::case_files(dir)? {
+        for c in load_case(&f, size)? {
+            let base = c.name.split('/').next().unwrap_or(&c.name);
+            if only.is_empty() || only.iter().any(|o| o == &c.name || o == base) {
+                out.push(c);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Run every case with every solver (cases outer, solvers inner); `progress` is called after
+/// each run.
+pub fn run_suite(
+    cases: &[CaseInstance],
+    solvers: &[SolverKind],
+    budget: Option<f64>,
+    mut progress: impl FnMut(&CaseResult),
+) -> Vec<CaseResult> {
+    let mut out = Vec::new();
+    for c in cases {
+        for &k in solvers {
+            let r = run_case(c, k, budget);
+            progress(&r);
+            out.push(r);
+        }
+    }
+    out
+}
