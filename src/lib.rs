@@ -24,3 +24,6 @@ pub mod output;
 pub mod plot;
 pub mod prepare;
 pub mod knead;
+pub mod compare;
+pub mod experiment;
+pub mod hardcases;

@@ -5,6 +5,9 @@ use clap::{Parser, Subcommand};
 pub mod run;
 pub mod solve;
 pub mod knead;
+pub mod experiment;
+pub mod aggregate;
+pub mod hardcases;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]
@@ -24,6 +27,12 @@ pub enum Command {
     Solve(solve::Args),
     /// Knead a prepared state at constant volume and write the stress time series.
     Knead(knead::Args),
+    /// The kneading experiment: both preparations, R runs each, statistics, verdicts, figures.
+    Experiment(experiment::Args),
+    /// Merge experiment directories computed separately (--runs subsets) and analyse.
+    Aggregate(aggregate::Args),
+    /// Run the numerical-stability suite (hard cases) with every solver; write hardcases.csv/.md.
+    Hardcases(hardcases::Args),
 }
 
 /// Parse the command line and run; errors are printed on one line by `main`.
@@ -33,5 +42,8 @@ pub fn main() -> anyhow::Result<()> {
         Command::Run(a) => run::run(a),
         Command::Solve(a) => solve::run(a),
         Command::Knead(a) => knead::run(a),
+        Command::Experiment(a) => experiment::run(a),
+        Command::Aggregate(a) => aggregate::run(a),
+        Command::Hardcases(a) => hardcases::run(a),
     }
 }
