@@ -4,19 +4,20 @@ use kneader::prepare::dla::{self, DlaParams};
 use kneader::prepare::{PrepareError, Radii};
 
 /// Mass–radius relation N ∝ R_g^D over the growth history (R_g(k) of the first k discs,
-/// k ∈ [N/10, N]), averaged over 8 seeds at N = 4000: the literature value for off-lattice DLA
-/// is D = 1.71 (Tolman & Meakin 1989: 1.715). At this size the estimate is ≈ 1.73
+/// k ∈ [N/10, N]), averaged over 40 seeds at N = 4000: the literature value for off-lattice DLA
+/// is D = 1.71 (Tolman & Meakin 1989: 1.715). At this size the estimate is 1.720 ± 0.011 (standard error)
 /// (notes/preparation.md has the finite-size drift of this and of the seed-centred N(ρ)).
 #[test]
 fn fractal_dimension_is_dla() {
     let n = 4000;
-    let ds: Vec<f64> = (1..=8)
+    let ds: Vec<f64> = (1..=40)
         .map(|seed| {
             let s = dla::grow(&DlaParams::new(n), seed).unwrap();
             dla::gyration_dimension(&s.discs, n / 10, n, 10)
         })
         .collect();
     let d = ds.iter().sum::<f64>() / ds.len() as f64;
+    println!("D = {d:.4}");
     assert!((d - 1.71).abs() <= 0.05, "D = {d} from {ds:?}");
 }
 

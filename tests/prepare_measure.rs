@@ -9,7 +9,7 @@ use std::time::Instant;
 
 fn dim(s: &Sample) -> (f64, f64) {
     let rg = dla::radius_of_gyration(&s.discs);
-    (dla::mass_radius_dimension(&s.discs, 4.0, 0.5 * rg, 20), rg)
+    (dla::gyration_dimension(&s.discs, s.discs.len() / 10, s.discs.len(), 10), rg)
 }
 
 #[test]
@@ -21,7 +21,7 @@ fn measure_dla_growth() {
         let el = t.elapsed().as_secs_f64();
         let (d, rg) = dim(&s);
         println!(
-            "DLA n={n}: {el:.3} s, steps={} ({:.0}/disc), returns={}, rebuilds={}, L={:.1}, nu={:.4}, Rg={rg:.1}, D(4..Rg/2)={d:.3}, overlap={:.2e}",
+            "DLA n={n}: {el:.3} s, steps={} ({:.0}/disc), returns={}, rebuilds={}, L={:.1}, nu={:.4}, Rg={rg:.1}, D_Rg={d:.3}, overlap={:.2e}",
             st.steps,
             st.steps as f64 / n as f64,
             st.returns,
@@ -37,25 +37,26 @@ fn measure_dla_growth() {
 #[ignore]
 fn measure_dla_dimension() {
     for &step in &[0.1, 0.25, 1.0] {
-        for &n in &[3_000usize, 20_000] {
-            let mut ds = Vec::new();
-            for seed in 1..=6 {
-                let p = DlaParams {
-                    min_step: step,
-                    ..DlaParams::new(n)
-                };
+        for &n in &[4_000usize, 20_000] {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            for seed in 1..=8 {
+                let p = DlaParams { min_step: step, ..DlaParams::new(n) };
                 let s = dla::grow(&p, seed).unwrap();
-                ds.push(dim(&s).0);
+                a.push(dla::gyration_dimension(&s.discs, n / 10, n, 10));
+                let rg = dla::radius_of_gyration(&s.discs);
+                b.push(dla::mass_radius_dimension(&s.discs, 10.0, 0.5 * rg, 12));
             }
-            let m = ds.iter().sum::<f64>() / ds.len() as f64;
-            let sd =
-                (ds.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (ds.len() - 1) as f64).sqrt();
-            println!(
-                "DLA min_step={step} n={n}: D = {m:.3} ± {:.3} (sd {sd:.3}) {ds:.3?}",
-                sd / (ds.len() as f64).sqrt()
-            );
+            let (ma, ea) = mean_se(&a);
+            let (mb, eb) = mean_se(&b);
+            println!("DLA min_step={step} n={n} (8 seeds): D_Rg = {ma:.3} ± {ea:.3}, D_N(rho) = {mb:.3} ± {eb:.3}");
         }
     }
+}
+
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = (v.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+    (m, sd / (v.len() as f64).sqrt())
 }
 
 #[test]
@@ -238,10 +239,11 @@ fn measure_dla_gyration_dimension() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
+    let step: f64 = std::env::var("KNEADER_DLA_STEP").ok().and_then(|s| s.parse().ok()).unwrap_or(0.25);
     let mut all = Vec::new();
     let mut mr = Vec::new();
     for seed in 1..=seeds {
-        let s = dla::grow(&DlaParams::new(n), seed).unwrap();
+        let s = dla::grow(&DlaParams { min_step: step, ..DlaParams::new(n) }, seed).unwrap();
         all.push(dla::gyration_dimension(&s.discs, n / 10, n, 10));
         let rg = dla::radius_of_gyration(&s.discs);
         mr.push(dla::mass_radius_dimension(&s.discs, 10.0, 0.5 * rg, 12));
@@ -254,7 +256,7 @@ fn measure_dla_gyration_dimension() {
     let (a, ea) = stat(&all);
     let (b, eb) = stat(&mr);
     println!(
-        "n={n} seeds={seeds}: D(Rg(k), k in [n/10, n]) = {a:.3} ± {ea:.3};  D(N(rho) from seed, rho in [10, Rg/2]) = {b:.3} ± {eb:.3}"
+        "min_step={step} n={n} seeds={seeds}: D(Rg(k), k in [n/10, n]) = {a:.3} ± {ea:.3};  D(N(rho) from seed, rho in [10, Rg/2]) = {b:.3} ± {eb:.3}"
     );
 }
 
