@@ -1,0 +1,194 @@
+//! `kneader compare`: every solver variant at every tolerance on every recorded problem
+//! (see [`crate::compare`]), optionally beside Siconos.
+//!
+//!     kneader compare --problems DIR [--solvers nsgs,clarabel,clarabel-relaxed] [--variants all|none]
+//!                     [--tols 1e-2,1e-4,1e-6,1e-8,1e-10] [--repeats 3] [--siconos] --out DIR2
+//!
+//! Output directory (atomic): `results.csv` (columns [`crate::compare::COLUMNS`]),
+//! `summary.md` (medians per variant and tolerance), `work_precision.{svg,png}` (time vs
+//! residual_exact), and with `--siconos`: Siconos's rows in `results.csv`, `siconos.csv`
+//! (Siconos vs kneader's cold NSGS tuned to the same error, with the speed-up), the exported
+//! `.dat` files under `siconos/`, and `work_precision_siconos.{svg,png}` (time vs siconos_error).
+
+use crate::compare::record::load_dir;
+use crate::compare::siconos::{self, DEFAULT_PYTHON, Siconos};
+use crate::compare::{Row, median, plot, rows_csv, summary_table, variants, work_precision};
+use crate::output::AtomicDir;
+use anyhow::{Context, Result, bail};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Arguments of `kneader compare`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Directory of recorded problems (index.csv from `kneader record`, or *.ccp / *.dat files).
+    #[arg(long)]
+    pub problems: PathBuf,
+    /// Solver variants, comma separated (kinds, or kinds with modifiers: nsgs-cold, nsgs-random,
+    /// nsgs-w1.3, clarabel-dual, clarabel-primal-faer, clarabel-relaxed-dual, ...).
+    #[arg(long, default_value = "nsgs,clarabel,clarabel-relaxed")]
+    pub solvers: String,
+    /// all: each plain kind in --solvers stands for its default variant set; none: as given.
+    #[arg(long, default_value = "all", value_parser = ["all", "none"])]
+    pub variants: String,
+    /// Tolerances, comma separated (dimensionless).
+    #[arg(long, default_value = "1e-2,1e-4,1e-6,1e-8,1e-10")]
+    pub tols: String,
+    /// Timed repeats per solve (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    /// Also run Siconos's NSGS on the same problems (skipped with a message if not installed).
+    #[arg(long)]
+    pub siconos: bool,
+    /// Python interpreter with python3-siconos.
+    #[arg(long, default_value = DEFAULT_PYTHON)]
+    pub siconos_python: PathBuf,
+    /// siconos_solve.py; default: the repository's copy.
+    #[arg(long)]
+    pub siconos_script: Option<PathBuf>,
+    /// Iteration cap of the NSGS runs compared with Siconos (both sides; count).
+    #[arg(long, default_value_t = 10_000)]
+    pub siconos_max_iter: usize,
+    /// Output directory (replaced atomically).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Parse a comma list of positive tolerances.
+pub fn parse_tols(s: &str) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        match t.parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => v.push(x),
+            _ => bail!("--tols: '{t}' is not a positive number"),
+        }
+    }
+    if v.is_empty() {
+        bail!("--tols: empty list");
+    }
+    Ok(v)
+}
+
+/// Run `kneader compare`.
+pub fn run(a: Args) -> Result<()> {
+    let tols = parse_tols(&a.tols)?;
+    let names = variants::expand(&a.solvers, a.variants == "all").context("--solvers")?;
+    if a.repeats == 0 {
+        bail!("--repeats must be at least 1");
+    }
+    let problems = load_dir(&a.problems)?;
+    let sic = Siconos {
+        python: a.siconos_python.clone(),
+        script: a.siconos_script.clone().unwrap_or_else(siconos::default_script),
+    };
+    let sic_ok = if a.siconos {
+        match sic.check() {
+            Ok(()) => true,
+            Err(why) => {
+                eprintln!("kneader compare: Siconos SKIPPED: {why}");
+                false
+            }
+        }
+    } else {
+        false
+    };
+    let dir = AtomicDir::create(&a.out)?;
+    let quiet = a.quiet;
+    let mut rows = work_precision(&problems, &names, &tols, a.repeats, |k, n, r| {
+        if !quiet {
+            eprintln!(
+                "[{k}/{n}] {} {} tol {:e}: {} it {} res {:.2e} {:.3e} s",
+                r.problem, r.solver, r.tol, r.status, r.iterations, r.residual_exact, r.time_s
+            );
+        }
+    })?;
+
+    let mut md = String::new();
+    let _ = writeln!(md, "# kneader compare\n");
+    let _ = writeln!(
+        md,
+        "- problems: `{}` ({} problems, {}..{} contacts)",
+        a.problems.display(),
+        problems.len(),
+        problems.iter().map(|p| p.ccp.len()).min().unwrap_or(0),
+        problems.iter().map(|p| p.ccp.len()).max().unwrap_or(0)
+    );
+    let _ = writeln!(md, "- variants: {}; tolerances: {}; {} timed repeats (median)", names.join(", "), a.tols, a.repeats);
+
+    if sic_ok {
+        let sdir = dir.file("siconos");
+        std::fs::create_dir_all(&sdir)?;
+        let mut table = String::from(
+            "problem,contacts,dimension,tol,siconos_solver,siconos_status,siconos_iterations,siconos_error,siconos_own_error,siconos_time_s,\
+             kneader_tol,kneader_iterations,kneader_siconos_error,kneader_time_s,speedup,per_sweep_speedup\n",
+        );
+        let mut speedups: Vec<(f64, f64)> = Vec::new();
+        for p in &problems {
+            let (file, d) = siconos::export(p, &sdir)?;
+            for &t in &tols {
+                let run = siconos::run(&sic, &file, d, p.ccp.len(), t, a.siconos_max_iter, a.repeats)?;
+                let srow = siconos::row_of(p, t, &run, a.repeats);
+                let m = siconos::matched_nsgs(p, t, srow.siconos_error, a.siconos_max_iter, a.repeats);
+                let (kt, ki, ke, ktime, sp, sps) = match &m {
+                    Some(k) => {
+                        let sp = srow.time_s / k.time_s;
+                        let sps = (srow.time_s / srow.iterations.max(1) as f64) / (k.time_s / k.iterations.max(1) as f64);
+                        speedups.push((sp, t));
+                        (format!("{:e}", k.tol), k.iterations.to_string(), format!("{:e}", k.siconos_error), format!("{:e}", k.time_s), format!("{sp:.3}"), format!("{sps:.3}"))
+                    }
+                    None => Default::default(),
+                };
+                if !quiet {
+                    eprintln!(
+                        "siconos {} tol {t:e}: {} it, error {:.2e}, {:.3e} s; kneader {} s -> speed-up {}",
+                        p.name, srow.iterations, srow.siconos_error, srow.time_s, ktime, sp
+                    );
+                }
+                let _ = writeln!(
+                    table,
+                    "{},{},{d},{t:e},{},{},{},{:e},{:e},{:e},{kt},{ki},{ke},{ktime},{sp},{sps}",
+                    p.name, p.ccp.len(), run.solver, srow.status, srow.iterations, srow.siconos_error, run.error, srow.time_s
+                );
+                rows.push(srow);
+                if let Some(k) = m {
+                    rows.push(k);
+                }
+            }
+        }
+        crate::output::write_atomic(&dir.file("siconos.csv"), table.as_bytes())?;
+        let sp: Vec<f64> = speedups.iter().map(|s| s.0).collect();
+        let _ = writeln!(
+            md,
+            "- Siconos: kneader cold NSGS to the same siconos_error is {:.2}x faster (median over {} problem x tol; min {:.2}, max {:.2}); see siconos.csv",
+            median(&sp),
+            sp.len(),
+            sp.iter().copied().fold(f64::NAN, f64::min),
+            sp.iter().copied().fold(f64::NAN, f64::max)
+        );
+        let sc = plot::curves(
+            &rows.iter().filter(|r| r.solver.starts_with("siconos") || r.solver == "nsgs-cold@siconos-error" || r.solver == "nsgs-cold").cloned().collect::<Vec<Row>>(),
+            |r| r.siconos_error,
+        );
+        plot::write(&dir.file("work_precision_siconos"), "kneader vs Siconos NSGS (median, IQR over problems)", "siconos_error", "time per solve (s)", &sc)?;
+    } else if a.siconos {
+        let _ = writeln!(md, "- Siconos: SKIPPED (not installed)");
+    }
+    let statuses = {
+        let mut s: Vec<String> = rows.iter().map(|r| r.status.clone()).collect();
+        s.sort();
+        s.dedup();
+        s
+    };
+    let _ = writeln!(md, "- statuses seen: {}\n", statuses.join(", "));
+    md.push_str(&summary_table(&rows));
+    crate::output::write_atomic(&dir.file("results.csv"), rows_csv(&rows).as_bytes())?;
+    crate::output::write_atomic(&dir.file("summary.md"), md.as_bytes())?;
+    let wp: Vec<Row> = rows.iter().filter(|r| !r.solver.contains('@')).cloned().collect();
+    plot::write(&dir.file("work_precision"), "work-precision (median, IQR over problems)", "residual_exact", "time per solve (s)", &plot::curves(&wp, |r| r.residual_exact))?;
+    let fin = dir.commit()?;
+    eprintln!("kneader compare: {} solves -> {}", rows.len(), fin.display());
+    Ok(())
+}

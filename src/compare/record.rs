@@ -1,0 +1,221 @@
+//! Recording the step problems of a run (issue 3 item 3, issue 6).
+//!
+//! Before step `n` (1-based: `n = steps_done + 1`) with `n mod K = 0`, the recorder asks the
+//! world for the CCP that step will solve ([`World::next_problem`]: free velocities, detection
+//! with warm start, assembly — the same code path as [`World::step`], on a clone) and writes
+//!
+//! - `step_NNNNNNNN.ccp`: the problem in the native `kneader-ccp` format with `meta step n`,
+//!   `meta t` (time at the start of the step), `meta dt`, `meta source`, and
+//!   `meta warm_start step_NNNNNNNN.warm.csv` naming the sidecar;
+//! - `step_NNNNNNNN.warm.csv`: `contact,r_n,r_t,r_r`, the impulses the engine hands the solver
+//!   as its starting point (last step's solved impulses of persisting contacts, 0 for new ones),
+//!   at full precision (shortest round-trip form), one line per contact in CCP order;
+//! - `index.csv` (on [`Recorder::finish`]): `file,step,t,dt,contacts,rows,warm_file,source`.
+//!
+//! With the warm start on file, a solver's warm and cold behaviour can be compared on exactly
+//! the problems the engine solved, without re-running physics.
+
+use crate::world::World;
+use anyhow::{Context, Result, bail};
+use ccp_solvers::io::{Meta, read_problem_file, write_native_file};
+use ccp_solvers::Ccp;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Header of `index.csv`.
+pub const INDEX_HEADER: &str = "file,step,t,dt,contacts,rows,warm_file,source";
+
+/// One recorded problem (a row of `index.csv`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IndexRow {
+    /// Problem file name (relative to the directory).
+    pub file: String,
+    /// Step index.
+    pub step: u64,
+    /// Time at the start of the step.
+    pub t: f64,
+    /// Time step.
+    pub dt: f64,
+    /// Contacts.
+    pub contacts: usize,
+    /// Rows (unknowns).
+    pub rows: usize,
+    /// Warm-start sidecar file name.
+    pub warm_file: String,
+}
+
+/// Writes every K-th step problem of a run into a directory.
+pub struct Recorder {
+    dir: PathBuf,
+    every: u64,
+    source: String,
+    rows: Vec<IndexRow>,
+}
+
+impl Recorder {
+    /// Record into `dir` (must exist) every `every`-th step; `source` names the run (one line).
+    pub fn new(dir: &Path, every: u64, source: &str) -> Result<Recorder> {
+        if every == 0 {
+            bail!("--every must be at least 1 step");
+        }
+        Ok(Recorder {
+            dir: dir.to_path_buf(),
+            every,
+            source: source.replace(['\n', '\r', ','], " "),
+            rows: Vec::new(),
+        })
+    }
+
+    /// Call before each `world.step(..)`: records the coming step's problem when its index is a
+    /// multiple of `every` and it has at least one contact. Returns the recorded problem and
+    /// its warm start (for checks), or `None`.
+    pub fn before_step(&mut self, world: &World) -> Result<Option<(Ccp, Vec<[f64; 3]>)>> {
+        let n = world.steps_done + 1;
+        if n % self.every != 0 {
+            return Ok(None);
+        }
+        let (ccp, contacts) = world.next_problem();
+        if ccp.is_empty() {
+            return Ok(None);
+        }
+        let warm: Vec<[f64; 3]> = contacts.iter().map(|c| c.impulse).collect();
+        let stem = format!("step_{n:08}");
+        let file = format!("{stem}.ccp");
+        let warm_file = format!("{stem}.warm.csv");
+        let meta = Meta {
+            step: Some(n),
+            t: Some(world.time),
+            dt: Some(world.dt),
+            source: Some(self.source.clone()),
+            extra: vec![("warm_start".into(), warm_file.clone())],
+        };
+        write_native_file(self.dir.join(&file), &ccp, &meta)?;
+        write_warm(&self.dir.join(&warm_file), &warm)?;
+        self.rows.push(IndexRow {
+            file,
+            step: n,
+            t: world.time,
+            dt: world.dt,
+            contacts: ccp.len(),
+            rows: ccp.row_count(),
+            warm_file,
+        });
+        Ok(Some((ccp, warm)))
+    }
+
+    /// Problems recorded so far.
+    pub fn rows(&self) -> &[IndexRow] {
+        &self.rows
+    }
+
+    /// Write `index.csv`; returns the rows.
+    pub fn finish(self) -> Result<Vec<IndexRow>> {
+        let mut s = format!("{INDEX_HEADER}\n");
+        for r in &self.rows {
+            let _ = writeln!(
+                s,
+                "{},{},{:e},{:e},{},{},{},{}",
+                r.file, r.step, r.t, r.dt, r.contacts, r.rows, r.warm_file, self.source
+            );
+        }
+        crate::output::write_atomic(&self.dir.join("index.csv"), s.as_bytes())?;
+        Ok(self.rows)
+    }
+}
+
+/// Write a warm-start sidecar `contact,r_n,r_t,r_r`.
+pub fn write_warm(path: &Path, r: &[[f64; 3]]) -> Result<()> {
+    let mut s = String::from("contact,r_n,r_t,r_r\n");
+    for (a, x) in r.iter().enumerate() {
+        let _ = writeln!(s, "{a},{:e},{:e},{:e}", x[0], x[1], x[2]);
+    }
+    crate::output::write_atomic(path, s.as_bytes())
+}
+
+/// Read a warm-start sidecar written by [`write_warm`]; `n` is the number of contacts expected.
+pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some("contact,r_n,r_t,r_r") {
+        bail!("{}: header is not 'contact,r_n,r_t,r_r'", path.display());
+    }
+    let mut r = Vec::with_capacity(n);
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 4 {
+            bail!("{}: line {}: expected 4 fields, found {}", path.display(), k + 2, f.len());
+        }
+        if f[0].parse::<usize>().ok() != Some(k) {
+            bail!("{}: line {}: contact index '{}' out of order (expected {k})", path.display(), k + 2, f[0]);
+        }
+        let mut x = [0.0; 3];
+        for (j, v) in f[1..].iter().enumerate() {
+            x[j] = v
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .with_context(|| format!("{}: line {}: '{v}' is not a finite number", path.display(), k + 2))?;
+        }
+        r.push(x);
+    }
+    if r.len() != n {
+        bail!("{}: {} contacts, but the problem has {n}", path.display(), r.len());
+    }
+    Ok(r)
+}
+
+/// A problem loaded for comparison.
+#[derive(Clone, Debug)]
+pub struct Recorded {
+    /// Name (file stem).
+    pub name: String,
+    /// Path of the problem file.
+    pub path: PathBuf,
+    /// The problem.
+    pub ccp: Ccp,
+    /// Its metadata.
+    pub meta: Meta,
+    /// The engine's warm start, if recorded.
+    pub warm: Option<Vec<[f64; 3]>>,
+}
+
+/// Load the problems of a directory: the files listed in `index.csv` if there is one, else
+/// every `*.ccp` and `*.dat` file, in name order. A `meta warm_start FILE` entry loads that
+/// sidecar. An empty directory is an error.
+pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
+    if !dir.is_dir() {
+        bail!("--problems {}: not a directory", dir.display());
+    }
+    let index = dir.join("index.csv");
+    let files: Vec<PathBuf> = if index.is_file() {
+        let text = std::fs::read_to_string(&index).with_context(|| format!("cannot read {}", index.display()))?;
+        let mut lines = text.lines();
+        match lines.next() {
+            Some(h) if h.starts_with("file,") => {}
+            _ => bail!("{}: first line is not a header starting with 'file,'", index.display()),
+        }
+        lines.filter(|l| !l.trim().is_empty()).map(|l| dir.join(l.split(',').next().unwrap_or(""))).collect()
+    } else {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .with_context(|| format!("cannot list {}", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("ccp") | Some("dat")))
+            .collect();
+        v.sort();
+        v
+    };
+    if files.is_empty() {
+        bail!("--problems {}: no problem files (index.csv, *.ccp or *.dat)", dir.display());
+    }
+    let mut out = Vec::with_capacity(files.len());
+    for path in files {
+        let (ccp, meta, _) = read_problem_file(&path, None)?;
+        let warm = match meta.extra.iter().find(|(k, _)| k == "warm_start") {
+            Some((_, f)) => Some(read_warm(&dir.join(f), ccp.len())?),
+            None => None,
+        };
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        out.push(Recorded { name, path, ccp, meta, warm });
+    }
+    Ok(out)
+}

@@ -1,0 +1,149 @@
+//! A fixed kneading segment: a prepared state kneaded at constant volume for a given number of
+//! steps, with a hook before every step (for recording problems) and the per-step observables
+//! (σ_x, σ_y, area, penetration) needed to compare solvers on the kneading benchmark itself.
+//!
+//! The wall kinematics are those of [`crate::knead::run`] (same grid, same start step): time
+//! step `h = T/S` with `S = steps_per_period(T, dt, DEFAULT_EVERY)`, start step `n_0` from
+//! [`start_step`], and before step n every wall gets the velocity `(p(t_{n+1}) − p)/h` towards
+//! its analytic position `p(t)` on `L_x = L_0 e^{ε_x(t)}`, `L_y = L_0 e^{−ε_x(t)}` about the fixed
+//! centre, and is put exactly there after the step. [`crate::knead::knead`] has no per-step
+//! hook, so the loop is repeated here (a few lines); the segment starts at `n_0 + skip`.
+
+use crate::knead::run::start_step;
+use crate::knead::{DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near, steps_per_period};
+use crate::observables::box_stress;
+use crate::step::StepReport;
+use crate::world::World;
+use anyhow::{Context, Result, anyhow, bail};
+use ccp_solvers::Solver;
+use std::time::Instant;
+
+/// What defines a kneading segment (everything but the solver).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// Natural strain amplitude A.
+    pub amplitude: f64,
+    /// Requested time step (rounded down to the kneading grid).
+    pub dt: f64,
+    /// Material and rate number.
+    pub physics: KneadPhysics,
+    /// Steps kneaded before the segment (not measured, not recorded).
+    pub skip: u64,
+    /// Steps of the segment.
+    pub steps: u64,
+}
+
+impl Segment {
+    /// A segment with the paper's amplitude for the state's volume fraction unless given.
+    pub fn for_state(state: &State, amplitude: Option<f64>, dt: f64, ic: Option<f64>, skip: u64, steps: u64) -> Result<Segment> {
+        let nu = state.volume_fraction();
+        let amplitude = match amplitude {
+            Some(a) => a,
+            None => paper_amplitude_near(nu).ok_or_else(|| {
+                anyhow!("no paper amplitude for volume fraction {nu:.4} (paper: 0.42 -> 0.36, 0.63 -> 0.16); give --amplitude")
+            })?,
+        };
+        let mut physics = KneadPhysics::default();
+        if let Some(ic) = ic {
+            physics.ic = ic;
+        }
+        physics.validate().map_err(|e| anyhow!("--ic: {e}"))?;
+        if steps == 0 {
+            bail!("--steps must be at least 1");
+        }
+        Ok(Segment { amplitude, dt, physics, skip, steps })
+    }
+
+    /// The signal.
+    pub fn signal(&self) -> Result<KneadSignal> {
+        KneadSignal::new(self.amplitude, StrainMeasure::Natural).context("--amplitude")
+    }
+
+    /// The grid time step h.
+    pub fn h(&self) -> Result<f64> {
+        let sig = self.signal()?;
+        let spp = steps_per_period(sig.period(), self.dt, DEFAULT_EVERY).map_err(|e| anyhow!("--dt: {e}"))?;
+        Ok(sig.period() / spp as f64)
+    }
+
+    /// The world of a state for this segment.
+    pub fn world(&self, state: &State) -> Result<World> {
+        let w = state.to_world(self.h()?, self.physics.disc_material(), self.physics.wall_material())?;
+        Ok(w)
+    }
+}
+
+/// One step of a segment, measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentStep {
+    /// Time at the end of the step.
+    pub t: f64,
+    /// Wall stress σ_x (reduced: σ r / F_c).
+    pub sigma_x: f64,
+    /// Wall stress σ_y (reduced).
+    pub sigma_y: f64,
+    /// Relative area error |L_x L_y − L_0²| / L_0².
+    pub area_rel_err: f64,
+    /// Largest overlap at the start of the step.
+    pub max_penetration: f64,
+    /// The step's report.
+    pub report: StepReport,
+}
+
+/// Knead `world` through the segment with `solver`, calling `before(world)` before every step of
+/// the segment (not during `skip`) and returning the measured steps and the wall time (s) of the
+/// segment's steps (hooks excluded).
+pub fn run_segment(
+    world: &mut World,
+    seg: &Segment,
+    solver: &mut dyn Solver,
+    mut before: impl FnMut(&World) -> Result<()>,
+) -> Result<(Vec<SegmentStep>, f64)> {
+    let sig = seg.signal()?;
+    let h = seg.h()?;
+    let bw = world.box_walls.context("the initial state has no box")?;
+    let (x0, x1, y0, y1) = world.box_extent().context("the initial state has no box")?;
+    let (lx, ly) = (x1 - x0, y1 - y0);
+    let (n0, _eps0) = start_step(lx, ly, &sig, h)?;
+    let (cx, cy, l0) = (0.5 * (x0 + x1), 0.5 * (y0 + y1), (lx * ly).sqrt());
+    let fc = seg.physics.cohesion();
+    world.dt = h;
+    world.time = n0 as f64 * h;
+    let idx = [bw.left, bw.right, bw.bottom, bw.top];
+    let mut out = Vec::with_capacity(seg.steps as usize);
+    let mut wall = 0.0;
+    let end = n0 + (seg.skip + seg.steps) as i64;
+    for n in n0..end {
+        let t1 = (n + 1) as f64 * h;
+        let (lx, ly) = sig.lengths(l0, t1);
+        let target = [cx - 0.5 * lx, cx + 0.5 * lx, cy - 0.5 * ly, cy + 0.5 * ly];
+        for (q, &wi) in idx.iter().enumerate() {
+            let w = &mut world.walls[wi];
+            w.velocity = [0.0, 0.0];
+            w.velocity[q / 2] = (target[q] - w.point[q / 2]) / h;
+        }
+        let measured = n >= n0 + seg.skip as i64;
+        if measured {
+            before(world)?;
+        }
+        let start = Instant::now();
+        let rep = world.step(solver)?;
+        for (q, &wi) in idx.iter().enumerate() {
+            world.walls[wi].point[q / 2] = target[q];
+        }
+        world.time = t1;
+        if measured {
+            wall += start.elapsed().as_secs_f64();
+            let s = box_stress(world).context("box")?;
+            out.push(SegmentStep {
+                t: t1,
+                sigma_x: s.sigma_x / fc,
+                sigma_y: s.sigma_y / fc,
+                area_rel_err: ((s.lx * s.ly) - l0 * l0).abs() / (l0 * l0),
+                max_penetration: rep.max_penetration,
+                report: rep,
+            });
+        }
+    }
+    Ok((out, wall))
+}

@@ -1,0 +1,204 @@
+//! Side by side with Siconos (issue 6 item 4).
+//!
+//! Each recorded problem is exported in Siconos's format (`ccp_solvers::io::write_siconos`,
+//! sparse-block storage beyond 50 contacts; dimension 2 = fc2d unless a contact has a rolling
+//! row, then 3 = rolling fc2d) and solved by `siconos_solve.py` (Siconos numerics 4.4,
+//! `F2D_NSGS` resp. `RFC2D_NSGS`, from r = u = 0, median time of `--repeat` driver calls, in a
+//! subprocess on the same machine). Its solution (`--solution`, 17 significant digits) is read
+//! back and judged by [`ccp_solvers::residuals`] on the *original* problem (Siconos's padding
+//! rows are exactly 0, `notes/problem-files.md` §2), so its `siconos_error` column is computed
+//! by the same code as kneader's; the script's own `error` (Siconos's `fc2d_compute_error`, 7
+//! digits) goes to `detail`.
+//!
+//! **Same error, time ratio.** For a Siconos run that reached error `e_S` in time `t_S`,
+//! kneader's cold NSGS (same start r = 0, sequential order, ω = 1, like Siconos's default) is
+//! re-run with tolerances `tol·2^k` (k = 6, 5, …, −20) and the largest tolerance whose
+//! `siconos_error ≤ e_S` is kept: its median time `t_K` gives the speed-up `t_S / t_K`.
+
+use super::record::Recorded;
+use super::{Row, solve_one};
+use anyhow::{Context, Result, bail};
+use ccp_solvers::io::{Storage, siconos_dimension, write_siconos_file};
+use ccp_solvers::nsgs::Order;
+use ccp_solvers::{SolverConfig, SolverKind, residuals};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Debian's interpreter, the one python3-siconos is built for.
+pub const DEFAULT_PYTHON: &str = "/usr/bin/python3";
+
+/// The repository's copy of `siconos_solve.py`.
+pub fn default_script() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("solvers/tests/data/siconos/siconos_solve.py")
+}
+
+/// How to call Siconos.
+#[derive(Clone, Debug)]
+pub struct Siconos {
+    /// Python interpreter.
+    pub python: PathBuf,
+    /// `siconos_solve.py`.
+    pub script: PathBuf,
+}
+
+impl Siconos {
+    /// `Err(reason)` when the interpreter, the script or the `siconos.numerics` module is missing.
+    pub fn check(&self) -> Result<(), String> {
+        if !self.script.is_file() {
+            return Err(format!("{} not found", self.script.display()));
+        }
+        match Command::new(&self.python).args(["-c", "import siconos.numerics"]).output() {
+            Err(e) => Err(format!("cannot run {}: {e}", self.python.display())),
+            Ok(o) if !o.status.success() => Err(format!(
+                "{} cannot import siconos.numerics (install python3-siconos)",
+                self.python.display()
+            )),
+            Ok(_) => Ok(()),
+        }
+    }
+}
+
+/// Result of one Siconos run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SiconosRun {
+    /// `F2D_NSGS` or `RFC2D_NSGS`.
+    pub solver: String,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Siconos's own error (7 digits).
+    pub error: f64,
+    /// Median driver time (s).
+    pub time_s: f64,
+    /// Driver return code (0 = converged by its own test).
+    pub info: i64,
+    /// Solution in kneader's layout (absent rows 0).
+    pub r: Vec<[f64; 3]>,
+}
+
+/// Export `rec` to `dir/<name>.dat`; returns the path and the dimension.
+pub fn export(rec: &Recorded, dir: &Path) -> Result<(PathBuf, usize)> {
+    let path = dir.join(format!("{}.dat", rec.name));
+    let d = write_siconos_file(&path, &rec.ccp, Storage::for_contacts(rec.ccp.len()))?;
+    Ok((path, d))
+}
+
+/// Run Siconos's NSGS for dimension `d` on `file` to `tol`.
+pub fn run(s: &Siconos, file: &Path, d: usize, nc: usize, tol: f64, max_iter: usize, repeats: usize) -> Result<SiconosRun> {
+    let solver = if d == 3 { "RFC2D_NSGS" } else { "F2D_NSGS" };
+    let sol = file.with_extension(format!("sol-{tol:e}.csv"));
+    let out = Command::new(&s.python)
+        .arg(&s.script)
+        .arg(file)
+        .arg(solver)
+        .arg(format!("{tol:e}"))
+        .args(["--max-iter", &max_iter.to_string(), "--repeat", &repeats.max(1).to_string(), "--header", "--solution"])
+        .arg(&sol)
+        .output()
+        .with_context(|| format!("cannot run {}", s.python.display()))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        bail!("siconos_solve.py {} failed: {}", file.display(), err.lines().last().unwrap_or("").trim());
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().nth(1).with_context(|| format!("siconos_solve.py {}: no data line", file.display()))?;
+    // solver,tolerance,iterations,error,time_s,info,solver_residual,nc,storage
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() < 9 {
+        bail!("siconos_solve.py {}: unexpected line '{line}'", file.display());
+    }
+    let num = |k: usize| f[k].trim().parse::<f64>().with_context(|| format!("siconos_solve.py: field {k} '{}' is not a number", f[k]));
+    let r = read_solution(&sol, d, nc)?;
+    std::fs::remove_file(&sol).ok();
+    Ok(SiconosRun {
+        solver: solver.into(),
+        iterations: num(2)? as usize,
+        error: num(3)?,
+        time_s: num(4)?,
+        info: num(5)? as i64,
+        r,
+    })
+}
+
+/// Read `contact,row,r,u` (d rows per contact) into kneader's `[r_n, r_t, r_r]` layout.
+fn read_solution(path: &Path, d: usize, nc: usize) -> Result<Vec<[f64; 3]>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut r = vec![[0.0; 3]; nc];
+    let mut seen = 0;
+    for line in text.lines().skip(1).filter(|l| !l.is_empty()) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (Some(a), Some(k), Some(x)) =
+            (f.first().and_then(|s| s.parse::<usize>().ok()), f.get(1).and_then(|s| s.parse::<usize>().ok()), f.get(2).and_then(|s| s.parse::<f64>().ok()))
+        else {
+            bail!("{}: bad line '{line}'", path.display());
+        };
+        if a >= nc || k >= d {
+            bail!("{}: contact {a} row {k} out of range", path.display());
+        }
+        r[a][k] = x;
+        seen += 1;
+    }
+    if seen != d * nc {
+        bail!("{}: {seen} rows, expected {}", path.display(), d * nc);
+    }
+    Ok(r)
+}
+
+/// The Siconos run as a table row, judged by kneader's residuals on the original problem.
+pub fn row_of(rec: &Recorded, tol: f64, run: &SiconosRun, repeats: usize) -> Row {
+    let mut r = run.r.clone();
+    for (x, law) in r.iter_mut().zip(&rec.ccp.laws) {
+        for (k, v) in x.iter_mut().enumerate() {
+            if !law.rows.has(k) {
+                *v = 0.0;
+            }
+        }
+    }
+    let res = residuals(&rec.ccp, &r);
+    Row {
+        problem: rec.name.clone(),
+        step: rec.meta.step,
+        contacts: rec.ccp.len(),
+        rows: rec.ccp.row_count(),
+        solver: format!("siconos-{}", run.solver),
+        tol,
+        status: if run.info == 0 { "converged".into() } else { format!("not_converged(info={})", run.info) },
+        iterations: run.iterations,
+        inner_iterations: run.iterations,
+        residual_exact: res.exact,
+        residual_relaxed: res.relaxed,
+        siconos_error: res.siconos,
+        max_penetration_velocity: res.max_penetration_velocity,
+        time_s: run.time_s,
+        time_min_s: f64::NAN,
+        repeats,
+        warm_start: "zero",
+        detail: format!("siconos own error {:e}", run.error),
+    }
+}
+
+/// Kneader's cold sequential NSGS tuned to reach `siconos_error ≤ target` with the largest
+/// tolerance `tol·2^k`, k = 6 … −20; `None` if none reaches it.
+pub fn matched_nsgs(rec: &Recorded, tol: f64, target: f64, max_iter: usize, repeats: usize) -> Option<Row> {
+    let cold = Recorded { warm: None, ..rec.clone() };
+    let mut best: Option<Row> = None;
+    for k in (-20..=6).rev() {
+        let mut c = SolverConfig::new(SolverKind::Nsgs, tol * 2f64.powi(k));
+        c.warm_start = false;
+        c.order = Order::Sequential;
+        c.max_iter = Some(max_iter);
+        // One untimed probe first; time only the accepted tolerance.
+        let probe = solve_one(&cold, &c, 1);
+        if probe.siconos_error.is_finite() && probe.siconos_error <= target {
+            let mut row = solve_one(&cold, &c, repeats);
+            row.solver = "nsgs-cold@siconos-error".into();
+            best = Some(row);
+            break;
+        }
+    }
+    best
+}
+
+/// Dimension a problem is exported with.
+pub fn dimension(rec: &Recorded) -> usize {
+    siconos_dimension(&rec.ccp)
+}
