@@ -8,6 +8,8 @@ pub mod knead;
 pub mod experiment;
 pub mod aggregate;
 pub mod hardcases;
+pub mod record;
+pub mod compare;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]
@@ -33,6 +35,10 @@ pub enum Command {
     Aggregate(aggregate::Args),
     /// Run the numerical-stability suite (hard cases) with every solver; write hardcases.csv/.md.
     Hardcases(hardcases::Args),
+    /// Run a scene or knead a prepared state and write every K-th step's problem to a directory.
+    Record(record::Args),
+    /// Compare solver variants and tolerances on recorded problems (optionally beside Siconos).
+    Compare(compare::Args),
 }
 
 /// Parse the command line and run; errors are printed on one line by `main`.
@@ -45,5 +51,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Experiment(a) => experiment::run(a),
         Command::Aggregate(a) => aggregate::run(a),
         Command::Hardcases(a) => hardcases::run(a),
+        Command::Record(a) => record::run(a),
+        Command::Compare(a) => compare::run(a),
     }
 }
