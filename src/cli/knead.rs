@@ -12,13 +12,12 @@ use crate::knead::{
     State, StrainMeasure, knead, observe, paper_amplitude_near, steps_per_period,
 };
 use crate::output::AtomicDir;
-use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
 use anyhow::{Context, Result, bail};
 use ccp_solvers::{SolverConfig, SolverKind};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Simulation options shared by `knead` and `experiment`.
 #[derive(clap::Args, Debug, Clone)]
@@ -136,19 +135,6 @@ pub fn amplitude_for(given: Option<f64>, nu: f64) -> Result<f64> {
     }
 }
 
-/// Write snapshot pictures of a state (`stem.svg`, `stem.png`).
-pub fn write_snapshot(stem: &Path, st: &State, title: &str) -> Result<()> {
-    let opts = SnapshotOptions {
-        title: title.to_string(),
-        size_px: 600,
-        ..Default::default()
-    };
-    let discs = st.disc_inits();
-    write_svg(&stem.with_extension("svg"), &discs, &st.bbox, &opts)?;
-    write_png(&stem.with_extension("png"), &discs, &st.bbox, &opts)?;
-    Ok(())
-}
-
 /// Run `kneader knead`.
 pub fn run(a: Args) -> Result<()> {
     let state = State::read(&a.init).with_context(|| format!("--init {}", a.init.display()))?;
@@ -207,9 +193,8 @@ pub fn run(a: Args) -> Result<()> {
         let sub = dir.file(&format!("cycle{k}"));
         std::fs::create_dir_all(&sub)?;
         st.write(&sub)?;
-        write_snapshot(
+        st.write_snapshot(
             &sub.join("snapshot"),
-            st,
             &format!("after {k} cycle(s), t = {k} T"),
         )?;
     }

@@ -38,6 +38,9 @@ pub fn paper_amplitude_near(nu: f64) -> Option<f64> {
 
 pub use observe::{COLUMNS, SampleRow};
 pub use physics::{CohesionMapping, DEFAULT_IC, KneadPhysics, map_cohesion};
-pub use run::{KneadError, KneadOutput, KneadSettings, knead, steps_per_period};
+pub use run::{
+    Compaction, CompactionOutput, KneadError, KneadOutput, KneadSettings, compact, knead,
+    steps_per_period,
+};
 pub use signal::{KneadSignal, SignalError, StrainMeasure};
 pub use state::State;

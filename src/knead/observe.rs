@@ -292,8 +292,8 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
-    /// Add the state after one step (`area0 = L_0²`, the area the box must keep).
-    pub fn add(&mut self, w: &World, rep: &StepReport, area0: f64) {
+    /// Add the state after one step (`area0 = L_0²`, the area the box must keep, if any).
+    pub fn add(&mut self, w: &World, rep: &StepReport, area0: Option<f64>) {
         let bs = box_stress(w).expect("kneading world has a box");
         let area = bs.lx * bs.ly;
         let lw = love_weber_stress(w, area);
@@ -326,7 +326,9 @@ impl Accumulator {
         self.contacts += rep.contacts as f64;
         self.pen = self.pen.max(rep.max_penetration);
         self.ke += rep.kinetic_energy;
-        self.area_err = self.area_err.max((area - area0).abs() / area0);
+        if let Some(a0) = area0 {
+            self.area_err = self.area_err.max((area - a0).abs() / a0);
+        }
     }
 
     /// Steps accumulated so far.

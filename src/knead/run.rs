@@ -262,7 +262,7 @@ pub fn knead(
         if !rep.info.status.is_converged() {
             out.nonconverged += 1;
         }
-        acc.add(world, &rep, area0);
+        acc.add(world, &rep, Some(area0));
         if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
             let tc = 0.5 * (block_start + n + 1) as f64 * h;
             let (lxe, lye) = (target[1] - target[0], target[3] - target[2]);
@@ -278,6 +278,146 @@ pub fn knead(
                     .push((kp, State::of_world(world).expect("box")));
             }
         }
+    }
+    out.wall_s = start.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// How a sample is precompacted (issue 4; the left part of the paper's Fig. 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compaction {
+    /// The top wall moves down, `L_y(t) = L_y(0) e^{−t}` (ε̇_y = −1), floor and sides fixed.
+    Uniaxial,
+    /// The square shrinks symmetrically about its centre, `L(t) = L(0) e^{−t}` (ε̇_x = ε̇_y = −1).
+    Biaxial,
+}
+
+/// Result of a compaction.
+#[derive(Clone, Debug)]
+pub struct CompactionOutput {
+    /// Sample rows; `t` runs from `−t_c` to 0 (0 = end of compaction), `t_over_t` is `t/T` of
+    /// the kneading period passed in, `eps_x` is `½ ln(L_x/L_y)`.
+    pub rows: Vec<SampleRow>,
+    /// Duration t_c (units 1/|ε̇|).
+    pub duration: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Solver iterations, summed.
+    pub iterations: u64,
+    /// Steps not converged.
+    pub nonconverged: u64,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+/// Compact the world's box at logarithmic strain rate 1 until its area is `disc_area / nu`.
+///
+/// The duration is `t_c = ln(A_0/A_1)` (uniaxial) or `½ ln(A_0/A_1)` (biaxial); the step is
+/// `h = t_c / ⌈t_c / dt⌉` so that the last step ends exactly on the target box (walls set
+/// exactly as in [`knead`]). Afterwards the walls are at rest. Errors if the box is already
+/// denser than the target.
+#[allow(clippy::too_many_arguments)]
+pub fn compact(
+    world: &mut World,
+    mode: Compaction,
+    nu: f64,
+    dt: f64,
+    every: usize,
+    solver: &SolverConfig,
+    physics: &KneadPhysics,
+    period: f64,
+    mut progress: impl FnMut(u64),
+) -> Result<CompactionOutput, KneadError> {
+    let start = Instant::now();
+    let bw = world.box_walls.ok_or(KneadError::NoBox)?;
+    let (x0, x1, y0, y1) = world.box_extent().ok_or(KneadError::NoBox)?;
+    let disc_area: f64 = (0..world.discs.len()).map(|i| world.discs.mass(i)).sum();
+    let (a0, a1) = ((x1 - x0) * (y1 - y0), disc_area / nu);
+    if !(nu.is_finite() && nu > 0.0 && nu < 1.0) {
+        return Err(KneadError::Settings(format!(
+            "target volume fraction {nu} must be in (0, 1)"
+        )));
+    }
+    if !(a1 < a0) {
+        return Err(KneadError::Settings(format!(
+            "the sample (nu = {:.4}) is already at or above the target volume fraction {nu}",
+            disc_area / a0
+        )));
+    }
+    if !(dt.is_finite() && dt > 0.0) || every == 0 {
+        return Err(KneadError::Settings(format!(
+            "compaction: dt = {dt} must be > 0 and every = {every} >= 1"
+        )));
+    }
+    let duration = match mode {
+        Compaction::Uniaxial => (a0 / a1).ln(),
+        Compaction::Biaxial => 0.5 * (a0 / a1).ln(),
+    };
+    let n_steps = (duration / dt).ceil().max(1.0) as i64;
+    let h = duration / n_steps as f64;
+    let (cx, cy, lx0, ly0) = (0.5 * (x0 + x1), 0.5 * (y0 + y1), x1 - x0, y1 - y0);
+    // Wall positions after step n (n = n_steps exactly on the target).
+    let walls_at = |n: i64| -> [f64; 4] {
+        let f = if n == n_steps {
+            None
+        } else {
+            Some((-(n as f64) * h).exp())
+        };
+        match mode {
+            Compaction::Uniaxial => [x0, x1, y0, y0 + f.map_or(a1 / lx0, |f| ly0 * f)],
+            Compaction::Biaxial => {
+                let (lx, ly) = f.map_or_else(
+                    || ((a1 * lx0 / ly0).sqrt(), (a1 * ly0 / lx0).sqrt()),
+                    |f| (lx0 * f, ly0 * f),
+                );
+                [cx - 0.5 * lx, cx + 0.5 * lx, cy - 0.5 * ly, cy + 0.5 * ly]
+            }
+        }
+    };
+    world.dt = h;
+    let mut s = solver.build()?;
+    let fc = physics.cohesion();
+    let idx = [bw.left, bw.right, bw.bottom, bw.top];
+    let mut acc = Accumulator::default();
+    let mut out = CompactionOutput {
+        rows: Vec::new(),
+        duration,
+        steps: 0,
+        iterations: 0,
+        nonconverged: 0,
+        wall_s: 0.0,
+    };
+    let k = every as i64;
+    let mut block_start = 0;
+    for n in 0..n_steps {
+        let target = walls_at(n + 1);
+        for (q, &wi) in idx.iter().enumerate() {
+            let w = &mut world.walls[wi];
+            w.velocity = [0.0, 0.0];
+            w.velocity[q / 2] = (target[q] - w.point[q / 2]) / h;
+        }
+        let rep = world.step(s.as_mut())?;
+        for (q, &wi) in idx.iter().enumerate() {
+            world.walls[wi].point[q / 2] = target[q];
+        }
+        out.steps += 1;
+        out.iterations += rep.info.iterations as u64;
+        if !rep.info.status.is_converged() {
+            out.nonconverged += 1;
+        }
+        acc.add(world, &rep, None);
+        // Blocks are counted back from the end so that the last block ends on the target.
+        if (n_steps - n - 1) % k == 0 {
+            let tc = 0.5 * (block_start + n + 1) as f64 * h - duration;
+            let (lx, ly) = (target[1] - target[0], target[3] - target[2]);
+            out.rows
+                .push(acc.take(tc, tc / period, 0.5 * (lx / ly).ln(), lx, ly, fc));
+            block_start = n + 1;
+            progress(out.steps);
+        }
+    }
+    for &wi in &idx {
+        world.walls[wi].velocity = [0.0, 0.0];
     }
     out.wall_s = start.elapsed().as_secs_f64();
     Ok(out)

@@ -198,8 +198,9 @@ pub fn write_figure(stem: &Path, panels: &[Panel], panel_px: (u32, u32)) -> Resu
         range_of(p)?;
     }
     let size = (panel_px.0 * panels.len() as u32, panel_px.1);
-    let svg = stem.with_extension("svg");
-    let png = stem.with_extension("png");
+    // Append (not replace) the extension: stems like `fig3_nu0.42` contain dots.
+    let svg = std::path::PathBuf::from(format!("{}.svg", stem.display()));
+    let png = std::path::PathBuf::from(format!("{}.png", stem.display()));
     draw_all(SVGBackend::new(&svg, size).into_drawing_area(), panels)
         .map_err(|e| PlotError::Io(svg.display().to_string(), e))?;
     draw_all(BitMapBackend::new(&png, size).into_drawing_area(), panels)

@@ -1,0 +1,201 @@
+//! `kneader experiment`: the paper's kneading experiment in one command (see
+//! [`crate::experiment`]): both preparations, R runs each, in parallel across runs (rayon), with
+//! a progress bar; then statistics, verdicts, curves, figures and `summary.md`.
+//!
+//! Rerunning the same command resumes (finished runs are skipped); `--runs a..b` computes a
+//! subset of the run list, to be merged with `kneader aggregate`.
+
+use crate::experiment::{Config, analysis, compute_run, open_dir, parse_runs, run_done};
+use anyhow::{Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// Arguments of `kneader experiment`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Preset: tiny (smoke test, seconds), quick (N = 200, nu = 0.42, 3 runs, 3 periods; minutes),
+    /// paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods).
+    #[arg(long, default_value = "quick")]
+    pub preset: String,
+    /// Output directory (created; an existing one with the same settings is resumed).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Compute only these runs of the global list: a..b (half-open) or k; merge with `kneader aggregate`.
+    #[arg(long)]
+    pub runs: Option<String>,
+    /// Override: discs per sample (count).
+    #[arg(long)]
+    pub n: Option<usize>,
+    /// Override: repetitions per preparation and volume fraction (count).
+    #[arg(long)]
+    pub repetitions: Option<usize>,
+    /// Override: kneading periods after t = 0 (count, >= 2).
+    #[arg(long)]
+    pub periods: Option<usize>,
+    /// Override: volume fractions (comma separated; 0.42 and/or 0.63).
+    #[arg(long, value_delimiter = ',')]
+    pub nu: Option<Vec<f64>>,
+    /// Override: time step (units 1/|eps_dot|).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Override: solver tolerance (dimensionless).
+    #[arg(long, allow_negative_numbers = true)]
+    pub tol: Option<f64>,
+    /// Override: rate number I_c (dimensionless).
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "cohesion")]
+    pub ic: Option<f64>,
+    /// Cohesion F_c (units rho r^4 eps_dot^2, e.g. the paper's 1e22): mapped to a rate number
+    /// and clamped into the quasi-static plateau when unresolvable (printed).
+    #[arg(long, allow_negative_numbers = true)]
+    pub cohesion: Option<f64>,
+    /// Override: base seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (count); default: all cores.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The configuration of the arguments.
+pub fn config(a: &Args) -> Result<Config> {
+    let mut c = Config::preset(&a.preset)?;
+    if let Some(n) = a.n {
+        c.n = n;
+    }
+    if let Some(r) = a.repetitions {
+        c.runs = r;
+    }
+    if let Some(p) = a.periods {
+        c.periods = p;
+    }
+    if let Some(nu) = &a.nu {
+        c.nus = nu.clone();
+    }
+    if let Some(dt) = a.dt {
+        c.dt = dt;
+    }
+    if let Some(t) = a.tol {
+        c.tol = t;
+    }
+    if let Some(ic) = a.ic {
+        c.ic = ic;
+    }
+    if let Some(fc) = a.cohesion {
+        let m = crate::knead::map_cohesion(fc).map_err(|e| anyhow::anyhow!("--cohesion: {e}"))?;
+        eprintln!("kneader experiment: {}", m.describe());
+        c.ic = m.ic;
+    }
+    if let Some(s) = a.seed {
+        c.seed = s;
+    }
+    c.validate()?;
+    Ok(c)
+}
+
+/// Run `kneader experiment`.
+pub fn run(a: Args) -> Result<()> {
+    if a.preset == "limit" {
+        return crate::experiment::limit::run_cli(&a);
+    }
+    let cfg = config(&a)?;
+    open_dir(&cfg, &a.out)?;
+    let list = cfg.run_list();
+    let range = match &a.runs {
+        Some(s) => parse_runs(s, list.len())?,
+        None => 0..list.len(),
+    };
+    let todo: Vec<_> = list[range.clone()]
+        .iter()
+        .filter(|s| !run_done(&a.out, s))
+        .copied()
+        .collect();
+    eprintln!(
+        "kneader experiment: preset {}, {} runs in the list, computing {} of runs {}..{} ({} already done) with I_c = {:e}, dt = {:e}, tol = {:e}",
+        cfg.preset,
+        list.len(),
+        todo.len(),
+        range.start,
+        range.end,
+        range.len() - todo.len(),
+        cfg.ic,
+        cfg.dt,
+        cfg.tol
+    );
+    let total: u64 = todo.iter().map(|s| cfg.knead_steps(s)).sum();
+    let pb = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} steps, {msg} ({eta} left)",
+        )
+        .expect("template"),
+    );
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    pb.set_message(format!("0/{} runs", todo.len()));
+    let work = || -> Vec<(String, Result<()>)> {
+        todo.par_iter()
+            .map(|spec| {
+                let progress = |s: u64| pb.inc(s);
+                let r = compute_run(&cfg, spec, &a.out, &progress).map(|_| ());
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                pb.set_message(format!("{k}/{} runs", todo.len()));
+                (spec.id(), r)
+            })
+            .collect()
+    };
+    let results = match a.threads {
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t.max(1))
+            .build()?
+            .install(work),
+        None => work(),
+    };
+    pb.finish_and_clear();
+    let failed: Vec<String> = results
+        .into_iter()
+        .filter_map(|(id, r)| r.err().map(|e| format!("{id}: {e:#}")))
+        .collect();
+    if !failed.is_empty() {
+        bail!(
+            "{} run(s) failed (finished runs are kept; rerun to retry): {}",
+            failed.len(),
+            failed.join(" | ")
+        );
+    }
+    let missing = list.iter().filter(|s| !run_done(&a.out, s)).count();
+    if missing > 0 {
+        eprintln!(
+            "kneader experiment: {} of {} runs still missing in {}; compute them (--runs) and merge with `kneader aggregate`",
+            missing,
+            list.len(),
+            a.out.display()
+        );
+        return Ok(());
+    }
+    finish(&cfg, &a.out)
+}
+
+/// Analyse a complete experiment directory and print the verdicts.
+pub fn finish(cfg: &Config, dir: &std::path::Path) -> Result<()> {
+    let verdicts = analysis::analyze(cfg, dir)?;
+    for v in verdicts {
+        let h = match v.holds {
+            Some(true) => "holds",
+            Some(false) => "does NOT hold",
+            None => "n/a",
+        };
+        eprintln!("  {} -> {h}: {}", v.claim, v.statistic);
+    }
+    eprintln!(
+        "kneader experiment: wrote {}",
+        dir.join("summary.md").display()
+    );
+    Ok(())
+}

@@ -1,0 +1,611 @@
+//! # The kneading experiment (paper §3, Figs. 2–5)
+//!
+//! An experiment is a list of independent **runs**: for every volume fraction ν of the
+//! configuration, both preparations (type 1: ballistic deposit + uniaxial compaction; type 2:
+//! DLA cluster + biaxial compaction), `R` repetitions each with their own seed. One run =
+//! prepare (seeded) → compact to ν (recorded) → knead `P` periods at constant volume.
+//!
+//! **Layout** of an experiment directory `DIR`:
+//! - `experiment.toml` — the configuration ([`Config`]); a rerun or an aggregation must match it;
+//! - `runs/<prep>-nu<ν>-r<k>/` — one finished run, written atomically (it exists complete or not
+//!   at all): `run.toml` (identity, seed, counters), `compaction.csv`, `series.csv` (columns
+//!   [`crate::knead::COLUMNS`]), `compacted/` and `cycle1/` (state + snapshot pictures);
+//! - after the analysis ([`analysis`]): `curves/*.csv`, `figures/*.{svg,png}`, `summary.md`
+//!   (deterministic: computed only from the run files) and `timing.md` (wall times).
+//!
+//! **Resume and distribution.** Finished runs are skipped, so rerunning an interrupted command
+//! continues where it stopped; `--runs a..b` computes a subset of the global run list (see
+//! [`Config::run_list`]) into the same layout, and [`aggregate`] merges directories. The
+//! analysis reads only the run files, whose numbers are written in shortest round-trip form, so
+//! a resumed, a distributed and a single-machine experiment give bit-identical results.
+
+pub mod analysis;
+pub mod limit;
+
+use crate::knead::physics::KneadPhysics;
+use crate::knead::run::Compaction;
+use crate::knead::{
+    KneadSettings, KneadSignal, State, StrainMeasure, compact, knead, observe, steps_per_period,
+};
+use crate::output::{AtomicDir, write_atomic};
+use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
+use crate::prepare::dla::{DlaParams, grow};
+use crate::prepare::{Radii, Sample};
+use anyhow::{Context, Result, bail};
+use ccp_solvers::{SolverConfig, SolverKind};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// The two preparations of the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Prep {
+    /// Type 1: ballistic deposit, compacted uniaxially in the deposition direction.
+    Ballistic,
+    /// Type 2: off-lattice DLA cluster in a square box, compacted biaxially.
+    Dla,
+}
+
+impl Prep {
+    /// Both, in the order of the run list.
+    pub const ALL: [Prep; 2] = [Prep::Ballistic, Prep::Dla];
+
+    /// Stable name (directory names, CSV files).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Prep::Ballistic => "ballistic",
+            Prep::Dla => "dla",
+        }
+    }
+
+    /// Label in figures.
+    pub fn label(self) -> &'static str {
+        match self {
+            Prep::Ballistic => "type 1 (ballistic, uniaxial)",
+            Prep::Dla => "type 2 (DLA, biaxial)",
+        }
+    }
+}
+
+impl fmt::Display for Prep {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Everything that defines an experiment's results (saved as `experiment.toml`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Preset name it came from.
+    pub preset: String,
+    /// Discs per sample.
+    pub n: usize,
+    /// Volume fractions.
+    pub nus: Vec<f64>,
+    /// Repetitions per (ν, preparation).
+    pub runs: usize,
+    /// Kneading periods after t = 0.
+    pub periods: usize,
+    /// Time step (units 1/|ε̇|).
+    pub dt: f64,
+    /// Steps per sample row.
+    pub every: usize,
+    /// Solver name (nsgs, clarabel, clarabel-relaxed).
+    pub solver: String,
+    /// Solver tolerance.
+    pub tol: f64,
+    /// Solver iteration cap (0 = the solver's default).
+    pub max_iter: usize,
+    /// Rate number I_c.
+    pub ic: f64,
+    /// Amplitude measure (natural, engineering).
+    pub strain: String,
+    /// Base seed.
+    pub seed: u64,
+}
+
+impl Config {
+    /// A named preset: `tiny` (tests, seconds), `quick` (minutes), `paper` (the paper's
+    /// statistics). Unknown names are an error naming the choices.
+    pub fn preset(name: &str) -> Result<Config> {
+        let base = |n, nus: Vec<f64>, runs, periods| Config {
+            preset: name.to_string(),
+            n,
+            nus,
+            runs,
+            periods,
+            dt: crate::knead::DEFAULT_DT,
+            every: crate::knead::DEFAULT_EVERY,
+            solver: "nsgs".into(),
+            tol: crate::knead::DEFAULT_TOL,
+            max_iter: 0,
+            ic: crate::knead::DEFAULT_IC,
+            strain: "natural".into(),
+            seed: 1,
+        };
+        Ok(match name {
+            "tiny" => Config {
+                dt: 2e-3,
+                every: 5,
+                ..base(40, vec![0.42], 2, 2)
+            },
+            "quick" => base(200, vec![0.42], 3, 3),
+            "paper" => base(1000, vec![0.42, 0.63], 20, 10),
+            _ => bail!("unknown preset '{name}' (choose one of: tiny, quick, paper, limit)"),
+        })
+    }
+
+    /// Check the configuration (one-line errors naming the field).
+    pub fn validate(&self) -> Result<()> {
+        if self.n < 2 {
+            bail!("n = {} discs: need at least 2", self.n);
+        }
+        if self.nus.is_empty() {
+            bail!("no volume fraction given");
+        }
+        for &nu in &self.nus {
+            if !(nu > 0.0 && nu < 0.9) {
+                bail!("volume fraction {nu} must be in (0, 0.9)");
+            }
+            self.amplitude(nu)?;
+        }
+        if self.runs == 0 || self.periods < 2 {
+            bail!(
+                "need runs >= 1 and periods >= 2 (the first period is the transient), got runs = {}, periods = {}",
+                self.runs,
+                self.periods
+            );
+        }
+        self.solver_config()?;
+        self.physics().validate().map_err(|e| anyhow::anyhow!(e))?;
+        for &nu in &self.nus {
+            steps_per_period(self.signal(nu)?.period(), self.dt, self.every)
+                .map_err(|e| anyhow::anyhow!(e))?;
+        }
+        Ok(())
+    }
+
+    /// The paper's amplitude for ν (0.36 at 0.42, 0.16 at 0.63); others are refused.
+    pub fn amplitude(&self, nu: f64) -> Result<f64> {
+        crate::knead::paper_amplitude_near(nu)
+            .ok_or_else(|| anyhow::anyhow!("no kneading amplitude for volume fraction {nu} (the paper's are 0.36 at 0.42, 0.16 at 0.63)"))
+    }
+
+    /// The strain measure.
+    pub fn strain_measure(&self) -> Result<StrainMeasure> {
+        self.strain
+            .parse::<StrainMeasure>()
+            .map_err(|e| anyhow::anyhow!("strain: {e}"))
+    }
+
+    /// The signal for ν.
+    pub fn signal(&self, nu: f64) -> Result<KneadSignal> {
+        Ok(KneadSignal::new(
+            self.amplitude(nu)?,
+            self.strain_measure()?,
+        )?)
+    }
+
+    /// Solver configuration.
+    pub fn solver_config(&self) -> Result<SolverConfig> {
+        let kind: SolverKind = self
+            .solver
+            .parse()
+            .map_err(|e| anyhow::anyhow!("solver: {e}"))?;
+        let mut c = SolverConfig::new(kind, self.tol);
+        c.max_iter = (self.max_iter > 0).then_some(self.max_iter);
+        c.validate().map_err(|e| anyhow::anyhow!("solver: {e}"))?;
+        Ok(c)
+    }
+
+    /// Physics (paper material at rate number `ic`).
+    pub fn physics(&self) -> KneadPhysics {
+        KneadPhysics {
+            ic: self.ic,
+            ..Default::default()
+        }
+    }
+
+    /// Kneading settings for ν.
+    pub fn knead_settings(&self, nu: f64) -> Result<KneadSettings> {
+        let signal = self.signal(nu)?;
+        Ok(KneadSettings {
+            signal,
+            periods: self.periods,
+            steps_per_period: steps_per_period(signal.period(), self.dt, self.every)
+                .map_err(|e| anyhow::anyhow!(e))?,
+            every: self.every,
+            solver: self.solver_config()?,
+            physics: self.physics(),
+            snapshot_periods: vec![1],
+        })
+    }
+
+    /// The global run list, in a fixed order: for each ν, for each preparation, k = 0..R.
+    pub fn run_list(&self) -> Vec<RunSpec> {
+        let mut v = Vec::new();
+        for (inu, &nu) in self.nus.iter().enumerate() {
+            for (ip, &prep) in Prep::ALL.iter().enumerate() {
+                for k in 0..self.runs {
+                    let seed = splitmix64(
+                        self.seed
+                            ^ splitmix64(((inu as u64) << 40) ^ ((ip as u64) << 32) ^ k as u64),
+                    );
+                    v.push(RunSpec {
+                        index: v.len(),
+                        prep,
+                        nu,
+                        k,
+                        seed,
+                    });
+                }
+            }
+        }
+        v
+    }
+
+    /// Kneading steps of one run (for progress bars).
+    pub fn knead_steps(&self, spec: &RunSpec) -> u64 {
+        let Ok(s) = self.knead_settings(spec.nu) else {
+            return 0;
+        };
+        let spp = s.steps_per_period as u64;
+        self.periods as u64 * spp + if spec.prep == Prep::Dla { spp / 4 } else { 0 }
+    }
+
+    /// Differences from another configuration, as `field: a vs b` (empty when equal).
+    pub fn differences(&self, o: &Config) -> Vec<String> {
+        let a = toml::Table::try_from(self).unwrap_or_default();
+        let b = toml::Table::try_from(o).unwrap_or_default();
+        let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        keys.into_iter()
+            .filter(|k| a.get(*k) != b.get(*k))
+            .map(|k| {
+                format!(
+                    "{k}: {} vs {}",
+                    a.get(k).map_or("-".into(), |v| v.to_string()),
+                    b.get(k).map_or("-".into(), |v| v.to_string())
+                )
+            })
+            .collect()
+    }
+
+    /// TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("config serializes")
+    }
+
+    /// Read `dir/experiment.toml`.
+    pub fn read(dir: &Path) -> Result<Config> {
+        let p = dir.join("experiment.toml");
+        let s =
+            std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
+        toml::from_str(&s)
+            .with_context(|| format!("{}: not an experiment configuration", p.display()))
+    }
+}
+
+/// SplitMix64 finaliser (seed derivation).
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One run of the list.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSpec {
+    /// Position in the global run list.
+    pub index: usize,
+    /// Preparation.
+    pub prep: Prep,
+    /// Volume fraction.
+    pub nu: f64,
+    /// Repetition.
+    pub k: usize,
+    /// Seed of the preparation.
+    pub seed: u64,
+}
+
+impl RunSpec {
+    /// Directory name `<prep>-nu<ν>-r<k>`.
+    pub fn id(&self) -> String {
+        format!("{}-nu{:.2}-r{:03}", self.prep, self.nu, self.k)
+    }
+}
+
+/// Counters of a finished run (`run.toml`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Run id.
+    pub id: String,
+    /// Position in the run list.
+    pub index: usize,
+    /// Preparation name.
+    pub prep: String,
+    /// Volume fraction.
+    pub nu: f64,
+    /// Repetition.
+    pub k: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Volume fraction of the raw deposit / cluster in its box.
+    pub nu_initial: f64,
+    /// Compaction duration (1/|ε̇|).
+    pub compaction_time: f64,
+    /// Compaction steps.
+    pub compaction_steps: u64,
+    /// Kneading start time t_0.
+    pub t_start: f64,
+    /// Kneading steps.
+    pub knead_steps: u64,
+    /// Solver iterations over all steps.
+    pub iterations: u64,
+    /// Steps whose solve did not converge.
+    pub nonconverged: u64,
+    /// Wall time of preparation + compaction (s).
+    pub prepare_s: f64,
+    /// Wall time of kneading (s).
+    pub knead_s: f64,
+}
+
+/// Prepare the raw sample of a run (no compaction).
+pub fn raw_sample(cfg: &Config, spec: &RunSpec) -> Result<Sample> {
+    let amp = cfg.signal(spec.nu)?.amplitude;
+    Ok(match spec.prep {
+        Prep::Ballistic => {
+            // Deposit width such that the compacted box is the kneading rectangle at full
+            // amplitude (natural amplitude; see prepare::kneading_rectangle).
+            let p = BallisticParams {
+                n: cfg.n,
+                radii: Radii::Mono(1.0),
+                width: DepositWidth::Kneading {
+                    nu: spec.nu,
+                    amplitude: amp,
+                },
+            };
+            deposit(&p, spec.seed)?
+        }
+        Prep::Dla => grow(&DlaParams::new(cfg.n), spec.seed)?,
+    })
+}
+
+/// Compute one run and write it atomically to `dir/runs/<id>/`. `progress(steps)` is called
+/// with the number of steps done since the last call.
+pub fn compute_run(
+    cfg: &Config,
+    spec: &RunSpec,
+    dir: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<RunRecord> {
+    let t0 = std::time::Instant::now();
+    let physics = cfg.physics();
+    let settings = cfg.knead_settings(spec.nu)?;
+    let sample =
+        raw_sample(cfg, spec).with_context(|| format!("run {}: preparation", spec.id()))?;
+    let state0 = State {
+        discs: sample
+            .discs
+            .iter()
+            .map(|d| crate::knead::state::DiscState {
+                x: d.x,
+                y: d.y,
+                theta: 0.0,
+                vx: 0.0,
+                vy: 0.0,
+                omega: 0.0,
+                r: d.r,
+            })
+            .collect(),
+        bbox: sample.bbox,
+    };
+    let mut world = state0
+        .to_world(cfg.dt, physics.disc_material(), physics.wall_material())
+        .with_context(|| format!("run {}: prepared sample", spec.id()))?;
+    let mode = match spec.prep {
+        Prep::Ballistic => Compaction::Uniaxial,
+        Prep::Dla => Compaction::Biaxial,
+    };
+    let period = settings.signal.period();
+    let mut last = 0u64;
+    let comp = compact(
+        &mut world,
+        mode,
+        spec.nu,
+        cfg.dt,
+        cfg.every,
+        &settings.solver,
+        &physics,
+        period,
+        |s| {
+            progress(s - last);
+            last = s;
+        },
+    )
+    .with_context(|| format!("run {}: compaction", spec.id()))?;
+    let compacted = State::of_world(&world).expect("box");
+    let prepare_s = t0.elapsed().as_secs_f64();
+    let mut last = 0u64;
+    let out = knead(&mut world, &settings, |s| {
+        progress(s - last);
+        last = s;
+    })
+    .with_context(|| format!("run {}: kneading", spec.id()))?;
+
+    let run_dir = AtomicDir::create(&dir.join("runs").join(spec.id()))?;
+    write_atomic(
+        &run_dir.file("compaction.csv"),
+        observe::series_csv(&comp.rows).as_bytes(),
+    )?;
+    write_atomic(
+        &run_dir.file("series.csv"),
+        observe::series_csv(&out.rows).as_bytes(),
+    )?;
+    for (name, st, title) in [
+        (
+            "compacted",
+            &compacted,
+            format!("{}, compacted to nu = {}", spec.prep.label(), spec.nu),
+        ),
+        (
+            "cycle1",
+            &out.snapshots
+                .iter()
+                .find(|(k, _)| *k == 1)
+                .map(|(_, s)| s.clone())
+                .expect("t = T recorded"),
+            format!("{}, after one cycle", spec.prep.label()),
+        ),
+    ] {
+        let sub = run_dir.file(name);
+        std::fs::create_dir_all(&sub)?;
+        st.write(&sub)?;
+        st.write_snapshot(&sub.join("snapshot"), &title)?;
+    }
+    let rec = RunRecord {
+        id: spec.id(),
+        index: spec.index,
+        prep: spec.prep.as_str().into(),
+        nu: spec.nu,
+        k: spec.k,
+        seed: spec.seed,
+        nu_initial: sample.volume_fraction(),
+        compaction_time: comp.duration,
+        compaction_steps: comp.steps,
+        t_start: out.t_start,
+        knead_steps: out.steps,
+        iterations: comp.iterations + out.iterations,
+        nonconverged: comp.nonconverged + out.nonconverged,
+        prepare_s,
+        knead_s: out.wall_s,
+    };
+    write_atomic(
+        &run_dir.file("run.toml"),
+        toml::to_string(&rec).expect("record serializes").as_bytes(),
+    )?;
+    run_dir.commit()?;
+    Ok(rec)
+}
+
+/// Is the run finished in `dir`?
+pub fn run_done(dir: &Path, spec: &RunSpec) -> bool {
+    dir.join("runs").join(spec.id()).join("run.toml").is_file()
+}
+
+/// Parse `a..b` (half-open) or `k` into a range of run indices, checked against `total`.
+pub fn parse_runs(s: &str, total: usize) -> Result<std::ops::Range<usize>> {
+    let bad = || {
+        anyhow::anyhow!("--runs '{s}': expected a..b (half-open) or k, with indices below {total}")
+    };
+    let r = match s.split_once("..") {
+        Some((a, b)) => {
+            a.trim().parse::<usize>().map_err(|_| bad())?
+                ..b.trim().parse::<usize>().map_err(|_| bad())?
+        }
+        None => {
+            let k = s.trim().parse::<usize>().map_err(|_| bad())?;
+            k..k + 1
+        }
+    };
+    if r.start >= r.end || r.end > total {
+        return Err(bad());
+    }
+    Ok(r)
+}
+
+/// Start or resume an experiment in `dir`: write or check `experiment.toml`.
+pub fn open_dir(cfg: &Config, dir: &Path) -> Result<()> {
+    cfg.validate()?;
+    let p = dir.join("experiment.toml");
+    if p.exists() {
+        let old = Config::read(dir)?;
+        let d = old.differences(cfg);
+        if !d.is_empty() {
+            bail!(
+                "{} holds an experiment with other settings ({}); use another --out",
+                dir.display(),
+                d.join("; ")
+            );
+        }
+    } else {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        write_atomic(&p, cfg.to_toml().as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Merge the runs of several experiment directories into `out` (which may be one of them).
+/// All must hold the same configuration; a run present in several must have identical
+/// `series.csv` and `compaction.csv`. Returns the configuration.
+pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
+    if sources.is_empty() {
+        bail!("no experiment directory given");
+    }
+    let cfg = Config::read(&sources[0])?;
+    for s in &sources[1..] {
+        let c = Config::read(s)?;
+        let d = cfg.differences(&c);
+        if !d.is_empty() {
+            bail!(
+                "{} and {} are different experiments ({})",
+                sources[0].display(),
+                s.display(),
+                d.join("; ")
+            );
+        }
+    }
+    open_dir(&cfg, out)?;
+    let out_canon = out.canonicalize().ok();
+    for s in sources {
+        if s.canonicalize().ok() == out_canon {
+            continue;
+        }
+        for spec in cfg.run_list() {
+            if !run_done(s, &spec) {
+                continue;
+            }
+            let src = s.join("runs").join(spec.id());
+            let dst = out.join("runs").join(spec.id());
+            if run_done(out, &spec) {
+                for f in ["series.csv", "compaction.csv"] {
+                    let (a, b) = (std::fs::read(src.join(f))?, std::fs::read(dst.join(f))?);
+                    if a != b {
+                        bail!(
+                            "run {} differs between {} and {} ({f})",
+                            spec.id(),
+                            s.display(),
+                            out.display()
+                        );
+                    }
+                }
+                continue;
+            }
+            let tmp = AtomicDir::create(&dst)?;
+            copy_tree(&src, tmp.path())?;
+            tmp.commit()?;
+        }
+    }
+    Ok(cfg)
+}
+
+fn copy_tree(src: &Path, dst: &Path) -> Result<()> {
+    let mut entries: Vec<_> = std::fs::read_dir(src)
+        .with_context(|| format!("cannot read {}", src.display()))?
+        .collect::<Result<_, _>>()?;
+    entries.sort_by_key(|e| e.file_name());
+    for e in entries {
+        let to = dst.join(e.file_name());
+        if e.file_type()?.is_dir() {
+            std::fs::create_dir_all(&to)?;
+            copy_tree(&e.path(), &to)?;
+        } else {
+            std::fs::copy(e.path(), &to)
+                .with_context(|| format!("cannot copy {}", e.path().display()))?;
+        }
+    }
+    Ok(())
+}
