@@ -71,7 +71,10 @@
 //! | `CallbackTerminated` | `Stalled` | (we install no callback) |
 //! | `Unsolved` | `NumericalFailure` | the solver did not run |
 //!
-//! For the relaxed solver this is the reported status. For the exact solver the stopping
+//! For the relaxed solver this is the reported status, except that `Solved` with a
+//! relaxed-law residual above `tol` is reported `Stalled` (an interior-point solution is only
+//! `O(√μ)`-complementary on degenerate contacts, see [`ClarabelSettings::ipm_tol`]). For the
+//! exact solver the stopping
 //! criterion is the external residual: an inner `AlmostSolved` does not stop the fixed point,
 //! and once the exact residual is below `tol` the status is `Converged`; any other inner
 //! status stops it with the mapped status (`InsufficientProgress` is treated like
@@ -305,7 +308,7 @@ impl Solver for Clarabel {
         let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
         let mut restorations = 0;
         let mut rk = zero.clone();
-        let mut have_solution = false;
+        let (mut out, mut best_res): (Option<Vec<[f64; 3]>>, f64) = (None, f64::INFINITY);
         let mut notes = Vec::new();
         let (mut best, mut since_best, mut prev_res) = (f64::INFINITY, 0, f64::INFINITY);
         let update = |solver: &mut DefaultSolver<f64>, shift: &[f64]| match &map {
@@ -367,35 +370,46 @@ impl Solver for Clarabel {
                 ));
                 break;
             }
-            // The last finite iterate is returned even when the QP failed (status says so).
             match &map {
                 Map::Primal(m) => m.impulses(&sol.z, &mut rk),
                 Map::Dual(m) => m.impulses(&sol.x, &mut rk),
             }
-            have_solution = true;
             // Exact law: the external residual decides, so an inner solve that stopped close
             // to its tolerance (AlmostSolved, InsufficientProgress) still feeds the fixed point.
             let usable = matches!(
                 sol.status,
                 SolverStatus::Solved | SolverStatus::AlmostSolved
             ) || (exact && sol.status == SolverStatus::InsufficientProgress);
-            if !exact || !usable {
+            if !usable {
                 info.status = status;
-                info.solver_residual = if exact {
-                    residuals(p, &rk).exact
-                } else {
-                    sol.r_prim.max(sol.r_dual)
-                };
-                if !usable {
+                notes.push(format!(
+                    "clarabel {:?} in QP {}",
+                    sol.status, info.iterations
+                ));
+                // A failed QP's iterate is returned only when there is nothing better.
+                if out.is_none() {
+                    out = Some(rk.clone());
+                }
+                break;
+            }
+            if !exact {
+                // Judged like the exact solver: by the external (relaxed-law) residual.
+                let res = residuals(p, &rk).relaxed;
+                out = Some(rk.clone());
+                info.status = status;
+                if status == Status::Converged && !(res <= self.settings.tol) {
+                    info.status = Status::Stalled;
                     notes.push(format!(
-                        "clarabel {:?} in QP {}",
-                        sol.status, info.iterations
+                        "clarabel Solved, but relaxed residual {res:e} > tol"
                     ));
                 }
                 break;
             }
             let res = residuals(p, &rk).exact;
-            info.solver_residual = res;
+            if !(res >= best_res) {
+                best_res = res;
+                out = Some(rk.clone());
+            }
             if res <= self.settings.tol {
                 info.status = Status::Converged;
                 if sol.status != SolverStatus::Solved {
@@ -432,8 +446,12 @@ impl Solver for Clarabel {
                 *s += theta * (t - *s);
             }
         }
-        if have_solution {
-            r.copy_from_slice(&rk);
+        // The returned impulses: the relaxed QP's solution, or the fixed point's best iterate
+        // (its last one when converged). Left as passed in when no QP produced one.
+        if let Some(x) = out {
+            r.copy_from_slice(&x);
+            let res = residuals(p, r);
+            info.solver_residual = if exact { res.exact } else { res.relaxed };
         }
         if !notes.is_empty() {
             info.detail = format!("{detail}: {}", notes.join("; "));

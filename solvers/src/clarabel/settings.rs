@@ -54,15 +54,17 @@ pub struct ClarabelSettings {
     /// Exact Coulomb law by the fixed point (true, solver `"clarabel"`) or the relaxed
     /// (associated) QP only (false, solver `"clarabel-relaxed"`).
     pub exact: bool,
-    /// Target of the exact-law residual [`crate::residuals`]`.exact` for the fixed point (the
-    /// relaxed solver only uses it through [`Self::ipm_tol`]).
+    /// Target of the external residual [`crate::residuals`]: `.exact` for the fixed point,
+    /// `.relaxed` for the relaxed solver (which reports `Stalled` when Clarabel stopped with
+    /// `Solved` above it).
     pub tol: f64,
     /// Clarabel's own `tol_gap_abs`, `tol_gap_rel` and `tol_feas`. `None`: `tol/100` (not
-    /// below `1e-13`) in the primal form, `tol/10⁴` (not below `1e-14`) in the dual form. The
-    /// external residual of an interior-point solution was measured at 1–10× Clarabel's
-    /// tolerance in the primal form and up to 100× in the dual form (`notes/clarabel.md`),
-    /// and two more orders of magnitude cost about two interior-point iterations, so the
-    /// inner solves are made tighter than the target to let the fixed point reach it.
+    /// below `1e-12`) in the primal form, `tol/10⁴` (not below `1e-13`) in the dual form,
+    /// whose measured accuracy floor is about 100× higher. Tighter than `tol` because an
+    /// interior-point solution is only `O(√μ)`-complementary on degenerate contacts, so the
+    /// natural-map residual is 1–10⁴ × Clarabel's tolerance (`notes/clarabel.md`); not much
+    /// tighter because Clarabel then stops early ("going backwards" test, `AlmostSolved` at
+    /// its reduced 5e-5 accuracy), which was measured to break the fixed point.
     pub ipm_tol: Option<f64>,
     /// Interior-point iteration cap of each inner solve.
     pub max_iter: u32,
@@ -102,8 +104,8 @@ impl ClarabelSettings {
     /// Clarabel's tolerance actually used in `form` (resolves `ipm_tol = None`).
     pub fn effective_ipm_tol(&self, form: Form) -> f64 {
         self.ipm_tol.unwrap_or(match form {
-            Form::Dual => (1e-4 * self.tol).max(1e-14),
-            Form::Primal | Form::Auto => (1e-2 * self.tol).max(1e-13),
+            Form::Dual => (1e-4 * self.tol).max(1e-13),
+            Form::Primal | Form::Auto => (1e-2 * self.tol).max(1e-12),
         })
     }
 
