@@ -133,11 +133,11 @@ pub fn run(a: Args) -> Result<()> {
                 let srow = siconos::row_of(p, t, &run, a.repeats);
                 let m = siconos::matched_nsgs(p, t, srow.siconos_error, a.siconos_max_iter, a.repeats);
                 let (kt, ki, ke, ktime, sp, sps) = match &m {
-                    Some(k) => {
+                    Some((k, ktol)) => {
                         let sp = srow.time_s / k.time_s;
                         let sps = (srow.time_s / srow.iterations.max(1) as f64) / (k.time_s / k.iterations.max(1) as f64);
                         speedups.push((sp, t));
-                        (format!("{:e}", k.tol), k.iterations.to_string(), format!("{:e}", k.siconos_error), format!("{:e}", k.time_s), format!("{sp:.3}"), format!("{sps:.3}"))
+                        (format!("{ktol:e}"), k.iterations.to_string(), format!("{:e}", k.siconos_error), format!("{:e}", k.time_s), format!("{sp:.3}"), format!("{sps:.3}"))
                     }
                     None => Default::default(),
                 };
@@ -153,7 +153,7 @@ pub fn run(a: Args) -> Result<()> {
                     p.name, p.ccp.len(), run.solver, srow.status, srow.iterations, srow.siconos_error, run.error, srow.time_s
                 );
                 rows.push(srow);
-                if let Some(k) = m {
+                if let Some((k, _)) = m {
                     rows.push(k);
                 }
             }

@@ -13,6 +13,8 @@ use crate::knead::run::start_step;
 use crate::knead::{DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near, steps_per_period};
 use crate::observables::box_stress;
 use crate::step::StepReport;
+use crate::particles::DiscSpec;
+use crate::walls::BoxSpeeds;
 use crate::world::World;
 use anyhow::{Context, Result, anyhow, bail};
 use ccp_solvers::Solver;
@@ -66,9 +68,22 @@ impl Segment {
         Ok(sig.period() / spp as f64)
     }
 
-    /// The world of a state for this segment.
+    /// The world of a state for this segment: the state's discs inside its box walls.
+    ///
+    /// Not [`State::to_world`]: that validates with the 1e-9 start-overlap tolerance meant for
+    /// typed scenes, while a compacted state carries the overlaps of its compaction run
+    /// (`kneader prepare` accepts up to 1e-3 r); the gap term removes them. Every other check
+    /// of [`World::validate`] holds for a state read by [`State::read`] (finite numbers,
+    /// positive radii), and the materials come from [`KneadPhysics`].
     pub fn world(&self, state: &State) -> Result<World> {
-        let w = state.to_world(self.h()?, self.physics.disc_material(), self.physics.wall_material())?;
+        let mut w = World::new(self.h()?);
+        w.material = self.physics.disc_material();
+        w.wall_material = self.physics.wall_material();
+        for d in &state.discs {
+            w.add_disc(DiscSpec { x: d.x, y: d.y, r: d.r, theta: d.theta, vx: d.vx, vy: d.vy, omega: d.omega, ..Default::default() });
+        }
+        let b = state.bbox;
+        w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());
         Ok(w)
     }
 }

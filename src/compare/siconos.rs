@@ -177,10 +177,11 @@ pub fn row_of(rec: &Recorded, tol: f64, run: &SiconosRun, repeats: usize) -> Row
 }
 
 /// Kneader's cold sequential NSGS tuned to reach `siconos_error ≤ target` with the largest
-/// tolerance `tol·2^k`, k = 6 … −20; `None` if none reaches it.
-pub fn matched_nsgs(rec: &Recorded, tol: f64, target: f64, max_iter: usize, repeats: usize) -> Option<Row> {
+/// tolerance `tol·2^k`, k = 6 … −20; `None` if none reaches it. The row carries `tol` (the
+/// Siconos run's) and the tuned tolerance is returned beside it.
+pub fn matched_nsgs(rec: &Recorded, tol: f64, target: f64, max_iter: usize, repeats: usize) -> Option<(Row, f64)> {
     let cold = Recorded { warm: None, ..rec.clone() };
-    let mut best: Option<Row> = None;
+    let mut best: Option<(Row, f64)> = None;
     for k in (-20..=6).rev() {
         let mut c = SolverConfig::new(SolverKind::Nsgs, tol * 2f64.powi(k));
         c.warm_start = false;
@@ -191,7 +192,9 @@ pub fn matched_nsgs(rec: &Recorded, tol: f64, target: f64, max_iter: usize, repe
         if probe.siconos_error.is_finite() && probe.siconos_error <= target {
             let mut row = solve_one(&cold, &c, repeats);
             row.solver = "nsgs-cold@siconos-error".into();
-            best = Some(row);
+            row.detail = format!("kneader tol {:e} tuned to siconos_error <= {target:e}", c.tol);
+            row.tol = tol;
+            best = Some((row, c.tol));
             break;
         }
     }
