@@ -18,7 +18,9 @@
 //! **Timing.** `time_s` is the median wall time of `repeats` solves of the same problem from the
 //! same starting impulses (the recorded warm start, or 0), measured around
 //! [`ccp_solvers::Solver::solve`] (setup included: Clarabel's assembly and factorisation count);
-//! `time_min_s` the fastest. Solves run one at a time on one thread.
+//! `time_min_s` the fastest. Repeats stop early once [`REPEAT_BUDGET_S`] of solving has been
+//! spent on the point (a 4 s Clarabel solve is timed once; its relative timing noise is small).
+//! Solves run one at a time on one thread.
 
 pub mod plot;
 pub mod record;
@@ -30,6 +32,10 @@ use ccp_solvers::{SolverConfig, residuals};
 use record::Recorded;
 use std::fmt::Write as _;
 use std::time::Instant;
+
+/// Seconds of timed repeats per (problem, variant, tolerance) after which no further repeat is
+/// started.
+pub const REPEAT_BUDGET_S: f64 = 1.0;
 
 /// Columns of `results.csv`.
 pub const COLUMNS: &str = "problem,step,contacts,rows,solver,tol,status,iterations,inner_iterations,residual_exact,\
@@ -169,10 +175,14 @@ pub fn solve_one(rec: &Recorded, cfg: &SolverConfig, repeats: usize) -> Row {
         match res {
             Ok(info) => {
                 times.push(dt);
+                let spent: f64 = times.iter().sum();
                 row.status = info.status.to_string();
                 row.iterations = info.iterations;
                 row.inner_iterations = info.inner_iterations;
                 row.detail = info.detail;
+                if spent > REPEAT_BUDGET_S {
+                    break;
+                }
             }
             Err(e) => {
                 row.status = "error".into();
