@@ -127,7 +127,8 @@ struct HeavyOnBed {
 /// `kind = "packing"`: the gravity-deposited random dense packing of [`dense_packing`]
 /// (`n` discs, radii in [0.7, 1], `seed`), put in a box `[0, W] × [0, top]` with `top` the
 /// highest disc top plus `headroom` (a closed box: four walls, the world's box). The lid
-/// moves down at `lid_speed`, the side walls inwards at `side_speed`. Materials and gravity
+/// moves down at `lid_speed + lid_rate · top` (`lid_rate` a strain rate, 1/time), the side
+/// walls inwards at `side_speed`. Materials and gravity
 /// come from the scene. Marks: `floor`, `lid`, `sides`, `box`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -139,6 +140,8 @@ struct Packing {
     headroom: f64,
     #[serde(default)]
     lid_speed: f64,
+    #[serde(default)]
+    lid_rate: f64,
     #[serde(default)]
     side_speed: f64,
 }
@@ -203,6 +206,23 @@ struct Overlapping {
     room: f64,
 }
 
+/// `kind = "lattice"`: an `nx × ny` square lattice of touching discs (radius `radius`,
+/// centres at `(r + 2 r i, r + 2 r j)`, exactly representable for r = 1), at rest; with `box`
+/// a closed box touching the outer discs. Without a box and gravity a cohesive lattice carries
+/// no self-stress (along each row and column the end disc has one neighbour), so the exact
+/// step solution at rest is unique: every physical impulse zero, nothing moves. Marks: `box`
+/// (with a box), `corner` (disc 0).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Lattice {
+    nx: usize,
+    ny: usize,
+    #[serde(default = "one")]
+    radius: f64,
+    #[serde(default, rename = "box")]
+    with_box: bool,
+}
+
 fn parse<T: for<'de> Deserialize<'de>>(t: &Table) -> Result<T, GeneratorError> {
     let mut t = t.clone();
     t.remove("kind");
@@ -218,7 +238,7 @@ fn at_least(key: &str, v: usize, min: usize) -> Result<(), GeneratorError> {
 }
 
 /// Generator names, for messages.
-pub const KINDS: &str = "column, pyramid, heavy_on_bed, packing, ramp_disc, hanging_chain, dla_arm, overlapping";
+pub const KINDS: &str = "column, pyramid, heavy_on_bed, packing, lattice, ramp_disc, hanging_chain, dla_arm, overlapping";
 
 /// Run the generator `t` on `w`. Returns the marks and whether overlaps are intended.
 pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorError> {
@@ -310,7 +330,7 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             if !(g.headroom.is_finite() && g.headroom >= 0.0) {
                 return Err(gerr("headroom", "must be finite and >= 0"));
             }
-            if !(g.lid_speed.is_finite() && g.side_speed.is_finite()) {
+            if !(g.lid_speed.is_finite() && g.lid_rate.is_finite() && g.side_speed.is_finite()) {
                 return Err(gerr("lid_speed", "speeds must be finite"));
             }
             let p = dense_packing(g.n, g.seed);
@@ -320,12 +340,16 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             for i in 0..d.len() {
                 w.add_disc(DiscSpec::at(d.x[i], d.y[i], d.r[i]));
             }
-            let speeds = BoxSpeeds { left: g.side_speed, right: g.side_speed, bottom: 0.0, top: g.lid_speed };
+            let lid = g.lid_speed + g.lid_rate * top;
+            let speeds = BoxSpeeds { left: g.side_speed, right: g.side_speed, bottom: 0.0, top: lid };
             let b = w.add_box(0.0, width, 0.0, top, speeds);
             m.wall("floor", vec![b.bottom]);
             m.wall("lid", vec![b.top]);
             m.wall("sides", vec![b.left, b.right]);
             m.wall("box", vec![b.left, b.right, b.bottom, b.top]);
+            m.info.insert("lid_speed".into(), lid);
+            m.info.insert("box_width".into(), width);
+            m.info.insert("box_height".into(), top);
         }
         "ramp_disc" => {
             let g: RampDisc = parse(t)?;
@@ -440,6 +464,25 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             m.wall("box", vec![b.left, b.right, b.bottom, b.top]);
             m.wall("floor", vec![b.bottom]);
             overlaps = true;
+        }
+        "lattice" => {
+            let g: Lattice = parse(t)?;
+            at_least("nx", g.nx, 1)?;
+            at_least("ny", g.ny, 1)?;
+            positive("radius", g.radius)?;
+            let r = g.radius;
+            let first = w.discs.len();
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    w.add_disc(DiscSpec::at(r + 2.0 * r * i as f64, r + 2.0 * r * j as f64, r));
+                }
+            }
+            m.disc("corner", vec![first]);
+            if g.with_box {
+                let b = w.add_box(0.0, 2.0 * r * g.nx as f64, 0.0, 2.0 * r * g.ny as f64, BoxSpeeds::default());
+                m.wall("box", vec![b.left, b.right, b.bottom, b.top]);
+                m.wall("floor", vec![b.bottom]);
+            }
         }
         other => return Err(gerr("kind", format!("unknown generator '{other}' (one of: {KINDS})"))),
     }

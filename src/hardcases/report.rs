@@ -119,9 +119,12 @@ pub fn markdown(results: &[CaseResult], cases: &[CaseInstance], header: &str) ->
     for r in results {
         let st = &r.stats;
         let verdict = if r.passed { "pass" } else { "**FAIL**" };
-        let chk = r.worst().map_or("—".into(), |c| {
+        let mut chk = r.worst().map_or("—".into(), |c| {
             format!("{}: {} {} {} ± {}", c.name, short(c.value), c.op.symbol(), short(c.target), short(c.tol))
         });
+        if r.failure.is_some() {
+            chk.push_str(" (run ended early, see notes)");
+        }
         let counts = st.status_counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("/");
         let steps = if st.steps < st.steps_requested { format!("{} of {}", st.steps, st.steps_requested) } else { st.steps.to_string() };
         let _ = writeln!(

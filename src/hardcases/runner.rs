@@ -606,7 +606,11 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
                 }
             });
             match entry {
-                Ok(f) => reference = Some(f),
+                Ok(f) => {
+                    let bad: u64 = f.stats.status_counts[1..].iter().sum();
+                    metrics.insert("reference_unconverged_steps".into(), format!("{bad} of {}", f.stats.steps));
+                    reference = Some(f)
+                }
                 Err(e) => note = e.clone(),
             }
         }
