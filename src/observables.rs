@@ -10,7 +10,9 @@
 //!   and `L_x, L_y` the current box sides.
 //! - Love–Weber: `σ = (1/A) Σ_c f_c ⊗ ℓ_c`, with `f_c` the force on side j of contact c and
 //!   `ℓ_c` the branch vector from the centre of disc i to the centre of disc j, or, for a wall
-//!   contact, to the contact point on the wall (`ℓ = (R_i + g) n`). For a compressive contact
+//!   contact, to the contact point on the wall (`ℓ = (R_i + g) n`), both in the configuration
+//!   at the start of the last step, where its CCP was assembled (so that the identity
+//!   `A σ = Σ_walls f_c ⊗ x_c + Σ_p F_p ⊗ x_p` holds exactly, `tests/physics_stress.rs`). For a compressive contact
 //!   `f_c ∥ n ∥ ℓ_c`, so `f_c·ℓ_c > 0`. In static equilibrium without body forces its trace part
 //!   equals the wall stresses (both are the same boundary integral); with gravity or inertia
 //!   they differ by the body-force and inertial terms.
@@ -73,19 +75,17 @@ pub fn box_stress(w: &World) -> Option<BoxStress> {
 
 /// Love–Weber average stress `(1/area) Σ_c f_c ⊗ ℓ_c` (compressive positive), `s[a][b] = Σ f_a ℓ_b / A`.
 pub fn love_weber_stress(w: &World, area: f64) -> [[f64; 2]; 2] {
-    let d = &w.discs;
     let mut s = [[0.0; 2]; 2];
     for c in &w.contacts {
         let p = c.impulse_on_j();
         let f = [p[0] / w.dt, p[1] / w.dt];
-        let i = c.i as usize;
-        let l = match c.partner {
-            Partner::Disc(j) => [d.x[j as usize] - d.x[i], d.y[j as usize] - d.y[i]],
-            Partner::Wall(_) => [
-                (c.arm_i + c.gap) * c.normal[0],
-                (c.arm_i + c.gap) * c.normal[1],
-            ],
+        // Branch vector in the configuration the step's CCP was assembled in (start of the
+        // step): (R_i + R_j + g) n = x_j − x_i for discs, (R_i + g) n to the wall.
+        let len = match c.partner {
+            Partner::Disc(_) => c.arm_i + c.arm_j + c.gap,
+            Partner::Wall(_) => c.arm_i + c.gap,
         };
+        let l = [len * c.normal[0], len * c.normal[1]];
         for a in 0..2 {
             for b in 0..2 {
                 s[a][b] += f[a] * l[b];

@@ -116,8 +116,17 @@ fn measure_nsgs_sweeps_on_packings() {
             let mut line = format!("| {mu} | {mr} | {fc} | {tol:e} |");
             for seed in [11u64, 12, 13, 14] {
                 let mut w = dense_packing(300, seed);
-                w.material = Material { mu, mu_roll: mr, cohesion: fc, cohesion_range: 1e-4 };
-                let mut s = Nsgs::new(NsgsSettings { tol, max_iter: 50_000, ..NsgsSettings::default() });
+                w.material = Material {
+                    mu,
+                    mu_roll: mr,
+                    cohesion: fc,
+                    cohesion_range: 1e-4,
+                };
+                let mut s = Nsgs::new(NsgsSettings {
+                    tol,
+                    max_iter: 50_000,
+                    ..NsgsSettings::default()
+                });
                 let a = w.step(&mut s).unwrap();
                 let b = w.step(&mut s).unwrap();
                 for rep in [&a, &b] {
@@ -126,7 +135,11 @@ fn measure_nsgs_sweeps_on_packings() {
                     }
                 }
                 let cell = |r: &kneader::step::StepReport| {
-                    if r.info.status.is_converged() { r.info.iterations.to_string() } else { format!(">{}", r.info.iterations) }
+                    if r.info.status.is_converged() {
+                        r.info.iterations.to_string()
+                    } else {
+                        format!(">{}", r.info.iterations)
+                    }
                 };
                 line += &format!(" {} / {} |", cell(&a), cell(&b));
             }
@@ -134,15 +147,30 @@ fn measure_nsgs_sweeps_on_packings() {
         }
     }
     let mut w = dense_packing(300, 12);
-    w.material = Material { mu: 0.3, mu_roll: 0.0, cohesion: 0.0, cohesion_range: 1e-4 };
+    w.material = Material {
+        mu: 0.3,
+        mu_roll: 0.0,
+        cohesion: 0.0,
+        cohesion_range: 1e-4,
+    };
     let (p, _) = w.next_problem();
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/target/pack12_mu03.dat");
     write_siconos_file(path, &p, Storage::for_contacts(p.len())).unwrap();
     for it in [1000usize, 5000, 20000] {
-        let mut s = Nsgs::new(NsgsSettings { tol: 1e-10, max_iter: it, warm_start: false, ..NsgsSettings::default() });
+        let mut s = Nsgs::new(NsgsSettings {
+            tol: 1e-10,
+            max_iter: it,
+            warm_start: false,
+            ..NsgsSettings::default()
+        });
         let mut r = vec![[0.0; 3]; p.len()];
         ccp_solvers::Solver::solve(&mut s, &p, &mut r).unwrap();
-        println!("seed 12, mu 0.3: {it} sweeps from zero: siconos error {:e}", residuals(&p, &r).siconos);
+        println!(
+            "seed 12, mu 0.3: {it} sweeps from zero: siconos error {:e}",
+            residuals(&p, &r).siconos
+        );
     }
-    println!("compare: /usr/bin/python3 /work/shared/siconos/siconos_solve.py {path} F2D_NSGS 1e-10 --max-iter N --header");
+    println!(
+        "compare: /usr/bin/python3 /work/shared/siconos/siconos_solve.py {path} F2D_NSGS 1e-10 --max-iter N --header"
+    );
 }
