@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value = "all", value_parser = ["all", "none"])]
     pub variants: String,
     /// Tolerances, comma separated (dimensionless).
-    #[arg(long, default_value = "1e-2,1e-4,1e-6,1e-8,1e-10")]
+    #[arg(long, default_value = "1e-2,1e-4,1e-6,1e-8,1e-10", allow_negative_numbers = true)]
     pub tols: String,
     /// Timed repeats per solve (the median is reported).
     #[arg(long, default_value_t = 3)]
