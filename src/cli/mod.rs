@@ -10,6 +10,7 @@ pub mod aggregate;
 pub mod hardcases;
 pub mod record;
 pub mod compare;
+pub mod prepare;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]
@@ -27,6 +28,8 @@ pub enum Command {
     Run(run::Args),
     /// Solve one problem file (native or Siconos) and print one CSV line of results.
     Solve(solve::Args),
+    /// Grow a ballistic deposit or DLA cluster and precompact it to a volume fraction.
+    Prepare(prepare::Args),
     /// Knead a prepared state at constant volume and write the stress time series.
     Knead(knead::Args),
     /// The kneading experiment: both preparations, R runs each, statistics, verdicts, figures.
@@ -47,6 +50,7 @@ pub fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Run(a) => run::run(a),
         Command::Solve(a) => solve::run(a),
+        Command::Prepare(a) => prepare::run(a),
         Command::Knead(a) => knead::run(a),
         Command::Experiment(a) => experiment::run(a),
         Command::Aggregate(a) => aggregate::run(a),
