@@ -12,7 +12,17 @@ fn kneader() -> Command {
 fn writes_csv_and_markdown_with_the_documented_columns() {
     let out = std::env::temp_dir().join(format!("kneader-hardcases-cli-{}", std::process::id()));
     let o = kneader()
-        .args(["hardcases", "--size", "small", "--solvers", "nsgs", "--only", "chain_hold,far_roll", "--quiet", "--out"])
+        .args([
+            "hardcases",
+            "--size",
+            "small",
+            "--solvers",
+            "nsgs",
+            "--only",
+            "chain_hold,far_roll",
+            "--quiet",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -26,7 +36,10 @@ fn writes_csv_and_markdown_with_the_documented_columns() {
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 4, "{csv}"); // chain_hold + far_roll/{1e6,1e9,1e12}
     assert!(rows[0].starts_with("chain_hold,nsgs,true,"));
-    assert!(rows.iter().any(|r| r.starts_with("far_roll/1e12,nsgs,false,")));
+    assert!(
+        rows.iter()
+            .any(|r| r.starts_with("far_roll/1e12,nsgs,false,"))
+    );
     let md = std::fs::read_to_string(out.join("hardcases.md")).unwrap();
     assert!(md.contains("| far_roll/1e12 | nsgs | **FAIL** |"), "{md}");
     assert!(md.contains("3 of 4 runs passed"));
@@ -36,12 +49,20 @@ fn writes_csv_and_markdown_with_the_documented_columns() {
 #[test]
 fn bad_input_is_one_line_and_non_zero() {
     let out = std::env::temp_dir().join(format!("kneader-hardcases-bad-{}", std::process::id()));
-    let o = kneader().args(["hardcases", "--solvers", "gauss", "--out"]).arg(&out).output().unwrap();
+    let o = kneader()
+        .args(["hardcases", "--solvers", "gauss", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("unknown solver 'gauss'"), "{e}");
     assert_eq!(e.trim().lines().count(), 1, "{e}");
-    let o = kneader().args(["hardcases", "--cases", "no/such/dir", "--out"]).arg(&out).output().unwrap();
+    let o = kneader()
+        .args(["hardcases", "--cases", "no/such/dir", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/dir"));
     assert!(!out.exists());

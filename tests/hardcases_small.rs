@@ -7,17 +7,36 @@
 use ccp_solvers::SolverKind;
 use kneader::hardcases::report::{csv_row, markdown};
 use kneader::hardcases::runner::CaseResult;
-use kneader::hardcases::{case, load_case, run_case, CaseInstance, Size};
+use kneader::hardcases::{CaseInstance, Size, case, load_case, run_case};
 use std::path::PathBuf;
 
 fn cases(file: &str) -> Vec<CaseInstance> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("hardcases").join(file);
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("hardcases")
+        .join(file);
     load_case(&p, Size::Small).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn describe(r: &CaseResult) -> String {
-    let checks: Vec<String> = r.checks.iter().map(|c| format!("{} = {:e} (target {:e} ± {:e}, {})", c.name, c.value, c.target, c.tol, c.passed)).collect();
-    format!("{} / {}: passed {} checks [{}] failure {:?} stats {:?}", r.case, r.solver, r.passed, checks.join("; "), r.failure, r.stats)
+    let checks: Vec<String> = r
+        .checks
+        .iter()
+        .map(|c| {
+            format!(
+                "{} = {:e} (target {:e} ± {:e}, {})",
+                c.name, c.value, c.target, c.tol, c.passed
+            )
+        })
+        .collect();
+    format!(
+        "{} / {}: passed {} checks [{}] failure {:?} stats {:?}",
+        r.case,
+        r.solver,
+        r.passed,
+        checks.join("; "),
+        r.failure,
+        r.stats
+    )
 }
 
 fn assert_passes(r: &CaseResult) {
@@ -30,11 +49,18 @@ fn assert_passes(r: &CaseResult) {
 /// `false` / `**FAIL**` in the CSV row and the markdown table.
 fn assert_reported_failure(r: &CaseResult, c: &CaseInstance) {
     assert!(!r.passed, "expected a reported failure: {}", describe(r));
-    assert!(r.failure.is_some() || r.checks.iter().any(|c| !c.passed), "{}", describe(r));
+    assert!(
+        r.failure.is_some() || r.checks.iter().any(|c| !c.passed),
+        "{}",
+        describe(r)
+    );
     let row = csv_row(r);
     assert_eq!(row[2], "false");
     let md = markdown(std::slice::from_ref(r), std::slice::from_ref(c), "");
-    assert!(md.contains(&format!("| {} | {} | **FAIL** |", r.case, r.solver)), "{md}");
+    assert!(
+        md.contains(&format!("| {} | {} | **FAIL** |", r.case, r.solver)),
+        "{md}"
+    );
 }
 
 fn run(c: &CaseInstance, k: SolverKind) -> CaseResult {
@@ -42,7 +68,9 @@ fn run(c: &CaseInstance, k: SolverKind) -> CaseResult {
 }
 
 fn find<'a>(cs: &'a [CaseInstance], name: &str) -> &'a CaseInstance {
-    cs.iter().find(|c| c.name == name).unwrap_or_else(|| panic!("no case {name}"))
+    cs.iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no case {name}"))
 }
 
 #[test]
@@ -72,7 +100,11 @@ fn heavy_disc_is_supported_without_penetration() {
         let r = run(c, k);
         assert_passes(&r);
         let s = r.checks.iter().find(|c| c.name == "heavy_support").unwrap();
-        assert!((s.target - 1000.0 * std::f64::consts::PI).abs() < 1e-9, "{}", s.target);
+        assert!(
+            (s.target - 1000.0 * std::f64::consts::PI).abs() < 1e-9,
+            "{}",
+            s.target
+        );
     }
 }
 
@@ -95,7 +127,10 @@ fn ramp_regimes_have_their_analytic_accelerations() {
         }
     }
     // All three regimes are exercised.
-    assert_eq!(regimes.into_iter().collect::<Vec<_>>(), ["rest", "roll", "slide"]);
+    assert_eq!(
+        regimes.into_iter().collect::<Vec<_>>(),
+        ["rest", "roll", "slide"]
+    );
     // One known value: mu = 0.5, mu_R = 0.1 rolls with a = (2/3)(sin − 0.1 cos).
     let r = run(find(&cs, "ramp/mu0.5_muR0.1"), SolverKind::Nsgs);
     let th = 0.4f64.atan();
@@ -122,8 +157,17 @@ fn dla_arm_holds_below_and_moves_above_the_rolling_limit() {
     assert_passes(&run(hold, SolverKind::Clarabel));
     let r = run(hold, SolverKind::Nsgs);
     assert_reported_failure(&r, hold);
-    assert!(r.stats.status_counts[1] > 0, "the unconverged steps are counted: {}", describe(&r));
-    assert!(r.stats.first_unconverged.as_deref().is_some_and(|s| s.contains("max_iter")));
+    assert!(
+        r.stats.status_counts[1] > 0,
+        "the unconverged steps are counted: {}",
+        describe(&r)
+    );
+    assert!(
+        r.stats
+            .first_unconverged
+            .as_deref()
+            .is_some_and(|s| s.contains("max_iter"))
+    );
     for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
         let r = run(brk, k);
         assert_passes(&r);
@@ -177,7 +221,11 @@ fn quasistatic_rest_double_precision_limit() {
     for name in ["quasistatic_rest/Fc1e2", "quasistatic_rest/Fc1e22"] {
         let c = find(&cs, name);
         let r = run(c, SolverKind::Clarabel);
-        if name.ends_with("1e2") { assert_passes(&r) } else { assert_reported_failure(&r, c) }
+        if name.ends_with("1e2") {
+            assert_passes(&r)
+        } else {
+            assert_reported_failure(&r, c)
+        }
     }
 }
 
@@ -191,7 +239,10 @@ fn quasistatic_compression_plateau() {
     let c = find(&cs, "quasistatic_compression/Fc1e10");
     let r = run(c, SolverKind::Clarabel);
     assert_passes(&r);
-    assert!(r.metrics.contains_key("stress_over_cohesion") && r.metrics.contains_key("reference_unconverged_steps"));
+    assert!(
+        r.metrics.contains_key("stress_over_cohesion")
+            && r.metrics.contains_key("reference_unconverged_steps")
+    );
     let c = find(&cs, "quasistatic_compression/Fc1e14");
     let r = run(c, SolverKind::Clarabel);
     assert_reported_failure(&r, c);
@@ -210,7 +261,8 @@ fn every_case_file_loads_in_both_sizes_and_builds() {
             for c in load_case(&f, s).unwrap_or_else(|e| panic!("{e}")) {
                 assert!(!c.description.is_empty(), "{} has no description", c.name);
                 if s == Size::Small {
-                    kneader::hardcases::runner::build_world(&c).unwrap_or_else(|e| panic!("{}: {e}", c.name));
+                    kneader::hardcases::runner::build_world(&c)
+                        .unwrap_or_else(|e| panic!("{}: {e}", c.name));
                 }
             }
         }
@@ -252,6 +304,10 @@ fn an_exhausted_time_budget_is_a_reported_failure() {
     let c = &cases("column100.toml")[0];
     let r = run_case(c, SolverKind::Nsgs, Some(1e-12));
     assert_reported_failure(&r, c);
-    assert!(r.failure.as_deref().unwrap().contains("time budget"), "{:?}", r.failure);
+    assert!(
+        r.failure.as_deref().unwrap().contains("time budget"),
+        "{:?}",
+        r.failure
+    );
     assert_eq!(r.stats.steps, 1);
 }

@@ -5,9 +5,9 @@
 //! into place at the end). Failing cases are results, not errors: the exit status is 0 whenever
 //! the suite ran; bad input (an unknown solver, a malformed case file) exits 1 with one line.
 
-use crate::hardcases::{self, report, Size};
+use crate::hardcases::{self, Size, report};
 use crate::output::AtomicDir;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use ccp_solvers::SolverKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -16,7 +16,11 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Solvers, comma separated (nsgs, clarabel, clarabel-relaxed).
-    #[arg(long, value_delimiter = ',', default_value = "nsgs,clarabel,clarabel-relaxed")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "nsgs,clarabel,clarabel-relaxed"
+    )]
     pub solvers: Vec<String>,
     /// Problem sizes: `small` (the tests' versions, seconds) or `full` (minutes).
     #[arg(long, value_enum, default_value = "full")]
@@ -62,26 +66,49 @@ pub fn run(args: Args) -> Result<()> {
         bail!("{}: no case selected", args.cases.display());
     }
     let dir = AtomicDir::create(&args.out)?;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new((cases.len() * kinds.len()) as u64) };
-    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new((cases.len() * kinds.len()) as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     let results = hardcases::run_suite(&cases, &kinds, args.time_budget, |r| {
-        bar.set_message(format!("{} {} {}", r.case, r.solver, if r.passed { "pass" } else { "FAIL" }));
+        bar.set_message(format!(
+            "{} {} {}",
+            r.case,
+            r.solver,
+            if r.passed { "pass" } else { "FAIL" }
+        ));
         bar.inc(1);
     });
     bar.finish_and_clear();
     report::write_csv(&dir.file("hardcases.csv"), &results)?;
     let solvers: Vec<&str> = kinds.iter().map(|k| k.as_str()).collect();
-    let budget = args.time_budget.map_or("none".to_string(), |b| format!("{b} s per run"));
+    let budget = args
+        .time_budget
+        .map_or("none".to_string(), |b| format!("{b} s per run"));
     let header = format!(
         "Command: `kneader hardcases --size {} --solvers {}{}` (cases from `{}`, time budget {budget}).",
         args.size.key(),
         solvers.join(","),
-        args.time_budget.map_or(String::new(), |b| format!(" --time-budget {b}")),
+        args.time_budget
+            .map_or(String::new(), |b| format!(" --time-budget {b}")),
         args.cases.display()
     );
-    std::fs::write(dir.file("hardcases.md"), report::markdown(&results, &cases, &header)).context("cannot write hardcases.md")?;
+    std::fs::write(
+        dir.file("hardcases.md"),
+        report::markdown(&results, &cases, &header),
+    )
+    .context("cannot write hardcases.md")?;
     let out = dir.commit()?;
     let passed = results.iter().filter(|r| r.passed).count();
-    println!("{passed} of {} runs passed; wrote {}/hardcases.csv and hardcases.md", results.len(), out.display());
+    println!(
+        "{passed} of {} runs passed; wrote {}/hardcases.csv and hardcases.md",
+        results.len(),
+        out.display()
+    );
     Ok(())
 }

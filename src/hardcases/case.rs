@@ -261,8 +261,18 @@ pub struct CaseInstance {
     pub checks: Vec<CheckSpec>,
 }
 
-const CASE_KEYS: [&str; 10] =
-    ["name", "description", "offset", "allow_overlaps", "time_budget_s", "generator", "check", "small", "full", "variant"];
+const CASE_KEYS: [&str; 10] = [
+    "name",
+    "description",
+    "offset",
+    "allow_overlaps",
+    "time_budget_s",
+    "generator",
+    "check",
+    "small",
+    "full",
+    "variant",
+];
 
 /// Deep merge `over` onto `base` (tables recursively, other values replace).
 pub fn deep_merge(base: &mut Table, over: &Table) {
@@ -277,7 +287,11 @@ pub fn deep_merge(base: &mut Table, over: &Table) {
 }
 
 fn key_err(file: &str, key: &str, what: impl Into<String>) -> CaseError {
-    CaseError::Key { file: file.to_string(), key: key.to_string(), what: what.into() }
+    CaseError::Key {
+        file: file.to_string(),
+        key: key.to_string(),
+        what: what.into(),
+    }
 }
 
 /// Parse TOML text into a table, with the line of a syntax error.
@@ -285,26 +299,49 @@ pub fn parse_table(file: &str, text: &str) -> Result<Table, CaseError> {
     text.parse::<Table>().map_err(|e| {
         let start = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
         let line = text[..start].matches('\n').count() + 1;
-        CaseError::Syntax { file: file.to_string(), message: format!("line {line}: {}", e.message().replace('\n', " ")) }
+        CaseError::Syntax {
+            file: file.to_string(),
+            message: format!("line {line}: {}", e.message().replace('\n', " ")),
+        }
     })
 }
 
 /// Read a case file and expand it for `size` into its instances (one, or one per variant).
 pub fn load_case(path: &Path, size: Size) -> Result<Vec<CaseInstance>, CaseError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io { file: file.clone(), source })?;
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into());
+    let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "case".into());
     expand(&file, &stem, path, &text, size)
 }
 
 /// [`load_case`] on text (`file` names it in errors, `stem` is the default case name).
-pub fn expand(file: &str, stem: &str, path: &Path, text: &str, size: Size) -> Result<Vec<CaseInstance>, CaseError> {
+pub fn expand(
+    file: &str,
+    stem: &str,
+    path: &Path,
+    text: &str,
+    size: Size,
+) -> Result<Vec<CaseInstance>, CaseError> {
     let mut doc = parse_table(file, text)?;
     for s in [Size::Small, Size::Full] {
-        let Some(t) = doc.remove(s.key()) else { continue };
-        let Value::Table(t) = t else { return Err(key_err(file, s.key(), "must be a table")) };
+        let Some(t) = doc.remove(s.key()) else {
+            continue;
+        };
+        let Value::Table(t) = t else {
+            return Err(key_err(file, s.key(), "must be a table"));
+        };
         if t.contains_key("check") {
-            return Err(key_err(file, &format!("{}.check", s.key()), "checks may not depend on the size"));
+            return Err(key_err(
+                file,
+                &format!("{}.check", s.key()),
+                "checks may not depend on the size",
+            ));
         }
         if s == size {
             deep_merge(&mut doc, &t);
@@ -313,7 +350,13 @@ pub fn expand(file: &str, stem: &str, path: &Path, text: &str, size: Size) -> Re
     let variants = match doc.remove("variant") {
         None => Vec::new(),
         Some(Value::Array(a)) => a,
-        Some(_) => return Err(key_err(file, "variant", "must be an array of tables ([[variant]])")),
+        Some(_) => {
+            return Err(key_err(
+                file,
+                "variant",
+                "must be an array of tables ([[variant]])",
+            ));
+        }
     };
     let base_name = match doc.get("name") {
         None => stem.to_string(),
@@ -325,19 +368,36 @@ pub fn expand(file: &str, stem: &str, path: &Path, text: &str, size: Size) -> Re
     }
     let mut out = Vec::new();
     for (k, v) in variants.into_iter().enumerate() {
-        let Value::Table(mut v) = v else { return Err(key_err(file, &format!("variant[{k}]"), "must be a table")) };
+        let Value::Table(mut v) = v else {
+            return Err(key_err(file, &format!("variant[{k}]"), "must be a table"));
+        };
         let vname = match v.remove("name") {
             Some(Value::String(s)) => s,
-            _ => return Err(key_err(file, &format!("variant[{k}].name"), "missing (a string)")),
+            _ => {
+                return Err(key_err(
+                    file,
+                    &format!("variant[{k}].name"),
+                    "missing (a string)",
+                ));
+            }
         };
         for forbidden in ["check", "name", "variant", "small", "full"] {
             if v.contains_key(forbidden) {
-                return Err(key_err(file, &format!("variant[{k}].{forbidden}"), "a variant may not change this key"));
+                return Err(key_err(
+                    file,
+                    &format!("variant[{k}].{forbidden}"),
+                    "a variant may not change this key",
+                ));
             }
         }
         let mut d = doc.clone();
         deep_merge(&mut d, &v);
-        out.push(instance(&format!("{file} (variant {vname})"), path, format!("{base_name}/{vname}"), d)?);
+        out.push(instance(
+            &format!("{file} (variant {vname})"),
+            path,
+            format!("{base_name}/{vname}"),
+            d,
+        )?);
     }
     Ok(out)
 }
@@ -351,14 +411,21 @@ fn get_f64(v: &Value) -> Option<f64> {
 }
 
 /// Build one instance from a merged document.
-pub fn instance(file: &str, path: &Path, name: String, doc: Table) -> Result<CaseInstance, CaseError> {
+pub fn instance(
+    file: &str,
+    path: &Path,
+    name: String,
+    doc: Table,
+) -> Result<CaseInstance, CaseError> {
     let mut scene_t = Table::new();
     for (k, v) in &doc {
         if !CASE_KEYS.contains(&k.as_str()) {
             scene_t.insert(k.clone(), v.clone());
         }
     }
-    let scene: SceneFile = Value::Table(scene_t).try_into().map_err(|e: toml::de::Error| key_err(file, "scene", e.message().replace('\n', " ")))?;
+    let scene: SceneFile = Value::Table(scene_t)
+        .try_into()
+        .map_err(|e: toml::de::Error| key_err(file, "scene", e.message().replace('\n', " ")))?;
     let description = match doc.get("description") {
         None => String::new(),
         Some(Value::String(s)) => s.trim().to_string(),
@@ -384,7 +451,13 @@ pub fn instance(file: &str, path: &Path, name: String, doc: Table) -> Result<Cas
         None => None,
         Some(v) => match get_f64(v) {
             Some(x) if x.is_finite() && x > 0.0 => Some(x),
-            _ => return Err(key_err(file, "time_budget_s", "must be a positive number (seconds)")),
+            _ => {
+                return Err(key_err(
+                    file,
+                    "time_budget_s",
+                    "must be a positive number (seconds)",
+                ));
+            }
         },
     };
     let generator = match doc.get("generator") {
@@ -395,29 +468,56 @@ pub fn instance(file: &str, path: &Path, name: String, doc: Table) -> Result<Cas
     let checks_v = match doc.get("check") {
         Some(Value::Array(a)) if !a.is_empty() => a.clone(),
         Some(Value::Table(t)) => vec![Value::Table(t.clone())],
-        _ => return Err(key_err(file, "check", "a case needs at least one [[check]]")),
+        _ => {
+            return Err(key_err(
+                file,
+                "check",
+                "a case needs at least one [[check]]",
+            ));
+        }
     };
     let mut checks = Vec::new();
     for (k, c) in checks_v.into_iter().enumerate() {
         let key = format!("check[{k}]");
-        let c: CheckFile = c.try_into().map_err(|e: toml::de::Error| key_err(file, &key, e.message().replace('\n', " ")))?;
+        let c: CheckFile = c
+            .try_into()
+            .map_err(|e: toml::de::Error| key_err(file, &key, e.message().replace('\n', " ")))?;
         let target = match &c.target {
             Value::String(s) if s == "analytic" => Target::Analytic,
             Value::String(s) if s == "reference" => Target::Reference,
             v => match get_f64(v) {
                 Some(x) if x.is_finite() => Target::Value(x),
-                _ => return Err(key_err(file, &format!("{key}.target"), "must be a finite number, \"analytic\" or \"reference\"")),
+                _ => {
+                    return Err(key_err(
+                        file,
+                        &format!("{key}.target"),
+                        "must be a finite number, \"analytic\" or \"reference\"",
+                    ));
+                }
             },
         };
         if !(c.tol.is_finite() && c.tol >= 0.0) {
-            return Err(key_err(file, &format!("{key}.tol"), format!("{} must be finite and >= 0", c.tol)));
+            return Err(key_err(
+                file,
+                &format!("{key}.tol"),
+                format!("{} must be finite and >= 0", c.tol),
+            ));
         }
-        let needs_ref = target == Target::Reference || c.quantity == Quantity::DeviationFromReference;
+        let needs_ref =
+            target == Target::Reference || c.quantity == Quantity::DeviationFromReference;
         if needs_ref && c.reference.is_none() {
-            return Err(key_err(file, &format!("{key}.reference"), "this check needs a [check.reference] table of overrides"));
+            return Err(key_err(
+                file,
+                &format!("{key}.reference"),
+                "this check needs a [check.reference] table of overrides",
+            ));
         }
         if c.window == Some(0) {
-            return Err(key_err(file, &format!("{key}.window"), "must be at least 1"));
+            return Err(key_err(
+                file,
+                &format!("{key}.window"),
+                "must be at least 1",
+            ));
         }
         if c.discs.is_some() && c.disc.is_some() {
             return Err(key_err(file, &key, "give `discs` or `disc`, not both"));
@@ -425,7 +525,11 @@ pub fn instance(file: &str, path: &Path, name: String, doc: Table) -> Result<Cas
         let direction = c.direction.unwrap_or([1.0, 0.0]);
         let l = direction[0].hypot(direction[1]);
         if !(l.is_finite() && l > 0.0) {
-            return Err(key_err(file, &format!("{key}.direction"), "must be a non-zero vector"));
+            return Err(key_err(
+                file,
+                &format!("{key}.direction"),
+                "must be a non-zero vector",
+            ));
         }
         checks.push(CheckSpec {
             name: c.name.unwrap_or_else(|| c.quantity.as_str().to_string()),
@@ -468,7 +572,10 @@ impl CaseInstance {
 /// All `*.toml` files of a folder except `README`s, sorted by name (deterministic order).
 pub fn case_files(dir: &Path) -> Result<Vec<PathBuf>, CaseError> {
     let file = dir.display().to_string();
-    let rd = std::fs::read_dir(dir).map_err(|source| CaseError::Io { file: file.clone(), source })?;
+    let rd = std::fs::read_dir(dir).map_err(|source| CaseError::Io {
+        file: file.clone(),
+        source,
+    })?;
     let mut v: Vec<PathBuf> = rd
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
@@ -512,26 +619,54 @@ walls = "floor"
         assert_eq!(s[0].checks[0].walls, Select::Mark("floor".into()));
         let f = expand("x", "x", p, BASE, Size::Full).unwrap();
         assert_eq!(f[0].scene.time.steps, 100);
-        assert_eq!(f[0].generator.as_ref().unwrap()["n"].as_integer(), Some(100));
+        assert_eq!(
+            f[0].generator.as_ref().unwrap()["n"].as_integer(),
+            Some(100)
+        );
     }
 
     #[test]
     fn variants_and_errors() {
         let p = Path::new("x.toml");
-        let t = format!("{BASE}\n[[variant]]\nname = \"a\"\nmaterial.mu = 0.5\n[[variant]]\nname = \"b\"\n\"material\".mu = 0.1\n");
+        let t = format!(
+            "{BASE}\n[[variant]]\nname = \"a\"\nmaterial.mu = 0.5\n[[variant]]\nname = \"b\"\n\"material\".mu = 0.1\n"
+        );
         let v = expand("x", "x", p, &t, Size::Full).unwrap();
-        assert_eq!(v.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["x/a", "x/b"]);
+        assert_eq!(
+            v.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
+            ["x/a", "x/b"]
+        );
         assert_eq!(v[0].scene.material.mu, 0.5);
         assert_eq!(v[1].scene.material.mu, 0.1);
         let bad = format!("{BASE}\n[[variant]]\nname = \"a\"\ncheck = []\n");
-        assert!(expand("x", "x", p, &bad, Size::Full).unwrap_err().to_string().contains("may not change"));
+        assert!(
+            expand("x", "x", p, &bad, Size::Full)
+                .unwrap_err()
+                .to_string()
+                .contains("may not change")
+        );
         let bad = BASE.replace("[small]", "[small.check]\ntol = 1\n[small]");
         assert!(expand("x", "x", p, &bad, Size::Full).is_err());
         let bad = BASE.replace("tol = 1e-6", "tol = -1.0");
-        assert!(expand("x", "x", p, &bad, Size::Full).unwrap_err().to_string().contains("check[0].tol"));
+        assert!(
+            expand("x", "x", p, &bad, Size::Full)
+                .unwrap_err()
+                .to_string()
+                .contains("check[0].tol")
+        );
         let bad = BASE.replace("gravity", "gravty");
-        assert!(expand("x", "x", p, &bad, Size::Full).unwrap_err().to_string().contains("gravty"));
+        assert!(
+            expand("x", "x", p, &bad, Size::Full)
+                .unwrap_err()
+                .to_string()
+                .contains("gravty")
+        );
         let bad = BASE.replace("\"analytic\"", "\"reference\"");
-        assert!(expand("x", "x", p, &bad, Size::Full).unwrap_err().to_string().contains("reference"));
+        assert!(
+            expand("x", "x", p, &bad, Size::Full)
+                .unwrap_err()
+                .to_string()
+                .contains("reference")
+        );
     }
 }

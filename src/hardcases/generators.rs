@@ -29,7 +29,7 @@
 use crate::grid::CellGrid;
 use crate::material::Material;
 use crate::particles::DiscSpec;
-use crate::prepare::dla::{grow, DlaParams};
+use crate::prepare::dla::{DlaParams, grow};
 use crate::scene::dense_packing;
 use crate::walls::{BoxSpeeds, Wall};
 use crate::world::World;
@@ -50,7 +50,10 @@ pub struct GeneratorError {
 }
 
 fn gerr(key: &str, what: impl Into<String>) -> GeneratorError {
-    GeneratorError { key: key.to_string(), what: what.into() }
+    GeneratorError {
+        key: key.to_string(),
+        what: what.into(),
+    }
 }
 
 /// Named index sets of discs and walls, and numbers the generator computed (for the report).
@@ -226,15 +229,25 @@ struct Lattice {
 fn parse<T: for<'de> Deserialize<'de>>(t: &Table) -> Result<T, GeneratorError> {
     let mut t = t.clone();
     t.remove("kind");
-    Value::Table(t).try_into().map_err(|e: toml::de::Error| gerr("", e.message().replace('\n', " ")))
+    Value::Table(t)
+        .try_into()
+        .map_err(|e: toml::de::Error| gerr("", e.message().replace('\n', " ")))
 }
 
 fn positive(key: &str, v: f64) -> Result<(), GeneratorError> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(gerr(key, format!("{v} must be positive and finite"))) }
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(gerr(key, format!("{v} must be positive and finite")))
+    }
 }
 
 fn at_least(key: &str, v: usize, min: usize) -> Result<(), GeneratorError> {
-    if v >= min { Ok(()) } else { Err(gerr(key, format!("{v} must be at least {min}"))) }
+    if v >= min {
+        Ok(())
+    } else {
+        Err(gerr(key, format!("{v} must be at least {min}")))
+    }
 }
 
 /// Generator names, for messages.
@@ -256,7 +269,11 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             m.wall("floor", vec![w.add_wall(Wall::new([0.0, 0.0], [0.0, 1.0]))]);
             let first = w.discs.len();
             for k in 0..g.n {
-                w.add_disc(DiscSpec::at(g.x, g.radius * (1.0 + 2.0 * k as f64), g.radius));
+                w.add_disc(DiscSpec::at(
+                    g.x,
+                    g.radius * (1.0 + 2.0 * k as f64),
+                    g.radius,
+                ));
             }
             m.disc("bottom", vec![first]);
             m.disc("top", vec![first + g.n - 1]);
@@ -291,7 +308,10 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             let width = 2.0 * r * g.bed_width as f64;
             let big = r * g.mass_ratio.sqrt();
             if 2.0 * big >= width {
-                return Err(gerr("bed_width", format!("the heavy disc (radius {big}) does not fit on a bed {width} wide")));
+                return Err(gerr(
+                    "bed_width",
+                    format!("the heavy disc (radius {big}) does not fit on a bed {width} wide"),
+                ));
             }
             m.wall("floor", vec![w.add_wall(Wall::new([0.0, 0.0], [0.0, 1.0]))]);
             let a = w.add_wall(Wall::new([0.0, 0.0], [1.0, 0.0]));
@@ -300,7 +320,11 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             let mut bed = Vec::new();
             let mut top: Vec<(f64, f64)> = Vec::new();
             for k in 0..rows {
-                let (count, x0) = if k % 2 == 0 { (g.bed_width, r) } else { (g.bed_width - 1, 2.0 * r) };
+                let (count, x0) = if k % 2 == 0 {
+                    (g.bed_width, r)
+                } else {
+                    (g.bed_width - 1, 2.0 * r)
+                };
                 let y = r * (1.0 + k as f64 * 3f64.sqrt());
                 top.clear();
                 for i in 0..count {
@@ -341,7 +365,12 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
                 w.add_disc(DiscSpec::at(d.x[i], d.y[i], d.r[i]));
             }
             let lid = g.lid_speed + g.lid_rate * top;
-            let speeds = BoxSpeeds { left: g.side_speed, right: g.side_speed, bottom: 0.0, top: lid };
+            let speeds = BoxSpeeds {
+                left: g.side_speed,
+                right: g.side_speed,
+                bottom: 0.0,
+                top: lid,
+            };
             let b = w.add_box(0.0, width, 0.0, top, speeds);
             m.wall("floor", vec![b.bottom]);
             m.wall("lid", vec![b.top]);
@@ -361,7 +390,10 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             let th = g.tan_theta.atan();
             w.gravity = [g.g * th.sin(), -g.g * th.cos()];
             m.wall("floor", vec![w.add_wall(Wall::new([0.0, 0.0], [0.0, 1.0]))]);
-            m.disc("disc", vec![w.add_disc(DiscSpec::at(0.0, g.radius, g.radius))]);
+            m.disc(
+                "disc",
+                vec![w.add_disc(DiscSpec::at(0.0, g.radius, g.radius))],
+            );
         }
         "hanging_chain" => {
             let g: HangingChain = parse(t)?;
@@ -373,11 +405,17 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
                 return Err(gerr("kind", "hanging_chain needs gravity"));
             }
             if w.material.cohesion_range <= 0.0 {
-                return Err(gerr("kind", "hanging_chain needs material.cohesion_range > 0"));
+                return Err(gerr(
+                    "kind",
+                    "hanging_chain needs material.cohesion_range > 0",
+                ));
             }
             let r = g.radius;
             let ghat = [w.gravity[0] / gn, w.gravity[1] / gn];
-            let anchor = w.add_disc(DiscSpec { fixed: true, ..DiscSpec::at(0.0, 0.0, r) });
+            let anchor = w.add_disc(DiscSpec {
+                fixed: true,
+                ..DiscSpec::at(0.0, 0.0, r)
+            });
             let mut chain = Vec::new();
             for k in 1..=g.n {
                 let s = 2.0 * r * k as f64;
@@ -398,14 +436,24 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             at_least("cluster", g.cluster, 2)?;
             positive("load_factor", g.load_factor)?;
             if w.gravity != [0.0, 0.0] {
-                return Err(gerr("kind", "dla_arm needs gravity = [0, 0] (the tip load is the only load)"));
+                return Err(gerr(
+                    "kind",
+                    "dla_arm needs gravity = [0, 0] (the tip load is the only load)",
+                ));
             }
-            let s = grow(&DlaParams::new(g.cluster), g.seed).map_err(|e| gerr("cluster", e.to_string()))?;
-            let path = arm_path(&s.discs.iter().map(|d| [d.x, d.y, d.r]).collect::<Vec<_>>(), w.material.cohesion_range.max(1e-9));
+            let s = grow(&DlaParams::new(g.cluster), g.seed)
+                .map_err(|e| gerr("cluster", e.to_string()))?;
+            let path = arm_path(
+                &s.discs.iter().map(|d| [d.x, d.y, d.r]).collect::<Vec<_>>(),
+                w.material.cohesion_range.max(1e-9),
+            );
             if path.len() < 2 {
                 return Err(gerr("cluster", "the cluster has no arm"));
             }
-            let pts: Vec<[f64; 3]> = path.iter().map(|&k| [s.discs[k].x, s.discs[k].y, s.discs[k].r]).collect();
+            let pts: Vec<[f64; 3]> = path
+                .iter()
+                .map(|&k| [s.discs[k].x, s.discs[k].y, s.discs[k].r])
+                .collect();
             let (tip, root) = (pts[pts.len() - 1], pts[0]);
             let chord = [tip[0] - root[0], tip[1] - root[1]];
             let l = chord[0].hypot(chord[1]);
@@ -435,10 +483,16 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             at_least("ny", g.ny, 1)?;
             positive("radius", g.radius)?;
             if !(g.overlap.is_finite() && g.overlap >= 0.0 && g.overlap < 1.0) {
-                return Err(gerr("overlap", "must be in [0, 1) (a fraction of the radius)"));
+                return Err(gerr(
+                    "overlap",
+                    "must be in [0, 1) (a fraction of the radius)",
+                ));
             }
             if !(g.jitter.is_finite() && g.jitter >= 0.0 && g.jitter < 0.5) {
-                return Err(gerr("jitter", "must be in [0, 0.5) (a fraction of the radius)"));
+                return Err(gerr(
+                    "jitter",
+                    "must be in [0, 0.5) (a fraction of the radius)",
+                ));
             }
             if !(g.room.is_finite() && g.room >= 0.0) {
                 return Err(gerr("room", "must be finite and >= 0"));
@@ -448,16 +502,26 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(g.seed);
             let r = g.radius;
             let s = 2.0 * r - g.overlap * r;
-            let (lx, ly) = (s * (g.nx - 1) as f64 + 2.0 * r, s * (g.ny - 1) as f64 + 2.0 * r);
+            let (lx, ly) = (
+                s * (g.nx - 1) as f64 + 2.0 * r,
+                s * (g.ny - 1) as f64 + 2.0 * r,
+            );
             let (mx, my) = (g.room * lx + g.jitter * r, g.room * ly + g.jitter * r);
             for j in 0..g.ny {
                 for i in 0..g.nx {
                     let (jx, jy) = if g.jitter > 0.0 {
-                        (rng.random_range(-g.jitter..g.jitter) * r, rng.random_range(-g.jitter..g.jitter) * r)
+                        (
+                            rng.random_range(-g.jitter..g.jitter) * r,
+                            rng.random_range(-g.jitter..g.jitter) * r,
+                        )
                     } else {
                         (0.0, 0.0)
                     };
-                    w.add_disc(DiscSpec::at(mx + r + s * i as f64 + jx, my + r + s * j as f64 + jy, r));
+                    w.add_disc(DiscSpec::at(
+                        mx + r + s * i as f64 + jx,
+                        my + r + s * j as f64 + jy,
+                        r,
+                    ));
                 }
             }
             let b = w.add_box(0.0, lx + 2.0 * mx, 0.0, ly + 2.0 * my, BoxSpeeds::default());
@@ -474,17 +538,32 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
             let first = w.discs.len();
             for j in 0..g.ny {
                 for i in 0..g.nx {
-                    w.add_disc(DiscSpec::at(r + 2.0 * r * i as f64, r + 2.0 * r * j as f64, r));
+                    w.add_disc(DiscSpec::at(
+                        r + 2.0 * r * i as f64,
+                        r + 2.0 * r * j as f64,
+                        r,
+                    ));
                 }
             }
             m.disc("corner", vec![first]);
             if g.with_box {
-                let b = w.add_box(0.0, 2.0 * r * g.nx as f64, 0.0, 2.0 * r * g.ny as f64, BoxSpeeds::default());
+                let b = w.add_box(
+                    0.0,
+                    2.0 * r * g.nx as f64,
+                    0.0,
+                    2.0 * r * g.ny as f64,
+                    BoxSpeeds::default(),
+                );
                 m.wall("box", vec![b.left, b.right, b.bottom, b.top]);
                 m.wall("floor", vec![b.bottom]);
             }
         }
-        other => return Err(gerr("kind", format!("unknown generator '{other}' (one of: {KINDS})"))),
+        other => {
+            return Err(gerr(
+                "kind",
+                format!("unknown generator '{other}' (one of: {KINDS})"),
+            ));
+        }
     }
     Ok((m, overlaps))
 }
@@ -493,8 +572,11 @@ pub fn generate(t: &Table, w: &mut World) -> Result<(Marks, bool), GeneratorErro
 /// it among those reachable; contacts are pairs with gap ≤ `range`.
 pub fn arm_path(d: &[[f64; 3]], range: f64) -> Vec<usize> {
     let n = d.len();
-    let (x, y, r): (Vec<f64>, Vec<f64>, Vec<f64>) =
-        (d.iter().map(|p| p[0]).collect(), d.iter().map(|p| p[1]).collect(), d.iter().map(|p| p[2]).collect());
+    let (x, y, r): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+        d.iter().map(|p| p[0]).collect(),
+        d.iter().map(|p| p[1]).collect(),
+        d.iter().map(|p| p[2]).collect(),
+    );
     let mut pairs = Vec::new();
     CellGrid::new().candidate_pairs(&x, &y, &r, range, &mut pairs);
     let mut adj = vec![Vec::new(); n];
@@ -573,7 +655,12 @@ mod tests {
         // longest lever arm (tip centre at 4 − 1 = 3 from the contact point), no normal load,
         // so s_lim = min(μ_R F_c / 3, μ F_c).
         let pts = [[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [4.0, 0.0, 1.0]];
-        let mat = Material { mu: 0.3, mu_roll: 0.2, cohesion: 1.0, cohesion_range: 1e-4 };
+        let mat = Material {
+            mu: 0.3,
+            mu_roll: 0.2,
+            cohesion: 1.0,
+            cohesion_range: 1e-4,
+        };
         let lim = arm_load_limit(&pts, [0.0, 1.0], &mat);
         assert!((lim - 0.2 / 3.0).abs() < 1e-15, "{lim}");
         // Pulling along the arm: cohesion limits.
@@ -606,10 +693,25 @@ mod tests {
     fn unknown_kind_and_bad_keys_are_errors() {
         let mut w = World::new(1e-3);
         let t: Table = "kind = \"spiral\"".parse().unwrap();
-        assert!(generate(&t, &mut w).unwrap_err().to_string().contains("unknown generator 'spiral'"));
+        assert!(
+            generate(&t, &mut w)
+                .unwrap_err()
+                .to_string()
+                .contains("unknown generator 'spiral'")
+        );
         let t: Table = "kind = \"column\"\nn = 3\nradus = 1.0".parse().unwrap();
-        assert!(generate(&t, &mut w).unwrap_err().to_string().contains("radus"));
+        assert!(
+            generate(&t, &mut w)
+                .unwrap_err()
+                .to_string()
+                .contains("radus")
+        );
         let t: Table = "kind = \"column\"\nn = 0".parse().unwrap();
-        assert!(generate(&t, &mut w).unwrap_err().to_string().contains("generator.n"));
+        assert!(
+            generate(&t, &mut w)
+                .unwrap_err()
+                .to_string()
+                .contains("generator.n")
+        );
     }
 }

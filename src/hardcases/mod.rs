@@ -22,8 +22,8 @@ pub mod generators;
 pub mod report;
 pub mod runner;
 
-pub use case::{load_case, CaseError, CaseInstance, Size};
-pub use runner::{run_case, CaseResult};
+pub use case::{CaseError, CaseInstance, Size, load_case};
+pub use runner::{CaseResult, run_case};
 
 use ccp_solvers::SolverKind;
 use std::path::Path;

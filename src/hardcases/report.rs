@@ -41,7 +41,11 @@ pub const CSV_COLUMNS: [&str; 25] = [
 
 /// Full-precision number (shortest round-trip form).
 fn num(x: f64) -> String {
-    if x.is_nan() { "NaN".into() } else { format!("{x:e}") }
+    if x.is_nan() {
+        "NaN".into()
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// Short form for tables.
@@ -51,7 +55,10 @@ fn short(x: f64) -> String {
     } else if x == 0.0 {
         "0".into()
     } else if (1e-3..1e4).contains(&x.abs()) {
-        format!("{x:.4}").trim_end_matches('0').trim_end_matches('.').to_string()
+        format!("{x:.4}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
     } else {
         format!("{x:.3e}")
     }
@@ -59,12 +66,27 @@ fn short(x: f64) -> String {
 
 fn check_text(c: &CheckResult) -> String {
     let verdict = if c.passed { "ok" } else { "FAIL" };
-    let note = if c.note.is_empty() { String::new() } else { format!(" [{}]", c.note) };
-    format!("{}: {} {} {} ± {} {verdict}{note}", c.name, num(c.value), c.op.symbol(), num(c.target), num(c.tol))
+    let note = if c.note.is_empty() {
+        String::new()
+    } else {
+        format!(" [{}]", c.note)
+    };
+    format!(
+        "{}: {} {} {} ± {} {verdict}{note}",
+        c.name,
+        num(c.value),
+        c.op.symbol(),
+        num(c.target),
+        num(c.tol)
+    )
 }
 
 fn metrics_text(r: &CaseResult) -> String {
-    r.metrics.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join("; ")
+    r.metrics
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// One CSV row.
@@ -90,7 +112,13 @@ pub fn csv_row(r: &CaseResult) -> Vec<String> {
     row.extend(s.status_counts.iter().map(|c| c.to_string()));
     row.push(w.map_or(String::new(), |c| c.name.clone()));
     row.push(w.map_or(String::new(), |c| c.op.symbol().to_string()));
-    row.push(r.checks.iter().map(check_text).collect::<Vec<_>>().join("; "));
+    row.push(
+        r.checks
+            .iter()
+            .map(check_text)
+            .collect::<Vec<_>>()
+            .join("; "),
+    );
     row.push(num(s.inner_mean()));
     row.push(s.first_unconverged.clone().unwrap_or_default());
     row.push(r.failure.clone().unwrap_or_default());
@@ -100,7 +128,8 @@ pub fn csv_row(r: &CaseResult) -> Vec<String> {
 
 /// Write `hardcases.csv`.
 pub fn write_csv(path: &Path, results: &[CaseResult]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut w = csv::Writer::from_path(path)
+        .with_context(|| format!("cannot create {}", path.display()))?;
     w.write_record(CSV_COLUMNS)?;
     for r in results {
         w.write_record(csv_row(r))?;
@@ -113,20 +142,40 @@ pub fn write_csv(path: &Path, results: &[CaseResult]) -> Result<()> {
 pub fn markdown(results: &[CaseResult], cases: &[CaseInstance], header: &str) -> String {
     let mut s = String::new();
     let passed = results.iter().filter(|r| r.passed).count();
-    let _ = writeln!(s, "# Hard cases\n\n{header}\n\n**{passed} of {} runs passed.**\n", results.len());
+    let _ = writeln!(
+        s,
+        "# Hard cases\n\n{header}\n\n**{passed} of {} runs passed.**\n",
+        results.len()
+    );
     s.push_str("| case | solver | verdict | worst check: value vs target ± tol | steps | iter mean / max | residual max | max penetration | energy drift | time s | statuses (conv/max_iter/fail/infeas/stalled) |\n");
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
         let st = &r.stats;
         let verdict = if r.passed { "pass" } else { "**FAIL**" };
         let mut chk = r.worst().map_or("—".into(), |c| {
-            format!("{}: {} {} {} ± {}", c.name, short(c.value), c.op.symbol(), short(c.target), short(c.tol))
+            format!(
+                "{}: {} {} {} ± {}",
+                c.name,
+                short(c.value),
+                c.op.symbol(),
+                short(c.target),
+                short(c.tol)
+            )
         });
         if r.failure.is_some() {
             chk.push_str(" (run ended early, see notes)");
         }
-        let counts = st.status_counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("/");
-        let steps = if st.steps < st.steps_requested { format!("{} of {}", st.steps, st.steps_requested) } else { st.steps.to_string() };
+        let counts = st
+            .status_counts
+            .iter()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join("/");
+        let steps = if st.steps < st.steps_requested {
+            format!("{} of {}", st.steps, st.steps_requested)
+        } else {
+            st.steps.to_string()
+        };
         let _ = writeln!(
             s,
             "| {} | {} | {verdict} | {chk} | {steps} | {} / {} | {} | {} | {} | {} | {counts} |",
@@ -149,10 +198,24 @@ pub fn markdown(results: &[CaseResult], cases: &[CaseInstance], header: &str) ->
             continue;
         }
         if seen.insert(base.clone()) {
-            let _ = writeln!(s, "\n### {base}\n\n{}\n", if c.description.is_empty() { "(no description)" } else { &c.description });
+            let _ = writeln!(
+                s,
+                "\n### {base}\n\n{}\n",
+                if c.description.is_empty() {
+                    "(no description)"
+                } else {
+                    &c.description
+                }
+            );
         }
         for r in rs {
-            let _ = writeln!(s, "- `{}` with {}: {}", r.case, r.solver, if r.passed { "pass" } else { "FAIL" });
+            let _ = writeln!(
+                s,
+                "- `{}` with {}: {}",
+                r.case,
+                r.solver,
+                if r.passed { "pass" } else { "FAIL" }
+            );
             for ch in &r.checks {
                 let _ = writeln!(s, "  - {}", check_text(ch));
             }

@@ -21,7 +21,7 @@
 //! contact, and the gap term pushes initial overlaps apart (overlap recovery).
 
 use super::case::{CaseError, CaseInstance, CheckSpec, Op, Quantity, Select, Target};
-use super::generators::{generate, Marks};
+use super::generators::{Marks, generate};
 use crate::contacts::Partner;
 use crate::observables::box_stress;
 use crate::particles::DiscSpec;
@@ -33,8 +33,13 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Statuses in the order of the CSV columns.
-pub const STATUSES: [Status; 5] =
-    [Status::Converged, Status::MaxIterations, Status::NumericalFailure, Status::Infeasible, Status::Stalled];
+pub const STATUSES: [Status; 5] = [
+    Status::Converged,
+    Status::MaxIterations,
+    Status::NumericalFailure,
+    Status::Infeasible,
+    Status::Stalled,
+];
 
 /// Per-run statistics over the steps taken.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -66,11 +71,19 @@ pub struct RunStats {
 impl RunStats {
     /// Mean iterations per step.
     pub fn iterations_mean(&self) -> f64 {
-        if self.steps == 0 { 0.0 } else { self.iterations_sum as f64 / self.steps as f64 }
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.iterations_sum as f64 / self.steps as f64
+        }
     }
     /// Mean inner iterations per step.
     pub fn inner_mean(&self) -> f64 {
-        if self.steps == 0 { 0.0 } else { self.inner_sum as f64 / self.steps as f64 }
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.inner_sum as f64 / self.steps as f64
+        }
     }
 }
 
@@ -104,7 +117,13 @@ impl CheckResult {
             Op::Le => self.value - self.target,
             Op::Ge => self.target - self.value,
         };
-        if self.tol > 0.0 { d / self.tol } else if d > 0.0 { f64::INFINITY } else { d }
+        if self.tol > 0.0 {
+            d / self.tol
+        } else if d > 0.0 {
+            f64::INFINITY
+        } else {
+            d
+        }
     }
 }
 
@@ -130,7 +149,9 @@ pub struct CaseResult {
 impl CaseResult {
     /// The check to show in the one-line summary: the worst one.
     pub fn worst(&self) -> Option<&CheckResult> {
-        self.checks.iter().max_by(|a, b| a.severity().total_cmp(&b.severity()))
+        self.checks
+            .iter()
+            .max_by(|a, b| a.severity().total_cmp(&b.severity()))
     }
 }
 
@@ -194,7 +215,12 @@ pub fn solver_config(case: &CaseInstance, kind: SolverKind) -> SolverConfig {
     c
 }
 
-fn select(sel: &Select, marks: &std::collections::BTreeMap<String, Vec<usize>>, n: usize, what: &str) -> Result<Vec<usize>, String> {
+fn select(
+    sel: &Select,
+    marks: &std::collections::BTreeMap<String, Vec<usize>>,
+    n: usize,
+    what: &str,
+) -> Result<Vec<usize>, String> {
     let v = match sel {
         Select::Mark(s) if s == "all" => (0..n).collect(),
         Select::Mark(s) => marks.get(s).cloned().ok_or_else(|| {
@@ -272,7 +298,10 @@ fn push_out_bound(w: &World) -> f64 {
             *si += (-wall.gap(d.x[i], d.y[i], d.r[i])).max(0.0);
         }
     }
-    (0..d.len()).filter(|&i| !d.fixed[i]).map(|i| 0.5 * d.mass(i) * (s[i] / w.dt).powi(2)).sum()
+    (0..d.len())
+        .filter(|&i| !d.fixed[i])
+        .map(|i| 0.5 * d.mass(i) * (s[i] / w.dt).powi(2))
+        .sum()
 }
 
 impl Probe {
@@ -281,7 +310,15 @@ impl Probe {
         let walls = select(&spec.walls, &marks.walls, w.walls.len(), "wall")?;
         let q = spec.quantity;
         let one = |v: &Vec<usize>, what: &str| {
-            if v.len() == 1 { Ok(()) } else { Err(format!("{} needs exactly one {what}, the selection has {}", q.as_str(), v.len())) }
+            if v.len() == 1 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{} needs exactly one {what}, the selection has {}",
+                    q.as_str(),
+                    v.len()
+                ))
+            }
         };
         let mut scale = 1.0;
         match q {
@@ -327,8 +364,17 @@ impl Probe {
             }
             _ => {}
         }
-        let x0 = (0..w.discs.len()).map(|i| [w.discs.x[i], w.discs.y[i]]).collect();
-        Ok(Probe { spec: spec.clone(), discs, walls, samples: Vec::new(), scale, x0 })
+        let x0 = (0..w.discs.len())
+            .map(|i| [w.discs.x[i], w.discs.y[i]])
+            .collect();
+        Ok(Probe {
+            spec: spec.clone(),
+            discs,
+            walls,
+            samples: Vec::new(),
+            scale,
+            x0,
+        })
     }
 
     fn sample(&mut self, w: &World, rep: Option<&StepReport>) {
@@ -337,7 +383,10 @@ impl Probe {
             Quantity::WallForce => {
                 let g = gravity_dir(w).unwrap_or([0.0, 0.0]);
                 let f = w.wall_forces();
-                self.walls.iter().map(|&k| f[k][0] * g[0] + f[k][1] * g[1]).sum()
+                self.walls
+                    .iter()
+                    .map(|&k| f[k][0] * g[0] + f[k][1] * g[1])
+                    .sum()
             }
             Quantity::SupportForce => {
                 let g = gravity_dir(w).unwrap_or([0.0, 0.0]);
@@ -350,9 +399,11 @@ impl Probe {
                 let s = f.iter().fold([0.0, 0.0], |a, b| [a[0] + b[0], a[1] + b[1]]);
                 (s[0] - e[0]).hypot(s[1] - e[1]) / self.scale
             }
-            Quantity::MaxSpeed => {
-                self.discs.iter().map(|&i| d.vx[i].hypot(d.vy[i]) + d.omega[i].abs() * d.r[i]).fold(0.0, f64::max)
-            }
+            Quantity::MaxSpeed => self
+                .discs
+                .iter()
+                .map(|&i| d.vx[i].hypot(d.vy[i]) + d.omega[i].abs() * d.r[i])
+                .fold(0.0, f64::max),
             Quantity::MaxPenetration => rep.map_or(0.0, |r| r.max_penetration),
             Quantity::ResidualMax => rep.map_or(0.0, |r| r.residuals.exact),
             Quantity::MaxDisplacement => self
@@ -369,7 +420,9 @@ impl Probe {
                 ((d.x[j] - d.x[i]).hypot(d.y[j] - d.y[i]) - d.r[i] - d.r[j]) / self.scale
             }
             Quantity::KineticEnergyOverBound => w.kinetic_energy() / self.scale,
-            Quantity::StressOverCohesion => box_stress(w).map_or(f64::NAN, |s| 0.5 * (s.sigma_x + s.sigma_y) / self.scale),
+            Quantity::StressOverCohesion => {
+                box_stress(w).map_or(f64::NAN, |s| 0.5 * (s.sigma_x + s.sigma_y) / self.scale)
+            }
             Quantity::DeviationFromReference => 0.0,
         };
         self.samples.push(v);
@@ -383,7 +436,10 @@ impl Probe {
             return f64::NAN;
         }
         let q = self.spec.quantity;
-        let run_long = matches!(q, Quantity::MaxDisplacement | Quantity::KineticEnergyOverBound);
+        let run_long = matches!(
+            q,
+            Quantity::MaxDisplacement | Quantity::KineticEnergyOverBound
+        );
         let win = match self.spec.window {
             Some(k) => (k as usize).min(steps),
             None if run_long => steps,
@@ -391,12 +447,19 @@ impl Probe {
         };
         let tail = &s[s.len() - win..];
         match q {
-            Quantity::WallForce | Quantity::SupportForce | Quantity::WallForceBalance | Quantity::StressOverCohesion => {
-                tail.iter().sum::<f64>() / win as f64
-            }
+            Quantity::WallForce
+            | Quantity::SupportForce
+            | Quantity::WallForceBalance
+            | Quantity::StressOverCohesion => tail.iter().sum::<f64>() / win as f64,
             Quantity::Acceleration => (s[s.len() - 1] - s[s.len() - 1 - win]) / (win as f64 * h),
             Quantity::GapOverRange | Quantity::DeviationFromReference => s[s.len() - 1],
-            _ => tail.iter().copied().fold(f64::NEG_INFINITY, |a, b| if b.is_nan() || a.is_nan() { f64::NAN } else { a.max(b) }),
+            _ => tail.iter().copied().fold(f64::NEG_INFINITY, |a, b| {
+                if b.is_nan() || a.is_nan() {
+                    f64::NAN
+                } else {
+                    a.max(b)
+                }
+            }),
         }
     }
 }
@@ -413,7 +476,8 @@ fn analytic(p: &Probe, w: &World, metrics: &mut BTreeMap<String, String>) -> Res
         Quantity::SupportForce => {
             let g = gravity_dir(w).unwrap_or([0.0, 0.0]);
             let i = p.discs[0];
-            Ok((d.mass(i) * w.gravity[0] + d.fx[i]) * g[0] + (d.mass(i) * w.gravity[1] + d.fy[i]) * g[1])
+            Ok((d.mass(i) * w.gravity[0] + d.fx[i]) * g[0]
+                + (d.mass(i) * w.gravity[1] + d.fy[i]) * g[1])
         }
         Quantity::Acceleration => {
             let (i, wall) = (p.discs[0], &w.walls[p.walls[0]]);
@@ -437,7 +501,11 @@ fn analytic(p: &Probe, w: &World, metrics: &mut BTreeMap<String, String>) -> Res
             metrics.insert("regime".into(), regime.into());
             metrics.insert("tan_theta".into(), format!("{tan:.6}"));
             let dir = p.spec.direction;
-            Ok(if gtn > 0.0 { a * (gt[0] * dir[0] + gt[1] * dir[1]) / gtn } else { 0.0 })
+            Ok(if gtn > 0.0 {
+                a * (gt[0] * dir[0] + gt[1] * dir[1]) / gtn
+            } else {
+                0.0
+            })
         }
         q => Err(format!("{} has no analytic target", q.as_str())),
     }
@@ -463,30 +531,59 @@ fn contact_name(w: &World, a: usize) -> String {
     }
 }
 
-fn simulate(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> Result<Finished, String> {
+fn simulate(
+    case: &CaseInstance,
+    kind: SolverKind,
+    budget: Option<f64>,
+) -> Result<Finished, String> {
     let (world0, marks) = build_world(case)?;
-    let mut probes = case.checks.iter().map(|c| Probe::new(c, &world0, &marks)).collect::<Result<Vec<_>, _>>()?;
-    let mut solver = solver_config(case, kind).build().map_err(|e| format!("solver: {e}"))?;
+    let mut probes = case
+        .checks
+        .iter()
+        .map(|c| Probe::new(c, &world0, &marks))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut solver = solver_config(case, kind)
+        .build()
+        .map_err(|e| format!("solver: {e}"))?;
     let mut w = world0.clone();
     let steps = case.scene.time.steps;
     let budget = match (budget, case.time_budget_s) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
     };
-    let mut st = RunStats { steps_requested: steps, ..Default::default() };
+    let mut st = RunStats {
+        steps_requested: steps,
+        ..Default::default()
+    };
     for p in &mut probes {
         p.sample(&w, None);
     }
     // Energy bookkeeping (module docs).
     let d0 = &world0.discs;
-    let fext: Vec<[f64; 2]> =
-        (0..d0.len()).map(|i| if d0.fixed[i] { [0.0; 2] } else { [d0.mass(i) * w.gravity[0] + d0.fx[i], d0.mass(i) * w.gravity[1] + d0.fy[i]] }).collect();
+    let fext: Vec<[f64; 2]> = (0..d0.len())
+        .map(|i| {
+            if d0.fixed[i] {
+                [0.0; 2]
+            } else {
+                [
+                    d0.mass(i) * w.gravity[0] + d0.fx[i],
+                    d0.mass(i) * w.gravity[1] + d0.fy[i],
+                ]
+            }
+        })
+        .collect();
     let gnorm = w.gravity[0].hypot(w.gravity[1]);
     let e_ref = world0.kinetic_energy()
-        + (0..d0.len()).filter(|&i| !d0.fixed[i]).map(|i| (d0.mass(i) * gnorm + d0.fx[i].hypot(d0.fy[i])) * d0.r[i]).sum::<f64>();
+        + (0..d0.len())
+            .filter(|&i| !d0.fixed[i])
+            .map(|i| (d0.mass(i) * gnorm + d0.fx[i].hypot(d0.fy[i])) * d0.r[i])
+            .sum::<f64>();
     let e_of = |w: &World| {
         let d = &w.discs;
-        w.kinetic_energy() - (0..d.len()).map(|i| fext[i][0] * (d.x[i] - d0.x[i]) + fext[i][1] * (d.y[i] - d0.y[i])).sum::<f64>()
+        w.kinetic_energy()
+            - (0..d.len())
+                .map(|i| fext[i][0] * (d.x[i] - d0.x[i]) + fext[i][1] * (d.y[i] - d0.y[i]))
+                .sum::<f64>()
     };
     let e0 = e_of(&w);
     let mut work = 0.0;
@@ -494,7 +591,8 @@ fn simulate(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> Resul
     let start = Instant::now();
     let mut failure = None;
     for k in 1..=steps {
-        let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| w.step(solver.as_mut())));
+        let res =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| w.step(solver.as_mut())));
         let rep = match res {
             Ok(Ok(r)) => r,
             Ok(Err(e)) => {
@@ -502,7 +600,11 @@ fn simulate(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> Resul
                 break;
             }
             Err(p) => {
-                let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+                let msg = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
                 failure = Some(format!("step {k}: panic in the solver or engine: {msg}"));
                 break;
             }
@@ -512,42 +614,80 @@ fn simulate(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> Resul
         st.iterations_sum += it;
         st.iterations_max = st.iterations_max.max(it);
         st.inner_sum += rep.info.inner_iterations as u64;
-        st.residual_max = if rep.residuals.exact.is_nan() { f64::NAN } else { st.residual_max.max(rep.residuals.exact) };
+        st.residual_max = if rep.residuals.exact.is_nan() {
+            f64::NAN
+        } else {
+            st.residual_max.max(rep.residuals.exact)
+        };
         st.max_penetration = st.max_penetration.max(rep.max_penetration);
-        let si = STATUSES.iter().position(|&s| s == rep.info.status).unwrap_or(2);
+        let si = STATUSES
+            .iter()
+            .position(|&s| s == rep.info.status)
+            .unwrap_or(2);
         st.status_counts[si] += 1;
         if !rep.info.status.is_converged() && st.first_unconverged.is_none() {
-            let at = rep.info.failed_contact.map(|a| format!(" at {}", contact_name(&w, a))).unwrap_or_default();
-            let detail = if rep.info.detail.is_empty() { String::new() } else { format!(" ({})", rep.info.detail) };
-            st.first_unconverged =
-                Some(format!("step {k}: {}{at}, residual {:.3e}{detail}", rep.info.status, rep.residuals.exact));
+            let at = rep
+                .info
+                .failed_contact
+                .map(|a| format!(" at {}", contact_name(&w, a)))
+                .unwrap_or_default();
+            let detail = if rep.info.detail.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", rep.info.detail)
+            };
+            st.first_unconverged = Some(format!(
+                "step {k}: {}{at}, residual {:.3e}{detail}",
+                rep.info.status, rep.residuals.exact
+            ));
         }
         let fw = w.wall_forces();
-        work += w.dt * w.walls.iter().zip(&fw).map(|(wl, f)| -(f[0] * wl.velocity[0] + f[1] * wl.velocity[1])).sum::<f64>();
+        work += w.dt
+            * w.walls
+                .iter()
+                .zip(&fw)
+                .map(|(wl, f)| -(f[0] * wl.velocity[0] + f[1] * wl.velocity[1]))
+                .sum::<f64>();
         drift = drift.max(e_of(&w) - e0 - work);
         for p in &mut probes {
             p.sample(&w, Some(&rep));
         }
         let ke = rep.kinetic_energy;
         if !ke.is_finite() || ke > 1e250 {
-            failure = Some(format!("step {k}: diverged (kinetic energy {ke:e}, solver status {})", rep.info.status));
+            failure = Some(format!(
+                "step {k}: diverged (kinetic energy {ke:e}, solver status {})",
+                rep.info.status
+            ));
             break;
         }
         if let Some(b) = budget
             && start.elapsed().as_secs_f64() > b
             && k < steps
         {
-            failure = Some(format!("time budget of {b} s exhausted after step {k} of {steps}"));
+            failure = Some(format!(
+                "time budget of {b} s exhausted after step {k} of {steps}"
+            ));
             break;
         }
     }
     st.time_s = start.elapsed().as_secs_f64();
     st.energy_drift = if e_ref > 0.0 { drift / e_ref } else { drift };
-    Ok(Finished { world0, world: w, probes, stats: st, failure, marks })
+    Ok(Finished {
+        world0,
+        world: w,
+        probes,
+        stats: st,
+        failure,
+        marks,
+    })
 }
 
 fn judge(spec: &CheckSpec, value: f64, target: f64, note: String) -> CheckResult {
-    let tol = if spec.relative { spec.tol * target.abs() } else { spec.tol };
+    let tol = if spec.relative {
+        spec.tol * target.abs()
+    } else {
+        spec.tol
+    };
     let passed = value.is_finite()
         && target.is_finite()
         && match spec.op {
@@ -555,7 +695,15 @@ fn judge(spec: &CheckSpec, value: f64, target: f64, note: String) -> CheckResult
             Op::Le => value <= target + tol,
             Op::Ge => value >= target - tol,
         };
-    CheckResult { name: spec.name.clone(), op: spec.op, value, target, tol, passed, note }
+    CheckResult {
+        name: spec.name.clone(),
+        op: spec.op,
+        value,
+        target,
+        tol,
+        passed,
+        note,
+    }
 }
 
 fn fmt_metric(x: f64) -> String {
@@ -592,13 +740,16 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
         let spec = &p.spec;
         let mut value = p.value(fin.world.dt);
         let mut note = String::new();
-        let needs_ref = spec.target == Target::Reference || spec.quantity == Quantity::DeviationFromReference;
+        let needs_ref =
+            spec.target == Target::Reference || spec.quantity == Quantity::DeviationFromReference;
         let mut reference: Option<&Finished> = None;
         if needs_ref {
             let over = spec.reference.clone().unwrap_or_default();
             let key = over.to_string();
             let entry = refs.entry(key).or_insert_with(|| {
-                let r = case.reference(&over).map_err(|e: CaseError| e.to_string())?;
+                let r = case
+                    .reference(&over)
+                    .map_err(|e: CaseError| e.to_string())?;
                 let f = simulate(&r, kind, budget)?;
                 match &f.failure {
                     Some(e) => Err(format!("reference run failed: {e}")),
@@ -608,7 +759,10 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
             match entry {
                 Ok(f) => {
                     let bad: u64 = f.stats.status_counts[1..].iter().sum();
-                    metrics.insert("reference_unconverged_steps".into(), format!("{bad} of {}", f.stats.steps));
+                    metrics.insert(
+                        "reference_unconverged_steps".into(),
+                        format!("{bad} of {}", f.stats.steps),
+                    );
                     reference = Some(f)
                 }
                 Err(e) => note = e.clone(),
@@ -618,9 +772,15 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
             value = match reference {
                 Some(r) if r.world.discs.len() == fin.world.discs.len() => {
                     let (a, b) = (&fin.world.discs, &r.world.discs);
-                    let (a0, b0) = ([fin.world0.discs.x[0], fin.world0.discs.y[0]], [r.world0.discs.x[0], r.world0.discs.y[0]]);
+                    let (a0, b0) = (
+                        [fin.world0.discs.x[0], fin.world0.discs.y[0]],
+                        [r.world0.discs.x[0], r.world0.discs.y[0]],
+                    );
                     (0..a.len())
-                        .map(|i| ((a.x[i] - a0[0]) - (b.x[i] - b0[0])).hypot((a.y[i] - a0[1]) - (b.y[i] - b0[1])))
+                        .map(|i| {
+                            ((a.x[i] - a0[0]) - (b.x[i] - b0[0]))
+                                .hypot((a.y[i] - a0[1]) - (b.y[i] - b0[1]))
+                        })
                         .fold(0.0, f64::max)
                 }
                 Some(_) => {
@@ -640,7 +800,11 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
                 }
             },
             Target::Reference => match reference {
-                Some(r) => r.probes.iter().find(|q| q.spec == *spec).map_or(f64::NAN, |q| q.value(r.world.dt)),
+                Some(r) => r
+                    .probes
+                    .iter()
+                    .find(|q| q.spec == *spec)
+                    .map_or(f64::NAN, |q| q.value(r.world.dt)),
                 None => f64::NAN,
             },
         };
@@ -653,5 +817,13 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
         checks.push(judge(spec, value, target, note));
     }
     let passed = completed && checks.iter().all(|c| c.passed);
-    CaseResult { case: case.name.clone(), solver: label, passed, checks, stats: fin.stats, failure: fin.failure, metrics }
+    CaseResult {
+        case: case.name.clone(),
+        solver: label,
+        passed,
+        checks,
+        stats: fin.stats,
+        failure: fin.failure,
+        metrics,
+    }
 }
