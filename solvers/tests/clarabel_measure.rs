@@ -176,3 +176,60 @@ fn fixed_point_robustness() {
         }
     }
 }
+
+/// The sliding disc of `clarabel_basic.rs` (μ = 0.5, v_x = 1, gravity impulse 0.1 into the
+/// floor): relaxed vs exact, and the fixed-point iterations for a few μ.
+#[test]
+#[ignore]
+fn sliding_disc() {
+    use ccp_solvers::{ContactLaw, JacobianOp, Operator};
+    use std::f64::consts::PI;
+    for mu in [0.1, 0.5, 1.0, 2.0] {
+        let p = Ccp {
+            laws: vec![ContactLaw::new(mu, 0.0, 0.0)],
+            op: Operator::Jacobian(JacobianOp {
+                inv_mass: vec![0.0, 0.0, 0.0, 1.0 / PI, 1.0 / PI, 2.0 / PI],
+                v_free: vec![0.0, 0.0, 0.0, 1.0, -0.1, 0.0],
+                bodies: vec![[0, 1]],
+                jac: vec![[
+                    [0.0, -1.0, 0.0, 0.0, 1.0, 0.0],
+                    [1.0, 0.0, 0.0, -1.0, 0.0, -1.0],
+                    [0.0; 6],
+                ]],
+                b: vec![[0.0; 3]],
+            }),
+        };
+        for (label, s) in [
+            (
+                "relaxed",
+                ClarabelSettings {
+                    exact: false,
+                    ..Default::default()
+                },
+            ),
+            (
+                "exact, cold (s0 = 0)",
+                ClarabelSettings {
+                    warm_start: false,
+                    ..Default::default()
+                },
+            ),
+            ("exact, default", ClarabelSettings::default()),
+        ] {
+            let mut r = vec![[0.0; 3]];
+            let info = Clarabel::new(s).solve(&p, &mut r).expect("valid");
+            let u = p.velocities(&r);
+            println!(
+                "mu {mu:<4} {label:<22} {:<10} outer {:>3} inner {:>4}  u_n {:>10.3e}  u_t {:>8.5}  mu|u_t| {:.5}  r = ({:.6}, {:.6})",
+                info.status.as_str(),
+                info.iterations,
+                info.inner_iterations,
+                u[0][0],
+                u[0][1],
+                mu * u[0][1].abs(),
+                r[0][0],
+                r[0][1]
+            );
+        }
+    }
+}

@@ -51,8 +51,8 @@ fn scale(p: &Ccp, r: &[[f64; 3]]) -> f64 {
     norm2(r).max(norm2(&p.velocities(r))).max(norm2(&p.q()))
 }
 
-/// Packings and seeds on which the fixed point converges with the default settings (the
-/// seeds where it does not are in `failures_are_reported` and in notes/clarabel.md).
+/// Two seeds per material set among seeds 0–2, on all of which the fixed point converges with
+/// the default settings (seeds where it does not: `failures_are_reported`, notes/clarabel.md).
 fn converging_cases() -> Vec<(&'static str, RandomCcpOptions, u64)> {
     let plain = RandomCcpOptions {
         mu_r: 0.0,

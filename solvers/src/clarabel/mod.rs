@@ -397,7 +397,7 @@ impl Solver for Clarabel {
                 let res = residuals(p, &rk).relaxed;
                 out = Some(rk.clone());
                 info.status = status;
-                if status == Status::Converged && !(res <= self.settings.tol) {
+                if status == Status::Converged && (res > self.settings.tol || res.is_nan()) {
                     info.status = Status::Stalled;
                     notes.push(format!(
                         "clarabel Solved, but relaxed residual {res:e} > tol"
@@ -406,7 +406,7 @@ impl Solver for Clarabel {
                 break;
             }
             let res = residuals(p, &rk).exact;
-            if !(res >= best_res) {
+            if res < best_res || out.is_none() {
                 best_res = res;
                 out = Some(rk.clone());
             }
