@@ -314,7 +314,7 @@ impl World {
                 return bad("point and velocity must be finite".into());
             }
             let l = (wall.normal[0].powi(2) + wall.normal[1].powi(2)).sqrt();
-            if !((l - 1.0).abs() < 1e-12) {
+            if !l.is_finite() || (l - 1.0).abs() >= 1e-12 {
                 return bad(format!("normal {:?} must be a unit vector", wall.normal));
             }
         }

@@ -4,6 +4,8 @@
 //! (= m (v⁺ − v)/h − m g), x_c the contact point on the wall. In equilibrium without body forces
 //! the second sum vanishes and σ_LW is the wall (boundary) stress.
 
+#![allow(clippy::needless_range_loop)] // index loops over parallel SoA vectors read better here
+
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use kneader::contacts::Partner;
 use kneader::material::Material;
