@@ -196,3 +196,18 @@ fn bad_scenes_fail_on_one_line_without_output() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.toml"));
     assert!(!d.join("out").exists());
 }
+
+#[test]
+fn example_scenes_are_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let s = kneader::scene::Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(s.steps > 0 && !s.world.discs.is_empty(), "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "{n} scenes");
+}
