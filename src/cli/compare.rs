@@ -22,8 +22,18 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Directory of recorded problems (index.csv from `kneader record`, or *.ccp / *.dat files).
-    #[arg(long)]
-    pub problems: PathBuf,
+    #[arg(long, required_unless_present_any = ["scaling", "scaling_one"])]
+    pub problems: Option<PathBuf>,
+    /// Scaling study instead: comma-separated prepared state directories (e.g. N = 250 ... 16000
+    /// at nu = 0.42), each measured in a child process (peak RSS per N).
+    #[arg(long, conflicts_with = "problems")]
+    pub scaling: Option<String>,
+    /// Kneading steps before the scaling measurement (their median step time is reported).
+    #[arg(long, default_value_t = 20)]
+    pub scaling_skip: u64,
+    /// Internal: measure one state and print CSV lines (used by --scaling).
+    #[arg(long, hide = true)]
+    pub scaling_one: Option<PathBuf>,
     /// Solver variants, comma separated (kinds, or kinds with modifiers: nsgs-cold, nsgs-random,
     /// nsgs-w1.3, clarabel-dual, clarabel-primal-faer, clarabel-relaxed-dual, ...).
     #[arg(long, default_value = "nsgs,clarabel,clarabel-relaxed")]
@@ -50,8 +60,8 @@ pub struct Args {
     #[arg(long, default_value_t = 10_000)]
     pub siconos_max_iter: usize,
     /// Output directory (replaced atomically).
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, required_unless_present = "scaling_one")]
+    pub out: Option<PathBuf>,
     /// No progress lines.
     #[arg(long)]
     pub quiet: bool,
@@ -72,14 +82,72 @@ pub fn parse_tols(s: &str) -> Result<Vec<f64>> {
     Ok(v)
 }
 
+/// Solvers and tolerances of the scaling study (a fixed accuracy per family).
+pub const SCALING_SOLVERS: [(&str, f64); 4] = [("nsgs", 1e-4), ("nsgs-cold", 1e-4), ("clarabel", 1e-6), ("clarabel-relaxed", 1e-6)];
+
+/// `--scaling`: one child process per state, then the fitted exponents.
+fn run_scaling(a: &Args, list: &str) -> Result<()> {
+    use crate::compare::scaling::{COLUMNS, loglog_slope};
+    let out = a.out.clone().context("--out is required")?;
+    let exe = std::env::current_exe().context("cannot find the kneader executable")?;
+    let mut lines = Vec::new();
+    for d in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        if !a.quiet {
+            eprintln!("kneader compare --scaling: {d}");
+        }
+        let o = std::process::Command::new(&exe)
+            .args(["compare", "--scaling-one", d, "--scaling-skip", &a.scaling_skip.to_string()])
+            .output()
+            .context("cannot run the child process")?;
+        if !o.status.success() {
+            bail!("scaling {d}: {}", String::from_utf8_lossy(&o.stderr).trim());
+        }
+        lines.extend(String::from_utf8_lossy(&o.stdout).lines().map(String::from));
+    }
+    let rows: Vec<Vec<String>> = lines.iter().map(|l| l.split(',').map(String::from).collect()).collect();
+    let f = |r: &Vec<String>, k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
+    let mut md = String::from("# kneader compare --scaling\n\n| quantity | exponent (time ~ N^p, least squares over N) |\n|---|---|\n");
+    let mut firsts: Vec<&Vec<String>> = Vec::new();
+    for r in &rows {
+        if !firsts.iter().any(|x| x[0] == r[0]) {
+            firsts.push(r);
+        }
+    }
+    let n: Vec<f64> = firsts.iter().map(|r| f(r, 0)).collect();
+    let _ = writeln!(md, "| time per step (NSGS, kneading tol) | {:.3} |", loglog_slope(&n, &firsts.iter().map(|r| f(r, 3)).collect::<Vec<_>>()));
+    let _ = writeln!(md, "| NSGS time per sweep | {:.3} |", loglog_slope(&n, &firsts.iter().map(|r| f(r, 4)).collect::<Vec<_>>()));
+    for (s, _) in SCALING_SOLVERS {
+        let g: Vec<&Vec<String>> = rows.iter().filter(|r| r[5] == s).collect();
+        let nn: Vec<f64> = g.iter().map(|r| f(r, 0)).collect();
+        let _ = writeln!(md, "| {s} solve | {:.3} |", loglog_slope(&nn, &g.iter().map(|r| f(r, 10)).collect::<Vec<_>>()));
+    }
+    let _ = writeln!(md, "| peak RSS | {:.3} |", loglog_slope(&n, &firsts.iter().map(|r| f(r, 11)).collect::<Vec<_>>()));
+    let dir = AtomicDir::create(&out)?;
+    crate::output::write_atomic(&dir.file("scaling.csv"), format!("{COLUMNS}\n{}\n", lines.join("\n")).as_bytes())?;
+    crate::output::write_atomic(&dir.file("scaling.md"), md.as_bytes())?;
+    let fin = dir.commit()?;
+    eprintln!("kneader compare --scaling: {} lines -> {}", lines.len(), fin.display());
+    Ok(())
+}
+
 /// Run `kneader compare`.
 pub fn run(a: Args) -> Result<()> {
+    if let Some(d) = &a.scaling_one {
+        let lines = crate::compare::scaling::measure(d, a.scaling_skip, &SCALING_SOLVERS)?;
+        println!("{}", lines.join("\n"));
+        return Ok(());
+    }
+    if let Some(list) = &a.scaling {
+        return run_scaling(&a, list);
+    }
+    let problems_dir = a.problems.clone().context("--problems is required")?;
+    let out = a.out.clone().context("--out is required")?;
     let tols = parse_tols(&a.tols)?;
     let names = variants::expand(&a.solvers, a.variants == "all").context("--solvers")?;
     if a.repeats == 0 {
         bail!("--repeats must be at least 1");
     }
-    let problems = load_dir(&a.problems)?;
+    let problems = load_dir(&problems_dir)?;
     let sic = Siconos {
         python: a.siconos_python.clone(),
         script: a.siconos_script.clone().unwrap_or_else(siconos::default_script),
@@ -95,7 +163,7 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         false
     };
-    let dir = AtomicDir::create(&a.out)?;
+    let dir = AtomicDir::create(&out)?;
     let quiet = a.quiet;
     let mut rows = work_precision(&problems, &names, &tols, a.repeats, |k, n, r| {
         if !quiet {
@@ -111,7 +179,7 @@ pub fn run(a: Args) -> Result<()> {
     let _ = writeln!(
         md,
         "- problems: `{}` ({} problems, {}..{} contacts)",
-        a.problems.display(),
+        problems_dir.display(),
         problems.len(),
         problems.iter().map(|p| p.ccp.len()).min().unwrap_or(0),
         problems.iter().map(|p| p.ccp.len()).max().unwrap_or(0)

@@ -7,6 +7,7 @@
 //! - [`variants`]: solver variants by name (`nsgs-cold-random-w1.3`, `clarabel-dual-faer`, ...);
 //! - [`siconos`]: the same problems exported to Siconos and solved by its fc2d / rolling fc2d
 //!   NSGS in a subprocess, judged by the same residuals;
+//! - [`scaling`]: time per step, per sweep and per solve against the number of discs, peak RSS;
 //! - [`plot`]: the work–precision figure.
 //!
 //! **Judging.** Every solve is judged by [`ccp_solvers::residuals`] of the impulses it returns
@@ -24,6 +25,7 @@
 
 pub mod plot;
 pub mod record;
+pub mod scaling;
 pub mod segment;
 pub mod siconos;
 pub mod variants;
