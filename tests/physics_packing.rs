@@ -9,9 +9,8 @@
 //! sweeps for some seeds; Siconos's F2D_NSGS gives the same errors on the exported problem), so
 //! a tighter tolerance here would test the iteration cap, not convergence.
 //!
-//! NSGS evaluates its stopping measure (max-norm exact residual) during the sweep, each contact
-//! in the state of its visit; recomputed on the returned impulses it differs slightly (up to
-//! ~10 % in these runs), hence the stated factor 1.5 on the recomputed value.
+//! NSGS confirms its stopping measure (max-norm exact residual) on the impulses it returns, so
+//! `Converged` must mean `residuals(..).exact_max <= tol` exactly; that is asserted.
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::{Status, residuals};
@@ -39,7 +38,7 @@ fn check(material: Material, tol: f64, seeds: &[u64]) {
                 "{tag}: the report holds the recomputed residuals"
             );
             assert!(
-                res.exact_max <= 1.5 * tol,
+                res.exact_max <= tol,
                 "{tag}: exact_max {:e} vs tol {tol:e}",
                 res.exact_max
             );
@@ -57,7 +56,7 @@ fn check(material: Material, tol: f64, seeds: &[u64]) {
                 .map(norm)
                 .fold(0.0, f64::max);
             assert!(
-                res.max_penetration_velocity <= 1.5 * tol * scale,
+                res.max_penetration_velocity <= tol * scale,
                 "{tag}: penetration velocity {:e}",
                 res.max_penetration_velocity
             );

@@ -27,7 +27,9 @@
 //! `q = W·0 + q` the velocities at zero impulse). The solve stops with
 //! [`Status::Converged`](crate::Status) when `ε ≤ tol` after a sweep; this is
 //! [`crate::Residuals::exact_max`] evaluated Gauss–Seidel style (each contact seen in the state
-//! of its visit). The impulses returned are those after that sweep.
+//! of its visit). When it passes, `exact_max` is recomputed on the impulses themselves and the
+//! solve only stops if that passes too, so `Converged` guarantees
+//! `residuals(p, r).exact_max ≤ tol` for the impulses returned.
 
 pub mod local;
 pub(crate) mod sweep;
@@ -211,8 +213,15 @@ impl Solver for Nsgs {
                 emax
             };
             if info.solver_residual <= s.tol {
-                info.status = Status::Converged;
-                break;
+                // The in-sweep measure sees each contact in the state of its visit; confirm on
+                // the impulses actually returned, so that `Converged` means
+                // `residuals(p, r).exact_max <= tol` (otherwise keep sweeping).
+                let verified = crate::residual::residuals(p, r).exact_max;
+                info.solver_residual = verified;
+                if verified <= s.tol {
+                    info.status = Status::Converged;
+                    break;
+                }
             }
         }
         info.inner_iterations = info.iterations;
