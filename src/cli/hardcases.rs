@@ -75,17 +75,38 @@ pub fn run(args: Args) -> Result<()> {
         ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    // Rows are appended (and flushed) as runs finish, so an interrupted suite leaves the rows
+    // done so far in the partial directory.
+    let csv_path = dir.file("hardcases.csv");
+    let mut csv = csv::Writer::from_path(&csv_path)
+        .with_context(|| format!("cannot create {}", csv_path.display()))?;
+    csv.write_record(report::CSV_COLUMNS)?;
+    csv.flush()?;
+    let mut csv_err = None;
     let results = hardcases::run_suite(&cases, &kinds, args.time_budget, |r| {
-        bar.set_message(format!(
-            "{} {} {}",
-            r.case,
-            r.solver,
-            if r.passed { "pass" } else { "FAIL" }
-        ));
+        let verdict = if r.passed { "pass" } else { "FAIL" };
+        if !args.quiet {
+            bar.suspend(|| {
+                eprintln!(
+                    "{} {} {verdict} ({:.1} s)",
+                    r.case, r.solver, r.stats.time_s
+                )
+            });
+        }
+        bar.set_message(format!("{} {} {verdict}", r.case, r.solver));
         bar.inc(1);
+        if let Err(e) = csv
+            .write_record(report::csv_row(r))
+            .and_then(|_| csv.flush().map_err(csv::Error::from))
+        {
+            csv_err.get_or_insert(e);
+        }
     });
     bar.finish_and_clear();
-    report::write_csv(&dir.file("hardcases.csv"), &results)?;
+    if let Some(e) = csv_err {
+        return Err(e).context("cannot write hardcases.csv");
+    }
+    drop(csv);
     let solvers: Vec<&str> = kinds.iter().map(|k| k.as_str()).collect();
     let budget = args
         .time_budget
