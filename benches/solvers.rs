@@ -25,16 +25,35 @@ use std::hint::black_box;
 
 /// The recorded problem and its warm start for N discs.
 fn recorded(n: usize) -> (Ccp, Vec<[f64; 3]>) {
-    let dir = std::env::temp_dir().join(format!("kneader-bench-solvers-{n}-{}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("kneader-bench-solvers-{n}-{}", std::process::id()));
     let out = dir.join("prep");
-    let cli = Cli::try_parse_from(["kneader", "prepare", "--kind", "ballistic", "--n", &n.to_string(), "--nu", "0.42", "--seed", "1", "--quiet", "--out", out.to_str().unwrap()])
-        .expect("prepare arguments");
-    let Command::Prepare(a) = cli.command else { unreachable!() };
+    let cli = Cli::try_parse_from([
+        "kneader",
+        "prepare",
+        "--kind",
+        "ballistic",
+        "--n",
+        &n.to_string(),
+        "--nu",
+        "0.42",
+        "--seed",
+        "1",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .expect("prepare arguments");
+    let Command::Prepare(a) = cli.command else {
+        unreachable!()
+    };
     kneader::cli::prepare::run(a).expect("prepare");
     let state = State::read(&out).expect("prepared state");
     let seg = Segment::for_state(&state, None, DEFAULT_DT, None, 100, 1).expect("segment");
     let mut world = seg.world(&state).expect("world");
-    let mut solver = SolverConfig::new(SolverKind::Nsgs, kneader::knead::DEFAULT_TOL).build().unwrap();
+    let mut solver = SolverConfig::new(SolverKind::Nsgs, kneader::knead::DEFAULT_TOL)
+        .build()
+        .unwrap();
     let mut got = None;
     run_segment(&mut world, &seg, solver.as_mut(), |w| {
         let (p, c) = w.next_problem();
@@ -56,11 +75,18 @@ fn bench(c: &mut Criterion) {
     for n in sizes {
         let (p, warm) = recorded(n);
         let nc = p.len();
-        eprintln!("solvers bench: {n} discs, {nc} contacts, {} rows", p.row_count());
+        eprintln!(
+            "solvers bench: {n} discs, {nc} contacts, {} rows",
+            p.row_count()
+        );
         let mut r = warm.clone();
         // Per-sweep cost: exactly 100 sweeps from the warm start.
         let sweeps = 100;
-        let mut s = Nsgs::new(NsgsSettings { tol: 1e-300, max_iter: sweeps, ..NsgsSettings::default() });
+        let mut s = Nsgs::new(NsgsSettings {
+            tol: 1e-300,
+            max_iter: sweeps,
+            ..NsgsSettings::default()
+        });
         g.throughput(Throughput::Elements((sweeps * nc) as u64));
         g.bench_function(format!("nsgs-sweeps{sweeps}/{nc}"), |b| {
             b.iter(|| {
@@ -69,12 +95,20 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.throughput(Throughput::Elements(nc as u64));
-        for (name, tol) in [("nsgs", 1e-4), ("nsgs-cold", 1e-4), ("clarabel", 1e-8), ("clarabel-relaxed", 1e-8)] {
+        for (name, tol) in [
+            ("nsgs", 1e-4),
+            ("nsgs-cold", 1e-4),
+            ("clarabel", 1e-8),
+            ("clarabel-relaxed", 1e-8),
+        ] {
             let cfg = kneader::compare::variants::parse_variant(name, tol).unwrap();
             let mut s = cfg.build().unwrap();
             r.copy_from_slice(&warm);
             let info = s.solve(&p, &mut r).unwrap();
-            eprintln!("solvers bench: {name} tol {tol:e}: {} iterations ({} inner), {}", info.iterations, info.inner_iterations, info.status);
+            eprintln!(
+                "solvers bench: {name} tol {tol:e}: {} iterations ({} inner), {}",
+                info.iterations, info.inner_iterations, info.status
+            );
             g.bench_function(format!("{name}-{tol:e}/{nc}"), |b| {
                 b.iter(|| {
                     r.copy_from_slice(&warm);

@@ -8,28 +8,44 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn kneader(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kneader")).args(args).output().expect("run kneader")
+    Command::new(env!("CARGO_BIN_EXE_kneader"))
+        .args(args)
+        .output()
+        .expect("run kneader")
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-record-{name}-{}", std::process::id()));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("cli-record-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
 fn scene(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name).display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+        .display()
+        .to_string()
 }
 
 fn ok(out: &Output) {
-    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn one_line_error(args: &[&str], needle: &str) {
     let out = kneader(args);
     assert!(!out.status.success(), "{args:?} should fail");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line expected, got: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: one line expected, got: {err}"
+    );
     assert!(err.contains(needle), "{args:?}: '{needle}' not in: {err}");
 }
 
@@ -37,29 +53,71 @@ fn one_line_error(args: &[&str], needle: &str) {
 fn scene_recording_is_indexed_and_solvable() {
     let d = scratch("scene");
     let out = d.join("rec");
-    ok(&kneader(&["record", "--scene", &scene("box_compaction.toml"), "--every", "300", "--steps", "1200", "--out", out.to_str().unwrap()]));
+    ok(&kneader(&[
+        "record",
+        "--scene",
+        &scene("box_compaction.toml"),
+        "--every",
+        "300",
+        "--steps",
+        "1200",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
     let index = std::fs::read_to_string(out.join("index.csv")).unwrap();
     let lines: Vec<&str> = index.lines().collect();
     assert_eq!(lines[0], "file,step,t,dt,contacts,rows,warm_file,source");
     // Steps 300, 600, 900, 1200 (if they have contacts; the compacting box has by then).
-    let steps: Vec<u64> = lines[1..].iter().map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
-    assert!(!steps.is_empty() && steps.iter().all(|s| s % 300 == 0), "{steps:?}");
+    let steps: Vec<u64> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        !steps.is_empty() && steps.iter().all(|s| s % 300 == 0),
+        "{steps:?}"
+    );
     let probs = load_dir(&out).unwrap();
     assert_eq!(probs.len(), steps.len());
     for p in &probs {
         assert!(p.meta.step.unwrap() % 300 == 0);
         assert_eq!(p.meta.dt, Some(2e-3));
-        assert!(p.meta.source.as_deref().unwrap().ends_with("box_compaction.toml"));
+        assert!(
+            p.meta
+                .source
+                .as_deref()
+                .unwrap()
+                .ends_with("box_compaction.toml")
+        );
         let warm = p.warm.as_ref().expect("warm start recorded");
         assert_eq!(warm.len(), p.ccp.len());
         // Readable by `kneader solve`, which solves it.
-        let s = kneader(&["solve", "--problem", p.path.to_str().unwrap(), "--solver", "nsgs", "--tol", "1e-8"]);
+        let s = kneader(&[
+            "solve",
+            "--problem",
+            p.path.to_str().unwrap(),
+            "--solver",
+            "nsgs",
+            "--tol",
+            "1e-8",
+        ]);
         ok(&s);
         let text = String::from_utf8(s.stdout).unwrap();
-        assert!(text.lines().nth(1).unwrap().split(',').nth(2) == Some("converged"), "{text}");
+        assert!(
+            text.lines().nth(1).unwrap().split(',').nth(2) == Some("converged"),
+            "{text}"
+        );
     }
     // Later problems persist contacts: their warm start is not all zero.
-    assert!(probs.last().unwrap().warm.as_ref().unwrap().iter().any(|r| r[0] != 0.0));
+    assert!(
+        probs
+            .last()
+            .unwrap()
+            .warm
+            .as_ref()
+            .unwrap()
+            .iter()
+            .any(|r| r[0] != 0.0)
+    );
 }
 
 #[test]
@@ -73,7 +131,12 @@ fn recorded_problem_is_the_one_the_step_solves() {
         let got = rec.before_step(&sc.world).unwrap();
         sc.world.step(solver.as_mut()).unwrap();
         if let Some((ccp, warm)) = got {
-            assert_eq!(sc.world.last_problem(), &ccp, "step {}", sc.world.steps_done);
+            assert_eq!(
+                sc.world.last_problem(),
+                &ccp,
+                "step {}",
+                sc.world.steps_done
+            );
             assert_eq!(warm.len(), ccp.len());
             checked += 1;
         }
@@ -94,7 +157,11 @@ fn tiny_state(dir: &Path) {
     let mut k = 0;
     for j in 0..5 {
         for i in 0..5 {
-            s.push_str(&format!("{k},{},{},0,0,0,0,1\n", 1.0 + 2.0 * i as f64, 1.0 + 2.0 * j as f64));
+            s.push_str(&format!(
+                "{k},{},{},0,0,0,0,1\n",
+                1.0 + 2.0 * i as f64,
+                1.0 + 2.0 * j as f64
+            ));
             k += 1;
         }
     }
@@ -107,11 +174,27 @@ fn kneading_recording() {
     let d = scratch("knead");
     tiny_state(&d);
     let out = d.join("rec");
-    ok(&kneader(&["record", "--init", d.to_str().unwrap(), "--amplitude", "0.2", "--steps", "40", "--every", "10", "--out", out.to_str().unwrap()]));
+    ok(&kneader(&[
+        "record",
+        "--init",
+        d.to_str().unwrap(),
+        "--amplitude",
+        "0.2",
+        "--steps",
+        "40",
+        "--every",
+        "10",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
     let probs = load_dir(&out).unwrap();
     assert_eq!(probs.len(), 4);
     for p in &probs {
-        assert!(p.ccp.len() >= 40, "touching lattice in a box: {} contacts", p.ccp.len());
+        assert!(
+            p.ccp.len() >= 40,
+            "touching lattice in a box: {} contacts",
+            p.ccp.len()
+        );
         assert!(p.meta.source.as_deref().unwrap().starts_with("knead "));
         // The paper's law: friction and rolling rows.
         assert!(p.ccp.laws.iter().any(|l| l.rows.has_r()));
@@ -125,11 +208,70 @@ fn bad_input_is_one_line() {
     let d = scratch("bad");
     let out = d.join("x");
     let o = out.to_str().unwrap();
-    one_line_error(&["record", "--scene", &scene("column20.toml"), "--every", "0", "--out", o], "--every");
-    one_line_error(&["record", "--scene", "/nonexistent.toml", "--every", "1", "--out", o], "nonexistent");
-    one_line_error(&["record", "--init", d.to_str().unwrap(), "--every", "1", "--out", o], "--steps");
-    one_line_error(&["record", "--init", "/nonexistent-dir", "--steps", "5", "--every", "1", "--out", o], "nonexistent");
+    one_line_error(
+        &[
+            "record",
+            "--scene",
+            &scene("column20.toml"),
+            "--every",
+            "0",
+            "--out",
+            o,
+        ],
+        "--every",
+    );
+    one_line_error(
+        &[
+            "record",
+            "--scene",
+            "/nonexistent.toml",
+            "--every",
+            "1",
+            "--out",
+            o,
+        ],
+        "nonexistent",
+    );
+    one_line_error(
+        &[
+            "record",
+            "--init",
+            d.to_str().unwrap(),
+            "--every",
+            "1",
+            "--out",
+            o,
+        ],
+        "--steps",
+    );
+    one_line_error(
+        &[
+            "record",
+            "--init",
+            "/nonexistent-dir",
+            "--steps",
+            "5",
+            "--every",
+            "1",
+            "--out",
+            o,
+        ],
+        "nonexistent",
+    );
     // Nothing to record when no step index is a multiple of --every.
-    one_line_error(&["record", "--scene", &scene("column20.toml"), "--every", "1000", "--steps", "10", "--out", o], "nothing written");
+    one_line_error(
+        &[
+            "record",
+            "--scene",
+            &scene("column20.toml"),
+            "--every",
+            "1000",
+            "--steps",
+            "10",
+            "--out",
+            o,
+        ],
+        "nothing written",
+    );
     assert!(!out.exists(), "failed runs leave no output");
 }

@@ -7,23 +7,41 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn kneader(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kneader")).args(args).output().expect("run kneader")
+    Command::new(env!("CARGO_BIN_EXE_kneader"))
+        .args(args)
+        .output()
+        .expect("run kneader")
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("compare-{name}-{}", std::process::id()));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("compare-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
 fn ok(out: &Output) {
-    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn record(d: &Path) -> PathBuf {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box_compaction.toml");
     let rec = d.join("rec");
-    ok(&kneader(&["record", "--scene", scene.to_str().unwrap(), "--every", "400", "--steps", "1200", "--out", rec.to_str().unwrap()]));
+    ok(&kneader(&[
+        "record",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--every",
+        "400",
+        "--steps",
+        "1200",
+        "--out",
+        rec.to_str().unwrap(),
+    ]));
     rec
 }
 
@@ -31,7 +49,9 @@ fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines.map(|l| l.split(',').map(String::from).collect::<Vec<_>>()).collect::<Vec<_>>();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
+        .collect::<Vec<_>>();
     for r in &rows {
         assert_eq!(r.len(), head.len(), "{r:?}");
     }
@@ -44,23 +64,62 @@ fn every_solver_row_present_and_honest() {
     let rec = record(&d);
     let out = d.join("cmp");
     ok(&kneader(&[
-        "compare", "--problems", rec.to_str().unwrap(), "--solvers", "nsgs,nsgs-cold,clarabel,clarabel-relaxed-dual",
-        "--variants", "none", "--tols", "1e-4,1e-8", "--repeats", "2", "--quiet", "--out", out.to_str().unwrap(),
+        "compare",
+        "--problems",
+        rec.to_str().unwrap(),
+        "--solvers",
+        "nsgs,nsgs-cold,clarabel,clarabel-relaxed-dual",
+        "--variants",
+        "none",
+        "--tols",
+        "1e-4,1e-8",
+        "--repeats",
+        "2",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
     ]));
     let (head, rows) = table(&out.join("results.csv"));
-    for c in ["problem", "contacts", "solver", "tol", "status", "iterations", "residual_exact", "residual_relaxed", "time_s", "inner_iterations", "siconos_error", "max_penetration_velocity"] {
+    for c in [
+        "problem",
+        "contacts",
+        "solver",
+        "tol",
+        "status",
+        "iterations",
+        "residual_exact",
+        "residual_relaxed",
+        "time_s",
+        "inner_iterations",
+        "siconos_error",
+        "max_penetration_velocity",
+    ] {
         assert!(head.iter().any(|h| h == c), "column {c} missing: {head:?}");
     }
     let col = |name: &str| head.iter().position(|h| h == name).unwrap();
-    let problems: std::collections::BTreeSet<&String> = rows.iter().map(|r| &r[col("problem")]).collect();
+    let problems: std::collections::BTreeSet<&String> =
+        rows.iter().map(|r| &r[col("problem")]).collect();
     assert_eq!(problems.len(), 3);
     assert_eq!(rows.len(), 3 * 4 * 2);
     for s in ["nsgs", "nsgs-cold", "clarabel", "clarabel-relaxed-dual"] {
         for t in ["1e-4", "1e-8"] {
-            assert_eq!(rows.iter().filter(|r| r[col("solver")] == s && r[col("tol")] == t).count(), 3, "{s} {t}");
+            assert_eq!(
+                rows.iter()
+                    .filter(|r| r[col("solver")] == s && r[col("tol")] == t)
+                    .count(),
+                3,
+                "{s} {t}"
+            );
         }
     }
-    let allowed = ["converged", "max_iter", "stalled", "numerical_failure", "infeasible", "error"];
+    let allowed = [
+        "converged",
+        "max_iter",
+        "stalled",
+        "numerical_failure",
+        "infeasible",
+        "error",
+    ];
     for r in &rows {
         let status = r[col("status")].as_str();
         assert!(allowed.contains(&status), "{status}");
@@ -80,7 +139,12 @@ fn every_solver_row_present_and_honest() {
         assert_eq!(r[col("warm_start")], "recorded");
     }
     // Both NSGS starts did work.
-    let its = |s: &str| rows.iter().filter(|r| r[col("solver")] == s).map(|r| r[col("iterations")].parse::<usize>().unwrap()).sum::<usize>();
+    let its = |s: &str| {
+        rows.iter()
+            .filter(|r| r[col("solver")] == s)
+            .map(|r| r[col("iterations")].parse::<usize>().unwrap())
+            .sum::<usize>()
+    };
     assert!(its("nsgs-cold") > 0 && its("nsgs") > 0);
     for f in ["work_precision.svg", "work_precision.png", "summary.md"] {
         assert!(std::fs::metadata(out.join(f)).unwrap().len() > 100, "{f}");
@@ -93,12 +157,29 @@ fn siconos_side_by_side_or_skipped() {
     let rec = record(&d);
     let out = d.join("cmp");
     let o = kneader(&[
-        "compare", "--problems", rec.to_str().unwrap(), "--solvers", "nsgs", "--variants", "none", "--tols", "1e-6",
-        "--repeats", "1", "--siconos", "--quiet", "--out", out.to_str().unwrap(),
+        "compare",
+        "--problems",
+        rec.to_str().unwrap(),
+        "--solvers",
+        "nsgs",
+        "--variants",
+        "none",
+        "--tols",
+        "1e-6",
+        "--repeats",
+        "1",
+        "--siconos",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
-    let installed = Command::new("/usr/bin/python3").args(["-c", "import siconos.numerics"]).output().map(|o| o.status.success()).unwrap_or(false);
+    let installed = Command::new("/usr/bin/python3")
+        .args(["-c", "import siconos.numerics"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
     if !installed {
         assert!(err.contains("Siconos SKIPPED"), "{err}");
         eprintln!("SKIPPED: Siconos not installed");
@@ -111,8 +192,14 @@ fn siconos_side_by_side_or_skipped() {
         // Same error formula: Siconos's own 7-digit error agrees with ours on its solution.
         let ours: f64 = r[col("siconos_error")].parse().unwrap();
         let theirs: f64 = r[col("siconos_own_error")].parse().unwrap();
-        assert!((ours - theirs).abs() <= 1e-6 * theirs.max(1e-300) + 1e-15, "{r:?}");
-        assert!(r[col("kneader_siconos_error")].parse::<f64>().unwrap() <= ours, "{r:?}");
+        assert!(
+            (ours - theirs).abs() <= 1e-6 * theirs.max(1e-300) + 1e-15,
+            "{r:?}"
+        );
+        assert!(
+            r[col("kneader_siconos_error")].parse::<f64>().unwrap() <= ours,
+            "{r:?}"
+        );
         assert!(r[col("speedup")].parse::<f64>().unwrap() > 0.0);
     }
     let (h2, all) = table(&out.join("results.csv"));
@@ -134,7 +221,10 @@ fn bad_input_is_one_line() {
         (vec!["--problems", r, "--solvers", "gauss"], "gauss"),
         (vec!["--problems", r, "--solvers", "nsgs-dual"], "dual"),
         (vec!["--problems", "/nonexistent-dir"], "not a directory"),
-        (vec!["--problems", empty.to_str().unwrap()], "no problem files"),
+        (
+            vec!["--problems", empty.to_str().unwrap()],
+            "no problem files",
+        ),
         (vec!["--problems", r, "--repeats", "0"], "--repeats"),
     ] {
         let mut a = vec!["compare", "--out", o.to_str().unwrap()];

@@ -42,7 +42,11 @@ pub struct Args {
     #[arg(long, default_value = "all", value_parser = ["all", "none"])]
     pub variants: String,
     /// Tolerances, comma separated (dimensionless).
-    #[arg(long, default_value = "1e-2,1e-4,1e-6,1e-8,1e-10", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value = "1e-2,1e-4,1e-6,1e-8,1e-10",
+        allow_negative_numbers = true
+    )]
     pub tols: String,
     /// Timed repeats per solve (the median is reported).
     #[arg(long, default_value_t = 3)]
@@ -83,7 +87,12 @@ pub fn parse_tols(s: &str) -> Result<Vec<f64>> {
 }
 
 /// Solvers and tolerances of the scaling study (a fixed accuracy per family).
-pub const SCALING_SOLVERS: [(&str, f64); 4] = [("nsgs", 1e-4), ("nsgs-cold", 1e-4), ("clarabel", 1e-6), ("clarabel-relaxed", 1e-6)];
+pub const SCALING_SOLVERS: [(&str, f64); 4] = [
+    ("nsgs", 1e-4),
+    ("nsgs-cold", 1e-4),
+    ("clarabel", 1e-6),
+    ("clarabel-relaxed", 1e-6),
+];
 
 /// `--scaling`: one child process per state, then the fitted exponents.
 fn run_scaling(a: &Args, list: &str) -> Result<()> {
@@ -96,7 +105,13 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
             eprintln!("kneader compare --scaling: {d}");
         }
         let o = std::process::Command::new(&exe)
-            .args(["compare", "--scaling-one", d, "--scaling-skip", &a.scaling_skip.to_string()])
+            .args([
+                "compare",
+                "--scaling-one",
+                d,
+                "--scaling-skip",
+                &a.scaling_skip.to_string(),
+            ])
             .output()
             .context("cannot run the child process")?;
         if !o.status.success() {
@@ -104,9 +119,14 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
         }
         lines.extend(String::from_utf8_lossy(&o.stdout).lines().map(String::from));
     }
-    let rows: Vec<Vec<String>> = lines.iter().map(|l| l.split(',').map(String::from).collect()).collect();
+    let rows: Vec<Vec<String>> = lines
+        .iter()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
     let f = |r: &Vec<String>, k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
-    let mut md = String::from("# kneader compare --scaling\n\n| quantity | exponent (time ~ N^p, least squares over N) |\n|---|---|\n");
+    let mut md = String::from(
+        "# kneader compare --scaling\n\n| quantity | exponent (time ~ N^p, least squares over N) |\n|---|---|\n",
+    );
     let mut firsts: Vec<&Vec<String>> = Vec::new();
     for r in &rows {
         if !firsts.iter().any(|x| x[0] == r[0]) {
@@ -114,19 +134,42 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
         }
     }
     let n: Vec<f64> = firsts.iter().map(|r| f(r, 0)).collect();
-    let _ = writeln!(md, "| time per step (NSGS, kneading tol) | {:.3} |", loglog_slope(&n, &firsts.iter().map(|r| f(r, 3)).collect::<Vec<_>>()));
-    let _ = writeln!(md, "| NSGS time per sweep | {:.3} |", loglog_slope(&n, &firsts.iter().map(|r| f(r, 4)).collect::<Vec<_>>()));
+    let _ = writeln!(
+        md,
+        "| time per step (NSGS, kneading tol) | {:.3} |",
+        loglog_slope(&n, &firsts.iter().map(|r| f(r, 3)).collect::<Vec<_>>())
+    );
+    let _ = writeln!(
+        md,
+        "| NSGS time per sweep | {:.3} |",
+        loglog_slope(&n, &firsts.iter().map(|r| f(r, 4)).collect::<Vec<_>>())
+    );
     for (s, _) in SCALING_SOLVERS {
         let g: Vec<&Vec<String>> = rows.iter().filter(|r| r[5] == s).collect();
         let nn: Vec<f64> = g.iter().map(|r| f(r, 0)).collect();
-        let _ = writeln!(md, "| {s} solve | {:.3} |", loglog_slope(&nn, &g.iter().map(|r| f(r, 10)).collect::<Vec<_>>()));
+        let _ = writeln!(
+            md,
+            "| {s} solve | {:.3} |",
+            loglog_slope(&nn, &g.iter().map(|r| f(r, 10)).collect::<Vec<_>>())
+        );
     }
-    let _ = writeln!(md, "| peak RSS | {:.3} |", loglog_slope(&n, &firsts.iter().map(|r| f(r, 11)).collect::<Vec<_>>()));
+    let _ = writeln!(
+        md,
+        "| peak RSS | {:.3} |",
+        loglog_slope(&n, &firsts.iter().map(|r| f(r, 11)).collect::<Vec<_>>())
+    );
     let dir = AtomicDir::create(&out)?;
-    crate::output::write_atomic(&dir.file("scaling.csv"), format!("{COLUMNS}\n{}\n", lines.join("\n")).as_bytes())?;
+    crate::output::write_atomic(
+        &dir.file("scaling.csv"),
+        format!("{COLUMNS}\n{}\n", lines.join("\n")).as_bytes(),
+    )?;
     crate::output::write_atomic(&dir.file("scaling.md"), md.as_bytes())?;
     let fin = dir.commit()?;
-    eprintln!("kneader compare --scaling: {} lines -> {}", lines.len(), fin.display());
+    eprintln!(
+        "kneader compare --scaling: {} lines -> {}",
+        lines.len(),
+        fin.display()
+    );
     Ok(())
 }
 
@@ -150,7 +193,10 @@ pub fn run(a: Args) -> Result<()> {
     let problems = load_dir(&problems_dir)?;
     let sic = Siconos {
         python: a.siconos_python.clone(),
-        script: a.siconos_script.clone().unwrap_or_else(siconos::default_script),
+        script: a
+            .siconos_script
+            .clone()
+            .unwrap_or_else(siconos::default_script),
     };
     let sic_ok = if a.siconos {
         match sic.check() {
@@ -184,7 +230,13 @@ pub fn run(a: Args) -> Result<()> {
         problems.iter().map(|p| p.ccp.len()).min().unwrap_or(0),
         problems.iter().map(|p| p.ccp.len()).max().unwrap_or(0)
     );
-    let _ = writeln!(md, "- variants: {}; tolerances: {}; {} timed repeats (median)", names.join(", "), a.tols, a.repeats);
+    let _ = writeln!(
+        md,
+        "- variants: {}; tolerances: {}; {} timed repeats (median)",
+        names.join(", "),
+        a.tols,
+        a.repeats
+    );
 
     if sic_ok {
         let sdir = dir.file("siconos");
@@ -197,15 +249,32 @@ pub fn run(a: Args) -> Result<()> {
         for p in &problems {
             let (file, d) = siconos::export(p, &sdir)?;
             for &t in &tols {
-                let run = siconos::run(&sic, &file, d, p.ccp.len(), t, a.siconos_max_iter, a.repeats)?;
+                let run = siconos::run(
+                    &sic,
+                    &file,
+                    d,
+                    p.ccp.len(),
+                    t,
+                    a.siconos_max_iter,
+                    a.repeats,
+                )?;
                 let srow = siconos::row_of(p, t, &run, a.repeats);
-                let m = siconos::matched_nsgs(p, t, srow.siconos_error, a.siconos_max_iter, a.repeats);
+                let m =
+                    siconos::matched_nsgs(p, t, srow.siconos_error, a.siconos_max_iter, a.repeats);
                 let (kt, ki, ke, ktime, sp, sps) = match &m {
                     Some((k, ktol)) => {
                         let sp = srow.time_s / k.time_s;
-                        let sps = (srow.time_s / srow.iterations.max(1) as f64) / (k.time_s / k.iterations.max(1) as f64);
+                        let sps = (srow.time_s / srow.iterations.max(1) as f64)
+                            / (k.time_s / k.iterations.max(1) as f64);
                         speedups.push((sp, t));
-                        (format!("{ktol:e}"), k.iterations.to_string(), format!("{:e}", k.siconos_error), format!("{:e}", k.time_s), format!("{sp:.3}"), format!("{sps:.3}"))
+                        (
+                            format!("{ktol:e}"),
+                            k.iterations.to_string(),
+                            format!("{:e}", k.siconos_error),
+                            format!("{:e}", k.time_s),
+                            format!("{sp:.3}"),
+                            format!("{sps:.3}"),
+                        )
                     }
                     None => Default::default(),
                 };
@@ -218,7 +287,14 @@ pub fn run(a: Args) -> Result<()> {
                 let _ = writeln!(
                     table,
                     "{},{},{d},{t:e},{},{},{},{:e},{:e},{:e},{kt},{ki},{ke},{ktime},{sp},{sps}",
-                    p.name, p.ccp.len(), run.solver, srow.status, srow.iterations, srow.siconos_error, run.error, srow.time_s
+                    p.name,
+                    p.ccp.len(),
+                    run.solver,
+                    srow.status,
+                    srow.iterations,
+                    srow.siconos_error,
+                    run.error,
+                    srow.time_s
                 );
                 rows.push(srow);
                 if let Some((k, _)) = m {
@@ -237,10 +313,24 @@ pub fn run(a: Args) -> Result<()> {
             sp.iter().copied().fold(f64::NAN, f64::max)
         );
         let sc = plot::curves(
-            &rows.iter().filter(|r| r.solver.starts_with("siconos") || r.solver == "nsgs-cold@siconos-error" || r.solver == "nsgs-cold").cloned().collect::<Vec<Row>>(),
+            &rows
+                .iter()
+                .filter(|r| {
+                    r.solver.starts_with("siconos")
+                        || r.solver == "nsgs-cold@siconos-error"
+                        || r.solver == "nsgs-cold"
+                })
+                .cloned()
+                .collect::<Vec<Row>>(),
             |r| r.siconos_error,
         );
-        plot::write(&dir.file("work_precision_siconos"), "kneader vs Siconos NSGS (median, IQR over problems)", "siconos_error", "time per solve (s)", &sc)?;
+        plot::write(
+            &dir.file("work_precision_siconos"),
+            "kneader vs Siconos NSGS (median, IQR over problems)",
+            "siconos_error",
+            "time per solve (s)",
+            &sc,
+        )?;
     } else if a.siconos {
         let _ = writeln!(md, "- Siconos: SKIPPED (not installed)");
     }
@@ -254,9 +344,23 @@ pub fn run(a: Args) -> Result<()> {
     md.push_str(&summary_table(&rows));
     crate::output::write_atomic(&dir.file("results.csv"), rows_csv(&rows).as_bytes())?;
     crate::output::write_atomic(&dir.file("summary.md"), md.as_bytes())?;
-    let wp: Vec<Row> = rows.iter().filter(|r| !r.solver.contains('@')).cloned().collect();
-    plot::write(&dir.file("work_precision"), "work-precision (median, IQR over problems)", "residual_exact", "time per solve (s)", &plot::curves(&wp, |r| r.residual_exact))?;
+    let wp: Vec<Row> = rows
+        .iter()
+        .filter(|r| !r.solver.contains('@'))
+        .cloned()
+        .collect();
+    plot::write(
+        &dir.file("work_precision"),
+        "work-precision (median, IQR over problems)",
+        "residual_exact",
+        "time per solve (s)",
+        &plot::curves(&wp, |r| r.residual_exact),
+    )?;
     let fin = dir.commit()?;
-    eprintln!("kneader compare: {} solves -> {}", rows.len(), fin.display());
+    eprintln!(
+        "kneader compare: {} solves -> {}",
+        rows.len(),
+        fin.display()
+    );
     Ok(())
 }

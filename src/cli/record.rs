@@ -66,7 +66,10 @@ pub fn run(a: Args) -> Result<()> {
     let rows = if let Some(scene_path) = &a.scene {
         let name = scene_path.display().to_string();
         let scene = Scene::load(scene_path).with_context(|| name.clone())?;
-        let mut solver = scene.solver.build().with_context(|| format!("{name}: solver"))?;
+        let mut solver = scene
+            .solver
+            .build()
+            .with_context(|| format!("{name}: solver"))?;
         let steps = a.steps.unwrap_or(scene.steps);
         let mut world = scene.world;
         let mut rec = Recorder::new(dir.path(), a.every, &name)?;
@@ -82,7 +85,9 @@ pub fn run(a: Args) -> Result<()> {
         let seg = Segment::for_state(&state, a.amplitude, a.dt, a.ic, a.skip, steps)?;
         let cfg = SolverConfig::new(a.solver, a.tol);
         let mut solver = cfg.build().context("--solver/--tol")?;
-        let mut world = seg.world(&state).with_context(|| format!("--init {}", init.display()))?;
+        let mut world = seg
+            .world(&state)
+            .with_context(|| format!("--init {}", init.display()))?;
         let source = format!(
             "knead {} A={} h={:e} I_c={:e} skip={} solver={} tol={:e}",
             init.display(),
@@ -94,11 +99,16 @@ pub fn run(a: Args) -> Result<()> {
             a.tol
         );
         let mut rec = Recorder::new(dir.path(), a.every, &source)?;
-        run_segment(&mut world, &seg, solver.as_mut(), |w| rec.before_step(w).map(|_| ()))?;
+        run_segment(&mut world, &seg, solver.as_mut(), |w| {
+            rec.before_step(w).map(|_| ())
+        })?;
         rec.finish()?
     };
     if rows.is_empty() {
-        bail!("no step with contacts was recorded (every {} steps); nothing written", a.every);
+        bail!(
+            "no step with contacts was recorded (every {} steps); nothing written",
+            a.every
+        );
     }
     let fin = dir.commit()?;
     let nc: Vec<usize> = rows.iter().map(|r| r.contacts).collect();

@@ -119,7 +119,11 @@ pub fn median(v: &[f64]) -> f64 {
     if n == 0 {
         return f64::NAN;
     }
-    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
 }
 
 /// Quantile `q ∈ [0, 1]` by linear interpolation (NaN for an empty slice).
@@ -131,7 +135,11 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
     }
     let x = q.clamp(0.0, 1.0) * (s.len() - 1) as f64;
     let (i, f) = (x.floor() as usize, x - x.floor());
-    if i + 1 < s.len() { s[i] * (1.0 - f) + s[i + 1] * f } else { s[i] }
+    if i + 1 < s.len() {
+        s[i] * (1.0 - f) + s[i + 1] * f
+    } else {
+        s[i]
+    }
 }
 
 /// Solve `rec` with `cfg` `repeats` times (≥ 1) from the recorded warm start (or zeros) and
@@ -156,7 +164,11 @@ pub fn solve_one(rec: &Recorded, cfg: &SolverConfig, repeats: usize) -> Row {
         time_s: f64::NAN,
         time_min_s: f64::NAN,
         repeats: 0,
-        warm_start: if rec.warm.is_some() { "recorded" } else { "zero" },
+        warm_start: if rec.warm.is_some() {
+            "recorded"
+        } else {
+            "zero"
+        },
         detail: String::new(),
     };
     let mut solver = match cfg.build() {
@@ -253,8 +265,16 @@ pub fn summary_table(rows: &[Row]) -> String {
          |---|---|---|---|---|---|---|---|---|\n",
     );
     for (solver, tol) in keys {
-        let g: Vec<&Row> = rows.iter().filter(|r| r.solver == solver && r.tol == tol).collect();
-        let f = |h: fn(&Row) -> f64| g.iter().map(|r| h(r)).filter(|x| x.is_finite()).collect::<Vec<f64>>();
+        let g: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.solver == solver && r.tol == tol)
+            .collect();
+        let f = |h: fn(&Row) -> f64| {
+            g.iter()
+                .map(|r| h(r))
+                .filter(|x| x.is_finite())
+                .collect::<Vec<f64>>()
+        };
         let conv = g.iter().filter(|r| r.status == "converged").count();
         let re = f(|r| r.residual_exact);
         let _ = writeln!(

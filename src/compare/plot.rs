@@ -42,13 +42,23 @@ pub fn curves(rows: &[Row], x: fn(&Row) -> f64) -> Vec<WpCurve> {
             let points = tols
                 .iter()
                 .filter_map(|&t| {
-                    let g: Vec<&Row> = rows.iter().filter(|r| r.solver == l && r.tol == t && r.time_s.is_finite()).collect();
+                    let g: Vec<&Row> = rows
+                        .iter()
+                        .filter(|r| r.solver == l && r.tol == t && r.time_s.is_finite())
+                        .collect();
                     if g.is_empty() {
                         return None;
                     }
                     let xs: Vec<f64> = g.iter().map(|r| x(r).max(FLOOR)).collect();
                     let ys: Vec<f64> = g.iter().map(|r| r.time_s).collect();
-                    Some([median(&xs), quantile(&xs, 0.25), quantile(&xs, 0.75), median(&ys), quantile(&ys, 0.25), quantile(&ys, 0.75)])
+                    Some([
+                        median(&xs),
+                        quantile(&xs, 0.25),
+                        quantile(&xs, 0.75),
+                        median(&ys),
+                        quantile(&ys, 0.25),
+                        quantile(&ys, 0.75),
+                    ])
                 })
                 .filter(|p| p.iter().all(|v| v.is_finite()))
                 .collect();
@@ -60,11 +70,21 @@ pub fn curves(rows: &[Row], x: fn(&Row) -> f64) -> Vec<WpCurve> {
 
 fn colour(k: usize) -> RGBColor {
     let extra = [(0, 150, 170), (170, 0, 120), (120, 120, 0), (0, 0, 0)];
-    let c = if k < PALETTE.len() { PALETTE[k] } else { extra[(k - PALETTE.len()) % extra.len()] };
+    let c = if k < PALETTE.len() {
+        PALETTE[k]
+    } else {
+        extra[(k - PALETTE.len()) % extra.len()]
+    };
     RGBColor(c.0, c.1, c.2)
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, title: &str, x_label: &str, y_label: &str, cs: &[WpCurve]) -> Result<(), String>
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    cs: &[WpCurve],
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -98,17 +118,34 @@ where
         .map_err(|x| e(&x))?;
     for (k, c) in cs.iter().enumerate() {
         let col = colour(k);
-        let style = ShapeStyle { color: col.to_rgba(), filled: true, stroke_width: 2 };
+        let style = ShapeStyle {
+            color: col.to_rgba(),
+            filled: true,
+            stroke_width: 2,
+        };
         chart
-            .draw_series(LineSeries::new(c.points.iter().map(|p| (p[0], p[3])), style))
+            .draw_series(LineSeries::new(
+                c.points.iter().map(|p| (p[0], p[3])),
+                style,
+            ))
             .map_err(|x| e(&x))?
             .label(c.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        chart.draw_series(c.points.iter().map(|p| Circle::new((p[0], p[3]), 3, style))).map_err(|x| e(&x))?;
-        let thin = ShapeStyle { color: col.mix(0.6), filled: false, stroke_width: 1 };
+        chart
+            .draw_series(c.points.iter().map(|p| Circle::new((p[0], p[3]), 3, style)))
+            .map_err(|x| e(&x))?;
+        let thin = ShapeStyle {
+            color: col.mix(0.6),
+            filled: false,
+            stroke_width: 1,
+        };
         for p in &c.points {
-            chart.draw_series(LineSeries::new(vec![(p[0], p[4]), (p[0], p[5])], thin)).map_err(|x| e(&x))?;
-            chart.draw_series(LineSeries::new(vec![(p[1], p[3]), (p[2], p[3])], thin)).map_err(|x| e(&x))?;
+            chart
+                .draw_series(LineSeries::new(vec![(p[0], p[4]), (p[0], p[5])], thin))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(LineSeries::new(vec![(p[1], p[3]), (p[2], p[3])], thin))
+                .map_err(|x| e(&x))?;
         }
     }
     chart
@@ -123,15 +160,33 @@ where
 }
 
 /// Write `stem.svg` and `stem.png`.
-pub fn write(stem: &Path, title: &str, x_label: &str, y_label: &str, cs: &[WpCurve]) -> anyhow::Result<()> {
+pub fn write(
+    stem: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    cs: &[WpCurve],
+) -> anyhow::Result<()> {
     if cs.is_empty() {
         anyhow::bail!("work-precision plot {}: no finite points", stem.display());
     }
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    draw(SVGBackend::new(&svg, (900, 600)).into_drawing_area(), title, x_label, y_label, cs)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
-    draw(BitMapBackend::new(&png, (900, 600)).into_drawing_area(), title, x_label, y_label, cs)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
+    draw(
+        SVGBackend::new(&svg, (900, 600)).into_drawing_area(),
+        title,
+        x_label,
+        y_label,
+        cs,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+    draw(
+        BitMapBackend::new(&png, (900, 600)).into_drawing_area(),
+        title,
+        x_label,
+        y_label,
+        cs,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
     Ok(())
 }

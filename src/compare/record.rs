@@ -17,8 +17,8 @@
 
 use crate::world::World;
 use anyhow::{Context, Result, bail};
-use ccp_solvers::io::{Meta, read_problem_file, write_native_file};
 use ccp_solvers::Ccp;
+use ccp_solvers::io::{Meta, read_problem_file, write_native_file};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -134,7 +134,8 @@ pub fn write_warm(path: &Path, r: &[[f64; 3]]) -> Result<()> {
 
 /// Read a warm-start sidecar written by [`write_warm`]; `n` is the number of contacts expected.
 pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     if lines.next() != Some("contact,r_n,r_t,r_r") {
         bail!("{}: header is not 'contact,r_n,r_t,r_r'", path.display());
@@ -143,10 +144,20 @@ pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
     for (k, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 4 {
-            bail!("{}: line {}: expected 4 fields, found {}", path.display(), k + 2, f.len());
+            bail!(
+                "{}: line {}: expected 4 fields, found {}",
+                path.display(),
+                k + 2,
+                f.len()
+            );
         }
         if f[0].parse::<usize>().ok() != Some(k) {
-            bail!("{}: line {}: contact index '{}' out of order (expected {k})", path.display(), k + 2, f[0]);
+            bail!(
+                "{}: line {}: contact index '{}' out of order (expected {k})",
+                path.display(),
+                k + 2,
+                f[0]
+            );
         }
         let mut x = [0.0; 3];
         for (j, v) in f[1..].iter().enumerate() {
@@ -154,12 +165,22 @@ pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .with_context(|| format!("{}: line {}: '{v}' is not a finite number", path.display(), k + 2))?;
+                .with_context(|| {
+                    format!(
+                        "{}: line {}: '{v}' is not a finite number",
+                        path.display(),
+                        k + 2
+                    )
+                })?;
         }
         r.push(x);
     }
     if r.len() != n {
-        bail!("{}: {} contacts, but the problem has {n}", path.display(), r.len());
+        bail!(
+            "{}: {} contacts, but the problem has {n}",
+            path.display(),
+            r.len()
+        );
     }
     Ok(r)
 }
@@ -188,24 +209,39 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
     }
     let index = dir.join("index.csv");
     let files: Vec<PathBuf> = if index.is_file() {
-        let text = std::fs::read_to_string(&index).with_context(|| format!("cannot read {}", index.display()))?;
+        let text = std::fs::read_to_string(&index)
+            .with_context(|| format!("cannot read {}", index.display()))?;
         let mut lines = text.lines();
         match lines.next() {
             Some(h) if h.starts_with("file,") => {}
-            _ => bail!("{}: first line is not a header starting with 'file,'", index.display()),
+            _ => bail!(
+                "{}: first line is not a header starting with 'file,'",
+                index.display()
+            ),
         }
-        lines.filter(|l| !l.trim().is_empty()).map(|l| dir.join(l.split(',').next().unwrap_or(""))).collect()
+        lines
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| dir.join(l.split(',').next().unwrap_or("")))
+            .collect()
     } else {
         let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
             .with_context(|| format!("cannot list {}", dir.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("ccp") | Some("dat")))
+            .filter(|p| {
+                matches!(
+                    p.extension().and_then(|e| e.to_str()),
+                    Some("ccp") | Some("dat")
+                )
+            })
             .collect();
         v.sort();
         v
     };
     if files.is_empty() {
-        bail!("--problems {}: no problem files (index.csv, *.ccp or *.dat)", dir.display());
+        bail!(
+            "--problems {}: no problem files (index.csv, *.ccp or *.dat)",
+            dir.display()
+        );
     }
     let mut out = Vec::with_capacity(files.len());
     for path in files {
@@ -214,8 +250,17 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
             Some((_, f)) => Some(read_warm(&dir.join(f), ccp.len())?),
             None => None,
         };
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        out.push(Recorded { name, path, ccp, meta, warm });
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        out.push(Recorded {
+            name,
+            path,
+            ccp,
+            meta,
+            warm,
+        });
     }
     Ok(out)
 }

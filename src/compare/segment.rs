@@ -10,10 +10,13 @@
 //! hook, so the loop is repeated here (a few lines); the segment starts at `n_0 + skip`.
 
 use crate::knead::run::start_step;
-use crate::knead::{DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near, steps_per_period};
+use crate::knead::{
+    DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near,
+    steps_per_period,
+};
 use crate::observables::box_stress;
-use crate::step::StepReport;
 use crate::particles::DiscSpec;
+use crate::step::StepReport;
 use crate::walls::BoxSpeeds;
 use crate::world::World;
 use anyhow::{Context, Result, anyhow, bail};
@@ -37,7 +40,14 @@ pub struct Segment {
 
 impl Segment {
     /// A segment with the paper's amplitude for the state's volume fraction unless given.
-    pub fn for_state(state: &State, amplitude: Option<f64>, dt: f64, ic: Option<f64>, skip: u64, steps: u64) -> Result<Segment> {
+    pub fn for_state(
+        state: &State,
+        amplitude: Option<f64>,
+        dt: f64,
+        ic: Option<f64>,
+        skip: u64,
+        steps: u64,
+    ) -> Result<Segment> {
         let nu = state.volume_fraction();
         let amplitude = match amplitude {
             Some(a) => a,
@@ -53,7 +63,13 @@ impl Segment {
         if steps == 0 {
             bail!("--steps must be at least 1");
         }
-        Ok(Segment { amplitude, dt, physics, skip, steps })
+        Ok(Segment {
+            amplitude,
+            dt,
+            physics,
+            skip,
+            steps,
+        })
     }
 
     /// The signal.
@@ -64,7 +80,8 @@ impl Segment {
     /// The grid time step h.
     pub fn h(&self) -> Result<f64> {
         let sig = self.signal()?;
-        let spp = steps_per_period(sig.period(), self.dt, DEFAULT_EVERY).map_err(|e| anyhow!("--dt: {e}"))?;
+        let spp = steps_per_period(sig.period(), self.dt, DEFAULT_EVERY)
+            .map_err(|e| anyhow!("--dt: {e}"))?;
         Ok(sig.period() / spp as f64)
     }
 
@@ -80,7 +97,16 @@ impl Segment {
         w.material = self.physics.disc_material();
         w.wall_material = self.physics.wall_material();
         for d in &state.discs {
-            w.add_disc(DiscSpec { x: d.x, y: d.y, r: d.r, theta: d.theta, vx: d.vx, vy: d.vy, omega: d.omega, ..Default::default() });
+            w.add_disc(DiscSpec {
+                x: d.x,
+                y: d.y,
+                r: d.r,
+                theta: d.theta,
+                vx: d.vx,
+                vy: d.vy,
+                omega: d.omega,
+                ..Default::default()
+            });
         }
         let b = state.bbox;
         w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());

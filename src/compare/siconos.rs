@@ -47,7 +47,10 @@ impl Siconos {
         if !self.script.is_file() {
             return Err(format!("{} not found", self.script.display()));
         }
-        match Command::new(&self.python).args(["-c", "import siconos.numerics"]).output() {
+        match Command::new(&self.python)
+            .args(["-c", "import siconos.numerics"])
+            .output()
+        {
             Err(e) => Err(format!("cannot run {}: {e}", self.python.display())),
             Ok(o) if !o.status.success() => Err(format!(
                 "{} cannot import siconos.numerics (install python3-siconos)",
@@ -83,7 +86,15 @@ pub fn export(rec: &Recorded, dir: &Path) -> Result<(PathBuf, usize)> {
 }
 
 /// Run Siconos's NSGS for dimension `d` on `file` to `tol`.
-pub fn run(s: &Siconos, file: &Path, d: usize, nc: usize, tol: f64, max_iter: usize, repeats: usize) -> Result<SiconosRun> {
+pub fn run(
+    s: &Siconos,
+    file: &Path,
+    d: usize,
+    nc: usize,
+    tol: f64,
+    max_iter: usize,
+    repeats: usize,
+) -> Result<SiconosRun> {
     let solver = if d == 3 { "RFC2D_NSGS" } else { "F2D_NSGS" };
     let sol = file.with_extension(format!("sol-{tol:e}.csv"));
     let out = Command::new(&s.python)
@@ -91,22 +102,43 @@ pub fn run(s: &Siconos, file: &Path, d: usize, nc: usize, tol: f64, max_iter: us
         .arg(file)
         .arg(solver)
         .arg(format!("{tol:e}"))
-        .args(["--max-iter", &max_iter.to_string(), "--repeat", &repeats.max(1).to_string(), "--header", "--solution"])
+        .args([
+            "--max-iter",
+            &max_iter.to_string(),
+            "--repeat",
+            &repeats.max(1).to_string(),
+            "--header",
+            "--solution",
+        ])
         .arg(&sol)
         .output()
         .with_context(|| format!("cannot run {}", s.python.display()))?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        bail!("siconos_solve.py {} failed: {}", file.display(), err.lines().last().unwrap_or("").trim());
+        bail!(
+            "siconos_solve.py {} failed: {}",
+            file.display(),
+            err.lines().last().unwrap_or("").trim()
+        );
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().nth(1).with_context(|| format!("siconos_solve.py {}: no data line", file.display()))?;
+    let line = text
+        .lines()
+        .nth(1)
+        .with_context(|| format!("siconos_solve.py {}: no data line", file.display()))?;
     // solver,tolerance,iterations,error,time_s,info,solver_residual,nc,storage
     let f: Vec<&str> = line.split(',').collect();
     if f.len() < 9 {
-        bail!("siconos_solve.py {}: unexpected line '{line}'", file.display());
+        bail!(
+            "siconos_solve.py {}: unexpected line '{line}'",
+            file.display()
+        );
     }
-    let num = |k: usize| f[k].trim().parse::<f64>().with_context(|| format!("siconos_solve.py: field {k} '{}' is not a number", f[k]));
+    let num = |k: usize| {
+        f[k].trim()
+            .parse::<f64>()
+            .with_context(|| format!("siconos_solve.py: field {k} '{}' is not a number", f[k]))
+    };
     let r = read_solution(&sol, d, nc)?;
     std::fs::remove_file(&sol).ok();
     Ok(SiconosRun {
@@ -121,14 +153,17 @@ pub fn run(s: &Siconos, file: &Path, d: usize, nc: usize, tol: f64, max_iter: us
 
 /// Read `contact,row,r,u` (d rows per contact) into kneader's `[r_n, r_t, r_r]` layout.
 fn read_solution(path: &Path, d: usize, nc: usize) -> Result<Vec<[f64; 3]>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut r = vec![[0.0; 3]; nc];
     let mut seen = 0;
     for line in text.lines().skip(1).filter(|l| !l.is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
-        let (Some(a), Some(k), Some(x)) =
-            (f.first().and_then(|s| s.parse::<usize>().ok()), f.get(1).and_then(|s| s.parse::<usize>().ok()), f.get(2).and_then(|s| s.parse::<f64>().ok()))
-        else {
+        let (Some(a), Some(k), Some(x)) = (
+            f.first().and_then(|s| s.parse::<usize>().ok()),
+            f.get(1).and_then(|s| s.parse::<usize>().ok()),
+            f.get(2).and_then(|s| s.parse::<f64>().ok()),
+        ) else {
             bail!("{}: bad line '{line}'", path.display());
         };
         if a >= nc || k >= d {
@@ -161,7 +196,11 @@ pub fn row_of(rec: &Recorded, tol: f64, run: &SiconosRun, repeats: usize) -> Row
         rows: rec.ccp.row_count(),
         solver: format!("siconos-{}", run.solver),
         tol,
-        status: if run.info == 0 { "converged".into() } else { format!("not_converged(info={})", run.info) },
+        status: if run.info == 0 {
+            "converged".into()
+        } else {
+            format!("not_converged(info={})", run.info)
+        },
         iterations: run.iterations,
         inner_iterations: run.iterations,
         residual_exact: res.exact,
@@ -179,8 +218,17 @@ pub fn row_of(rec: &Recorded, tol: f64, run: &SiconosRun, repeats: usize) -> Row
 /// Kneader's cold sequential NSGS tuned to reach `siconos_error ≤ target` with the largest
 /// tolerance `tol·2^k`, k = 6 … −20; `None` if none reaches it. The row carries `tol` (the
 /// Siconos run's) and the tuned tolerance is returned beside it.
-pub fn matched_nsgs(rec: &Recorded, tol: f64, target: f64, max_iter: usize, repeats: usize) -> Option<(Row, f64)> {
-    let cold = Recorded { warm: None, ..rec.clone() };
+pub fn matched_nsgs(
+    rec: &Recorded,
+    tol: f64,
+    target: f64,
+    max_iter: usize,
+    repeats: usize,
+) -> Option<(Row, f64)> {
+    let cold = Recorded {
+        warm: None,
+        ..rec.clone()
+    };
     let mut best: Option<(Row, f64)> = None;
     for k in (-20..=6).rev() {
         let mut c = SolverConfig::new(SolverKind::Nsgs, tol * 2f64.powi(k));
@@ -192,7 +240,10 @@ pub fn matched_nsgs(rec: &Recorded, tol: f64, target: f64, max_iter: usize, repe
         if probe.siconos_error.is_finite() && probe.siconos_error <= target {
             let mut row = solve_one(&cold, &c, repeats);
             row.solver = "nsgs-cold@siconos-error".into();
-            row.detail = format!("kneader tol {:e} tuned to siconos_error <= {target:e}", c.tol);
+            row.detail = format!(
+                "kneader tol {:e} tuned to siconos_error <= {target:e}",
+                c.tol
+            );
             row.tol = tol;
             best = Some((row, c.tol));
             break;

@@ -17,34 +17,53 @@ pub const RANDOM_ORDER_SEED: u64 = 1;
 pub fn parse_variant(name: &str, tol: f64) -> Result<SolverConfig> {
     let name = name.trim();
     // Longest kind first: "clarabel-relaxed" before "clarabel".
-    let kinds = [SolverKind::ClarabelRelaxed, SolverKind::Clarabel, SolverKind::Nsgs];
+    let kinds = [
+        SolverKind::ClarabelRelaxed,
+        SolverKind::Clarabel,
+        SolverKind::Nsgs,
+    ];
     let Some((kind, rest)) = kinds.iter().find_map(|k| {
         let s = k.as_str();
         if name == s {
             Some((*k, ""))
         } else {
-            name.strip_prefix(s).and_then(|r| r.strip_prefix('-')).map(|r| (*k, r))
+            name.strip_prefix(s)
+                .and_then(|r| r.strip_prefix('-'))
+                .map(|r| (*k, r))
         }
     }) else {
-        bail!("unknown solver variant '{name}' (a kind nsgs, clarabel or clarabel-relaxed, then modifiers like -cold, -random, -w1.3, -dual, -faer)");
+        bail!(
+            "unknown solver variant '{name}' (a kind nsgs, clarabel or clarabel-relaxed, then modifiers like -cold, -random, -w1.3, -dual, -faer)"
+        );
     };
     let mut c = SolverConfig::new(kind, tol);
     for m in rest.split('-').filter(|m| !m.is_empty()) {
         match (kind, m) {
             (SolverKind::Nsgs, "cold") => c.warm_start = false,
-            (SolverKind::Nsgs, "random") => c.order = Order::Random { seed: RANDOM_ORDER_SEED },
+            (SolverKind::Nsgs, "random") => {
+                c.order = Order::Random {
+                    seed: RANDOM_ORDER_SEED,
+                }
+            }
             (SolverKind::Nsgs, w) if w.starts_with('w') => {
-                c.relaxation = w[1..].parse().map_err(|_| anyhow::anyhow!("solver variant '{name}': relaxation '{w}' is not wNUMBER"))?
+                c.relaxation = w[1..].parse().map_err(|_| {
+                    anyhow::anyhow!("solver variant '{name}': relaxation '{w}' is not wNUMBER")
+                })?
             }
             (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "primal") => c.form = Form::Primal,
             (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "dual") => c.form = Form::Dual,
             (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "auto") => c.form = Form::Auto,
-            (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "faer") => c.linear_solver = LinearSolver::Faer,
-            (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "qdldl") => c.linear_solver = LinearSolver::Qdldl,
+            (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "faer") => {
+                c.linear_solver = LinearSolver::Faer
+            }
+            (SolverKind::Clarabel | SolverKind::ClarabelRelaxed, "qdldl") => {
+                c.linear_solver = LinearSolver::Qdldl
+            }
             _ => bail!("solver variant '{name}': unknown modifier '{m}' for {kind}"),
         }
     }
-    c.validate().map_err(|e| anyhow::anyhow!("solver variant '{name}': {e}"))?;
+    c.validate()
+        .map_err(|e| anyhow::anyhow!("solver variant '{name}': {e}"))?;
     Ok(c)
 }
 
@@ -64,8 +83,14 @@ pub fn expand(list: &str, all: bool) -> Result<Vec<String>> {
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let c = parse_variant(name, 1e-6)?;
         let plain = name == c.kind.as_str();
-        let names: Vec<String> =
-            if all && plain { default_variants(c.kind).iter().map(|s| s.to_string()).collect() } else { vec![name.to_string()] };
+        let names: Vec<String> = if all && plain {
+            default_variants(c.kind)
+                .iter()
+                .map(|s| s.to_string())
+                .collect()
+        } else {
+            vec![name.to_string()]
+        };
         for n in names {
             if !out.contains(&n) {
                 out.push(n);
@@ -84,25 +109,56 @@ mod tests {
 
     #[test]
     fn labels_round_trip() {
-        for name in ["nsgs", "nsgs-cold", "nsgs-random", "nsgs-w1.3", "nsgs-cold-random-w1.3", "clarabel", "clarabel-dual-faer", "clarabel-relaxed-dual"] {
+        for name in [
+            "nsgs",
+            "nsgs-cold",
+            "nsgs-random",
+            "nsgs-w1.3",
+            "nsgs-cold-random-w1.3",
+            "clarabel",
+            "clarabel-dual-faer",
+            "clarabel-relaxed-dual",
+        ] {
             let c = parse_variant(name, 1e-6).unwrap();
             assert_eq!(c.label(), name, "{name}");
         }
-        assert_eq!(parse_variant("clarabel-primal", 1e-6).unwrap().form, Form::Primal);
+        assert_eq!(
+            parse_variant("clarabel-primal", 1e-6).unwrap().form,
+            Form::Primal
+        );
     }
 
     #[test]
     fn bad_names_are_one_line_errors() {
-        for bad in ["gauss", "nsgs-dual", "nsgs-wx", "nsgs-w2.5", "clarabel-cold", "clarabelx"] {
+        for bad in [
+            "gauss",
+            "nsgs-dual",
+            "nsgs-wx",
+            "nsgs-w2.5",
+            "clarabel-cold",
+            "clarabelx",
+        ] {
             let e = parse_variant(bad, 1e-6).unwrap_err().to_string();
-            assert!(!e.contains('\n') && e.contains(bad.split('-').next().unwrap()), "{bad}: {e}");
+            assert!(
+                !e.contains('\n') && e.contains(bad.split('-').next().unwrap()),
+                "{bad}: {e}"
+            );
         }
     }
 
     #[test]
     fn expansion() {
         let v = expand("nsgs,clarabel-dual,nsgs-cold", true).unwrap();
-        assert_eq!(v, ["nsgs", "nsgs-cold", "nsgs-random", "nsgs-w1.3", "clarabel-dual"]);
+        assert_eq!(
+            v,
+            [
+                "nsgs",
+                "nsgs-cold",
+                "nsgs-random",
+                "nsgs-w1.3",
+                "clarabel-dual"
+            ]
+        );
         assert_eq!(expand("nsgs", false).unwrap(), ["nsgs"]);
     }
 }
