@@ -1,0 +1,116 @@
+//! Scaling with the number of discs (issue 6 item 3).
+//!
+//! For one prepared state (ν = 0.42): knead `skip` steps with NSGS at the kneading default
+//! tolerance, timing each step (`step_s`: median wall time of a whole step — detection,
+//! assembly, solve, integration); then record the next step's problem with its warm start and
+//! time on it, each once (a point is one solve, since large solves are long):
+//! NSGS 100 fixed sweeps (`sweep_s` = time/100), NSGS warm and cold to 1e-4, Clarabel exact and
+//! relaxed to 1e-6 (primal form, qdldl). Peak RSS (`VmHWM` of /proc/self/status) is only
+//! meaningful per process, so `kneader compare --scaling` runs each N in a child process.
+//!
+//! The exponent is the least-squares slope of log(time) against log(N).
+
+use super::median;
+use super::segment::{Segment, run_segment};
+use super::variants::parse_variant;
+use crate::knead::{DEFAULT_DT, DEFAULT_TOL, State};
+use anyhow::{Context, Result};
+use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
+use ccp_solvers::{Solver, SolverConfig, SolverKind, residuals};
+use std::path::Path;
+use std::time::Instant;
+
+/// Columns of one scaling line.
+pub const COLUMNS: &str = "discs,contacts,rows,step_s,sweep_s,solver,tol,status,iterations,residual_exact,time_s,peak_rss_mb";
+
+/// Peak resident set size of this process in MB (`VmHWM`), NaN where unavailable.
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
+
+/// Measure one state; returns CSV lines (no header).
+pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<String>> {
+    let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
+    let seg = Segment::for_state(&state, None, DEFAULT_DT, None, 0, skip.max(1))?;
+    let mut world = seg.world(&state)?;
+    let mut nsgs = SolverConfig::new(SolverKind::Nsgs, DEFAULT_TOL).build()?;
+    let (steps, _) = run_segment(&mut world, &seg, nsgs.as_mut(), |_| Ok(()))?;
+    let step_s = median(&steps.iter().map(|s| s.report.time_s).collect::<Vec<f64>>());
+    let (p, contacts) = world.next_problem();
+    let warm: Vec<[f64; 3]> = contacts.iter().map(|c| c.impulse).collect();
+    let mut r = warm.clone();
+    let mut s = Nsgs::new(NsgsSettings {
+        tol: 1e-300,
+        max_iter: 100,
+        ..NsgsSettings::default()
+    });
+    let t0 = Instant::now();
+    s.solve(&p, &mut r)?;
+    let sweep_s = t0.elapsed().as_secs_f64() / 100.0;
+    let mut out = Vec::new();
+    for &(name, tol) in solvers {
+        let cfg = parse_variant(name, tol)?;
+        let mut solver = cfg.build()?;
+        r.copy_from_slice(&warm);
+        let t0 = Instant::now();
+        let (status, its) = match solver.solve(&p, &mut r) {
+            Ok(i) => (i.status.to_string(), i.iterations),
+            Err(e) => (format!("error: {e}").replace(',', ";"), 0),
+        };
+        let t = t0.elapsed().as_secs_f64();
+        let res = residuals(&p, &r);
+        out.push(format!(
+            "{},{},{},{step_s:e},{sweep_s:e},{},{tol:e},{status},{its},{:e},{t:e},{:.1}",
+            state.discs.len(),
+            p.len(),
+            p.row_count(),
+            cfg.label(),
+            res.exact,
+            peak_rss_mb()
+        ));
+    }
+    Ok(out)
+}
+
+/// Least-squares slope of log y against log x (NaN with fewer than 2 points).
+pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(a, b)| **a > 0.0 && **b > 0.0)
+        .map(|(a, b)| (a.ln(), b.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return f64::NAN;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slope_of_a_power_law() {
+        let x = [250.0, 1000.0, 4000.0, 16000.0];
+        let y: Vec<f64> = x.iter().map(|n: &f64| 3e-7 * n.powf(1.1)).collect();
+        assert!((loglog_slope(&x, &y) - 1.1).abs() < 1e-12);
+        assert!(loglog_slope(&x[..1], &y[..1]).is_nan());
+        assert!(peak_rss_mb() > 0.0 || peak_rss_mb().is_nan());
+    }
+}
