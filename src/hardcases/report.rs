@@ -138,7 +138,51 @@ pub fn write_csv(path: &Path, results: &[CaseResult]) -> Result<()> {
     Ok(())
 }
 
-/// The markdown report: a table, then per-case notes.
+/// Passed / total runs per case (variants grouped) and solver, naming the failing variants.
+pub fn summary(results: &[CaseResult]) -> String {
+    use std::collections::BTreeMap;
+    let mut solvers: Vec<String> = Vec::new();
+    let mut order: Vec<String> = Vec::new();
+    let mut cells: BTreeMap<(String, String), (usize, usize, Vec<String>)> = BTreeMap::new();
+    for r in results {
+        let (base, variant) = match r.case.split_once('/') {
+            Some((b, v)) => (b.to_string(), v.to_string()),
+            None => (r.case.clone(), String::new()),
+        };
+        if !solvers.contains(&r.solver) {
+            solvers.push(r.solver.clone());
+        }
+        if !order.contains(&base) {
+            order.push(base.clone());
+        }
+        let e = cells.entry((base, r.solver.clone())).or_default();
+        e.1 += 1;
+        if r.passed {
+            e.0 += 1;
+        } else if !variant.is_empty() {
+            e.2.push(variant);
+        }
+    }
+    let mut s = format!(
+        "| case | {} |\n|---|{}\n",
+        solvers.join(" | "),
+        "---|".repeat(solvers.len())
+    );
+    for b in &order {
+        let row: Vec<String> = solvers
+            .iter()
+            .map(|k| match cells.get(&(b.clone(), k.clone())) {
+                None => "—".into(),
+                Some((p, n, f)) if f.is_empty() => format!("{p}/{n}"),
+                Some((p, n, f)) => format!("{p}/{n} (fail: {})", f.join(", ")),
+            })
+            .collect();
+        let _ = writeln!(s, "| {b} | {} |", row.join(" | "));
+    }
+    s
+}
+
+/// The markdown report: a summary, a table of all runs, then per-case notes.
 pub fn markdown(results: &[CaseResult], cases: &[CaseInstance], header: &str) -> String {
     let mut s = String::new();
     let passed = results.iter().filter(|r| r.passed).count();
@@ -147,6 +191,8 @@ pub fn markdown(results: &[CaseResult], cases: &[CaseInstance], header: &str) ->
         "# Hard cases\n\n{header}\n\n**{passed} of {} runs passed.**\n",
         results.len()
     );
+    s.push_str(&summary(results));
+    s.push_str("\n## All runs\n\n");
     s.push_str("| case | solver | verdict | worst check: value vs target ± tol | steps | iter mean / max | residual max | max penetration | energy drift | time s | statuses (conv/max_iter/fail/infeas/stalled) |\n");
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
