@@ -1,8 +1,10 @@
 //! `kneader compare`: every solver variant at every tolerance on every recorded problem
 //! (see [`crate::compare`]), optionally beside Siconos.
 //!
-//!     kneader compare --problems DIR [--solvers nsgs,clarabel,clarabel-relaxed] [--variants all|none]
-//!                     [--tols 1e-2,1e-4,1e-6,1e-8,1e-10] [--repeats 3] [--siconos] --out DIR2
+//! ```text
+//! kneader compare --problems DIR [--solvers nsgs,clarabel,clarabel-relaxed] [--variants all|none]
+//!                 [--tols 1e-2,1e-4,1e-6,1e-8,1e-10] [--repeats 3] [--siconos] --out DIR2
+//! ```
 //!
 //! Output directory (atomic): `results.csv` (columns [`crate::compare::COLUMNS`]),
 //! `summary.md` (medians per variant and tolerance), `work_precision.{svg,png}` (time vs
@@ -22,12 +24,25 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Directory of recorded problems (index.csv from `kneader record`, or *.ccp / *.dat files).
-    #[arg(long, required_unless_present_any = ["scaling", "scaling_one"])]
+    #[arg(long, required_unless_present_any = ["scaling", "scaling_one", "kneading"])]
     pub problems: Option<PathBuf>,
     /// Scaling study instead: comma-separated prepared state directories (e.g. N = 250 ... 16000
     /// at nu = 0.42), each measured in a child process (peak RSS per N).
     #[arg(long, conflicts_with = "problems")]
     pub scaling: Option<String>,
+    /// Speed against error on a kneading segment of this prepared state instead (variants as
+    /// given in --solvers, --variants ignored; see `crate::compare::kneading`).
+    #[arg(long, conflicts_with_all = ["problems", "scaling"])]
+    pub kneading: Option<PathBuf>,
+    /// --kneading: steps of the segment (count).
+    #[arg(long, default_value_t = 400)]
+    pub steps: u64,
+    /// --kneading: steps kneaded (with each solver) before the measured segment (count).
+    #[arg(long, default_value_t = 0)]
+    pub skip: u64,
+    /// --kneading: reference run VARIANT:TOL (the tightest exact-law setting).
+    #[arg(long, default_value = "clarabel:1e-9")]
+    pub reference: String,
     /// Kneading steps before the scaling measurement (their median step time is reported).
     #[arg(long, default_value_t = 20)]
     pub scaling_skip: u64,
@@ -182,6 +197,19 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(list) = &a.scaling {
         return run_scaling(&a, list);
+    }
+    if let Some(d) = &a.kneading {
+        let out = a.out.clone().context("--out is required")?;
+        let k = crate::compare::kneading::Options {
+            init: d.clone(),
+            solvers: a.solvers.clone(),
+            tols: parse_tols(&a.tols)?,
+            steps: a.steps,
+            skip: a.skip,
+            reference: a.reference.clone(),
+            quiet: a.quiet,
+        };
+        return crate::compare::kneading::run_cli(&k, &out);
     }
     let problems_dir = a.problems.clone().context("--problems is required")?;
     let out = a.out.clone().context("--out is required")?;

@@ -23,6 +23,7 @@
 //! spent on the point (a 4 s Clarabel solve is timed once; its relative timing noise is small).
 //! Solves run one at a time on one thread.
 
+pub mod kneading;
 pub mod plot;
 pub mod record;
 pub mod scaling;
