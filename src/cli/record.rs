@@ -1,8 +1,10 @@
 //! `kneader record`: run a scene file or knead a prepared state and write every K-th step's
 //! problem (native format, warm-start sidecar, `index.csv`; see [`crate::compare::record`]).
 //!
-//!     kneader record --scene FILE.toml --every K --out DIR
-//!     kneader record --init PREPARED_DIR --steps N [--skip S] --every K --out DIR
+//! ```text
+//! kneader record --scene FILE.toml --every K --out DIR
+//! kneader record --init PREPARED_DIR --steps N [--skip S] --every K --out DIR
+//! ```
 //!
 //! With `--scene`, the scene's own solver and step count are used (`--steps` overrides the
 //! count). With `--init`, the state (`state.csv`, `box.csv`) is kneaded at constant volume as
