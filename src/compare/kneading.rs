@@ -356,7 +356,7 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
         None if rf.not_converged() > 0 => {
             let _ = writeln!(
                 md,
-                "**Caution: the reference did not converge on {} of {} steps** (its solver's own status): the stress errors below the reference's own error are not meaningful; errors are differences from a run that is itself inexact there.",
+                "**Caution: the reference did not converge on {} of {} steps** (its solver's own status): the errors are differences from a run that is itself inexact on those steps, so errors near the reference's own accuracy are not meaningful.",
                 rf.not_converged(),
                 rf.steps.len()
             );
