@@ -49,6 +49,15 @@ pub struct Args {
     /// and clamped into the quasi-static plateau when unresolvable (printed).
     #[arg(long, allow_negative_numbers = true)]
     pub cohesion: Option<f64>,
+    /// Override: polydispersity, radii uniform in [1 - s, 1 + s] (units of r; 0 = monodisperse).
+    #[arg(long)]
+    pub radius_spread: Option<f64>,
+    /// Override: overlap budget of the solver guard per step (units of r).
+    #[arg(long)]
+    pub overlap_budget: Option<f64>,
+    /// Override: ten-fold tolerance tightenings of the guard (count; 0 = no guard).
+    #[arg(long)]
+    pub guard_levels: Option<usize>,
     /// Override: base seed.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -88,6 +97,15 @@ pub fn config(a: &Args) -> Result<Config> {
         let m = crate::knead::map_cohesion(fc).map_err(|e| anyhow::anyhow!("--cohesion: {e}"))?;
         eprintln!("kneader experiment: {}", m.describe());
         c.ic = m.ic;
+    }
+    if let Some(s) = a.radius_spread {
+        c.radius_spread = s;
+    }
+    if let Some(b) = a.overlap_budget {
+        c.overlap_budget = b;
+    }
+    if let Some(l) = a.guard_levels {
+        c.guard_levels = l;
     }
     if let Some(s) = a.seed {
         c.seed = s;

@@ -31,6 +31,9 @@ pub struct SimOpts {
     /// Iteration cap (NSGS sweeps; count); default: the solver's.
     #[arg(long)]
     pub max_iter: Option<usize>,
+    /// NSGS relaxation omega in (0, 2) (dimensionless; 1 = plain Gauss-Seidel).
+    #[arg(long, default_value_t = 1.0)]
+    pub relaxation: f64,
     /// Time step (units 1/|eps_dot|, i.e. strain per step); rounded down so that a period is a
     /// whole multiple of 4 x every steps.
     #[arg(long, default_value_t = DEFAULT_DT, allow_negative_numbers = true)]
@@ -45,6 +48,13 @@ pub struct SimOpts {
     /// clamped into the quasi-static plateau when unresolvable (printed).
     #[arg(long, allow_negative_numbers = true)]
     pub cohesion: Option<f64>,
+    /// Overlap budget per step (units of r): if a solve leaves a predicted overlap above it, the
+    /// solve is continued with a ten times smaller tolerance (see --guard-levels).
+    #[arg(long, default_value_t = crate::knead::guard::DEFAULT_OVERLAP_BUDGET)]
+    pub overlap_budget: f64,
+    /// Ten-fold tolerance tightenings the overlap guard may use per step (count; 0 = no guard).
+    #[arg(long, default_value_t = crate::knead::guard::DEFAULT_LEVELS)]
+    pub guard_levels: usize,
     /// What the amplitude means: natural (ln L/L0) or engineering (L/L0 - 1 of the longer side).
     #[arg(long, default_value = "natural")]
     pub strain: StrainMeasure,
@@ -69,10 +79,19 @@ impl SimOpts {
         Ok((p, mapping))
     }
 
+    /// The overlap guard (`None` with `--guard-levels 0`).
+    pub fn guard(&self) -> Option<crate::knead::GuardSettings> {
+        (self.guard_levels > 0).then_some(crate::knead::GuardSettings {
+            budget: self.overlap_budget,
+            levels: self.guard_levels,
+        })
+    }
+
     /// The solver configuration.
     pub fn solver_config(&self) -> Result<SolverConfig> {
         let mut c = SolverConfig::new(self.solver, self.tol);
         c.max_iter = self.max_iter;
+        c.relaxation = self.relaxation;
         c.validate()
             .map_err(|e| anyhow::anyhow!("--tol/--max-iter: {e}"))?;
         Ok(c)
@@ -117,6 +136,10 @@ pub struct Args {
     /// Simulation options.
     #[command(flatten)]
     pub sim: SimOpts,
+    /// Deepest disc overlap / wall protrusion accepted in the initial state (units of r); states
+    /// written after contact-dynamics steps carry overlaps of the order of the solver tolerance.
+    #[arg(long, default_value_t = 1e-2)]
+    pub max_overlap: f64,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -156,14 +179,16 @@ pub fn run(a: Args) -> Result<()> {
         solver,
         physics,
         snapshot_periods: vec![1],
+        guard: a.sim.guard(),
     };
     let rate = a.sim.report_physics(&physics, &mapping);
     eprintln!("kneader knead: {rate}");
     let mut world = state
-        .to_world(
+        .to_world_tolerant(
             settings.dt(),
             physics.disc_material(),
             physics.wall_material(),
+            a.max_overlap,
         )
         .with_context(|| format!("--init {}", a.init.display()))?;
     let total = {
@@ -264,11 +289,12 @@ pub fn run(a: Args) -> Result<()> {
     crate::output::write_atomic(&dir.file("summary.md"), md.as_bytes())?;
     let fin = dir.commit()?;
     eprintln!(
-        "kneader knead: {} steps in {:.1} s, {:.1} it/step, {} not converged -> {}",
+        "kneader knead: {} steps in {:.1} s, {:.1} it/step, {} not converged, {} tightened by the guard -> {}",
         out.steps,
         out.wall_s,
         out.iterations as f64 / out.steps.max(1) as f64,
         out.nonconverged,
+        out.tightened,
         fin.display()
     );
     Ok(())

@@ -23,7 +23,9 @@
 //!   patterns with Gaussian errors; smoothing correlates neighbouring phases, so the fraction
 //!   itself fluctuates).
 //! - (b) *Transient shorter than one period*: for each period p the ensemble curve `c_p(m)` is
-//!   compared with the pattern: `χ_p = RMS_m(c_p − pattern) / RMS_m(SE_p)` (≈ 1 when period p is
+//!   compared with the pattern: `χ_p = RMS_m(c_p − pattern) / (SE √(1 ∓ 1/k))` with SE the
+//!   standard error of a single period's ensemble mean pooled (RMS) over the k pattern periods
+//!   and all phases, `−` for periods inside the pattern, `+` for the first (≈ 1 when period p is
 //!   the periodic pattern plus noise, ≫ 1 in a transient), and `D_p = RMS_m(c_p − pattern) /
 //!   (max − min of the pattern)`. Holds if χ_p ≤ 2 for every p ≥ 1, both preparations, σ_x and
 //!   σ_y. χ_0 (the first period) is reported to show the transient itself.
@@ -804,7 +806,7 @@ fn verdict_b(b: &Group, d: &Group, md: &mut String, curves_dir: &Path) -> Verdic
     );
     let _ = writeln!(
         md,
-        "chi_p = RMS(c_p - pattern)/RMS(SE_p) (about 1 if period p is periodic), D_p = RMS(c_p - pattern)/(max - min of pattern)\n"
+        "chi_p = RMS(c_p - pattern) / (SE sqrt(1 -+ 1/k)), SE the single-period standard error pooled over periods 2.. and phases, k the number of periods in the pattern (about 1 if period p is periodic); D_p = RMS(c_p - pattern)/(max - min of pattern)\n"
     );
     let _ = writeln!(
         md,
@@ -815,10 +817,22 @@ fn verdict_b(b: &Group, d: &Group, md: &mut String, curves_dir: &Path) -> Verdic
             let (pat, _) = Group::ensemble(&g.patterns(q));
             let amp = pat.iter().copied().fold(f64::NEG_INFINITY, f64::max)
                 - pat.iter().copied().fold(f64::INFINITY, f64::min);
-            for p in 0..g.periods() as i64 {
-                let (c, se) = Group::ensemble(&g.period_curves(q, p));
+            // Noise level: the per-phase SE of one period's ensemble mean, pooled (RMS) over
+            // the pattern's periods and phases (a 3-run SE alone is too noisy to normalise by).
+            let np = g.periods() as i64;
+            let pooled = rms((1..np).flat_map(|p| Group::ensemble(&g.period_curves(q, p)).1));
+            let k = (np - 1) as f64;
+            for p in 0..np {
+                let (c, _) = Group::ensemble(&g.period_curves(q, p));
                 let dist = rms((0..g.m).map(|i| c[i] - pat[i]));
-                let chi = dist / rms(se.iter().copied());
+                // Expected RMS of c_p − pattern for a periodic signal: SE √(1 ∓ 1/k) for a
+                // period inside (p ≥ 1) / outside (p = 0) the k-period pattern.
+                let f = if p >= 1 {
+                    (1.0 - 1.0 / k).max(0.0).sqrt()
+                } else {
+                    (1.0 + 1.0 / k).sqrt()
+                };
+                let chi = dist / (pooled * f);
                 let rel = dist / amp;
                 let _ = writeln!(table, "{},{q},{},{chi},{rel}", g.prep, p + 1);
                 let _ = writeln!(

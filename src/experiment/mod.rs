@@ -37,6 +37,13 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+/// Default polydispersity: radii uniform in [0.9, 1.1]. Monodisperse discs resting on a flat
+/// wall are exactly collinear; compressed along the wall such a row is a strut the rigid
+/// contact law cannot shorten (the step's CCP becomes infeasible and the solver lets discs
+/// interpenetrate; measured in `notes/kneading.md`). A ±10 % spread kinks every such row so that
+/// it can buckle off the wall.
+pub const DEFAULT_RADIUS_SPREAD: f64 = 0.1;
+
 /// The two preparations of the paper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Prep {
@@ -103,6 +110,12 @@ pub struct Config {
     pub strain: String,
     /// Base seed.
     pub seed: u64,
+    /// Overlap budget of the solver guard per step (units of r).
+    pub overlap_budget: f64,
+    /// Ten-fold tolerance tightenings of the guard (0 = no guard).
+    pub guard_levels: usize,
+    /// Polydispersity: radii uniform in [1 − s, 1 + s] (0 = monodisperse, radius 1).
+    pub radius_spread: f64,
 }
 
 impl Config {
@@ -123,14 +136,20 @@ impl Config {
             ic: crate::knead::DEFAULT_IC,
             strain: "natural".into(),
             seed: 1,
+            overlap_budget: crate::knead::guard::DEFAULT_OVERLAP_BUDGET,
+            guard_levels: crate::knead::guard::DEFAULT_LEVELS,
+            radius_spread: DEFAULT_RADIUS_SPREAD,
         };
         Ok(match name {
+            // A smoke test of the machinery (seconds), not physics: coarse step and tolerance.
             "tiny" => Config {
                 dt: 2e-3,
                 every: 5,
-                ..base(40, vec![0.42], 2, 2)
+                tol: 1e-3,
+                guard_levels: 0,
+                ..base(30, vec![0.42], 2, 2)
             },
-            "quick" => base(200, vec![0.42], 3, 3),
+            "quick" => base(100, vec![0.42], 3, 3),
             "paper" => base(1000, vec![0.42, 0.63], 20, 10),
             _ => bail!("unknown preset '{name}' (choose one of: tiny, quick, paper, limit)"),
         })
@@ -149,6 +168,9 @@ impl Config {
                 bail!("volume fraction {nu} must be in (0, 0.9)");
             }
             self.amplitude(nu)?;
+        }
+        if !(self.radius_spread >= 0.0 && self.radius_spread < 0.5) {
+            bail!("radius spread {} must be in [0, 0.5)", self.radius_spread);
         }
         if self.runs == 0 || self.periods < 2 {
             bail!(
@@ -219,6 +241,10 @@ impl Config {
             solver: self.solver_config()?,
             physics: self.physics(),
             snapshot_periods: vec![1],
+            guard: (self.guard_levels > 0).then_some(crate::knead::GuardSettings {
+                budget: self.overlap_budget,
+                levels: self.guard_levels,
+            }),
         })
     }
 
@@ -353,6 +379,20 @@ pub struct RunRecord {
     pub knead_s: f64,
 }
 
+impl Config {
+    /// The radius distribution: uniform in [1 − s, 1 + s], or monodisperse (s = 0).
+    pub fn radii(&self) -> Radii {
+        if self.radius_spread > 0.0 {
+            Radii::Uniform {
+                min: 1.0 - self.radius_spread,
+                max: 1.0 + self.radius_spread,
+            }
+        } else {
+            Radii::Mono(1.0)
+        }
+    }
+}
+
 /// Prepare the raw sample of a run (no compaction).
 pub fn raw_sample(cfg: &Config, spec: &RunSpec) -> Result<Sample> {
     let amp = cfg.signal(spec.nu)?.amplitude;
@@ -362,7 +402,7 @@ pub fn raw_sample(cfg: &Config, spec: &RunSpec) -> Result<Sample> {
             // amplitude (natural amplitude; see prepare::kneading_rectangle).
             let p = BallisticParams {
                 n: cfg.n,
-                radii: Radii::Mono(1.0),
+                radii: cfg.radii(),
                 width: DepositWidth::Kneading {
                     nu: spec.nu,
                     amplitude: amp,
@@ -370,7 +410,13 @@ pub fn raw_sample(cfg: &Config, spec: &RunSpec) -> Result<Sample> {
             };
             deposit(&p, spec.seed)?
         }
-        Prep::Dla => grow(&DlaParams::new(cfg.n), spec.seed)?,
+        Prep::Dla => grow(
+            &DlaParams {
+                radii: cfg.radii(),
+                ..DlaParams::new(cfg.n)
+            },
+            spec.seed,
+        )?,
     })
 }
 

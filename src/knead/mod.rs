@@ -14,6 +14,7 @@
 //!
 //! Stresses are reported reduced, `σ·r/F_c` (compressive positive).
 
+pub mod guard;
 pub mod observe;
 pub mod physics;
 pub mod run;
@@ -22,7 +23,7 @@ pub mod state;
 
 /// Default NSGS tolerance of kneading runs (max-norm exact residual; plateau evidence in
 /// `notes/kneading.md`).
-pub const DEFAULT_TOL: f64 = 1e-3;
+pub const DEFAULT_TOL: f64 = 1e-4;
 /// Default time step (units 1/|ε̇|, i.e. strain per step).
 pub const DEFAULT_DT: f64 = 4e-4;
 /// Default steps per sample row.
@@ -39,8 +40,8 @@ pub fn paper_amplitude_near(nu: f64) -> Option<f64> {
 pub use observe::{COLUMNS, SampleRow};
 pub use physics::{CohesionMapping, DEFAULT_IC, KneadPhysics, map_cohesion};
 pub use run::{
-    Compaction, CompactionOutput, KneadError, KneadOutput, KneadSettings, compact, knead,
-    steps_per_period,
+    Compaction, CompactionOutput, GuardSettings, KneadError, KneadOutput, KneadSettings, compact,
+    knead, steps_per_period,
 };
 pub use signal::{KneadSignal, SignalError, StrainMeasure};
 pub use state::State;

@@ -18,13 +18,14 @@
 //! `L_y = L_0 e^{−ε_x(t)}`. So positions never accumulate round-off and the area is `L_0²` to a
 //! few ulps at every step (checked in `area_rel_err` and in `tests/knead_protocol.rs`).
 
+use super::guard::Guarded;
 use super::observe::{Accumulator, SampleRow};
 use super::physics::KneadPhysics;
 use super::signal::KneadSignal;
 use super::state::State;
 use crate::step::StepError;
 use crate::world::World;
-use ccp_solvers::{SettingsError, SolverConfig};
+use ccp_solvers::{SettingsError, Solver, SolverConfig};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -77,6 +78,46 @@ pub struct KneadSettings {
     pub physics: KneadPhysics,
     /// Record the state at t = k·T for these k.
     pub snapshot_periods: Vec<usize>,
+    /// Overlap guard ([`crate::knead::guard`]); `None`: the bare solver.
+    pub guard: Option<GuardSettings>,
+}
+
+/// Settings of the overlap guard ([`crate::knead::guard`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuardSettings {
+    /// Overlap budget per step (units of r).
+    pub budget: f64,
+    /// Ten-fold tightenings allowed.
+    pub levels: usize,
+}
+
+impl Default for GuardSettings {
+    fn default() -> Self {
+        GuardSettings {
+            budget: super::guard::DEFAULT_OVERLAP_BUDGET,
+            levels: super::guard::DEFAULT_LEVELS,
+        }
+    }
+}
+
+/// The solver of a run: `cfg`'s, guarded if asked.
+pub fn build_solver(
+    cfg: &SolverConfig,
+    guard: Option<GuardSettings>,
+    h: f64,
+) -> Result<Box<dyn Solver + Send>, KneadError> {
+    match guard {
+        None => Ok(cfg.build()?),
+        Some(g) => {
+            if !(g.budget.is_finite() && g.budget > 0.0) {
+                return Err(KneadError::Settings(format!(
+                    "overlap budget {} must be finite and > 0",
+                    g.budget
+                )));
+            }
+            Ok(Box::new(Guarded::new(cfg, g.levels, h, g.budget)?))
+        }
+    }
 }
 
 /// Steps per period for a requested time step: the smallest multiple of `4·every` with
@@ -147,6 +188,8 @@ pub struct KneadOutput {
     pub iterations: u64,
     /// Steps whose solve did not converge.
     pub nonconverged: u64,
+    /// Steps where the overlap guard had to tighten the tolerance.
+    pub tightened: u64,
     /// Wall time (s).
     pub wall_s: f64,
     /// Of which in the solver (s).
@@ -224,7 +267,7 @@ pub fn knead(
     let fc = settings.physics.cohesion();
     world.dt = h;
     world.time = n0 as f64 * h;
-    let mut solver = settings.solver.build()?;
+    let mut solver = build_solver(&settings.solver, settings.guard, h)?;
     let n_end = settings.periods as i64 * s;
     let k = settings.every as i64;
     let mut acc = Accumulator::default();
@@ -237,6 +280,7 @@ pub fn knead(
         steps: 0,
         iterations: 0,
         nonconverged: 0,
+        tightened: 0,
         wall_s: 0.0,
         solve_s: 0.0,
     };
@@ -261,6 +305,9 @@ pub fn knead(
         out.solve_s += rep.info.time_s;
         if !rep.info.status.is_converged() {
             out.nonconverged += 1;
+        }
+        if rep.info.detail.contains("guard: tightened") {
+            out.tightened += 1;
         }
         acc.add(world, &rep, Some(area0));
         if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
@@ -315,7 +362,7 @@ pub struct CompactionOutput {
 /// The duration is `t_c = ln(A_0/A_1)` (uniaxial) or `½ ln(A_0/A_1)` (biaxial); the step is
 /// `h = t_c / ⌈t_c / dt⌉` so that the last step ends exactly on the target box (walls set
 /// exactly as in [`knead`]). Afterwards the walls are at rest. Errors if the box is already
-/// denser than the target.
+/// denser than the target. The solver is guarded with the default [`GuardSettings`].
 #[allow(clippy::too_many_arguments)]
 pub fn compact(
     world: &mut World,
@@ -375,7 +422,7 @@ pub fn compact(
         }
     };
     world.dt = h;
-    let mut s = solver.build()?;
+    let mut s = build_solver(solver, Some(GuardSettings::default()), h)?;
     let fc = physics.cohesion();
     let idx = [bw.left, bw.right, bw.bottom, bw.top];
     let mut acc = Accumulator::default();

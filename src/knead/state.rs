@@ -139,6 +139,65 @@ impl State {
         Ok(w)
     }
 
+    /// Like [`State::to_world`], but accepting disc–disc overlaps and wall protrusions up to
+    /// `max_overlap` (a length): a state written after contact-dynamics steps (compaction,
+    /// kneading) carries the small overlaps the solver tolerance leaves (typically 1e-5 r),
+    /// which the 1e-9 start tolerance of [`World::validate`] would refuse. Radii and numbers
+    /// are checked by [`State::read`]; materials and dt here.
+    pub fn to_world_tolerant(
+        &self,
+        dt: f64,
+        material: Material,
+        wall_material: Material,
+        max_overlap: f64,
+    ) -> Result<World, crate::world::WorldError> {
+        use crate::world::WorldError;
+        let discs = self.disc_inits();
+        let ov = crate::prepare::max_overlap(&discs);
+        let b = self.bbox;
+        let wall = discs.iter().fold(0.0_f64, |m, d| {
+            m.max(b.xmin - (d.x - d.r))
+                .max(d.x + d.r - b.xmax)
+                .max(b.ymin - (d.y - d.r))
+                .max(d.y + d.r - b.ymax)
+        });
+        if ov > max_overlap || wall > max_overlap {
+            return Err(WorldError::Parameter {
+                name: "state",
+                what: format!(
+                    "deepest disc overlap {ov:.3e} / wall protrusion {wall:.3e} exceeds the accepted {max_overlap:e} (length units r)"
+                ),
+            });
+        }
+        let mut copy = self.clone();
+        // Validate everything but the overlaps on a copy with slightly shrunk radii; the world
+        // itself keeps the true radii.
+        let shrink = 1.0
+            - 2.0
+                * (ov.max(wall) / discs.iter().map(|d| d.r).fold(f64::INFINITY, f64::min)).max(0.0);
+        for d in &mut copy.discs {
+            d.r *= shrink;
+        }
+        copy.to_world(dt, material, wall_material)?;
+        let mut w = World::new(dt);
+        w.material = material;
+        w.wall_material = wall_material;
+        for d in &self.discs {
+            w.add_disc(DiscSpec {
+                x: d.x,
+                y: d.y,
+                r: d.r,
+                theta: d.theta,
+                vx: d.vx,
+                vy: d.vy,
+                omega: d.omega,
+                ..Default::default()
+            });
+        }
+        w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());
+        Ok(w)
+    }
+
     /// `state.csv` text.
     pub fn state_csv(&self) -> String {
         let mut s = String::from("id,x,y,theta,vx,vy,omega,r\n");

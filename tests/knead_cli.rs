@@ -1,0 +1,273 @@
+//! `kneader experiment` / `aggregate` / `knead` end to end on the tiny preset: resume and
+//! distributed subsets give the single-machine result bit for bit; bad input is a one-line
+//! error.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_kneader"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kneader-knead-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run_ok(args: &[&str]) {
+    let out = bin().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "kneader {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// One-line error with exit code 1.
+fn run_err(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "kneader {args:?} should fail");
+    let e = String::from_utf8_lossy(&out.stderr).trim().to_string();
+    let last = e.lines().last().unwrap_or("").to_string();
+    assert!(
+        last.starts_with("kneader: error: "),
+        "not an error line: {e}"
+    );
+    assert!(!last.contains("panicked"), "{e}");
+    last
+}
+
+/// Every deterministic result file of an analysed experiment, by relative path.
+fn results(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    for sub in ["curves", "runs"] {
+        collect(&dir.join(sub), dir, &mut v);
+    }
+    v.push((
+        "summary.md".into(),
+        std::fs::read(dir.join("summary.md")).unwrap(),
+    ));
+    v.push((
+        "experiment.toml".into(),
+        std::fs::read(dir.join("experiment.toml")).unwrap(),
+    ));
+    v.sort();
+    v
+}
+
+fn collect(d: &Path, root: &Path, v: &mut Vec<(String, Vec<u8>)>) {
+    for e in std::fs::read_dir(d).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            collect(&p, root, v);
+        } else if p.extension().is_some_and(|x| x == "csv") {
+            v.push((
+                p.strip_prefix(root).unwrap().display().to_string(),
+                std::fs::read(&p).unwrap(),
+            ));
+        }
+    }
+}
+
+fn same(a: &Path, b: &Path) {
+    let (ra, rb) = (results(a), results(b));
+    let names = |r: &[(String, Vec<u8>)]| r.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&ra), names(&rb));
+    for ((n, x), (_, y)) in ra.iter().zip(&rb) {
+        assert!(
+            x == y,
+            "{n} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+#[test]
+fn resume_and_aggregate_equal_the_single_run() {
+    let a = tmp("single");
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        a.to_str().unwrap(),
+        "--quiet",
+    ]);
+    for f in [
+        "summary.md",
+        "figures/fig3_nu0.42.svg",
+        "figures/fig5.png",
+        "figures/fig2e_ballistic_nu0.42.png",
+        "curves/period_dla_nu0.42.csv",
+    ] {
+        assert!(a.join(f).is_file(), "{f} missing");
+    }
+    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("(a) nu = 0.42") && summary.contains("(d) nu = 0.63"),
+        "{summary}"
+    );
+
+    // Distributed: two subsets, merged.
+    let (b, c, d) = (tmp("part-b"), tmp("part-c"), tmp("merged"));
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        b.to_str().unwrap(),
+        "--runs",
+        "0..2",
+        "--quiet",
+    ]);
+    assert!(
+        !b.join("summary.md").exists(),
+        "a subset must not be analysed"
+    );
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        c.to_str().unwrap(),
+        "--runs",
+        "2..4",
+        "--quiet",
+    ]);
+    run_ok(&[
+        "aggregate",
+        b.to_str().unwrap(),
+        c.to_str().unwrap(),
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    same(&a, &d);
+
+    // Interrupted: one run done, then the full command resumes.
+    let e = tmp("resumed");
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        e.to_str().unwrap(),
+        "--runs",
+        "1",
+        "--quiet",
+    ]);
+    let before = std::fs::read(e.join("runs/ballistic-nu0.42-r001/run.toml")).unwrap();
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        e.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        before,
+        std::fs::read(e.join("runs/ballistic-nu0.42-r001/run.toml")).unwrap(),
+        "finished run recomputed"
+    );
+    same(&a, &e);
+
+    // A different experiment in the same directory is refused.
+    let msg = run_err(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        a.to_str().unwrap(),
+        "--seed",
+        "2",
+        "--quiet",
+    ]);
+    assert!(
+        msg.contains("other settings") && msg.contains("seed"),
+        "{msg}"
+    );
+
+    // `kneader knead` on a compacted state of the experiment.
+    let init = a.join("runs/dla-nu0.42-r000/compacted");
+    let k = tmp("knead");
+    run_ok(&[
+        "knead",
+        "--init",
+        init.to_str().unwrap(),
+        "--periods",
+        "1",
+        "--dt",
+        "4e-3",
+        "--every",
+        "5",
+        "--out",
+        k.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let series = std::fs::read_to_string(k.join("series.csv")).unwrap();
+    assert!(series.starts_with("t,t_over_T,eps_x,"), "{}", &series[..60]);
+    assert!(k.join("cycle1/state.csv").is_file() && k.join("stress.svg").is_file());
+    let msg = run_err(&[
+        "knead",
+        "--init",
+        init.to_str().unwrap(),
+        "--amplitude",
+        "-1",
+        "--out",
+        k.to_str().unwrap(),
+    ]);
+    assert!(msg.contains("--amplitude") && msg.contains("-1"), "{msg}");
+
+    for p in [a, b, c, d, e, k] {
+        let _ = std::fs::remove_dir_all(p);
+    }
+}
+
+#[test]
+fn bad_input_is_a_one_line_error() {
+    let out = tmp("bad");
+    let msg = run_err(&[
+        "knead",
+        "--init",
+        "/nonexistent/kneader-state",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        msg.contains("/nonexistent/kneader-state") && msg.contains("state.csv"),
+        "{msg}"
+    );
+    let msg = run_err(&[
+        "experiment",
+        "--preset",
+        "huge",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(msg.contains("unknown preset 'huge'"), "{msg}");
+    let msg = run_err(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--nu",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(msg.contains("0.5"), "{msg}");
+    let msg = run_err(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--runs",
+        "3..9",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(msg.contains("--runs"), "{msg}");
+    let msg = run_err(&["aggregate", "/nonexistent/kneader-exp"]);
+    assert!(msg.contains("experiment.toml"), "{msg}");
+    let _ = std::fs::remove_dir_all(out);
+}
