@@ -149,7 +149,8 @@ pub enum Quantity {
     /// Gap between the two selected discs at the end, in units of the cohesion range d.
     GapOverRange,
     /// Largest kinetic energy over the run divided by the push-out bound of the initial
-    /// overlaps, `Σ_i ½ m_i (Σ_j δ_ij / h)²`.
+    /// overlaps: the energy `Σ_i ½ m_i |x_i − x_c|² (s/h)²` of the homogeneous expansion,
+    /// `s = max δ_ij / d_ij`, that clears them in one step.
     KineticEnergyOverBound,
     /// Mean box stress `(σ_x + σ_y)/2` over the window divided by the disc–disc F_c.
     StressOverCohesion,

@@ -279,29 +279,70 @@ fn contact_force_on(w: &World, k: usize) -> [f64; 2] {
     f
 }
 
-/// `Σ_i ½ m_i (Σ_j δ_ij / h)²` over the initial overlaps δ_ij (discs and walls).
-fn push_out_bound(w: &World) -> f64 {
+/// Upper bound of the kinetic energy that pushing the initial overlaps apart may create: the
+/// energy of the homogeneous expansion about the centroid x_c that clears every overlap in one
+/// step, `v_i = (x_i − x_c) s / h` with `s = max_ij δ_ij / d_ij` (δ the overlap, d the centre
+/// distance): `E = Σ_i ½ m_i |x_i − x_c|² (s/h)²`. This field satisfies every linearised
+/// condition of the first step (`g + h u_n = g + s d ≥ 0`, no slip, no spin), and for the
+/// associated law the step solution is the M-projection of `v_free` on the feasible set, so at
+/// rest and without body forces its kinetic energy is at most E; later steps project again on
+/// sets containing 0 and cannot raise it. (For the exact law there is no such minimum principle;
+/// the bound is then the natural yardstick, not a theorem.) Requirements, checked: no gravity or
+/// loads, discs at rest, no overlap with a wall, and the expansion must not run into a wall
+/// within the step.
+fn push_out_bound(w: &World) -> Result<f64, String> {
     let d = &w.discs;
-    let mut s = vec![0.0; d.len()];
+    let free: Vec<usize> = (0..d.len()).filter(|&i| !d.fixed[i]).collect();
+    if w.gravity != [0.0, 0.0]
+        || free
+            .iter()
+            .any(|&i| d.fx[i] != 0.0 || d.fy[i] != 0.0 || d.torque[i] != 0.0)
+    {
+        return Err("kinetic_energy_over_bound needs no gravity and no loads".into());
+    }
+    if free
+        .iter()
+        .any(|&i| d.vx[i] != 0.0 || d.vy[i] != 0.0 || d.omega[i] != 0.0)
+    {
+        return Err("kinetic_energy_over_bound needs discs at rest".into());
+    }
     let mut pairs = Vec::new();
     crate::grid::CellGrid::new().candidate_pairs(&d.x, &d.y, &d.r, 0.0, &mut pairs);
+    let mut s = 0.0f64;
     for (i, j) in pairs {
         let (i, j) = (i as usize, j as usize);
-        let ov = d.r[i] + d.r[j] - (d.x[j] - d.x[i]).hypot(d.y[j] - d.y[i]);
+        let dist = (d.x[j] - d.x[i]).hypot(d.y[j] - d.y[i]);
+        let ov = d.r[i] + d.r[j] - dist;
         if ov > 0.0 {
-            s[i] += ov;
-            s[j] += ov;
+            s = s.max(ov / dist);
         }
     }
-    for (i, si) in s.iter_mut().enumerate() {
-        for wall in &w.walls {
-            *si += (-wall.gap(d.x[i], d.y[i], d.r[i])).max(0.0);
+    let m: f64 = free.iter().map(|&i| d.mass(i)).sum();
+    let xc = [
+        free.iter().map(|&i| d.mass(i) * d.x[i]).sum::<f64>() / m,
+        free.iter().map(|&i| d.mass(i) * d.y[i]).sum::<f64>() / m,
+    ];
+    for &i in &free {
+        for (k, wall) in w.walls.iter().enumerate() {
+            let gap = wall.gap(d.x[i], d.y[i], d.r[i]);
+            // Approach speed × h of the expansion towards the wall.
+            let approach =
+                -((d.x[i] - xc[0]) * wall.normal[0] + (d.y[i] - xc[1]) * wall.normal[1]) * s;
+            if gap < 0.0 || approach > gap {
+                return Err(format!(
+                    "kinetic_energy_over_bound: disc {i} overlaps wall {k} or the clearing expansion runs into it"
+                ));
+            }
         }
     }
-    (0..d.len())
-        .filter(|&i| !d.fixed[i])
-        .map(|i| 0.5 * d.mass(i) * (s[i] / w.dt).powi(2))
-        .sum()
+    Ok(free
+        .iter()
+        .map(|&i| {
+            0.5 * d.mass(i)
+                * ((d.x[i] - xc[0]).powi(2) + (d.y[i] - xc[1]).powi(2))
+                * (s / w.dt).powi(2)
+        })
+        .sum())
 }
 
 impl Probe {
@@ -351,7 +392,7 @@ impl Probe {
                 }
             }
             Quantity::KineticEnergyOverBound => {
-                scale = push_out_bound(w);
+                scale = push_out_bound(w)?;
                 if scale <= 0.0 {
                     return Err("kinetic_energy_over_bound needs initial overlaps".into());
                 }
