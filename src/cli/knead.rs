@@ -274,12 +274,13 @@ pub fn run(a: Args) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "- {} steps in {:.2} s ({:.2} s in the solver), {:.1} iterations/step, {} steps not converged",
+        "- {} steps in {:.2} s ({:.2} s in the solver), {:.1} iterations/step, {} steps not converged, {} steps tightened by the overlap guard",
         out.steps,
         out.wall_s,
         out.solve_s,
         out.iterations as f64 / out.steps.max(1) as f64,
-        out.nonconverged
+        out.nonconverged,
+        out.tightened
     );
     let area_err = out.rows.iter().map(|r| r.area_rel_err).fold(0.0, f64::max);
     let _ = writeln!(
