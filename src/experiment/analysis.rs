@@ -270,7 +270,7 @@ pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
             }
             let window = {
                 let w = (0.05 * m as f64).round().max(1.0) as usize;
-                if w % 2 == 0 { w + 1 } else { w }
+                if w.is_multiple_of(2) { w + 1 } else { w }
             };
             groups.push(Group {
                 nu,
@@ -679,7 +679,7 @@ fn fig3_panel(g: &Group) -> Panel {
         y.extend(m);
         b.extend(s.iter().map(|v| if v.is_finite() { *v } else { 0.0 }));
         curves.push(Curve {
-            label: q.replace("sigma_", "sigma_"),
+            label: q.to_string(),
             x,
             y,
             band: Some(b),

@@ -153,7 +153,7 @@ impl KneadSettings {
         if self.every == 0 {
             return bad("sampling interval every must be at least 1 step".into());
         }
-        if self.steps_per_period == 0 || self.steps_per_period % (4 * self.every) != 0 {
+        if self.steps_per_period == 0 || !self.steps_per_period.is_multiple_of(4 * self.every) {
             return bad(format!(
                 "steps per period {} must be a positive multiple of 4 x every = {}",
                 self.steps_per_period,
