@@ -14,8 +14,10 @@ use std::path::PathBuf;
 /// Arguments of `kneader experiment`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Preset: tiny (smoke test, seconds), quick (N = 200, nu = 0.42, 3 runs, 3 periods; minutes),
-    /// paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods).
+    /// Preset: tiny (smoke test of the machinery, seconds), quick (N = 100, nu = 0.42, 3 runs,
+    /// 3 periods; about 2 minutes), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
+    /// about 19 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
+    /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
     pub preset: String,
     /// Output directory (created; an existing one with the same settings is resumed).
