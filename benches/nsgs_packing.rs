@@ -19,12 +19,21 @@ fn bench(c: &mut Criterion) {
     let world = kneader::scene::dense_packing(1000, 1);
     let (ccp, _) = world.next_problem();
     let nc = ccp.len();
-    eprintln!("nsgs_packing: {} discs, {nc} contacts, {} rows", world.discs.len(), ccp.row_count());
+    eprintln!(
+        "nsgs_packing: {} discs, {nc} contacts, {} rows",
+        world.discs.len(),
+        ccp.row_count()
+    );
 
     let mut g = c.benchmark_group("nsgs_packing");
     let sweeps = 100usize;
     g.throughput(Throughput::Elements((sweeps * nc) as u64));
-    let mut s = Nsgs::new(NsgsSettings { tol: 1e-300, max_iter: sweeps, warm_start: false, ..NsgsSettings::default() });
+    let mut s = Nsgs::new(NsgsSettings {
+        tol: 1e-300,
+        max_iter: sweeps,
+        warm_start: false,
+        ..NsgsSettings::default()
+    });
     let mut r = vec![[0.0; 3]; nc];
     g.bench_function(format!("sweeps{sweeps}/{nc}"), |b| {
         b.iter(|| {
@@ -34,13 +43,25 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let mut s = Nsgs::new(NsgsSettings { tol: 1e-4, max_iter: 100_000, warm_start: false, ..NsgsSettings::default() });
+    let mut s = Nsgs::new(NsgsSettings {
+        tol: 1e-4,
+        max_iter: 100_000,
+        warm_start: false,
+        ..NsgsSettings::default()
+    });
     let info = s.solve(&ccp, &mut r).expect("valid problem");
-    eprintln!("nsgs_packing: cold solve to 1e-4: {} sweeps, status {}", info.iterations, info.status);
+    eprintln!(
+        "nsgs_packing: cold solve to 1e-4: {} sweeps, status {}",
+        info.iterations, info.status
+    );
     g.throughput(Throughput::Elements((info.iterations * nc) as u64));
     g.sample_size(10);
     g.bench_function(format!("solve_tol1e-4/{nc}"), |b| {
-        b.iter(|| s.solve(black_box(&ccp), &mut r).expect("valid problem").iterations)
+        b.iter(|| {
+            s.solve(black_box(&ccp), &mut r)
+                .expect("valid problem")
+                .iterations
+        })
     });
     g.finish();
 }

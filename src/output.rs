@@ -16,15 +16,27 @@ impl AtomicDir {
     /// Start writing `dir`. An existing `dir` is replaced on commit.
     pub fn create(dir: &Path) -> Result<Self> {
         let fin = dir.to_path_buf();
-        let name = fin.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-        let parent = fin.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+        let name = fin
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let parent = fin
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create {}", parent.display()))?;
         let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).ok();
         }
-        std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        Ok(AtomicDir { tmp, fin, done: false })
+        std::fs::create_dir_all(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        Ok(AtomicDir {
+            tmp,
+            fin,
+            done: false,
+        })
     }
 
     /// Where to write files now.
@@ -40,9 +52,11 @@ impl AtomicDir {
     /// Move the finished directory into place.
     pub fn commit(mut self) -> Result<PathBuf> {
         if self.fin.exists() {
-            std::fs::remove_dir_all(&self.fin).with_context(|| format!("cannot replace {}", self.fin.display()))?;
+            std::fs::remove_dir_all(&self.fin)
+                .with_context(|| format!("cannot replace {}", self.fin.display()))?;
         }
-        std::fs::rename(&self.tmp, &self.fin).with_context(|| format!("cannot move output to {}", self.fin.display()))?;
+        std::fs::rename(&self.tmp, &self.fin)
+            .with_context(|| format!("cannot move output to {}", self.fin.display()))?;
         self.done = true;
         Ok(self.fin.clone())
     }

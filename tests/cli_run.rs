@@ -204,7 +204,8 @@ fn example_scenes_are_valid() {
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
-            let s = kneader::scene::Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let s =
+                kneader::scene::Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             assert!(s.steps > 0 && !s.world.discs.is_empty(), "{}", p.display());
             n += 1;
         }

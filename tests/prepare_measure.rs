@@ -9,7 +9,10 @@ use std::time::Instant;
 
 fn dim(s: &Sample) -> (f64, f64) {
     let rg = dla::radius_of_gyration(&s.discs);
-    (dla::gyration_dimension(&s.discs, s.discs.len() / 10, s.discs.len(), 10), rg)
+    (
+        dla::gyration_dimension(&s.discs, s.discs.len() / 10, s.discs.len(), 10),
+        rg,
+    )
 }
 
 #[test]
@@ -40,7 +43,10 @@ fn measure_dla_dimension() {
         for &n in &[4_000usize, 20_000] {
             let (mut a, mut b) = (Vec::new(), Vec::new());
             for seed in 1..=8 {
-                let p = DlaParams { min_step: step, ..DlaParams::new(n) };
+                let p = DlaParams {
+                    min_step: step,
+                    ..DlaParams::new(n)
+                };
                 let s = dla::grow(&p, seed).unwrap();
                 a.push(dla::gyration_dimension(&s.discs, n / 10, n, 10));
                 let rg = dla::radius_of_gyration(&s.discs);
@@ -48,7 +54,9 @@ fn measure_dla_dimension() {
             }
             let (ma, ea) = mean_se(&a);
             let (mb, eb) = mean_se(&b);
-            println!("DLA min_step={step} n={n} (8 seeds): D_Rg = {ma:.3} ± {ea:.3}, D_N(rho) = {mb:.3} ± {eb:.3}");
+            println!(
+                "DLA min_step={step} n={n} (8 seeds): D_Rg = {ma:.3} ± {ea:.3}, D_N(rho) = {mb:.3} ± {eb:.3}"
+            );
         }
     }
 }
@@ -239,11 +247,21 @@ fn measure_dla_gyration_dimension() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
-    let step: f64 = std::env::var("KNEADER_DLA_STEP").ok().and_then(|s| s.parse().ok()).unwrap_or(0.25);
+    let step: f64 = std::env::var("KNEADER_DLA_STEP")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.25);
     let mut all = Vec::new();
     let mut mr = Vec::new();
     for seed in 1..=seeds {
-        let s = dla::grow(&DlaParams { min_step: step, ..DlaParams::new(n) }, seed).unwrap();
+        let s = dla::grow(
+            &DlaParams {
+                min_step: step,
+                ..DlaParams::new(n)
+            },
+            seed,
+        )
+        .unwrap();
         all.push(dla::gyration_dimension(&s.discs, n / 10, n, 10));
         let rg = dla::radius_of_gyration(&s.discs);
         mr.push(dla::mass_radius_dimension(&s.discs, 10.0, 0.5 * rg, 12));

@@ -55,8 +55,16 @@ pub fn project(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
         }
     }
     let s = s.max(0.0);
-    let t = if rows.has_t() { b.clamp(-mu * s, mu * s) } else { 0.0 };
-    let r = if rows.has_r() { c.clamp(-mr * s, mr * s) } else { 0.0 };
+    let t = if rows.has_t() {
+        b.clamp(-mu * s, mu * s)
+    } else {
+        0.0
+    };
+    let r = if rows.has_r() {
+        c.clamp(-mr * s, mr * s)
+    } else {
+        0.0
+    };
     [s, t, r]
 }
 
@@ -103,7 +111,12 @@ mod tests {
     use crate::problem::Rows;
 
     fn law3() -> ContactLaw {
-        ContactLaw { rows: Rows::NTR, mu: 0.3, mu_r: 0.2, cohesion: 0.0 }
+        ContactLaw {
+            rows: Rows::NTR,
+            mu: 0.3,
+            mu_r: 0.2,
+            cohesion: 0.0,
+        }
     }
 
     fn brute_force(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
@@ -124,7 +137,14 @@ mod tests {
     #[test]
     fn projection_matches_brute_force() {
         let law = law3();
-        let pts = [[1.0, 0.1, 0.05], [1.0, 2.0, 0.05], [1.0, 2.0, 3.0], [-0.5, 2.0, 0.1], [0.2, -5.0, 4.0], [-3.0, 0.1, 0.1]];
+        let pts = [
+            [1.0, 0.1, 0.05],
+            [1.0, 2.0, 0.05],
+            [1.0, 2.0, 3.0],
+            [-0.5, 2.0, 0.1],
+            [0.2, -5.0, 4.0],
+            [-3.0, 0.1, 0.1],
+        ];
         for x in pts {
             let p = project(&law, x);
             let q = brute_force(&law, x);
@@ -150,7 +170,12 @@ mod tests {
 
     #[test]
     fn absent_rows_project_to_zero() {
-        let law = ContactLaw { rows: Rows::N, mu: 0.0, mu_r: 0.0, cohesion: 0.0 };
+        let law = ContactLaw {
+            rows: Rows::N,
+            mu: 0.0,
+            mu_r: 0.0,
+            cohesion: 0.0,
+        };
         assert_eq!(project(&law, [2.0, 1.0, 1.0]), [2.0, 0.0, 0.0]);
         assert_eq!(project(&law, [-2.0, 1.0, 1.0]), [0.0, 0.0, 0.0]);
     }
@@ -158,7 +183,12 @@ mod tests {
     #[test]
     fn natural_map_vanishes_at_sliding_solution() {
         // Sliding: r on the cone boundary opposing u_t, u_n = 0 (exact law).
-        let law = ContactLaw { rows: Rows::NT, mu: 0.5, mu_r: 0.0, cohesion: 0.0 };
+        let law = ContactLaw {
+            rows: Rows::NT,
+            mu: 0.5,
+            mu_r: 0.0,
+            cohesion: 0.0,
+        };
         let e = natural_map(&law, [2.0, -1.0, 0.0], [0.0, 3.0, 0.0], true);
         assert!(e.iter().all(|x| x.abs() < 1e-14), "{e:?}");
         // Relaxed law: the same pair violates complementarity unless u_n = μ|u_t|.

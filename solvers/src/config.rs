@@ -26,7 +26,11 @@ pub enum SolverKind {
 
 impl SolverKind {
     /// All kinds, in a stable order.
-    pub const ALL: [SolverKind; 3] = [SolverKind::Nsgs, SolverKind::Clarabel, SolverKind::ClarabelRelaxed];
+    pub const ALL: [SolverKind; 3] = [
+        SolverKind::Nsgs,
+        SolverKind::Clarabel,
+        SolverKind::ClarabelRelaxed,
+    ];
 
     /// Stable name.
     pub fn as_str(self) -> &'static str {
@@ -59,33 +63,42 @@ pub struct UnknownName {
 impl FromStr for SolverKind {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        SolverKind::ALL.into_iter().find(|k| k.as_str() == s).ok_or_else(|| UnknownName {
-            what: "solver",
-            name: s.to_string(),
-            choices: "nsgs, clarabel, clarabel-relaxed",
-        })
+        SolverKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| UnknownName {
+                what: "solver",
+                name: s.to_string(),
+                choices: "nsgs, clarabel, clarabel-relaxed",
+            })
     }
 }
 
 impl FromStr for Form {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        [Form::Auto, Form::Primal, Form::Dual].into_iter().find(|f| f.as_str() == s).ok_or_else(|| UnknownName {
-            what: "Clarabel form",
-            name: s.to_string(),
-            choices: "auto, primal, dual",
-        })
+        [Form::Auto, Form::Primal, Form::Dual]
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| UnknownName {
+                what: "Clarabel form",
+                name: s.to_string(),
+                choices: "auto, primal, dual",
+            })
     }
 }
 
 impl FromStr for LinearSolver {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        [LinearSolver::Qdldl, LinearSolver::Faer].into_iter().find(|f| f.as_str() == s).ok_or_else(|| UnknownName {
-            what: "linear solver",
-            name: s.to_string(),
-            choices: "qdldl, faer",
-        })
+        [LinearSolver::Qdldl, LinearSolver::Faer]
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| UnknownName {
+                what: "linear solver",
+                name: s.to_string(),
+                choices: "qdldl, faer",
+            })
     }
 }
 
@@ -150,7 +163,10 @@ impl SolverConfig {
             form: self.form,
             exact: self.kind == SolverKind::Clarabel,
             tol: self.tol,
-            max_iter: self.max_iter.map(|m| m.min(u32::MAX as usize) as u32).unwrap_or(d.max_iter),
+            max_iter: self
+                .max_iter
+                .map(|m| m.min(u32::MAX as usize) as u32)
+                .unwrap_or(d.max_iter),
             max_outer: self.max_outer.unwrap_or(d.max_outer),
             linear_solver: self.linear_solver,
             ..d
@@ -161,7 +177,9 @@ impl SolverConfig {
     pub fn validate(&self) -> Result<(), SettingsError> {
         match self.kind {
             SolverKind::Nsgs => self.nsgs_settings().validate(),
-            SolverKind::Clarabel | SolverKind::ClarabelRelaxed => self.clarabel_settings().validate(),
+            SolverKind::Clarabel | SolverKind::ClarabelRelaxed => {
+                self.clarabel_settings().validate()
+            }
         }
     }
 
@@ -170,7 +188,9 @@ impl SolverConfig {
         self.validate()?;
         Ok(match self.kind {
             SolverKind::Nsgs => Box::new(Nsgs::new(self.nsgs_settings())),
-            SolverKind::Clarabel | SolverKind::ClarabelRelaxed => Box::new(Clarabel::new(self.clarabel_settings())),
+            SolverKind::Clarabel | SolverKind::ClarabelRelaxed => {
+                Box::new(Clarabel::new(self.clarabel_settings()))
+            }
         })
     }
 
@@ -183,8 +203,10 @@ impl SolverConfig {
                 if !self.warm_start {
                     s.push_str("-cold");
                 }
-                if let Order::Random { .. } = self.order {
-                    s.push_str("-random");
+                match self.order {
+                    Order::Random { .. } => s.push_str("-random"),
+                    Order::Symmetric => s.push_str("-sym"),
+                    Order::Sequential => {}
                 }
                 if self.relaxation != d.relaxation {
                     s.push_str(&format!("-w{}", self.relaxation));
@@ -215,7 +237,10 @@ mod tests {
             assert_eq!(k.as_str().parse::<SolverKind>().unwrap(), k);
         }
         let e = "gauss".parse::<SolverKind>().unwrap_err();
-        assert_eq!(e.to_string(), "unknown solver 'gauss' (choose one of: nsgs, clarabel, clarabel-relaxed)");
+        assert_eq!(
+            e.to_string(),
+            "unknown solver 'gauss' (choose one of: nsgs, clarabel, clarabel-relaxed)"
+        );
     }
 
     #[test]

@@ -30,8 +30,8 @@ pub mod testing;
 
 pub use config::{SolverConfig, SolverKind};
 pub use error::{ProblemError, SettingsError, SolveError};
-pub use residual::{residuals, Residuals};
-pub use problem::{Ccp, ContactLaw, DelassusOp, JacobianOp, Operator, Rows, DOF, N, R, T};
+pub use problem::{Ccp, ContactLaw, DOF, DelassusOp, JacobianOp, N, Operator, R, Rows, T};
+pub use residual::{Residuals, residuals};
 pub use status::{SolveInfo, Status};
 
 /// A CCP solver. Implementations keep their workspace across calls (`&mut self`).

@@ -108,7 +108,12 @@ pub struct ContactLaw {
 impl ContactLaw {
     /// The law with exactly the rows `mu` and `mu_r` need.
     pub fn new(mu: f64, mu_r: f64, cohesion: f64) -> Self {
-        ContactLaw { rows: Rows::for_law(mu, mu_r), mu, mu_r, cohesion }
+        ContactLaw {
+            rows: Rows::for_law(mu, mu_r),
+            mu,
+            mu_r,
+            cohesion,
+        }
     }
 }
 
@@ -186,17 +191,32 @@ impl Ccp {
         for (a, l) in self.laws.iter().enumerate() {
             for (name, v) in [("mu", l.mu), ("mu_r", l.mu_r), ("cohesion", l.cohesion)] {
                 if !v.is_finite() {
-                    return Err(ProblemError::NonFinite { what: name, contact: a });
+                    return Err(ProblemError::NonFinite {
+                        what: name,
+                        contact: a,
+                    });
                 }
                 if v < 0.0 {
-                    return Err(ProblemError::Negative { what: name, contact: a, value: v });
+                    return Err(ProblemError::Negative {
+                        what: name,
+                        contact: a,
+                        value: v,
+                    });
                 }
             }
             if !l.rows.has_t() && l.mu > 0.0 {
-                return Err(ProblemError::MissingRow { row: "tangential", coefficient: "mu", contact: a });
+                return Err(ProblemError::MissingRow {
+                    row: "tangential",
+                    coefficient: "mu",
+                    contact: a,
+                });
             }
             if !l.rows.has_r() && l.mu_r > 0.0 {
-                return Err(ProblemError::MissingRow { row: "rolling", coefficient: "mu_r", contact: a });
+                return Err(ProblemError::MissingRow {
+                    row: "rolling",
+                    coefficient: "mu_r",
+                    contact: a,
+                });
             }
         }
         match &self.op {
@@ -209,29 +229,53 @@ impl Ccp {
                         found: j.v_free.len(),
                     });
                 }
-                for (what, len) in [("bodies", j.bodies.len()), ("jac", j.jac.len()), ("b", j.b.len())] {
+                for (what, len) in [
+                    ("bodies", j.bodies.len()),
+                    ("jac", j.jac.len()),
+                    ("b", j.b.len()),
+                ] {
                     if len != nc {
-                        return Err(ProblemError::Length { what, expected: nc, found: len });
+                        return Err(ProblemError::Length {
+                            what,
+                            expected: nc,
+                            found: len,
+                        });
                     }
                 }
                 let nb = nd / DOF;
                 if let Some(k) = j.inv_mass.iter().position(|x| !x.is_finite() || *x < 0.0) {
-                    return Err(ProblemError::BadDof { what: "inv_mass", dof: k });
+                    return Err(ProblemError::BadDof {
+                        what: "inv_mass",
+                        dof: k,
+                    });
                 }
                 if let Some(k) = j.v_free.iter().position(|x| !x.is_finite()) {
-                    return Err(ProblemError::BadDof { what: "v_free", dof: k });
+                    return Err(ProblemError::BadDof {
+                        what: "v_free",
+                        dof: k,
+                    });
                 }
                 for a in 0..nc {
                     let [bi, bj] = j.bodies[a];
                     if bi as usize >= nb || bj as usize >= nb {
-                        return Err(ProblemError::BodyIndex { contact: a, bodies: nb });
+                        return Err(ProblemError::BodyIndex {
+                            contact: a,
+                            bodies: nb,
+                        });
                     }
                     if bi == bj {
                         return Err(ProblemError::SelfContact { contact: a });
                     }
-                    let finite = j.jac[a].iter().flatten().chain(j.b[a].iter()).all(|x| x.is_finite());
+                    let finite = j.jac[a]
+                        .iter()
+                        .flatten()
+                        .chain(j.b[a].iter())
+                        .all(|x| x.is_finite());
                     if !finite {
-                        return Err(ProblemError::NonFinite { what: "jacobian or gap term", contact: a });
+                        return Err(ProblemError::NonFinite {
+                            what: "jacobian or gap term",
+                            contact: a,
+                        });
                     }
                     // The normal row must see some mass, otherwise W_nn = 0 and the contact
                     // cannot be solved (two kinematic bodies).
@@ -243,26 +287,51 @@ impl Ccp {
             }
             Operator::Delassus(d) => {
                 if d.row_ptr.len() != nc + 1 || d.q.len() != nc {
-                    return Err(ProblemError::Length { what: "row_ptr/q", expected: nc + 1, found: d.row_ptr.len() });
+                    return Err(ProblemError::Length {
+                        what: "row_ptr/q",
+                        expected: nc + 1,
+                        found: d.row_ptr.len(),
+                    });
                 }
-                if d.row_ptr[0] != 0 || d.row_ptr[nc] != d.cols.len() || d.cols.len() != d.blocks.len() {
-                    return Err(ProblemError::Length { what: "block storage", expected: d.cols.len(), found: d.blocks.len() });
+                if d.row_ptr[0] != 0
+                    || d.row_ptr[nc] != d.cols.len()
+                    || d.cols.len() != d.blocks.len()
+                {
+                    return Err(ProblemError::Length {
+                        what: "block storage",
+                        expected: d.cols.len(),
+                        found: d.blocks.len(),
+                    });
                 }
                 for a in 0..nc {
                     let (lo, hi) = (d.row_ptr[a], d.row_ptr[a + 1]);
                     if lo > hi {
-                        return Err(ProblemError::Length { what: "row_ptr (decreasing)", expected: lo, found: hi });
+                        return Err(ProblemError::Length {
+                            what: "row_ptr (decreasing)",
+                            expected: lo,
+                            found: hi,
+                        });
                     }
                     let cols = &d.cols[lo..hi];
-                    if cols.windows(2).any(|w| w[0] >= w[1]) || cols.iter().any(|&c| c as usize >= nc) {
+                    if cols.windows(2).any(|w| w[0] >= w[1])
+                        || cols.iter().any(|&c| c as usize >= nc)
+                    {
                         return Err(ProblemError::BlockColumns { contact: a });
                     }
                     if !cols.contains(&(a as u32)) {
                         return Err(ProblemError::MissingDiagonal { contact: a });
                     }
-                    let finite = d.blocks[lo..hi].iter().flatten().flatten().chain(d.q[a].iter()).all(|x| x.is_finite());
+                    let finite = d.blocks[lo..hi]
+                        .iter()
+                        .flatten()
+                        .flatten()
+                        .chain(d.q[a].iter())
+                        .all(|x| x.is_finite());
                     if !finite {
-                        return Err(ProblemError::NonFinite { what: "W or q", contact: a });
+                        return Err(ProblemError::NonFinite {
+                            what: "W or q",
+                            contact: a,
+                        });
                     }
                     let wnn = self.diagonal_block(a)[N][N];
                     if !(wnn > 0.0) {
@@ -309,7 +378,9 @@ impl Ccp {
 
     /// Body velocities `v = v_free + M⁻¹ Hᵀ r̃` (Jacobian form only; `None` for a Delassus form).
     pub fn body_velocities(&self, r: &[[f64; 3]]) -> Option<Vec<f64>> {
-        let Operator::Jacobian(j) = &self.op else { return None };
+        let Operator::Jacobian(j) = &self.op else {
+            return None;
+        };
         let mut v = j.v_free.clone();
         for (a, ra) in r.iter().enumerate() {
             let m = self.laws[a].rows.mask();
@@ -382,7 +453,10 @@ impl Ccp {
 
     /// Physical normal impulses `r_n = r̃_n − c_α` (negative under cohesive tension).
     pub fn physical_impulses(&self, r: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        r.iter().zip(&self.laws).map(|(x, l)| [x[N] - l.cohesion, x[T], x[R]]).collect()
+        r.iter()
+            .zip(&self.laws)
+            .map(|(x, l)| [x[N] - l.cohesion, x[T], x[R]])
+            .collect()
     }
 }
 
@@ -456,6 +530,14 @@ impl Ccp {
             row_ptr.push(cols.len());
         }
         let q = self.q();
-        Ccp { laws: self.laws.clone(), op: Operator::Delassus(DelassusOp { row_ptr, cols, blocks, q }) }
+        Ccp {
+            laws: self.laws.clone(),
+            op: Operator::Delassus(DelassusOp {
+                row_ptr,
+                cols,
+                blocks,
+                q,
+            }),
+        }
     }
 }

@@ -44,7 +44,9 @@ fn norm2(v: &[[f64; 3]]) -> f64 {
 }
 
 fn norm_inf(v: &[[f64; 3]]) -> f64 {
-    v.iter().map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()).fold(0.0, f64::max)
+    v.iter()
+        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+        .fold(0.0, f64::max)
 }
 
 fn divide(x: f64, scale: f64) -> f64 {
@@ -56,10 +58,14 @@ pub fn residuals(p: &Ccp, r: &[[f64; 3]]) -> Residuals {
     assert_eq!(r.len(), p.len(), "one impulse per contact");
     let u = p.velocities(r);
     let q = p.q();
-    let rm: Vec<[f64; 3]> = r.iter().zip(&p.laws).map(|(x, l)| {
-        let m = l.rows.mask();
-        [x[0] * m[0], x[1] * m[1], x[2] * m[2]]
-    }).collect();
+    let rm: Vec<[f64; 3]> = r
+        .iter()
+        .zip(&p.laws)
+        .map(|(x, l)| {
+            let m = l.rows.mask();
+            [x[0] * m[0], x[1] * m[1], x[2] * m[2]]
+        })
+        .collect();
     let (mut se, mut sr, mut emax) = (0.0, 0.0, 0.0f64);
     let (mut pen, mut viol) = (0.0f64, 0.0f64);
     for a in 0..p.len() {
@@ -80,7 +86,11 @@ pub fn residuals(p: &Ccp, r: &[[f64; 3]]) -> Residuals {
     Residuals {
         exact: divide(se.sqrt(), scale),
         relaxed: divide(sr.sqrt(), scale),
-        siconos: if rolling { divide(se.sqrt(), nq) } else { divide(se.sqrt(), scale) },
+        siconos: if rolling {
+            divide(se.sqrt(), nq)
+        } else {
+            divide(se.sqrt(), scale)
+        },
         exact_max: divide(emax, scale_inf),
         max_penetration_velocity: pen.max(0.0),
         max_cone_violation: viol,

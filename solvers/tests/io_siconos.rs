@@ -4,7 +4,8 @@
 mod io_common;
 
 use ccp_solvers::io::{
-    Format, IoError, SiconosHeader, Storage, read_problem_file, read_siconos, read_siconos_file, write_siconos,
+    Format, IoError, SiconosHeader, Storage, read_problem_file, read_siconos, read_siconos_file,
+    write_siconos,
 };
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::{Ccp, N, Operator, R, Rows, Solver, Status, T, residuals};
@@ -21,8 +22,12 @@ fn import(text: &str) -> Result<(Ccp, SiconosHeader), IoError> {
 }
 
 fn w_entry(p: &Ccp, a: usize, b: usize, i: usize, j: usize) -> f64 {
-    let Operator::Delassus(d) = &p.op else { panic!("delassus") };
-    (d.row_ptr[a]..d.row_ptr[a + 1]).find(|&k| d.cols[k] as usize == b).map_or(0.0, |k| d.blocks[k][i][j])
+    let Operator::Delassus(d) = &p.op else {
+        panic!("delassus")
+    };
+    (d.row_ptr[a]..d.row_ptr[a + 1])
+        .find(|&k| d.cols[k] as usize == b)
+        .map_or(0.0, |k| d.blocks[k][i][j])
 }
 
 #[test]
@@ -33,10 +38,23 @@ fn export_then_import_reproduces_w_q_and_the_laws_with_decoupled_padding() {
         let q = p.q();
         for storage in [Storage::Dense, Storage::SparseBlock] {
             let (s, h) = import(&export(&p, storage)).expect("import");
-            assert_eq!(h, SiconosHeader { dimension: d, storage });
+            assert_eq!(
+                h,
+                SiconosHeader {
+                    dimension: d,
+                    storage
+                }
+            );
             assert_eq!(s.len(), p.len());
-            let wmax = w.iter().flatten().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-            let Operator::Delassus(sd) = &s.op else { panic!() };
+            let wmax = w
+                .iter()
+                .flatten()
+                .flatten()
+                .flatten()
+                .fold(0.0f64, |m, x| m.max(x.abs()));
+            let Operator::Delassus(sd) = &s.op else {
+                panic!()
+            };
             for a in 0..p.len() {
                 let (la, ls) = (p.laws[a], s.laws[a]);
                 assert_eq!(ls.rows, if d == 2 { Rows::NT } else { Rows::NTR });
@@ -56,7 +74,10 @@ fn export_then_import_reproduces_w_q_and_the_laws_with_decoupled_padding() {
                             } else {
                                 0.0
                             };
-                            assert!((got - want).abs() <= 1e-14 * wmax, "W ({a},{b}) [{i}][{j}]: {got} vs {want}");
+                            assert!(
+                                (got - want).abs() <= 1e-14 * wmax,
+                                "W ({a},{b}) [{i}][{j}]: {got} vs {want}"
+                            );
                         }
                     }
                 }
@@ -67,13 +88,21 @@ fn export_then_import_reproduces_w_q_and_the_laws_with_decoupled_padding() {
 
 #[test]
 fn kneader_written_files_read_back_identically() {
-    for (seed, mix) in [(21, Mix::AllNT), (22, Mix::AllNTR), (23, Mix::Planar), (24, Mix::Rolling)] {
+    for (seed, mix) in [
+        (21, Mix::AllNT),
+        (22, Mix::AllNTR),
+        (23, Mix::Planar),
+        (24, Mix::Rolling),
+    ] {
         let p = random_problem(seed, 8, 10, mix, false);
         for storage in [Storage::Dense, Storage::SparseBlock] {
             let text = export(&p, storage);
             let (s, _) = import(&text).expect("import");
             let again = export(&s, storage);
-            assert_eq!(again, text, "seed {seed} {storage:?}: re-export is byte-identical");
+            assert_eq!(
+                again, text,
+                "seed {seed} {storage:?}: re-export is byte-identical"
+            );
             let (s2, _) = import(&again).expect("re-import");
             assert_eq!(s2, s, "seed {seed} {storage:?}");
         }
@@ -89,9 +118,18 @@ fn kneader_written_files_read_back_identically() {
 fn packings_with_mixed_rows_and_cohesion_round_trip() {
     use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
     for (seed, mu_r) in [(5, 0.0), (6, 0.2)] {
-        let opts = RandomCcpOptions { mixed_rows: mu_r > 0.0, mu_r, cohesion: 0.03, ..RandomCcpOptions::packing(6, 5) };
+        let opts = RandomCcpOptions {
+            mixed_rows: mu_r > 0.0,
+            mu_r,
+            cohesion: 0.03,
+            ..RandomCcpOptions::packing(6, 5)
+        };
         let p = random_ccp(seed, opts);
-        let d = if p.laws.iter().any(|l| l.rows.has_r()) { 3 } else { 2 };
+        let d = if p.laws.iter().any(|l| l.rows.has_r()) {
+            3
+        } else {
+            2
+        };
         for storage in [Storage::Dense, Storage::SparseBlock] {
             let text = export(&p, storage);
             let (s, h) = import(&text).unwrap();
@@ -127,14 +165,25 @@ fn padded_files_are_solved_by_clarabel_in_dual_form() {
         let p = random_problem(seed, 10, 8, mix, true);
         let (s, _) = import(&export(&p, Storage::SparseBlock)).unwrap();
         for exact in [false, true] {
-            let mut c =
-                Clarabel::new(ClarabelSettings { exact, form: Form::Dual, tol: 1e-9, ..ClarabelSettings::default() });
+            let mut c = Clarabel::new(ClarabelSettings {
+                exact,
+                form: Form::Dual,
+                tol: 1e-9,
+                ..ClarabelSettings::default()
+            });
             let mut r = vec![[0.0; 3]; s.len()];
             let info = c.solve(&s, &mut r).expect("solve");
             let res = residuals(&s, &r);
-            assert_eq!(info.status, Status::Converged, "seed {seed} exact {exact}: {info:?}");
+            assert_eq!(
+                info.status,
+                Status::Converged,
+                "seed {seed} exact {exact}: {info:?}"
+            );
             let judged = if exact { res.exact } else { res.relaxed };
-            assert!(judged < 1e-7 && res.max_cone_violation < 1e-9, "seed {seed} exact {exact}: {res:?}");
+            assert!(
+                judged < 1e-7 && res.max_cone_violation < 1e-9,
+                "seed {seed} exact {exact}: {res:?}"
+            );
         }
     }
 }
@@ -143,7 +192,11 @@ fn padded_files_are_solved_by_clarabel_in_dual_form() {
 fn padding_leaves_the_solution_and_the_error_unchanged() {
     for (seed, mix) in [(31, Mix::Planar), (32, Mix::Rolling)] {
         let p = random_problem(seed, 10, 8, mix, true);
-        let mut nsgs = Nsgs::new(NsgsSettings { tol: 1e-13, max_iter: 100_000, ..NsgsSettings::default() });
+        let mut nsgs = Nsgs::new(NsgsSettings {
+            tol: 1e-13,
+            max_iter: 100_000,
+            ..NsgsSettings::default()
+        });
         let mut r = vec![[0.0; 3]; p.len()];
         let info = nsgs.solve(&p, &mut r).expect("solve");
         assert_eq!(info.status, Status::Converged);
@@ -155,12 +208,19 @@ fn padding_leaves_the_solution_and_the_error_unchanged() {
         for a in 0..p.len() {
             for k in [N, T, R] {
                 let want = if p.laws[a].rows.has(k) { r[a][k] } else { 0.0 };
-                assert!((rs[a][k] - want).abs() <= 1e-9 * scale, "contact {a} row {k}: {} vs {want}", rs[a][k]);
+                assert!(
+                    (rs[a][k] - want).abs() <= 1e-9 * scale,
+                    "contact {a} row {k}: {} vs {want}",
+                    rs[a][k]
+                );
             }
         }
         // The padded problem judges any impulses as the original does (same errors, same norms);
         // compared away from the solution, where the residual is not round-off.
-        let rp: Vec<[f64; 3]> = r.iter().map(|x| [0.9 * x[N] + 0.01, 0.5 * x[T] - 0.002, 1.1 * x[R]]).collect();
+        let rp: Vec<[f64; 3]> = r
+            .iter()
+            .map(|x| [0.9 * x[N] + 0.01, 0.5 * x[T] - 0.002, 1.1 * x[R]])
+            .collect();
         let rp_padded: Vec<[f64; 3]> = rp
             .iter()
             .zip(&p.laws)
@@ -171,8 +231,14 @@ fn padding_leaves_the_solution_and_the_error_unchanged() {
             .collect();
         let (e0, e1) = (residuals(&p, &rp), residuals(&s, &rp_padded));
         assert!(e0.siconos > 1e-3, "{e0:?}");
-        assert!((e0.siconos - e1.siconos).abs() <= 1e-12 * e0.siconos.max(1e-300) + 1e-18, "{e0:?} vs {e1:?}");
-        assert!((e0.exact - e1.exact).abs() <= 1e-12 * e0.exact.max(1e-300) + 1e-18, "{e0:?} vs {e1:?}");
+        assert!(
+            (e0.siconos - e1.siconos).abs() <= 1e-12 * e0.siconos.max(1e-300) + 1e-18,
+            "{e0:?} vs {e1:?}"
+        );
+        assert!(
+            (e0.exact - e1.exact).abs() <= 1e-12 * e0.exact.max(1e-300) + 1e-18,
+            "{e0:?} vs {e1:?}"
+        );
     }
 }
 
@@ -193,7 +259,15 @@ fn every_shipped_example_is_read() {
         let name = path.file_name().unwrap().to_str().unwrap();
         let rolling = name.starts_with("r") || name.contains("rfc2d");
         assert_eq!(h.dimension, if rolling { 3 } else { 2 }, "{name}");
-        assert_eq!(h.storage, if name.contains("dense") { Storage::Dense } else { Storage::SparseBlock }, "{name}");
+        assert_eq!(
+            h.storage,
+            if name.contains("dense") {
+                Storage::Dense
+            } else {
+                Storage::SparseBlock
+            },
+            "{name}"
+        );
         // Our writer reproduces the same problem from it.
         let (back, _) = import(&export(&p, h.storage)).unwrap();
         assert_eq!(back, p, "{name}");
@@ -202,7 +276,10 @@ fn every_shipped_example_is_read() {
     for name in ["stack10_sbm.dat", "rstack10_sbm.dat"] {
         let text = std::fs::read_to_string(example(name)).unwrap();
         let (p, _) = import(&text).unwrap();
-        assert!(export(&p, Storage::SparseBlock) == text, "{name}: re-export differs from the Siconos-written file");
+        assert!(
+            export(&p, Storage::SparseBlock) == text,
+            "{name}: re-export differs from the Siconos-written file"
+        );
     }
     // The two tiny fc2d files hold the same problem in the two storages.
     let (a, _) = read_siconos_file(example("tiny_fc2d_dense.dat")).unwrap();
@@ -213,8 +290,13 @@ fn every_shipped_example_is_read() {
 /// Solve tightly with NSGS, from zero.
 fn nsgs(p: &Ccp, tol: f64) -> Vec<[f64; 3]> {
     let mut r = vec![[0.0; 3]; p.len()];
-    let info =
-        Nsgs::new(NsgsSettings { tol, max_iter: 200_000, ..NsgsSettings::default() }).solve(p, &mut r).expect("solve");
+    let info = Nsgs::new(NsgsSettings {
+        tol,
+        max_iter: 200_000,
+        ..NsgsSettings::default()
+    })
+    .solve(p, &mut r)
+    .expect("solve");
     assert_eq!(info.status, Status::Converged, "{info:?}");
     r
 }
@@ -239,7 +321,10 @@ fn tiny_examples_solve_to_their_hand_solution() {
     let (p, _) = read_siconos_file(example("tiny_rfc2d_dense.dat")).unwrap();
     let r = nsgs(&p, 1e-14);
     let det: f64 = 6.0 * 4.0 - 0.25;
-    let (rt, mr) = (-(0.3 * 4.0 - 0.5 * 0.2) / det, -(6.0 * 0.2 - 0.5 * 0.3) / det);
+    let (rt, mr) = (
+        -(0.3 * 4.0 - 0.5 * 0.2) / det,
+        -(6.0 * 0.2 - 0.5 * 0.3) / det,
+    );
     assert!(rt.abs() <= 0.25 && mr.abs() <= 0.05);
     let want = [0.5, rt, mr];
     for k in 0..3 {
@@ -256,12 +341,22 @@ fn ten_disc_stacks_solve_to_the_analytic_impulses() {
     for (name, d) in [("stack10_sbm.dat", 2), ("rstack10_sbm.dat", 3)] {
         let (p, hd) = read_siconos_file(example(name)).unwrap();
         assert_eq!((hd.dimension, p.len()), (d, nd));
-        assert!((p.diagonal_block(0)[N][N] - 1.0 / m).abs() < 1e-14, "R = 0.5 discs");
+        assert!(
+            (p.diagonal_block(0)[N][N] - 1.0 / m).abs() < 1e-14,
+            "R = 0.5 discs"
+        );
         let r = nsgs(&p, 1e-13);
         for (k, rk) in r.iter().enumerate() {
             let want = (nd - k) as f64 * m * g * h;
-            assert!((rk[N] - want).abs() <= 1e-9 * want, "{name} contact {k}: r_n = {} vs {want}", rk[N]);
-            assert!(rk[T].abs() <= 1e-10 * want && rk[R].abs() <= 1e-10 * want, "{name} contact {k}: {rk:?}");
+            assert!(
+                (rk[N] - want).abs() <= 1e-9 * want,
+                "{name} contact {k}: r_n = {} vs {want}",
+                rk[N]
+            );
+            assert!(
+                rk[T].abs() <= 1e-10 * want && rk[R].abs() <= 1e-10 * want,
+                "{name} contact {k}: {rk:?}"
+            );
         }
         assert!(residuals(&p, &r).siconos < 1e-10);
     }
@@ -278,7 +373,10 @@ fn tokens_replaced(text: &str, index: usize, with: &str) -> String {
     let mut out = String::new();
     for line in text.split_inclusive('\n') {
         let mut l = String::new();
-        for (i, piece) in line.split_inclusive(|c: char| c.is_whitespace()).enumerate() {
+        for (i, piece) in line
+            .split_inclusive(|c: char| c.is_whitespace())
+            .enumerate()
+        {
             let _ = i;
             let tok = piece.trim_end();
             if !tok.is_empty() {
@@ -306,37 +404,104 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
     // Tokens of tiny_fc2d_dense: d nc st n n n n (lines 1-6) | 16 entries (7..23, lines 7-10, one
     // column a line) | q (23..27, line 11) | mu (27, 28, line 12).
     let cases: Vec<(&str, String, &[&str])> = vec![
-        ("truncated", dense[..dense.len() - 5].to_string(), &["unexpected end of file", "mu[1]"]),
-        ("cut in q", dense[..dense.len() - 13].to_string(), &["unexpected end of file", "q[3]"]),
-        ("empty", String::new(), &["unexpected end of file", "dimension"]),
-        ("wrong nc", edit(&dense, "2\n2\n0\n4", "2\n3\n0\n4"), &["line 4", "row count", "expected 6"]),
-        ("dimension", edit(&dense, "2\n2\n0", "4\n2\n0"), &["line 1", "dimension 4"]),
+        (
+            "truncated",
+            dense[..dense.len() - 5].to_string(),
+            &["unexpected end of file", "mu[1]"],
+        ),
+        (
+            "cut in q",
+            dense[..dense.len() - 13].to_string(),
+            &["unexpected end of file", "q[3]"],
+        ),
+        (
+            "empty",
+            String::new(),
+            &["unexpected end of file", "dimension"],
+        ),
+        (
+            "wrong nc",
+            edit(&dense, "2\n2\n0\n4", "2\n3\n0\n4"),
+            &["line 4", "row count", "expected 6"],
+        ),
+        (
+            "dimension",
+            edit(&dense, "2\n2\n0", "4\n2\n0"),
+            &["line 1", "dimension 4"],
+        ),
         (
             "huge nc",
             edit(&dense, "2\n2\n0", "2\n100000000000\n0"),
             &["unexpected end of file", "100000000000 contacts"],
         ),
-        ("huge dense", edit(&dense, "2\n2\n0\n4\n4\n4\t4", "2\n20\n0\n40\n40\n40\t40"), &["40×40 dense"]),
+        (
+            "huge dense",
+            edit(&dense, "2\n2\n0\n4\n4\n4\t4", "2\n20\n0\n40\n40\n40\t40"),
+            &["40×40 dense"],
+        ),
         (
             "csparse",
             edit(&dense, "2\n2\n0\n", "2\n2\n2\n"),
             &["storage type 2", "CSparse", "dense (0) or sparse-block (1)"],
         ),
-        ("storage 7", edit(&dense, "2\n2\n0\n", "2\n2\n7\n"), &["line 3", "unknown storage type 7"]),
-        ("nan in W", tokens_replaced(&dense, 8, "nan"), &["line 7", "not a finite number", "row 1, column 0"]),
-        ("nan in q", tokens_replaced(&dense, 24, "NaN"), &["line 11", "q[1]", "not a finite number"]),
-        ("inf in mu", tokens_replaced(&dense, 27, "inf"), &["line 12", "mu[0]", "not a finite number"]),
-        ("word", tokens_replaced(&dense, 12, "x1.0"), &["line 8", "expected a number", "x1.0"]),
-        ("negative mu", tokens_replaced(&dense, 28, "-0.5"), &["line 12", "mu[1] = -0.5 is negative"]),
-        ("negative mu_r", tokens_replaced(&roll, 20, "-0.1"), &["mu_r[0] = -0.1 is negative"]),
-        ("non-symmetric", tokens_replaced(&dense, 9, "0.5"), &["not symmetric", "(0, 1)"]),
-        ("trailing", format!("{dense}0.7\n"), &["line 13", "unexpected '0.7'"]),
+        (
+            "storage 7",
+            edit(&dense, "2\n2\n0\n", "2\n2\n7\n"),
+            &["line 3", "unknown storage type 7"],
+        ),
+        (
+            "nan in W",
+            tokens_replaced(&dense, 8, "nan"),
+            &["line 7", "not a finite number", "row 1, column 0"],
+        ),
+        (
+            "nan in q",
+            tokens_replaced(&dense, 24, "NaN"),
+            &["line 11", "q[1]", "not a finite number"],
+        ),
+        (
+            "inf in mu",
+            tokens_replaced(&dense, 27, "inf"),
+            &["line 12", "mu[0]", "not a finite number"],
+        ),
+        (
+            "word",
+            tokens_replaced(&dense, 12, "x1.0"),
+            &["line 8", "expected a number", "x1.0"],
+        ),
+        (
+            "negative mu",
+            tokens_replaced(&dense, 28, "-0.5"),
+            &["line 12", "mu[1] = -0.5 is negative"],
+        ),
+        (
+            "negative mu_r",
+            tokens_replaced(&roll, 20, "-0.1"),
+            &["mu_r[0] = -0.1 is negative"],
+        ),
+        (
+            "non-symmetric",
+            tokens_replaced(&dense, 9, "0.5"),
+            &["not symmetric", "(0, 1)"],
+        ),
+        (
+            "trailing",
+            format!("{dense}0.7\n"),
+            &["line 13", "unexpected '0.7'"],
+        ),
         (
             "no mu_r",
-            roll.lines().take(roll.lines().count() - 1).collect::<Vec<_>>().join("\n"),
+            roll.lines()
+                .take(roll.lines().count() - 1)
+                .collect::<Vec<_>>()
+                .join("\n"),
             &["unexpected end of file", "mu_r", "3D friction-contact"],
         ),
-        ("singular", tokens_replaced(&dense, 7, "0.0"), &["contact 0", "W_nn is not positive"]),
+        (
+            "singular",
+            tokens_replaced(&dense, 7, "0.0"),
+            &["contact 0", "W_nn is not positive"],
+        ),
     ];
     for (name, text, needles) in &cases {
         let err = import(text).map(|_| ()).expect_err(name).to_string();
@@ -352,15 +517,32 @@ fn malformed_siconos_files_are_refused_with_a_named_reason() {
             "missing diagonal",
             {
                 let head = "2\n2\n1\n4\n4\n3\n2\n2\n2\t4\n2\t4\n3\n3\n0\t1\t3\n1\t0\t1\n";
-                let blocks = "0\n1.0\n0.0\n0.0\n-1.0\n1\n1.0\n0.0\n0.0\n-1.0\n2\n2.0\n0.0\n0.0\n6.0\n";
+                let blocks =
+                    "0\n1.0\n0.0\n0.0\n-1.0\n1\n1.0\n0.0\n0.0\n-1.0\n2\n2.0\n0.0\n0.0\n6.0\n";
                 format!("{head}{blocks}-1.0 0.2 -0.4 -0.1\n0.3 0.5\n")
             },
             &["contact 0", "diagonal block missing"],
         ),
-        ("block size", edit(&sbm, "2\t4\n2\t4", "3\t4\n2\t4"), &["line 9", "cumulative block-row size 0"]),
-        ("row pointers", edit(&sbm, "0\t2\t4", "0\t2\t5"), &["line 13", "block row pointer"]),
-        ("column order", edit(&sbm, "0\t1\t0\t1", "1\t0\t0\t1"), &["line 14", "not increasing"]),
-        ("block number", edit(&sbm, "\n3\n2.0", "\n5\n2.0"), &["the number of block 3 is 5"]),
+        (
+            "block size",
+            edit(&sbm, "2\t4\n2\t4", "3\t4\n2\t4"),
+            &["line 9", "cumulative block-row size 0"],
+        ),
+        (
+            "row pointers",
+            edit(&sbm, "0\t2\t4", "0\t2\t5"),
+            &["line 13", "block row pointer"],
+        ),
+        (
+            "column order",
+            edit(&sbm, "0\t1\t0\t1", "1\t0\t0\t1"),
+            &["line 14", "not increasing"],
+        ),
+        (
+            "block number",
+            edit(&sbm, "\n3\n2.0", "\n5\n2.0"),
+            &["the number of block 3 is 5"],
+        ),
     ];
     for (name, text, needles) in &sbm_cases {
         let err = import(text).map(|_| ()).expect_err(name).to_string();
@@ -386,13 +568,28 @@ fn export_packing_for_measurements() {
     let dir = std::path::PathBuf::from(dir);
     std::fs::create_dir_all(&dir).unwrap();
     for (name, mu_r) in [("packing18", 0.2), ("packing18-fc2d", 0.0)] {
-        let p = random_ccp(1, RandomCcpOptions { mu_r, cohesion: 0.02, ..RandomCcpOptions::packing(18, 18) });
-        let meta = Meta { source: Some(format!("testing::random_ccp seed 1, 18x18, mu_r {mu_r}")), ..Meta::default() };
+        let p = random_ccp(
+            1,
+            RandomCcpOptions {
+                mu_r,
+                cohesion: 0.02,
+                ..RandomCcpOptions::packing(18, 18)
+            },
+        );
+        let meta = Meta {
+            source: Some(format!("testing::random_ccp seed 1, 18x18, mu_r {mu_r}")),
+            ..Meta::default()
+        };
         let t = std::time::Instant::now();
         write_native_file(dir.join(format!("{name}.ccp")), &p, &meta).unwrap();
         let t_native = t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
-        write_siconos_file(dir.join(format!("{name}_sbm.dat")), &p, Storage::SparseBlock).unwrap();
+        write_siconos_file(
+            dir.join(format!("{name}_sbm.dat")),
+            &p,
+            Storage::SparseBlock,
+        )
+        .unwrap();
         let t_sbm = t.elapsed().as_secs_f64();
         eprintln!(
             "{name}: {} contacts, {} rows; write native {t_native:.3} s, sbm {t_sbm:.3} s",

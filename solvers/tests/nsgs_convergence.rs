@@ -121,6 +121,7 @@ fn converges_in_random_order_with_relaxation() {
     let p = random_ccp(5, RandomCcpOptions::packing(10, 10));
     for (order, omega) in [
         (Order::Random { seed: 9 }, 1.0),
+        (Order::Symmetric, 1.0),
         (Order::Sequential, 0.8),
         (Order::Random { seed: 1 }, 1.3),
     ] {

@@ -334,3 +334,30 @@ fn local_solver_public_entry_handles_an_open_contact() {
         .collect();
     assert!(u.iter().all(|x| x.abs() < 1e-15), "{u:?}");
 }
+
+#[test]
+fn symmetric_order_sweeps_forward_then_backward() {
+    let p = random_ccp(43, RandomCcpOptions::packing(8, 8));
+    let s = |order, max_iter| NsgsSettings {
+        order,
+        max_iter,
+        ..settings(1e-14)
+    };
+    let bits = |r: &[[f64; 3]]| r.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    // The first sweep is the forward one ...
+    let (a1, _) = solve_with(s(Order::Symmetric, 1), &p);
+    let (b1, _) = solve_with(s(Order::Sequential, 1), &p);
+    assert_eq!(bits(&a1), bits(&b1));
+    // ... the second runs backward, so the iterates part.
+    let (a2, _) = solve_with(s(Order::Symmetric, 2), &p);
+    let (b2, _) = solve_with(s(Order::Sequential, 2), &p);
+    assert!(max_diff(&a2, &b2) > 0.0, "second sweep is not reversed");
+    // And it converges.
+    let conv = NsgsSettings {
+        order: Order::Symmetric,
+        ..settings(1e-10)
+    };
+    let (r, info) = solve_with(conv, &p);
+    assert_eq!(info.status, Status::Converged, "{info:?}");
+    assert!(residuals(&p, &r).exact_max <= 1e-10);
+}

@@ -2,15 +2,15 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod aggregate;
+pub mod compare;
+pub mod experiment;
+pub mod hardcases;
+pub mod knead;
+pub mod prepare;
+pub mod record;
 pub mod run;
 pub mod solve;
-pub mod knead;
-pub mod experiment;
-pub mod aggregate;
-pub mod hardcases;
-pub mod record;
-pub mod compare;
-pub mod prepare;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]

@@ -77,8 +77,9 @@ pub fn run(args: Args) -> Result<()> {
     cfg.linear_solver = args.linear_solver;
     let mut solver = cfg.build().context("invalid solver settings")?;
     let mut r = vec![[0.0; 3]; p.len()];
-    let info =
-        solver.solve(&p, &mut r).with_context(|| format!("{} cannot solve {}", cfg.label(), args.problem.display()))?;
+    let info = solver
+        .solve(&p, &mut r)
+        .with_context(|| format!("{} cannot solve {}", cfg.label(), args.problem.display()))?;
     let res = residuals(&p, &r);
     if let Some(path) = &args.solution {
         write_solution(path, &p, &r)?;

@@ -1,7 +1,7 @@
 //! Solver variants by name: the inverse of [`SolverConfig::label`].
 //!
 //! A variant name is a solver kind (`nsgs`, `clarabel`, `clarabel-relaxed`) followed by
-//! `-`-separated modifiers: NSGS `cold` (no warm start), `random` (random order, seed 1),
+//! `-`-separated modifiers: NSGS `cold` (no warm start), `random` (random order, seed 1), `sym` (symmetric: alternately forward and backward),
 //! `wX` (relaxation ω = X); Clarabel `primal` / `dual` (QP form) and `faer` / `qdldl` (LDLᵀ
 //! backend). `--variants all` expands each plain kind into the variants worth comparing.
 
@@ -33,13 +33,14 @@ pub fn parse_variant(name: &str, tol: f64) -> Result<SolverConfig> {
         }
     }) else {
         bail!(
-            "unknown solver variant '{name}' (a kind nsgs, clarabel or clarabel-relaxed, then modifiers like -cold, -random, -w1.3, -dual, -faer)"
+            "unknown solver variant '{name}' (a kind nsgs, clarabel or clarabel-relaxed, then modifiers like -cold, -random, -sym, -w1.3, -dual, -faer)"
         );
     };
     let mut c = SolverConfig::new(kind, tol);
     for m in rest.split('-').filter(|m| !m.is_empty()) {
         match (kind, m) {
             (SolverKind::Nsgs, "cold") => c.warm_start = false,
+            (SolverKind::Nsgs, "sym") => c.order = Order::Symmetric,
             (SolverKind::Nsgs, "random") => {
                 c.order = Order::Random {
                     seed: RANDOM_ORDER_SEED,
@@ -70,7 +71,7 @@ pub fn parse_variant(name: &str, tol: f64) -> Result<SolverConfig> {
 /// The variants compared by default for a plain kind.
 pub fn default_variants(kind: SolverKind) -> &'static [&'static str] {
     match kind {
-        SolverKind::Nsgs => &["nsgs", "nsgs-cold", "nsgs-random", "nsgs-w1.3"],
+        SolverKind::Nsgs => &["nsgs", "nsgs-cold", "nsgs-random", "nsgs-sym", "nsgs-w1.3"],
         SolverKind::Clarabel => &["clarabel-primal", "clarabel-dual", "clarabel-primal-faer"],
         SolverKind::ClarabelRelaxed => &["clarabel-relaxed-primal", "clarabel-relaxed-dual"],
     }

@@ -63,14 +63,22 @@ impl From<ProblemError> for IoError {
 impl IoError {
     /// Attach a file name to this error.
     pub fn in_file(self, path: impl Into<PathBuf>) -> IoError {
-        IoError::File { path: path.into(), inner: Box::new(self) }
+        IoError::File {
+            path: path.into(),
+            inner: Box::new(self),
+        }
     }
 
     pub(crate) fn syntax(line: usize, msg: impl Into<String>) -> IoError {
-        IoError::Syntax { line, msg: msg.into() }
+        IoError::Syntax {
+            line,
+            msg: msg.into(),
+        }
     }
 
     pub(crate) fn truncated(expected: impl Into<String>) -> IoError {
-        IoError::Truncated { expected: expected.into() }
+        IoError::Truncated {
+            expected: expected.into(),
+        }
     }
 }

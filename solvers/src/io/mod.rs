@@ -78,7 +78,10 @@ impl Format {
 
 /// Read a problem file of format `format` (guessed from the content when `None`).
 /// Siconos files give a default [`Meta`] with `source` set to the path.
-pub fn read_problem_file(path: impl AsRef<Path>, format: Option<Format>) -> Result<(Ccp, Meta, Format), IoError> {
+pub fn read_problem_file(
+    path: impl AsRef<Path>,
+    format: Option<Format>,
+) -> Result<(Ccp, Meta, Format), IoError> {
     let path = path.as_ref();
     let inner = || -> Result<(Ccp, Meta, Format), IoError> {
         let mut text = String::new();
@@ -94,7 +97,10 @@ pub fn read_problem_file(path: impl AsRef<Path>, format: Option<Format>) -> Resu
             }
             Format::Siconos => {
                 let (p, _) = read_siconos(text.as_bytes())?;
-                let meta = Meta { source: Some(path.display().to_string()), ..Meta::default() };
+                let meta = Meta {
+                    source: Some(path.display().to_string()),
+                    ..Meta::default()
+                };
                 Ok((p, meta, format))
             }
         }
@@ -129,7 +135,11 @@ pub fn read_siconos_file(path: impl AsRef<Path>) -> Result<(Ccp, SiconosHeader),
 }
 
 /// Write a Siconos problem file; returns its dimension (2 or 3).
-pub fn write_siconos_file(path: impl AsRef<Path>, p: &Ccp, storage: Storage) -> Result<usize, IoError> {
+pub fn write_siconos_file(
+    path: impl AsRef<Path>,
+    p: &Ccp,
+    storage: Storage,
+) -> Result<usize, IoError> {
     let path = path.as_ref();
     let inner = || -> Result<usize, IoError> {
         let mut w = BufWriter::new(File::create(path)?);
@@ -162,7 +172,10 @@ pub fn check_symmetric(laws: &[ContactLaw], d: &DelassusOp) -> Result<(), Proble
     }
     let find = |a: usize, b: usize| -> Option<usize> {
         let (lo, hi) = (d.row_ptr[a], d.row_ptr[a + 1]);
-        d.cols[lo..hi].binary_search(&(b as u32)).ok().map(|i| lo + i)
+        d.cols[lo..hi]
+            .binary_search(&(b as u32))
+            .ok()
+            .map(|i| lo + i)
     };
     for a in 0..nc {
         let ma = laws[a].rows.mask();
@@ -195,16 +208,34 @@ pub(crate) fn fmt_f64(x: f64) -> String {
 }
 
 /// Parse a finite f64; `what` names the quantity in the error.
-pub(crate) fn parse_f64(tok: &str, line: usize, what: &dyn std::fmt::Display) -> Result<f64, IoError> {
+pub(crate) fn parse_f64(
+    tok: &str,
+    line: usize,
+    what: &dyn std::fmt::Display,
+) -> Result<f64, IoError> {
     match tok.parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err(IoError::syntax(line, format!("{what} is '{tok}', not a finite number"))),
-        Err(_) => Err(IoError::syntax(line, format!("expected a number for {what}, found '{tok}'"))),
+        Ok(_) => Err(IoError::syntax(
+            line,
+            format!("{what} is '{tok}', not a finite number"),
+        )),
+        Err(_) => Err(IoError::syntax(
+            line,
+            format!("expected a number for {what}, found '{tok}'"),
+        )),
     }
 }
 
 /// Parse a non-negative integer; `what` names the quantity in the error.
-pub(crate) fn parse_usize(tok: &str, line: usize, what: &dyn std::fmt::Display) -> Result<usize, IoError> {
-    tok.parse::<usize>()
-        .map_err(|_| IoError::syntax(line, format!("expected a non-negative integer for {what}, found '{tok}'")))
+pub(crate) fn parse_usize(
+    tok: &str,
+    line: usize,
+    what: &dyn std::fmt::Display,
+) -> Result<usize, IoError> {
+    tok.parse::<usize>().map_err(|_| {
+        IoError::syntax(
+            line,
+            format!("expected a non-negative integer for {what}, found '{tok}'"),
+        )
+    })
 }

@@ -78,7 +78,10 @@ fn check_meta_value(key: &str, v: &str) -> Result<(), IoError> {
 pub fn write_native(mut w: impl Write, p: &Ccp, meta: &Meta) -> Result<(), IoError> {
     p.validate()?;
     writeln!(w, "{MAGIC} {VERSION}")?;
-    writeln!(w, "# kneader cone complementarity problem; format: notes/problem-files.md")?;
+    writeln!(
+        w,
+        "# kneader cone complementarity problem; format: notes/problem-files.md"
+    )?;
     if let Some(s) = meta.step {
         writeln!(w, "meta step {s}")?;
     }
@@ -93,15 +96,25 @@ pub fn write_native(mut w: impl Write, p: &Ccp, meta: &Meta) -> Result<(), IoErr
         writeln!(w, "meta source {src}")?;
     }
     for (k, v) in &meta.extra {
-        if k.is_empty() || k.contains(char::is_whitespace) || ["step", "t", "dt", "source"].contains(&k.as_str()) {
-            return Err(IoError::Unsupported(format!("meta key '{k}' is empty, has whitespace or is reserved")));
+        if k.is_empty()
+            || k.contains(char::is_whitespace)
+            || ["step", "t", "dt", "source"].contains(&k.as_str())
+        {
+            return Err(IoError::Unsupported(format!(
+                "meta key '{k}' is empty, has whitespace or is reserved"
+            )));
         }
         check_meta_value(k, v)?;
         writeln!(w, "meta {k} {v}")?;
     }
     writeln!(w, "contacts {}", p.len())?;
     for (a, l) in p.laws.iter().enumerate() {
-        writeln!(w, "law {a} {} {}", rows_name(l.rows), join(&[l.mu, l.mu_r, l.cohesion]))?;
+        writeln!(
+            w,
+            "law {a} {} {}",
+            rows_name(l.rows),
+            join(&[l.mu, l.mu_r, l.cohesion])
+        )?;
     }
     match &p.op {
         Operator::Jacobian(j) => {
@@ -110,7 +123,12 @@ pub fn write_native(mut w: impl Write, p: &Ccp, meta: &Meta) -> Result<(), IoErr
             writeln!(w, "bodies {nb}")?;
             for b in 0..nb {
                 let s = b * DOF..(b + 1) * DOF;
-                writeln!(w, "body {b} {} {}", join(&j.inv_mass[s.clone()]), join(&j.v_free[s]))?;
+                writeln!(
+                    w,
+                    "body {b} {} {}",
+                    join(&j.inv_mass[s.clone()]),
+                    join(&j.v_free[s])
+                )?;
             }
             for a in 0..p.len() {
                 let [bi, bj] = j.bodies[a];
@@ -168,23 +186,37 @@ impl<'a> Lines<'a> {
             Some(i) => format!("'{key} {i} ...' ({layout})"),
             None => format!("'{key} ...' ({layout})"),
         };
-        let (line, text) = self.next_line().ok_or_else(|| IoError::truncated(what.clone()))?;
+        let (line, text) = self
+            .next_line()
+            .ok_or_else(|| IoError::truncated(what.clone()))?;
         let toks: Vec<&str> = text.split_whitespace().collect();
         if toks[0] != key {
-            return Err(IoError::syntax(line, format!("expected {what}, found '{}'", toks[0])));
+            return Err(IoError::syntax(
+                line,
+                format!("expected {what}, found '{}'", toks[0]),
+            ));
         }
         let mut rest = &toks[1..];
         if let Some(i) = index {
-            let found = rest.first().map(|t| parse_usize(t, line, &format!("the {key} index"))).transpose()?;
+            let found = rest
+                .first()
+                .map(|t| parse_usize(t, line, &format!("the {key} index")))
+                .transpose()?;
             if found != Some(i) {
-                return Err(IoError::syntax(line, format!("expected {what}, found '{text}'")));
+                return Err(IoError::syntax(
+                    line,
+                    format!("expected {what}, found '{text}'"),
+                ));
             }
             rest = &rest[1..];
         }
         if rest.len() != nvalues {
             return Err(IoError::syntax(
                 line,
-                format!("{key}: expected {nvalues} values ({layout}), found {}", rest.len()),
+                format!(
+                    "{key}: expected {nvalues} values ({layout}), found {}",
+                    rest.len()
+                ),
             ));
         }
         Ok((line, rest.to_vec()))
@@ -204,29 +236,44 @@ fn floats<const K: usize>(toks: &[&str], line: usize, what: &str) -> Result<[f64
 pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
     let mut text = String::new();
     r.read_to_string(&mut text)?;
-    let mut lines = Lines { it: text.lines().enumerate() };
+    let mut lines = Lines {
+        it: text.lines().enumerate(),
+    };
 
     // Magic and version.
     let first = text.lines().next().unwrap_or("");
     let mut head = first.split_whitespace();
     if head.next() != Some(MAGIC) {
         let shown: String = first.chars().take(40).collect();
-        return Err(IoError::UnknownFormat(format!("line 1 is '{shown}', expected '{MAGIC} {VERSION}'")));
+        return Err(IoError::UnknownFormat(format!(
+            "line 1 is '{shown}', expected '{MAGIC} {VERSION}'"
+        )));
     }
     lines.it.next();
     match head.next().map(|v| v.parse::<u32>()) {
         Some(Ok(VERSION)) if head.next().is_none() => {}
         Some(Ok(v)) if head.next().is_none() => {
-            return Err(IoError::Unsupported(format!("native format version {v}; this build reads version {VERSION}")));
+            return Err(IoError::Unsupported(format!(
+                "native format version {v}; this build reads version {VERSION}"
+            )));
         }
-        _ => return Err(IoError::syntax(1, format!("expected '{MAGIC} {VERSION}', found '{}'", first.trim()))),
+        _ => {
+            return Err(IoError::syntax(
+                1,
+                format!("expected '{MAGIC} {VERSION}', found '{}'", first.trim()),
+            ));
+        }
     }
 
     // Metadata, then the contact count.
     let mut meta = Meta::default();
     let (line, text_c) = loop {
-        let (line, l) = lines.next_line().ok_or_else(|| IoError::truncated("'contacts N'"))?;
-        let Some(rest) = l.strip_prefix("meta") else { break (line, l) };
+        let (line, l) = lines
+            .next_line()
+            .ok_or_else(|| IoError::truncated("'contacts N'"))?;
+        let Some(rest) = l.strip_prefix("meta") else {
+            break (line, l);
+        };
         if !rest.starts_with(char::is_whitespace) {
             break (line, l);
         }
@@ -238,12 +285,21 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
         if key.is_empty() {
             return Err(IoError::syntax(line, "meta line without a key"));
         }
-        let dup = |set: bool| if set { Err(IoError::syntax(line, format!("meta {key} given twice"))) } else { Ok(()) };
+        let dup = |set: bool| {
+            if set {
+                Err(IoError::syntax(line, format!("meta {key} given twice")))
+            } else {
+                Ok(())
+            }
+        };
         match key {
             "step" => {
                 dup(meta.step.is_some())?;
                 meta.step = Some(value.parse().map_err(|_| {
-                    IoError::syntax(line, format!("meta step: expected a non-negative integer, found '{value}'"))
+                    IoError::syntax(
+                        line,
+                        format!("meta step: expected a non-negative integer, found '{value}'"),
+                    )
                 })?);
             }
             "t" => {
@@ -263,7 +319,10 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
     };
     let toks: Vec<&str> = text_c.split_whitespace().collect();
     if toks[0] != "contacts" || toks.len() != 2 {
-        return Err(IoError::syntax(line, format!("expected 'contacts N', found '{text_c}'")));
+        return Err(IoError::syntax(
+            line,
+            format!("expected 'contacts N', found '{text_c}'"),
+        ));
     }
     let nc = parse_usize(toks[1], line, &"the contact count")?;
 
@@ -271,10 +330,19 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
     let mut laws = Vec::with_capacity(nc.min(1 << 20));
     for a in 0..nc {
         let (line, v) = lines.record("law", Some(a), 4, "ROWS mu mu_r cohesion")?;
-        let rows = rows_parse(v[0])
-            .ok_or_else(|| IoError::syntax(line, format!("law {a}: rows '{}' is not one of N, NT, NR, NTR", v[0])))?;
+        let rows = rows_parse(v[0]).ok_or_else(|| {
+            IoError::syntax(
+                line,
+                format!("law {a}: rows '{}' is not one of N, NT, NR, NTR", v[0]),
+            )
+        })?;
         let [mu, mu_r, cohesion] = floats::<3>(&v[1..], line, &format!("law {a}"))?;
-        laws.push(ContactLaw { rows, mu, mu_r, cohesion });
+        laws.push(ContactLaw {
+            rows,
+            mu,
+            mu_r,
+            cohesion,
+        });
     }
 
     // Operator.
@@ -285,7 +353,12 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
             let nb = parse_usize(v[0], line, &"the body count")?;
             let mut j = JacobianOp::default();
             for b in 0..nb {
-                let (line, v) = lines.record("body", Some(b), 2 * DOF, "3 inverse masses, 3 free velocities")?;
+                let (line, v) = lines.record(
+                    "body",
+                    Some(b),
+                    2 * DOF,
+                    "3 inverse masses, 3 free velocities",
+                )?;
                 let x = floats::<6>(&v, line, &format!("body {b}"))?;
                 j.inv_mass.extend_from_slice(&x[..DOF]);
                 j.v_free.extend_from_slice(&x[DOF..]);
@@ -295,14 +368,20 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
                 let bi = parse_usize(v[0], line, &format!("contact {a} body i"))?;
                 let bj = parse_usize(v[1], line, &format!("contact {a} body j"))?;
                 if bi >= nb || bj >= nb {
-                    return Err(IoError::syntax(line, format!("contact {a}: body index out of range ({nb} bodies)")));
+                    return Err(IoError::syntax(
+                        line,
+                        format!("contact {a}: body index out of range ({nb} bodies)"),
+                    ));
                 }
                 j.bodies.push([bi as u32, bj as u32]);
                 let mut jac = [[0.0; 6]; 3];
                 for (row, name) in ROW_NAMES.iter().enumerate() {
                     let (line, v) = lines.record("jac", Some(a), 7, "row name N/T/R, 6 entries")?;
                     if v[0] != *name {
-                        return Err(IoError::syntax(line, format!("jac {a}: expected row {name}, found '{}'", v[0])));
+                        return Err(IoError::syntax(
+                            line,
+                            format!("jac {a}: expected row {name}, found '{}'", v[0]),
+                        ));
                     }
                     jac[row] = floats::<6>(&v[1..], line, &format!("jac {a} {name}"))?;
                 }
@@ -315,23 +394,33 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
         "delassus" => {
             let (line, v) = lines.record("blocks", None, 1, "number of stored blocks")?;
             let nnz = parse_usize(v[0], line, &"the block count")?;
-            let mut d = DelassusOp { row_ptr: vec![0; nc + 1], ..DelassusOp::default() };
+            let mut d = DelassusOp {
+                row_ptr: vec![0; nc + 1],
+                ..DelassusOp::default()
+            };
             let mut last: Option<(usize, usize)> = None;
             for k in 0..nnz {
                 let (line, v) = lines.record("block", None, 11, "a b and 9 entries row-major")?;
                 let a = parse_usize(v[0], line, &format!("block {k} row"))?;
                 let b = parse_usize(v[1], line, &format!("block {k} column"))?;
                 if a >= nc || b >= nc {
-                    return Err(IoError::syntax(line, format!("block ({a}, {b}) out of range ({nc} contacts)")));
+                    return Err(IoError::syntax(
+                        line,
+                        format!("block ({a}, {b}) out of range ({nc} contacts)"),
+                    ));
                 }
                 if last.is_some_and(|l| (a, b) <= l) {
-                    return Err(IoError::syntax(line, format!("block ({a}, {b}) out of order or repeated")));
+                    return Err(IoError::syntax(
+                        line,
+                        format!("block ({a}, {b}) out of order or repeated"),
+                    ));
                 }
                 last = Some((a, b));
                 let x = floats::<9>(&v[2..], line, &format!("block ({a}, {b})"))?;
                 d.row_ptr[a + 1] += 1;
                 d.cols.push(b as u32);
-                d.blocks.push([[x[0], x[1], x[2]], [x[3], x[4], x[5]], [x[6], x[7], x[8]]]);
+                d.blocks
+                    .push([[x[0], x[1], x[2]], [x[3], x[4], x[5]], [x[6], x[7], x[8]]]);
             }
             for a in 0..nc {
                 d.row_ptr[a + 1] += d.row_ptr[a];
@@ -343,12 +432,18 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
             Operator::Delassus(d)
         }
         other => {
-            return Err(IoError::syntax(line, format!("operator '{other}' is neither 'jacobian' nor 'delassus'")));
+            return Err(IoError::syntax(
+                line,
+                format!("operator '{other}' is neither 'jacobian' nor 'delassus'"),
+            ));
         }
     };
     let (line, _) = lines.record("end", None, 0, "end of problem")?;
     if let Some((l, _)) = lines.next_line() {
-        return Err(IoError::syntax(l, format!("data after 'end' (line {line})")));
+        return Err(IoError::syntax(
+            l,
+            format!("data after 'end' (line {line})"),
+        ));
     }
     let p = Ccp { laws, op };
     p.validate()?;

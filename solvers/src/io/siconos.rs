@@ -58,7 +58,11 @@ pub const DENSE_MAX_CONTACTS: usize = 50;
 impl Storage {
     /// Dense for at most [`DENSE_MAX_CONTACTS`] contacts, sparse block beyond.
     pub fn for_contacts(nc: usize) -> Storage {
-        if nc <= DENSE_MAX_CONTACTS { Storage::Dense } else { Storage::SparseBlock }
+        if nc <= DENSE_MAX_CONTACTS {
+            Storage::Dense
+        } else {
+            Storage::SparseBlock
+        }
     }
     /// Siconos's storage type number.
     pub fn code(self) -> usize {
@@ -80,7 +84,11 @@ pub struct SiconosHeader {
 
 /// Dimension of the Siconos problem `p` exports to: 3 if any contact has a rolling row, else 2.
 pub fn siconos_dimension(p: &Ccp) -> usize {
-    if p.laws.iter().any(|l| l.rows.has_r()) { 3 } else { 2 }
+    if p.laws.iter().any(|l| l.rows.has_r()) {
+        3
+    } else {
+        2
+    }
 }
 
 /// `x` like C's `%32.24e` (25 significant digits, exponent with sign and ≥ 2 digits). Rust's
@@ -108,7 +116,9 @@ pub fn write_siconos(mut w: impl Write, p: &Ccp, storage: Storage) -> Result<usi
     let n = d * nc;
     // W and q (assembled from the Jacobian form when needed, see `Ccp::to_delassus`).
     let Operator::Delassus(del) = p.to_delassus().op else {
-        return Err(IoError::Unsupported("internal: to_delassus returned no Delassus operator".into()));
+        return Err(IoError::Unsupported(
+            "internal: to_delassus returned no Delassus operator".into(),
+        ));
     };
     let wnn: Vec<f64> = (0..nc).map(|a| p.diagonal_block(a)[N][N]).collect();
     // The d×d block written for stored block k = (a, b): present rows copied, padding rows
@@ -180,10 +190,18 @@ pub fn write_siconos(mut w: impl Write, p: &Ccp, storage: Storage) -> Result<usi
         (0..d).map(move |i| if rows.has(i) { qa[i] } else { 0.0 })
     }));
     w.write_all(q.as_bytes())?;
-    let mu = line_of(p.laws.iter().map(|l| if l.rows.has_t() { l.mu } else { 0.0 }));
+    let mu = line_of(
+        p.laws
+            .iter()
+            .map(|l| if l.rows.has_t() { l.mu } else { 0.0 }),
+    );
     w.write_all(mu.as_bytes())?;
     if d == 3 {
-        let mu_r = line_of(p.laws.iter().map(|l| if l.rows.has_r() { l.mu_r } else { 0.0 }));
+        let mu_r = line_of(
+            p.laws
+                .iter()
+                .map(|l| if l.rows.has_r() { l.mu_r } else { 0.0 }),
+        );
         w.write_all(mu_r.as_bytes())?;
     }
     Ok(d)
@@ -199,7 +217,12 @@ struct Tokens<'a> {
 
 impl<'a> Tokens<'a> {
     fn new(text: &'a str) -> Self {
-        Tokens { lines: text.lines().enumerate(), cur: "".split_whitespace(), line: 0, peeked: None }
+        Tokens {
+            lines: text.lines().enumerate(),
+            cur: "".split_whitespace(),
+            line: 0,
+            peeked: None,
+        }
     }
 
     fn next_tok(&mut self) -> Option<(usize, &'a str)> {
@@ -224,7 +247,8 @@ impl<'a> Tokens<'a> {
     }
 
     fn tok(&mut self, what: &dyn std::fmt::Display) -> Result<(usize, &'a str), IoError> {
-        self.next_tok().ok_or_else(|| IoError::truncated(what.to_string()))
+        self.next_tok()
+            .ok_or_else(|| IoError::truncated(what.to_string()))
     }
 
     fn int(&mut self, what: &dyn std::fmt::Display) -> Result<(usize, usize), IoError> {
@@ -236,7 +260,10 @@ impl<'a> Tokens<'a> {
     fn int_eq(&mut self, expected: usize, what: &dyn std::fmt::Display) -> Result<(), IoError> {
         let (line, v) = self.int(what)?;
         if v != expected {
-            return Err(IoError::syntax(line, format!("{what} is {v}, expected {expected}")));
+            return Err(IoError::syntax(
+                line,
+                format!("{what} is {v}, expected {expected}"),
+            ));
         }
         Ok(())
     }
@@ -254,14 +281,20 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
     let mut tk = Tokens::new(&text);
     let (line, d) = tk.int(&"the dimension d")?;
     if d != 2 && d != 3 {
-        return Err(IoError::syntax(line, format!("dimension {d}: expected 2 (fc2d) or 3 (rolling fc2d)")));
+        return Err(IoError::syntax(
+            line,
+            format!("dimension {d}: expected 2 (fc2d) or 3 (rolling fc2d)"),
+        ));
     }
     let (_, nc) = tk.int(&"the number of contacts")?;
     // Every announced value takes at least 2 bytes (digit + separator): sizes beyond what the
     // file can hold are refused before anything is allocated.
     let room = text.len() / 2;
     let n = d.checked_mul(nc).filter(|&n| n <= room).ok_or_else(|| {
-        IoError::truncated(format!("q and mu of {nc} contacts (the file has only {} bytes)", text.len()))
+        IoError::truncated(format!(
+            "q and mu of {nc} contacts (the file has only {} bytes)",
+            text.len()
+        ))
     })?;
     let (line, st) = tk.int(&"the storage type")?;
     let storage = match st {
@@ -273,13 +306,21 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
                  refuses it; write dense (0) or sparse-block (1) storage"
             )));
         }
-        _ => return Err(IoError::syntax(line, format!("unknown storage type {st} (0 dense, 1 sparse block)"))),
+        _ => {
+            return Err(IoError::syntax(
+                line,
+                format!("unknown storage type {st} (0 dense, 1 sparse block)"),
+            ));
+        }
     };
     tk.int_eq(n, &"the matrix row count (d·nc)")?;
     tk.int_eq(n, &"the matrix column count (d·nc)")?;
 
     // (block row, block column) → d×d block as 3×3, in CSR order.
-    let mut del = DelassusOp { row_ptr: vec![0], ..DelassusOp::default() };
+    let mut del = DelassusOp {
+        row_ptr: vec![0],
+        ..DelassusOp::default()
+    };
     match storage {
         Storage::Dense => {
             tk.int_eq(n, &"the dense row count")?;
@@ -292,7 +333,11 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
             }
             let mut m = vec![0.0; n * n]; // column-major
             for (k, x) in m.iter_mut().enumerate() {
-                *x = tk.float(&format_args!("W entry (row {}, column {}) of the dense matrix", k % n, k / n))?;
+                *x = tk.float(&format_args!(
+                    "W entry (row {}, column {}) of the dense matrix",
+                    k % n,
+                    k / n
+                ))?;
             }
             for a in 0..nc {
                 for b in 0..nc {
@@ -313,13 +358,19 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
         Storage::SparseBlock => {
             let (line, nb) = tk.int(&"the number of stored blocks")?;
             if nb > room {
-                return Err(IoError::syntax(line, format!("{nb} blocks cannot fit in a file of {} bytes", text.len())));
+                return Err(IoError::syntax(
+                    line,
+                    format!("{nb} blocks cannot fit in a file of {} bytes", text.len()),
+                ));
             }
             tk.int_eq(nc, &"the number of block rows")?;
             tk.int_eq(nc, &"the number of block columns")?;
             for what in ["row", "column"] {
                 for a in 0..nc {
-                    tk.int_eq(d * (a + 1), &format_args!("cumulative block-{what} size {a} (blocks are d×d)"))?;
+                    tk.int_eq(
+                        d * (a + 1),
+                        &format_args!("cumulative block-{what} size {a} (blocks are d×d)"),
+                    )?;
                 }
             }
             tk.int_eq(nc + 1, &"the row-pointer count (nc+1)")?;
@@ -331,7 +382,9 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
                 if (a == 0 && p != 0) || p < prev || p > nb || (a == nc && p != nb) {
                     return Err(IoError::syntax(
                         line,
-                        format!("block row pointer {a} = {p} is inconsistent (must rise from 0 to {nb})"),
+                        format!(
+                            "block row pointer {a} = {p} is inconsistent (must rise from 0 to {nb})"
+                        ),
                     ));
                 }
                 row_ptr.push(p);
@@ -343,7 +396,9 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
                     if c >= nc || (k > row_ptr[a] && c as u32 <= cols[k - 1]) {
                         return Err(IoError::syntax(
                             line,
-                            format!("block-column index {k} = {c} (block row {a}) out of range or not increasing"),
+                            format!(
+                                "block-column index {k} = {c} (block row {a}) out of range or not increasing"
+                            ),
                         ));
                     }
                     cols.push(c as u32);
@@ -355,7 +410,8 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
                     let mut blk = [[0.0; 3]; 3];
                     for j in 0..d {
                         for row in blk.iter_mut().take(d) {
-                            row[j] = tk.float(&format_args!("an entry of block {k} ({a}, {})", cols[k]))?;
+                            row[j] = tk
+                                .float(&format_args!("an entry of block {k} ({a}, {})", cols[k]))?;
                         }
                     }
                     del.blocks.push(blk);
@@ -366,7 +422,9 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
             for a in 0..nc {
                 let row = &del.cols[del.row_ptr[a]..del.row_ptr[a + 1]];
                 if row.binary_search(&(a as u32)).is_err() {
-                    return Err(IoError::Problem(crate::error::ProblemError::MissingDiagonal { contact: a }));
+                    return Err(IoError::Problem(
+                        crate::error::ProblemError::MissingDiagonal { contact: a },
+                    ));
                 }
             }
         }
@@ -383,14 +441,22 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
         let (line, t) = tk.tok(&what)?;
         let x = parse_f64(t, line, &what)?;
         if x < 0.0 {
-            return Err(IoError::syntax(line, format!("{name}[{a}] = {x} is negative (contact {a})")));
+            return Err(IoError::syntax(
+                line,
+                format!("{name}[{a}] = {x} is negative (contact {a})"),
+            ));
         }
         Ok(x)
     };
     let mut laws = Vec::with_capacity(nc);
     for a in 0..nc {
         let mu = coeff(&mut tk, "mu", a)?;
-        laws.push(ContactLaw { rows: if d == 2 { Rows::NT } else { Rows::NTR }, mu, mu_r: 0.0, cohesion: 0.0 });
+        laws.push(ContactLaw {
+            rows: if d == 2 { Rows::NT } else { Rows::NTR },
+            mu,
+            mu_r: 0.0,
+            cohesion: 0.0,
+        });
     }
     if d == 3 {
         for (a, l) in laws.iter_mut().enumerate() {
@@ -404,12 +470,24 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
         }
     }
     if let Some((line, t)) = tk.next_tok() {
-        return Err(IoError::syntax(line, format!("unexpected '{t}' after the last coefficient")));
+        return Err(IoError::syntax(
+            line,
+            format!("unexpected '{t}' after the last coefficient"),
+        ));
     }
-    let p = Ccp { laws, op: Operator::Delassus(del) };
+    let p = Ccp {
+        laws,
+        op: Operator::Delassus(del),
+    };
     p.validate()?;
     if let Operator::Delassus(del) = &p.op {
         check_symmetric(&p.laws, del)?;
     }
-    Ok((p, SiconosHeader { dimension: d, storage }))
+    Ok((
+        p,
+        SiconosHeader {
+            dimension: d,
+            storage,
+        },
+    ))
 }

@@ -1,6 +1,7 @@
 //! Nonsmooth Gauss–Seidel (NSGS), the contact-dynamics (CD) method.
 //!
-//! One sweep visits every contact α once (in index order or in a fresh random permutation) and
+//! One sweep visits every contact α once (in index order, alternately forward and backward, or in
+//! a fresh random permutation) and
 //! replaces its impulse by the exact solution of its one-contact problem with all other impulses
 //! frozen,
 //!
@@ -49,6 +50,10 @@ use sweep::{SplitMix64, Workspace};
 pub enum Order {
     /// 0, 1, ..., n−1 every sweep.
     Sequential,
+    /// Symmetric Gauss–Seidel: 0, 1, ..., n−1 on odd sweeps, n−1, ..., 0 on even ones, so that
+    /// a correction travels through the whole contact list in one of every two sweeps whichever
+    /// way it has to go.
+    Symmetric,
     /// A fresh random permutation every sweep, from this seed (deterministic).
     Random {
         /// Seed of the permutation generator.
@@ -170,10 +175,13 @@ impl Solver for Nsgs {
         ws.init_hints(r);
         ws.order.clear();
         ws.order.extend(0..nc as u32);
-        let (random, mut rng) = match s.order {
+        let (permuted, mut rng) = match s.order {
             Order::Sequential => (false, SplitMix64(0)),
-            Order::Random { seed } => (true, SplitMix64(seed)),
+            Order::Symmetric | Order::Random { .. } => (true, SplitMix64(0)),
         };
+        if let Order::Random { seed } = s.order {
+            rng = SplitMix64(seed);
+        }
 
         let mut info = SolveInfo {
             status: Status::MaxIterations,
@@ -189,12 +197,15 @@ impl Solver for Nsgs {
             info.solver_residual = 0.0;
         }
         while nc > 0 && info.iterations < s.max_iter {
-            if random {
-                rng.shuffle(&mut ws.order);
+            match s.order {
+                Order::Random { .. } => rng.shuffle(&mut ws.order),
+                // Forward on the first sweep, then alternate.
+                Order::Symmetric if info.iterations > 0 => ws.order.reverse(),
+                _ => {}
             }
             let res = match &p.op {
-                Operator::Jacobian(_) => ws.sweep_jacobian(r, s.relaxation, random),
-                Operator::Delassus(d) => ws.sweep_delassus(d, r, s.relaxation, random),
+                Operator::Jacobian(_) => ws.sweep_jacobian(r, s.relaxation, permuted),
+                Operator::Delassus(d) => ws.sweep_delassus(d, r, s.relaxation, permuted),
             };
             info.iterations += 1;
             if let Some(a) = res.failed {

@@ -60,7 +60,8 @@ pub fn random_problem(seed: u64, bodies: usize, contacts: usize, mix: Mix, cohes
             let m = std::f64::consts::PI * r * r;
             let i = 0.5 * m * r * r;
             j.inv_mass.extend([1.0 / m, 1.0 / m, 1.0 / i]);
-            j.v_free.extend([g.range(-0.2, 0.2), g.range(-0.3, 0.1), g.range(-0.5, 0.5)]);
+            j.v_free
+                .extend([g.range(-0.2, 0.2), g.range(-0.3, 0.1), g.range(-0.5, 0.5)]);
         }
     }
     let mut laws = Vec::new();
@@ -84,9 +85,22 @@ pub fn random_problem(seed: u64, bodies: usize, contacts: usize, mix: Mix, cohes
             Mix::AllNTR => Rows::NTR,
         };
         let mu = if rows.has_t() { g.range(0.1, 0.5) } else { 0.0 };
-        let mu_r = if rows.has_r() { g.range(0.01, 0.1) } else { 0.0 };
-        let c = if cohesion && a % 2 == 0 { g.range(0.0, 0.05) } else { 0.0 };
-        laws.push(ContactLaw { rows, mu, mu_r, cohesion: c });
+        let mu_r = if rows.has_r() {
+            g.range(0.01, 0.1)
+        } else {
+            0.0
+        };
+        let c = if cohesion && a % 2 == 0 {
+            g.range(0.0, 0.05)
+        } else {
+            0.0
+        };
+        laws.push(ContactLaw {
+            rows,
+            mu,
+            mu_r,
+            cohesion: c,
+        });
         let mut h = [[0.0; 6]; 3];
         h[0] = [-nx, -ny, 0.0, nx, ny, 0.0];
         if rows.has_t() {
@@ -99,7 +113,10 @@ pub fn random_problem(seed: u64, bodies: usize, contacts: usize, mix: Mix, cohes
         j.jac.push(h);
         j.b.push([g.range(-0.05, 0.05), 0.0, 0.0]);
     }
-    let p = Ccp { laws, op: Operator::Jacobian(j) };
+    let p = Ccp {
+        laws,
+        op: Operator::Jacobian(j),
+    };
     p.validate().expect("random problem is valid");
     p
 }
@@ -107,7 +124,9 @@ pub fn random_problem(seed: u64, bodies: usize, contacts: usize, mix: Mix, cohes
 /// Dense `W` (absent rows zero) computed from the Jacobian form by the plain triple sum
 /// `Σ_dof H_a,row M⁻¹ H_b,col`: an independent check of the exporter's block assembly.
 pub fn dense_w(p: &Ccp) -> Vec<Vec<[[f64; 3]; 3]>> {
-    let Operator::Jacobian(j) = &p.op else { panic!("jacobian form") };
+    let Operator::Jacobian(j) = &p.op else {
+        panic!("jacobian form")
+    };
     let nc = p.len();
     let nd = j.inv_mass.len();
     let full = |a: usize| {
@@ -128,7 +147,9 @@ pub fn dense_w(p: &Ccp) -> Vec<Vec<[[f64; 3]; 3]>> {
         for b in 0..nc {
             for r in 0..3 {
                 for c in 0..3 {
-                    w[a][b][r][c] = (0..nd).map(|d| hs[a][d][r] * j.inv_mass[d] * hs[b][d][c]).sum();
+                    w[a][b][r][c] = (0..nd)
+                        .map(|d| hs[a][d][r] * j.inv_mass[d] * hs[b][d][c])
+                        .sum();
                 }
             }
         }
@@ -138,12 +159,15 @@ pub fn dense_w(p: &Ccp) -> Vec<Vec<[[f64; 3]; 3]>> {
 
 /// A Siconos example file shipped with the tests (`tests/data/siconos/`).
 pub fn example(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/siconos").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/siconos")
+        .join(name)
 }
 
 /// A fresh scratch directory under the target directory, unique per test name.
 pub fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("io-{name}-{}", std::process::id()));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("io-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).expect("scratch dir");
     d
 }
