@@ -71,7 +71,7 @@ impl Recorder {
     /// its warm start (for checks), or `None`.
     pub fn before_step(&mut self, world: &World) -> Result<Option<(Ccp, Vec<[f64; 3]>)>> {
         let n = world.steps_done + 1;
-        if n % self.every != 0 {
+        if !n.is_multiple_of(self.every) {
             return Ok(None);
         }
         let (ccp, contacts) = world.next_problem();

@@ -71,7 +71,7 @@ pub fn parse_variant(name: &str, tol: f64) -> Result<SolverConfig> {
 /// The variants compared by default for a plain kind.
 pub fn default_variants(kind: SolverKind) -> &'static [&'static str] {
     match kind {
-        SolverKind::Nsgs => &["nsgs", "nsgs-cold", "nsgs-random", "nsgs-sym", "nsgs-w1.3"],
+        SolverKind::Nsgs => &["nsgs", "nsgs-cold", "nsgs-random", "nsgs-w1.3"],
         SolverKind::Clarabel => &["clarabel-primal", "clarabel-dual", "clarabel-primal-faer"],
         SolverKind::ClarabelRelaxed => &["clarabel-relaxed-primal", "clarabel-relaxed-dual"],
     }

@@ -52,7 +52,10 @@ pub const PALETTE: [(u8, u8, u8); 6] = [
     (90, 90, 90),
 ];
 
-fn range_of(panel: &Panel) -> Result<((f64, f64), (f64, f64)), PlotError> {
+/// `(min, max)` of one axis.
+type Span = (f64, f64);
+
+fn range_of(panel: &Panel) -> Result<(Span, Span), PlotError> {
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
