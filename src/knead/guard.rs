@@ -15,7 +15,11 @@
 //! non-penetration). If `δ` exceeds the budget `δ_max`, the solve is continued (warm start from
 //! its own solution) with the tolerance divided by 10, up to `levels` times. Iterations of all
 //! levels are summed; if the budget is still exceeded at the tightest level the status is
-//! [`Status::Stalled`] with the overlap in the detail (never hidden).
+//! [`Status::Stalled`] with the overlap in the detail (never hidden), and the impulses returned
+//! are those of the level with the least overlap: on a near-infeasible step (a strut) the
+//! tighter solves run into their iteration cap with impulses that keep growing, and returning
+//! that last iterate put stress spikes of σ r/F_c ≈ 40 into the period averages of the plateau
+//! study (`notes/kneading.md` §2).
 
 use ccp_solvers::{
     Ccp, SettingsError, SolveError, SolveInfo, Solver, SolverConfig, Status, residuals,
@@ -68,6 +72,8 @@ impl Solver for Guarded {
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         let mut total: Option<SolveInfo> = None;
+        // The least-overlap solution seen so far: (overlap, level, impulses).
+        let mut best: Option<(f64, usize, Vec<[f64; 3]>)> = None;
         let n = self.solvers.len();
         for (k, (tol, s)) in self.solvers.iter_mut().enumerate() {
             let info = s.solve(p, r)?;
@@ -85,28 +91,144 @@ impl Solver for Guarded {
                 }
             };
             let ok = overlap <= self.budget;
-            if ok
-                || k + 1 == n
-                || !matches!(
-                    info.status,
-                    Status::Converged | Status::MaxIterations | Status::Stalled
-                )
-            {
+            let usable = matches!(
+                info.status,
+                Status::Converged | Status::MaxIterations | Status::Stalled
+            );
+            if ok || k + 1 == n || !usable {
                 self.level_counts[k] += 1;
                 if k > 0 {
                     t.detail = format!("{}; guard: tightened to tol {tol:e}", t.detail);
                 }
-                if !ok && t.status == Status::Converged {
-                    t.status = Status::Stalled;
+                if !ok && usable {
+                    // Over budget at every level. A tighter solve that runs into its
+                    // iteration cap on a near-infeasible step (a strut) can leave the
+                    // impulses far larger than the looser solve did and the overlap no
+                    // smaller; return the level with the least overlap instead.
+                    let mut kept = (overlap, k);
+                    if let Some((o, kb, rb)) = best.take()
+                        && o < overlap
+                    {
+                        r.copy_from_slice(&rb);
+                        kept = (o, kb);
+                        t.detail = format!("{}; guard: kept the level-{kb} solution", t.detail);
+                    }
+                    if t.status == Status::Converged || kept.1 != k {
+                        t.status = Status::Stalled;
+                    }
                     t.detail = format!(
-                        "{}; guard: predicted overlap {overlap:.3e} > budget {:e} at tol {tol:e}",
-                        t.detail, self.budget
+                        "{}; guard: predicted overlap {:.3e} > budget {:e}",
+                        t.detail, kept.0, self.budget
                     );
                 }
                 return Ok(t);
             }
+            if best.as_ref().is_none_or(|(o, _, _)| overlap < *o) {
+                best = Some((overlap, k, r.to_vec()));
+            }
             total = Some(t);
         }
         unreachable!("the last level returns")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ccp_solvers::{ContactLaw, JacobianOp, Operator, SolverKind};
+
+    /// Scripted solver: each call sets the impulses and returns the status of its script.
+    struct Script {
+        calls: usize,
+        script: Vec<([f64; 3], Status)>,
+    }
+
+    impl Solver for Script {
+        fn name(&self) -> String {
+            "script".into()
+        }
+        fn solve(&mut self, _p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
+            let (x, status) = self.script[self.calls.min(self.script.len() - 1)];
+            self.calls += 1;
+            r[0] = x;
+            Ok(SolveInfo {
+                status,
+                iterations: 1,
+                inner_iterations: 1,
+                solver_residual: 0.0,
+                time_s: 0.0,
+                failed_contact: None,
+                detail: String::new(),
+            })
+        }
+    }
+
+    /// One frictionless contact of a unit mass moving at speed 1 towards a fixed wall:
+    /// u_n = r_n − 1, so the overlap after a step of h = 1 is max(0, 1 − r_n).
+    fn one_contact() -> Ccp {
+        let mut row = [[0.0; 6]; 3];
+        row[0][0] = -1.0;
+        row[0][3] = 1.0;
+        let op = JacobianOp {
+            inv_mass: vec![1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
+            v_free: vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            bodies: vec![[0, 1]],
+            jac: vec![row],
+            b: vec![[0.0; 3]],
+        };
+        Ccp {
+            laws: vec![ContactLaw::new(0.0, 0.0, 0.0)],
+            op: Operator::Jacobian(op),
+        }
+    }
+
+    fn guarded(script: Vec<([f64; 3], Status)>) -> Guarded {
+        let mut g = Guarded::new(&SolverConfig::new(SolverKind::Nsgs, 1e-4), 2, 1.0, 1e-3)
+            .expect("valid settings");
+        // Every level shares one scripted solver state through its own copy of the script,
+        // advanced by the level index.
+        for (k, (_, s)) in g.solvers.iter_mut().enumerate() {
+            *s = Box::new(Script {
+                calls: k,
+                script: script.clone(),
+            });
+        }
+        g
+    }
+
+    #[test]
+    fn keeps_the_least_overlap_level_when_every_level_is_over_budget() {
+        let p = one_contact();
+        // Level 0 converges with overlap 0.01; levels 1 and 2 hit the cap further off.
+        let mut g = guarded(vec![
+            ([0.99, 0.0, 0.0], Status::Converged),
+            ([0.5, 0.0, 0.0], Status::MaxIterations),
+            ([0.2, 0.0, 0.0], Status::MaxIterations),
+        ]);
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!(r[0][0], 0.99);
+        assert_eq!(info.status, Status::Stalled, "{info:?}");
+        assert!(
+            info.detail.contains("kept the level-0 solution"),
+            "{}",
+            info.detail
+        );
+        assert_eq!(g.level_counts, vec![0, 0, 1]);
+    }
+
+    #[test]
+    fn returns_the_first_level_within_budget() {
+        let p = one_contact();
+        let mut g = guarded(vec![
+            ([0.9, 0.0, 0.0], Status::Converged),
+            ([1.0, 0.0, 0.0], Status::Converged),
+            ([0.0, 0.0, 0.0], Status::Converged),
+        ]);
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!(r[0][0], 1.0);
+        assert_eq!(info.status, Status::Converged, "{info:?}");
+        assert_eq!(g.level_counts, vec![0, 1, 0]);
     }
 }
