@@ -94,6 +94,31 @@ pub fn period_average(cfg: &Config, dir: &Path) -> Result<(f64, f64, usize)> {
     Ok((m, se, per_run.len()))
 }
 
+/// The tail of the stress samples of a variant, pooled over runs and both preparations, after
+/// the first period: the fraction of samples (blocks of K steps) with a non-converged step,
+/// the median and the largest sample of (σ_x + σ_y)/2 r/F_c. A period average far above the
+/// median, carried by a few samples at non-converged steps, is the signature of near-infeasible
+/// steps (struts, `notes/kneading.md` §3) rather than of the quasi-static stress.
+pub fn tail(cfg: &Config, dir: &Path) -> Result<(f64, f64, f64)> {
+    let groups = analysis::load(cfg, dir)?;
+    let mut v = Vec::new();
+    let mut bad = 0usize;
+    for g in &groups {
+        for r in &g.runs {
+            for row in r.rows.iter().filter(|row| row.t_over_t >= 1.0) {
+                v.push(0.5 * (row.sigma_x + row.sigma_y));
+                bad += usize::from(row.nonconverged > 0);
+            }
+        }
+    }
+    if v.is_empty() {
+        return Ok((f64::NAN, f64::NAN, f64::NAN));
+    }
+    v.sort_by(f64::total_cmp);
+    let median = v[v.len() / 2];
+    Ok((bad as f64 / v.len() as f64, median, v[v.len() - 1]))
+}
+
 /// Run the study (the `limit` preset of `kneader experiment`).
 pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     let mut base = Config::preset("quick")?;
@@ -175,7 +200,7 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
 
 fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
     let mut csv = String::from(
-        "axis,value,S,S_se,runs,rel_change,rel_change_se,iterations_per_step,nonconverged_steps,steps\n",
+        "axis,value,S,S_se,runs,rel_change,rel_change_se,iterations_per_step,nonconverged_steps,steps,nonconverged_sample_fraction,sample_median,sample_max\n",
     );
     let mut md =
         String::from("# Quasi-static plateau study (`kneader experiment --preset limit`)\n\n");
@@ -183,7 +208,10 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
         md,
         "Base: N = {}, nu = 0.42, {} runs per preparation, {} periods, I_c = {:e}, dt = {:e}, tol = {:e}, radius spread {}. \
          S = period average of (sigma_x + sigma_y)/2 in units F_c/r over periods 2..{} (mean over both preparations' runs, SE across runs). \
-         Delta = S/S_default - 1; plateau if abs(Delta) < {} %.\n",
+         Delta = S/S_default - 1; plateau if abs(Delta) < {} %. \
+         The last three columns pool the samples (blocks of K steps) of all runs after the first period: \
+         the share with a non-converged step, the median and the largest (sigma_x + sigma_y)/2 r/F_c; \
+         S far above the median, carried by a few samples at non-converged steps, means near-infeasible steps (struts), not quasi-static stress.\n",
         base.n,
         base.runs,
         base.periods,
@@ -200,13 +228,14 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
     for axis in ["ic", "dt", "tol"] {
         let _ = writeln!(
             md,
-            "## {axis}\n\n| {axis} | S | SE | Delta | SE(Delta) | it/step | non-converged steps | verdict |\n|---|---|---|---|---|---|---|---|"
+            "## {axis}\n\n| {axis} | S | SE | Delta | SE(Delta) | it/step | non-converged steps | samples with one | median sample | largest sample | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|"
         );
         let (mut xs, mut ys, mut bs) = (Vec::new(), Vec::new(), Vec::new());
         for v in vars.iter().filter(|v| v.axis == axis) {
             let d = variant_dir(root, base, v);
             let (s, e, n) = period_average(&v.cfg, &d)?;
             let (it, nc, steps) = counters(&v.cfg, &d)?;
+            let (bad, med, max) = tail(&v.cfg, &d)?;
             let rel = s / s0 - 1.0;
             let rel_se = (s / s0) * ((e / s).powi(2) + (e0 / s0).powi(2)).sqrt();
             let is_default = v.cfg == *base;
@@ -235,14 +264,15 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
             };
             let _ = writeln!(
                 md,
-                "| {:e} | {s:.5} | {e:.5} | {:+.1} % | {:.1} % | {it:.0} | {nc} of {steps} | {verdict} |",
+                "| {:e} | {s:.5} | {e:.5} | {:+.1} % | {:.1} % | {it:.0} | {nc} of {steps} | {:.1} % | {med:.5} | {max:.3} | {verdict} |",
                 v.value,
                 100.0 * rel,
-                100.0 * rel_se
+                100.0 * rel_se,
+                100.0 * bad
             );
             let _ = writeln!(
                 csv,
-                "{axis},{},{s},{e},{n},{rel},{rel_se},{it},{nc},{steps}",
+                "{axis},{},{s},{e},{n},{rel},{rel_se},{it},{nc},{steps},{bad},{med},{max}",
                 v.value
             );
             xs.push(v.value.log10());
