@@ -119,6 +119,8 @@ pub struct SolverConfig {
     pub relaxation: f64,
     /// NSGS warm start from the previous impulses.
     pub warm_start: bool,
+    /// NSGS focus sweeps per full sweep (0 = off).
+    pub focus: usize,
     /// Clarabel QP form.
     pub form: Form,
     /// Clarabel LDLᵀ backend.
@@ -138,6 +140,7 @@ impl SolverConfig {
             order: n.order,
             relaxation: n.relaxation,
             warm_start: n.warm_start,
+            focus: n.focus,
             form: Form::Auto,
             linear_solver: LinearSolver::Qdldl,
             max_outer: None,
@@ -153,6 +156,7 @@ impl SolverConfig {
             relaxation: self.relaxation,
             order: self.order,
             warm_start: self.warm_start,
+            focus: self.focus,
         }
     }
 
@@ -207,6 +211,9 @@ impl SolverConfig {
                     Order::Random { .. } => s.push_str("-random"),
                     Order::Symmetric => s.push_str("-sym"),
                     Order::Sequential => {}
+                }
+                if self.focus != d.focus {
+                    s.push_str(&format!("-f{}", self.focus));
                 }
                 if self.relaxation != d.relaxation {
                     s.push_str(&format!("-w{}", self.relaxation));

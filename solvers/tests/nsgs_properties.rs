@@ -361,3 +361,53 @@ fn symmetric_order_sweeps_forward_then_backward() {
     assert_eq!(info.status, Status::Converged, "{info:?}");
     assert!(residuals(&p, &r).exact_max <= 1e-10);
 }
+
+#[test]
+fn focus_sweeps_keep_the_convergence_guarantee_and_determinism() {
+    for (seed, opts) in [
+        (51, RandomCcpOptions::packing(10, 10)),
+        (
+            52,
+            RandomCcpOptions {
+                cohesion: 1.0,
+                cohesion_range: 5e-3,
+                mixed_rows: true,
+                ..RandomCcpOptions::packing(12, 9)
+            },
+        ),
+    ] {
+        let p = random_ccp(seed, opts);
+        let s = |focus| NsgsSettings {
+            focus,
+            ..settings(1e-8)
+        };
+        let (r0, i0) = solve_with(s(0), &p);
+        let (r1, i1) = solve_with(s(3), &p);
+        let (r2, i2) = solve_with(s(3), &p);
+        for (r, i) in [(&r0, &i0), (&r1, &i1)] {
+            assert_eq!(i.status, Status::Converged, "seed {seed}: {i:?}");
+            assert!(residuals(&p, r).exact_max <= 1e-8, "seed {seed}");
+        }
+        assert_eq!(i1.iterations, i2.iterations);
+        assert!(
+            r1.iter()
+                .flatten()
+                .zip(r2.iter().flatten())
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "focus sweeps not deterministic"
+        );
+        // The focus work is reported (sweep equivalents beyond the full sweeps) when it ran.
+        if i1.detail.contains("focus") {
+            assert!(i1.inner_iterations > i1.iterations, "{i1:?}");
+        }
+        eprintln!(
+            "seed {seed}: plain {} sweeps, focus {} sweeps + {}",
+            i0.iterations, i1.iterations, i1.detail
+        );
+        // The Delassus form has no focus: same bits as plain.
+        let d = p.to_delassus();
+        let (a, _) = solve_with(s(0), &d);
+        let (b, _) = solve_with(s(3), &d);
+        assert!(max_diff(&a, &b) == 0.0);
+    }
+}

@@ -54,6 +54,9 @@ pub struct Args {
     /// Override: polydispersity, radii uniform in [1 - s, 1 + s] (units of r; 0 = monodisperse).
     #[arg(long)]
     pub radius_spread: Option<f64>,
+    /// Override: NSGS focus sweeps per full sweep (count; 0 = plain sweeps; default 3).
+    #[arg(long)]
+    pub focus: Option<usize>,
     /// Override: overlap budget of the solver guard per step (units of r).
     #[arg(long)]
     pub overlap_budget: Option<f64>,
@@ -102,6 +105,9 @@ pub fn config(a: &Args) -> Result<Config> {
     }
     if let Some(s) = a.radius_spread {
         c.radius_spread = s;
+    }
+    if let Some(f) = a.focus {
+        c.focus = f;
     }
     if let Some(b) = a.overlap_budget {
         c.overlap_budget = b;

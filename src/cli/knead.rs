@@ -34,6 +34,10 @@ pub struct SimOpts {
     /// NSGS relaxation omega in (0, 2) (dimensionless; 1 = plain Gauss-Seidel).
     #[arg(long, default_value_t = 1.0)]
     pub relaxation: f64,
+    /// NSGS focus sweeps per full sweep over the contacts still above the tolerance and two
+    /// rings of neighbours (count; 0 = plain sweeps; see notes/nsgs.md).
+    #[arg(long, default_value_t = crate::knead::DEFAULT_FOCUS)]
+    pub focus: usize,
     /// Time step (units 1/|eps_dot|, i.e. strain per step); rounded down so that a period is a
     /// whole multiple of 4 x every steps.
     #[arg(long, default_value_t = DEFAULT_DT, allow_negative_numbers = true)]
@@ -92,6 +96,7 @@ impl SimOpts {
         let mut c = SolverConfig::new(self.solver, self.tol);
         c.max_iter = self.max_iter;
         c.relaxation = self.relaxation;
+        c.focus = self.focus;
         c.validate()
             .map_err(|e| anyhow::anyhow!("--tol/--max-iter: {e}"))?;
         Ok(c)

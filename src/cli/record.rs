@@ -54,6 +54,9 @@ pub struct Args {
     /// --init: solver tolerance (dimensionless).
     #[arg(long, default_value_t = DEFAULT_TOL, allow_negative_numbers = true)]
     pub tol: f64,
+    /// --init: NSGS focus sweeps per full sweep (count; 0 = plain sweeps).
+    #[arg(long, default_value_t = crate::knead::DEFAULT_FOCUS)]
+    pub focus: usize,
     /// Output directory (replaced atomically).
     #[arg(long)]
     pub out: PathBuf,
@@ -85,7 +88,8 @@ pub fn run(a: Args) -> Result<()> {
         let steps = a.steps.context("--init needs --steps N")?;
         let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
         let seg = Segment::for_state(&state, a.amplitude, a.dt, a.ic, a.skip, steps)?;
-        let cfg = SolverConfig::new(a.solver, a.tol);
+        let mut cfg = SolverConfig::new(a.solver, a.tol);
+        cfg.focus = a.focus;
         let mut solver = cfg.build().context("--solver/--tol")?;
         let mut world = seg
             .world(&state)

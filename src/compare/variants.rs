@@ -1,7 +1,7 @@
 //! Solver variants by name: the inverse of [`SolverConfig::label`].
 //!
 //! A variant name is a solver kind (`nsgs`, `clarabel`, `clarabel-relaxed`) followed by
-//! `-`-separated modifiers: NSGS `cold` (no warm start), `random` (random order, seed 1), `sym` (symmetric: alternately forward and backward),
+//! `-`-separated modifiers: NSGS `cold` (no warm start), `random` (random order, seed 1), `sym` (symmetric: alternately forward and backward), `fK` (K focus sweeps per full sweep),
 //! `wX` (relaxation ω = X); Clarabel `primal` / `dual` (QP form) and `faer` / `qdldl` (LDLᵀ
 //! backend). `--variants all` expands each plain kind into the variants worth comparing.
 
@@ -45,6 +45,11 @@ pub fn parse_variant(name: &str, tol: f64) -> Result<SolverConfig> {
                 c.order = Order::Random {
                     seed: RANDOM_ORDER_SEED,
                 }
+            }
+            (SolverKind::Nsgs, f) if f.starts_with('f') && f.len() > 1 => {
+                c.focus = f[1..].parse().map_err(|_| {
+                    anyhow::anyhow!("solver variant '{name}': focus '{f}' is not fCOUNT")
+                })?
             }
             (SolverKind::Nsgs, w) if w.starts_with('w') => {
                 c.relaxation = w[1..].parse().map_err(|_| {

@@ -3,7 +3,7 @@
 //! Each **variant** is a complete small experiment (both preparations, R runs, ν = 0.42) in its
 //! own directory `DIR/<axis>-<value>/` with the usual layout, so the study resumes and can be
 //! distributed like any experiment. The variants change one parameter at a time around the
-//! defaults: the rate number I_c over four decades, the time step over ten-fold steps, the
+//! defaults: the rate number I_c over three decades, the time step over ten-fold steps, the
 //! solver tolerance over ten-fold steps.
 //!
 //! The statistic is the **period average** `S = ⟨(σ_x + σ_y)/2⟩ r/F_c`: per run the mean of the
@@ -44,14 +44,17 @@ impl Variant {
     }
 }
 
-/// The variants around `base`: I_c ∈ {1e-2, 1e-3, 1e-4, 1e-5}, dt ∈ {10, 1, 1/10} × default,
+/// The variants around `base`: I_c ∈ {1e-1, 1e-2, 1e-3, 1e-4}, dt ∈ {10, 1, 1/10} × default,
 /// tol ∈ {10, 1, 1/10} × default. The default configuration appears once per axis (one
 /// directory, computed once).
 pub fn variants(base: &Config) -> Vec<Variant> {
     let mut v = Vec::new();
     let mut push =
         |axis: &'static str, value: f64, cfg: Config| v.push(Variant { axis, value, cfg });
-    for ic in [1e-2, 1e-3, 1e-4, 1e-5] {
+    // Three decades, the slow end one decade below the default: I_c = 1e-5 costs ~15× the
+    // default per step and left 68 % of the samples with non-converged steps at N = 60
+    // (`notes/kneading.md` §2), without telling more about the plateau.
+    for ic in [1e-1, 1e-2, 1e-3, 1e-4] {
         push("ic", ic, Config { ic, ..base.clone() });
     }
     for dt in [base.dt * 10.0, base.dt, base.dt / 10.0] {
@@ -129,11 +132,14 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     if a.nu.is_some() || a.dt.is_some() || a.tol.is_some() || a.ic.is_some() || a.cohesion.is_some()
     {
         bail!(
-            "--preset limit varies nu, dt, tol and I_c itself; give only --n, --repetitions, --periods, --seed, --threads"
+            "--preset limit varies nu, dt, tol and I_c itself; give only --n, --repetitions, --periods, --seed, --focus, --threads"
         );
     }
     if let Some(s) = a.seed {
         base.seed = s;
+    }
+    if let Some(f) = a.focus {
+        base.focus = f;
     }
     base.validate()?;
     let root = &a.out;

@@ -116,6 +116,10 @@ pub struct Config {
     pub guard_levels: usize,
     /// Polydispersity: radii uniform in [1 − s, 1 + s] (0 = monodisperse, radius 1).
     pub radius_spread: f64,
+    /// NSGS focus sweeps per full sweep (0 = plain sweeps; absent in experiments written
+    /// before the option existed, which ran plain sweeps).
+    #[serde(default)]
+    pub focus: usize,
 }
 
 impl Config {
@@ -139,6 +143,7 @@ impl Config {
             overlap_budget: crate::knead::guard::DEFAULT_OVERLAP_BUDGET,
             guard_levels: crate::knead::guard::DEFAULT_LEVELS,
             radius_spread: DEFAULT_RADIUS_SPREAD,
+            focus: crate::knead::DEFAULT_FOCUS,
         };
         Ok(match name {
             // A smoke test of the machinery (seconds), not physics: coarse step and tolerance.
@@ -217,6 +222,7 @@ impl Config {
             .map_err(|e| anyhow::anyhow!("solver: {e}"))?;
         let mut c = SolverConfig::new(kind, self.tol);
         c.max_iter = (self.max_iter > 0).then_some(self.max_iter);
+        c.focus = self.focus;
         c.validate().map_err(|e| anyhow::anyhow!("solver: {e}"))?;
         Ok(c)
     }

@@ -28,6 +28,9 @@ pub const DEFAULT_TOL: f64 = 1e-4;
 pub const DEFAULT_DT: f64 = 4e-4;
 /// Default steps per sample row.
 pub const DEFAULT_EVERY: usize = 10;
+/// Default NSGS focus sweeps per full sweep (`ccp_solvers::nsgs` module docs): same stopping
+/// criterion, about 2× less CPU per kneading step at N = 1000 (`notes/nsgs.md`).
+pub const DEFAULT_FOCUS: usize = 3;
 
 /// The paper's amplitude for a volume fraction near 0.42 (0.36) or 0.63 (0.16), within 0.02.
 pub fn paper_amplitude_near(nu: f64) -> Option<f64> {

@@ -32,6 +32,18 @@
 //! solve only stops if that passes too, so `Converged` guarantees
 //! `residuals(p, r).exact_max ≤ tol` for the impulses returned.
 
+//!
+//! **Focus sweeps** (`NsgsSettings::focus = K`, Jacobian form). On warm-started kneading steps
+//! the residual left after a few sweeps sits on a handful of contacts (measured on recorded
+//! 1300-contact steps: one contact above tolerance for 750 consecutive sweeps), whose impulses
+//! drift slowly through a soft local mode; every full sweep re-solves the other 99.9 % of the
+//! contacts for nothing. After each full sweep in which at most a quarter of the contacts were
+//! above `tol · scale`, K extra sweeps visit only those contacts and two rings of neighbours
+//! (contacts sharing a moving body; walls do not couple). This is still Gauss–Seidel on the
+//! same problem (each visit the exact local solve), only with a non-uniform visiting schedule,
+//! and convergence is judged on full sweeps only, so `Converged` keeps its meaning. The work is
+//! reported as sweep equivalents in `SolveInfo::inner_iterations`.
+
 pub mod local;
 pub(crate) mod sweep;
 
@@ -44,6 +56,9 @@ use crate::problem::Operator;
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
 use sweep::{SplitMix64, Workspace};
+
+/// Rings of neighbours added around the contacts above tolerance in a focus sweep.
+const FOCUS_RINGS: usize = 2;
 
 /// Order in which contacts are visited in a sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,6 +89,10 @@ pub struct NsgsSettings {
     pub order: Order,
     /// Start from the impulses passed in (true) or from zero (false).
     pub warm_start: bool,
+    /// Focus sweeps (Jacobian form; 0 = off): after each full sweep that leaves at most a
+    /// quarter of the contacts above the tolerance, this many extra sweeps over those contacts
+    /// and two rings of their neighbours. Convergence is still judged on full sweeps only.
+    pub focus: usize,
 }
 
 impl Default for NsgsSettings {
@@ -84,6 +103,7 @@ impl Default for NsgsSettings {
             relaxation: 1.0,
             order: Order::Sequential,
             warm_start: true,
+            focus: 0,
         }
     }
 }
@@ -192,6 +212,7 @@ impl Solver for Nsgs {
             failed_contact: None,
             detail: String::new(),
         };
+        let mut focus_visits = 0u64;
         if nc == 0 {
             info.status = Status::Converged;
             info.solver_residual = 0.0;
@@ -234,8 +255,37 @@ impl Solver for Nsgs {
                     break;
                 }
             }
+            if s.focus > 0
+                && matches!(p.op, Operator::Jacobian(_))
+                && ws.build_focus(s.tol * s.tol * res.scale2, FOCUS_RINGS)
+            {
+                let mut failed = None;
+                for _ in 0..s.focus {
+                    let f = ws.sweep_focus(r, s.relaxation);
+                    focus_visits += ws.focus.len() as u64;
+                    if f.failed.is_some() {
+                        failed = f.failed;
+                        break;
+                    }
+                }
+                if let Some(a) = failed {
+                    info.status = Status::NumericalFailure;
+                    info.failed_contact = Some(a);
+                    info.detail =
+                        format!("non-finite local solution at contact {a} in a focus sweep");
+                    break;
+                }
+            }
         }
-        info.inner_iterations = info.iterations;
+        if focus_visits > 0 {
+            info.detail = format!(
+                "{}focus: {focus_visits} extra visits ({:.2} sweeps)",
+                if info.detail.is_empty() { "" } else { "; " },
+                focus_visits as f64 / nc.max(1) as f64
+            );
+        }
+        // Work in sweep equivalents: full sweeps plus the focus visits.
+        info.inner_iterations = info.iterations + focus_visits.div_ceil(nc.max(1) as u64) as usize;
         info.time_s = start.elapsed().as_secs_f64();
         Ok(info)
     }

@@ -39,6 +39,17 @@ pub(crate) struct Workspace {
     pub wblocks: Vec<[[f64; 3]; 3]>,
     pub diag: Vec<usize>,
     pub order: Vec<u32>,
+    /// `|e_α|²` at the last visit of each contact (Jacobian form).
+    pub e2: Vec<f64>,
+    /// Whether each body moves (some inverse mass > 0); walls do not couple their contacts.
+    pub dynamic: Vec<bool>,
+    /// Contacts of each body (CSR), built on the first focus of a solve.
+    pub adj_ptr: Vec<u32>,
+    pub adj: Vec<u32>,
+    /// The focus list and a visit stamp per contact to build it without duplicates.
+    pub focus: Vec<u32>,
+    pub stamp: Vec<u32>,
+    pub stamp_now: u32,
 }
 
 #[inline(always)]
@@ -95,6 +106,13 @@ impl Workspace {
             self.qnorm2.push(norm3_sq(&q));
             self.jac.push(c);
         }
+        self.e2.clear();
+        self.e2.resize(nc, 0.0);
+        let nb = j.inv_mass.len() / DOF;
+        self.dynamic.clear();
+        self.dynamic
+            .extend((0..nb).map(|b| j.inv_mass[b * DOF..(b + 1) * DOF].iter().any(|&m| m > 0.0)));
+        self.adj_ptr.clear();
         self.v.clear();
         self.v.extend_from_slice(&j.v_free);
         for a in 0..nc {
@@ -177,7 +195,7 @@ fn apply_increment(c: &JacContact, v: &mut [f64], dr: &[f64; 3]) {
 }
 
 /// Result of one sweep.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct SweepResult {
     /// Largest squared natural-map norm `|e_α|²` seen at the visits.
     pub emax2: f64,
@@ -263,37 +281,146 @@ fn visit(
 }
 
 impl Workspace {
-    /// One sweep of the Jacobian form in the order `order` (or 0..n if `None`).
-    pub fn sweep_jacobian(&mut self, r: &mut [[f64; 3]], omega: f64, random: bool) -> SweepResult {
-        let mut res = SweepResult {
-            emax2: 0.0,
-            scale2: 0.0,
-            failed: None,
-        };
-        let nc = r.len();
-        for i in 0..nc {
-            let a = if random { self.order[i] as usize } else { i };
-            let c = &self.jac[a];
-            let u = contact_velocity(c, &self.v);
-            let ra = r[a];
-            let (e2, scale2, rn) = visit(
-                &self.blocks[a],
-                &mut self.hints[a],
-                self.qnorm2[a],
-                u,
-                ra,
-                omega,
-            );
-            if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && e2.is_finite()) {
-                res.failed = Some(a);
-                return res;
-            }
-            res.emax2 = res.emax2.max(e2);
-            res.scale2 = res.scale2.max(scale2);
-            let dr = [rn[0] - ra[0], rn[1] - ra[1], rn[2] - ra[2]];
-            apply_increment(c, &mut self.v, &dr);
-            r[a] = rn;
+    /// Visit contact `a` of the Jacobian form; false if its local solution is not finite.
+    #[inline(always)]
+    fn visit_jacobian(
+        &mut self,
+        a: usize,
+        r: &mut [[f64; 3]],
+        omega: f64,
+        res: &mut SweepResult,
+    ) -> bool {
+        let c = &self.jac[a];
+        let u = contact_velocity(c, &self.v);
+        let ra = r[a];
+        let (e2, scale2, rn) = visit(
+            &self.blocks[a],
+            &mut self.hints[a],
+            self.qnorm2[a],
+            u,
+            ra,
+            omega,
+        );
+        if !(rn[0].is_finite() && rn[1].is_finite() && rn[2].is_finite() && e2.is_finite()) {
+            res.failed = Some(a);
+            return false;
         }
+        self.e2[a] = e2;
+        res.emax2 = res.emax2.max(e2);
+        res.scale2 = res.scale2.max(scale2);
+        let dr = [rn[0] - ra[0], rn[1] - ra[1], rn[2] - ra[2]];
+        apply_increment(c, &mut self.v, &dr);
+        r[a] = rn;
+        true
+    }
+
+    /// One sweep of the Jacobian form in the order `order` (or 0..n if not `permuted`).
+    pub fn sweep_jacobian(
+        &mut self,
+        r: &mut [[f64; 3]],
+        omega: f64,
+        permuted: bool,
+    ) -> SweepResult {
+        let mut res = SweepResult::default();
+        for i in 0..r.len() {
+            let a = if permuted { self.order[i] as usize } else { i };
+            if !self.visit_jacobian(a, r, omega, &mut res) {
+                break;
+            }
+        }
+        res
+    }
+
+    /// Focus (Jacobian form): collect the contacts whose `|e_α|²` at their last visit exceeds
+    /// `thr2`, with `rings` rings of neighbours (contacts sharing a moving body), into the
+    /// focus list. Returns false (empty list) when no contact is above the threshold or more
+    /// than a quarter are: then the error is spread out and full sweeps are the right tool.
+    pub fn build_focus(&mut self, thr2: f64, rings: usize) -> bool {
+        let nc = self.jac.len();
+        self.focus.clear();
+        self.focus
+            .extend((0..nc as u32).filter(|&a| self.e2[a as usize] > thr2));
+        let hot = self.focus.len();
+        if hot == 0 || 4 * hot > nc {
+            self.focus.clear();
+            return false;
+        }
+        if self.adj_ptr.is_empty() {
+            let nb = self.dynamic.len();
+            let mut count = vec![0u32; nb + 1];
+            for c in &self.jac {
+                for d in [c.di, c.dj] {
+                    let b = d as usize / DOF;
+                    if self.dynamic[b] {
+                        count[b + 1] += 1;
+                    }
+                }
+            }
+            for b in 0..nb {
+                count[b + 1] += count[b];
+            }
+            self.adj.clear();
+            self.adj.resize(count[nb] as usize, 0);
+            let mut fill = count.clone();
+            for (a, c) in self.jac.iter().enumerate() {
+                for d in [c.di, c.dj] {
+                    let b = d as usize / DOF;
+                    if self.dynamic[b] {
+                        self.adj[fill[b] as usize] = a as u32;
+                        fill[b] += 1;
+                    }
+                }
+            }
+            self.adj_ptr = count;
+            self.stamp.clear();
+            self.stamp.resize(nc, 0);
+            self.stamp_now = 0;
+        }
+        self.stamp_now = self.stamp_now.wrapping_add(1);
+        if self.stamp_now == 0 {
+            self.stamp.fill(0);
+            self.stamp_now = 1;
+        }
+        let now = self.stamp_now;
+        for &a in &self.focus {
+            self.stamp[a as usize] = now;
+        }
+        let mut start = 0;
+        for _ in 0..rings {
+            let end = self.focus.len();
+            for i in start..end {
+                let c = self.jac[self.focus[i] as usize];
+                for d in [c.di, c.dj] {
+                    let b = d as usize / DOF;
+                    if !self.dynamic[b] {
+                        continue;
+                    }
+                    for k in self.adj_ptr[b]..self.adj_ptr[b + 1] {
+                        let n = self.adj[k as usize];
+                        if self.stamp[n as usize] != now {
+                            self.stamp[n as usize] = now;
+                            self.focus.push(n);
+                        }
+                    }
+                }
+            }
+            start = end;
+        }
+        // Visit in index order (the order of the full sweeps).
+        self.focus.sort_unstable();
+        true
+    }
+
+    /// One sweep over the focus list (Jacobian form).
+    pub fn sweep_focus(&mut self, r: &mut [[f64; 3]], omega: f64) -> SweepResult {
+        let mut res = SweepResult::default();
+        let list = std::mem::take(&mut self.focus);
+        for &a in &list {
+            if !self.visit_jacobian(a as usize, r, omega, &mut res) {
+                break;
+            }
+        }
+        self.focus = list;
         res
     }
 
