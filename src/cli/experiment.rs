@@ -16,7 +16,7 @@ use std::path::PathBuf;
 pub struct Args {
     /// Preset: tiny (smoke test of the machinery, seconds), quick (N = 100, nu = 0.42, 3 runs,
     /// 3 periods; about 2 minutes), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
-    /// about 19 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
+    /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
     /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
     pub preset: String,
@@ -48,7 +48,7 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true, conflicts_with = "cohesion")]
     pub ic: Option<f64>,
     /// Cohesion F_c (units rho r^4 eps_dot^2, e.g. the paper's 1e22): mapped to a rate number
-    /// and clamped into the quasi-static plateau when unresolvable (printed).
+    /// and clamped to the default I_c when unresolvable (printed).
     #[arg(long, allow_negative_numbers = true)]
     pub cohesion: Option<f64>,
     /// Override: polydispersity, radii uniform in [1 - s, 1 + s] (units of r; 0 = monodisperse).

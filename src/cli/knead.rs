@@ -49,7 +49,7 @@ pub struct SimOpts {
     #[arg(long, conflicts_with = "cohesion", allow_negative_numbers = true)]
     pub ic: Option<f64>,
     /// Cohesion F_c (units rho r^4 eps_dot^2, e.g. the paper's 1e22); mapped to a rate number,
-    /// clamped into the quasi-static plateau when unresolvable (printed).
+    /// clamped to the default I_c when unresolvable (printed).
     #[arg(long, allow_negative_numbers = true)]
     pub cohesion: Option<f64>,
     /// Overlap budget per step (units of r): if a solve leaves a predicted overlap above it, the

@@ -5,7 +5,7 @@
 //!
 //! - [`signal`]: the triangle-wave strain signal and the strain measures;
 //! - [`physics`]: the paper's material, the rate number `I_c = ε̇ √(m r/F_c)` and the mapping of
-//!   the paper's `F_c = 1e22` into the quasi-static plateau;
+//!   the paper's `F_c = 1e22` to a resolvable rate number;
 //! - [`run`]: the time grid, the wall kinematics (exact positions, consistent velocities) and
 //!   the stepping loop;
 //! - [`observe`]: block-averaged observables (wall stresses, Love–Weber tensor, coordination,
@@ -21,8 +21,8 @@ pub mod run;
 pub mod signal;
 pub mod state;
 
-/// Default NSGS tolerance of kneading runs (max-norm exact residual; plateau evidence in
-/// `notes/kneading.md`).
+/// Default NSGS tolerance of kneading runs (max-norm exact residual; tolerance study and plateau
+/// study in `notes/kneading.md` §2).
 pub const DEFAULT_TOL: f64 = 1e-4;
 /// Default time step (units 1/|ε̇|, i.e. strain per step).
 pub const DEFAULT_DT: f64 = 4e-4;

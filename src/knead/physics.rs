@@ -12,19 +12,22 @@
 //! and tends to a limit as I_c → 0. The paper's F_c = 1e22 ρ r⁴ ε̇² is I_c ≈ 1.8e-11: the impulse
 //! F_c h of one step is then ~1e20 times the momentum of a moving disc, and no double-precision
 //! solver can resolve the disc velocities against it (design.md §1). We therefore simulate at a
-//! rate number in the quasi-static plateau ([`DEFAULT_IC`]; evidence in `notes/kneading.md`,
-//! `kneader experiment --preset limit`) and report σ·r/F_c.
+//! finite rate number ([`DEFAULT_IC`]) and report σ·r/F_c. Whether that is the quasi-static
+//! limit is what `kneader experiment --preset limit` measures: at ν = 0.42 (N = 200) the period
+//! average still fell by 2× per decade from I_c = 1e-3 to 1e-4, so results are those of the
+//! system at I_c = 1e-3, not of the limit (`notes/kneading.md` §2).
 //!
 //! **Mapping of a requested F_c** ([`map_cohesion`]): I_c(F_c) = √(π/F_c). If it is below
 //! [`IC_FLOOR`] (the smallest rate number this code resolves reliably with the default solver
-//! tolerance) it is *clamped* to [`DEFAULT_IC`] — legitimate because σ r/F_c no longer depends on
-//! I_c there — and the mapping is printed. A requested I_c at or above the floor is simulated as
+//! tolerance) it is *clamped* to [`DEFAULT_IC`] and the mapping is printed, with the caveat that
+//! σ r/F_c was not found rate-independent there. A requested I_c at or above the floor is simulated as
 //! asked (above the plateau the results are rate dependent; the CLI warns).
 
 use crate::material::Material;
 use std::f64::consts::PI;
 
-/// Default rate number of the experiment (inside the quasi-static plateau).
+/// Default rate number of the experiment (a cost compromise: not shown to be in a quasi-static
+/// plateau, `notes/kneading.md` §2).
 pub const DEFAULT_IC: f64 = 1e-3;
 /// Smallest rate number simulated as asked; smaller requests are clamped to [`DEFAULT_IC`].
 pub const IC_FLOOR: f64 = 1e-5;
@@ -133,8 +136,8 @@ impl CohesionMapping {
         if self.clamped {
             format!(
                 "F_c = {:e} rho r^4 eps_dot^2 means I_c = eps_dot sqrt(m r/F_c) = {:.2e}, below the resolvable floor {:e} \
-                 (double precision cannot resolve disc momenta against F_c h); in the quasi-static plateau sigma r/F_c \
-                 does not depend on I_c, so simulating at I_c = {:e} (F_c = {:.4e}) and reporting sigma r/F_c",
+                 (double precision cannot resolve disc momenta against F_c h); simulating at I_c = {:e} (F_c = {:.4e}) and \
+                 reporting sigma r/F_c at that rate (not shown rate-independent: notes/kneading.md section 2)",
                 self.requested_fc,
                 self.requested_ic,
                 IC_FLOOR,
