@@ -282,14 +282,25 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
                 v.value
             );
             xs.push(v.value.log10());
-            ys.push(s);
-            bs.push(if e.is_finite() { e } else { 0.0 });
+            let e = if e.is_finite() { e } else { 0.0 };
+            if axis == "ic" {
+                // S spans decades along I_c: plot log10 S, band = SE / (S ln 10).
+                ys.push(s.log10());
+                bs.push(e / (s * std::f64::consts::LN_10));
+            } else {
+                ys.push(s);
+                bs.push(e);
+            }
         }
         let _ = writeln!(md);
         panels.push(Panel {
             title: format!("period average vs {axis}"),
             x_label: format!("log10 {axis}"),
-            y_label: "S = <(sigma_x + sigma_y)/2> r / F_c".into(),
+            y_label: if axis == "ic" {
+                "log10 S, S = <(sigma_x + sigma_y)/2> r / F_c".into()
+            } else {
+                "S = <(sigma_x + sigma_y)/2> r / F_c".into()
+            },
             curves: vec![Curve {
                 label: String::new(),
                 x: xs,
