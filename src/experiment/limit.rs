@@ -339,3 +339,43 @@ fn counters(cfg: &Config, dir: &Path) -> Result<(f64, u64, u64)> {
     }
     Ok((it as f64 / steps.max(1) as f64, nc, steps))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variants_change_one_parameter_tenfold_and_share_the_default() {
+        let base = Config::preset("quick").unwrap();
+        let vars = variants(&base);
+        let values = |axis| -> Vec<f64> {
+            vars.iter()
+                .filter(|v| v.axis == axis)
+                .map(|v| v.value)
+                .collect()
+        };
+        assert_eq!(values("ic"), vec![1e-1, 1e-2, 1e-3, 1e-4]);
+        assert_eq!(values("dt"), vec![base.dt * 10.0, base.dt, base.dt / 10.0]);
+        assert_eq!(
+            values("tol"),
+            vec![base.tol * 10.0, base.tol, base.tol / 10.0]
+        );
+        for v in &vars {
+            // Exactly one field differs from the base (or none, for the default).
+            let mut c = v.cfg.clone();
+            match v.axis {
+                "ic" => c.ic = base.ic,
+                "dt" => c.dt = base.dt,
+                _ => c.tol = base.tol,
+            }
+            assert_eq!(c, base, "{}", v.dir_name());
+        }
+        // The default configuration is one directory, computed once: 8 directories in all.
+        let root = Path::new("/x");
+        let mut dirs: Vec<PathBuf> = vars.iter().map(|v| variant_dir(root, &base, v)).collect();
+        dirs.sort();
+        dirs.dedup();
+        assert_eq!(dirs.len(), 8);
+        assert!(dirs.contains(&root.join("default")));
+    }
+}

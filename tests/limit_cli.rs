@@ -1,0 +1,118 @@
+//! `kneader experiment --preset limit` end to end at a toy size (12 discs, 1 run per
+//! preparation, 2 periods; ~15 s): every variant is computed, the report, CSV and figure are
+//! written, a rerun resumes without recomputing and gives the same report, and options the study
+//! sets itself are refused.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_kneader"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kneader-limit-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn limit_study_writes_every_variant_and_resumes() {
+    let d = tmp("toy");
+    let ds = d.to_str().unwrap();
+    let args = [
+        "experiment",
+        "--preset",
+        "limit",
+        "--n",
+        "12",
+        "--repetitions",
+        "1",
+        "--periods",
+        "2",
+        "--quiet",
+        "--out",
+        ds,
+    ];
+    let out = bin().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(d.join("limit.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "axis",
+        "value",
+        "S",
+        "S_se",
+        "rel_change",
+        "nonconverged_sample_fraction",
+        "sample_median",
+        "sample_max",
+    ] {
+        assert!(header.contains(&col), "column {col} missing: {header:?}");
+    }
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    // 4 rate numbers, 3 time steps, 3 tolerances (the default once per axis).
+    assert_eq!(rows.len(), 10, "{csv}");
+    for axis in ["ic", "dt", "tol"] {
+        let defaults = rows
+            .iter()
+            .filter(|r| {
+                r[col("axis")] == axis && r[col("rel_change")].parse::<f64>().unwrap() == 0.0
+            })
+            .count();
+        assert_eq!(defaults, 1, "axis {axis}: {csv}");
+    }
+    for r in &rows {
+        let f: f64 = r[col("nonconverged_sample_fraction")].parse().unwrap();
+        assert!((0.0..=1.0).contains(&f), "{r:?}");
+        let (med, max): (f64, f64) = (
+            r[col("sample_median")].parse().unwrap(),
+            r[col("sample_max")].parse().unwrap(),
+        );
+        assert!(med <= max, "{r:?}");
+        assert!(r[col("S")].parse::<f64>().unwrap().is_finite(), "{r:?}");
+    }
+    let md = std::fs::read_to_string(d.join("limit.md")).unwrap();
+    for s in ["## ic", "## dt", "## tol", "| default |", "largest sample"] {
+        assert!(md.contains(s), "{s} missing from limit.md");
+    }
+    assert!(d.join("limit.svg").is_file());
+    // Rerun: everything is done, nothing recomputed, same report.
+    let out = bin().args(args).output().unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("0 runs to compute"), "{err}");
+    assert_eq!(std::fs::read_to_string(d.join("limit.md")).unwrap(), md);
+    // Options the study varies itself are refused with one line.
+    let out = bin()
+        .args([
+            "experiment",
+            "--preset",
+            "limit",
+            "--tol",
+            "1e-3",
+            "--out",
+            ds,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.trim()
+            .lines()
+            .last()
+            .unwrap()
+            .contains("--preset limit varies"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
