@@ -1,11 +1,24 @@
+//! Where the NSGS residual sits as the sweeps go on: for one recorded problem and its warm start,
+//! sweep 10, 20, 50, ... 3200 times and print, each time, the max-norm residual, how many
+//! contacts are above 1e-4 of the scale, and the four worst contacts (impulse, velocity, law).
+//! This is how the soft local mode behind the focus sweeps was found (`notes/nsgs.md` §7).
+//!
+//! ```text
+//! cargo run --release -p ccp-solvers --example residual_tail -- REC/step_00000550.ccp REC/step_00000550.warm.csv
+//! ```
+//!
+//! (`REC` from `kneader record --init ... --every K --out REC`.) A diagnostic, not a tool:
+//! malformed input panics with the reason.
+
 use ccp_solvers::Solver;
 use ccp_solvers::cone::natural_map;
 use ccp_solvers::io::read_native_file;
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let (p, _m) = read_native_file(&a[1]).unwrap();
-    let warm = std::fs::read_to_string(&a[2]).unwrap();
+    assert!(a.len() == 3, "usage: residual_tail PROBLEM.ccp WARM.csv");
+    let (p, _m) = read_native_file(&a[1]).expect("problem file");
+    let warm = std::fs::read_to_string(&a[2]).expect("warm-start file");
     let mut r: Vec<[f64; 3]> = warm
         .lines()
         .skip(1)
