@@ -15,9 +15,7 @@ use crate::knead::{
     steps_per_period,
 };
 use crate::observables::box_stress;
-use crate::particles::DiscSpec;
 use crate::step::StepReport;
-use crate::walls::BoxSpeeds;
 use crate::world::World;
 use anyhow::{Context, Result, anyhow, bail};
 use ccp_solvers::Solver;
@@ -93,24 +91,11 @@ impl Segment {
     /// of [`World::validate`] holds for a state read by [`State::read`] (finite numbers,
     /// positive radii), and the materials come from [`KneadPhysics`].
     pub fn world(&self, state: &State) -> Result<World> {
-        let mut w = World::new(self.h()?);
-        w.material = self.physics.disc_material();
-        w.wall_material = self.physics.wall_material();
-        for d in &state.discs {
-            w.add_disc(DiscSpec {
-                x: d.x,
-                y: d.y,
-                r: d.r,
-                theta: d.theta,
-                vx: d.vx,
-                vy: d.vy,
-                omega: d.omega,
-                ..Default::default()
-            });
-        }
-        let b = state.bbox;
-        w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());
-        Ok(w)
+        Ok(state.unvalidated_world(
+            self.h()?,
+            self.physics.disc_material(),
+            self.physics.wall_material(),
+        ))
     }
 }
 

@@ -118,6 +118,14 @@ impl State {
         material: Material,
         wall_material: Material,
     ) -> Result<World, crate::world::WorldError> {
+        let w = self.unvalidated_world(dt, material, wall_material);
+        w.validate()?;
+        Ok(w)
+    }
+
+    /// The world of [`State::to_world`] without any check: the discs with their velocities
+    /// inside the four box walls (at rest). For callers that validate in their own way.
+    pub fn unvalidated_world(&self, dt: f64, material: Material, wall_material: Material) -> World {
         let mut w = World::new(dt);
         w.material = material;
         w.wall_material = wall_material;
@@ -135,8 +143,7 @@ impl State {
         }
         let b = self.bbox;
         w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());
-        w.validate()?;
-        Ok(w)
+        w
     }
 
     /// Like [`State::to_world`], but accepting disc–disc overlaps and wall protrusions up to
@@ -179,23 +186,7 @@ impl State {
             d.r *= shrink;
         }
         copy.to_world(dt, material, wall_material)?;
-        let mut w = World::new(dt);
-        w.material = material;
-        w.wall_material = wall_material;
-        for d in &self.discs {
-            w.add_disc(DiscSpec {
-                x: d.x,
-                y: d.y,
-                r: d.r,
-                theta: d.theta,
-                vx: d.vx,
-                vy: d.vy,
-                omega: d.omega,
-                ..Default::default()
-            });
-        }
-        w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, BoxSpeeds::default());
-        Ok(w)
+        Ok(self.unvalidated_world(dt, material, wall_material))
     }
 
     /// `state.csv` text.

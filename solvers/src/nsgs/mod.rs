@@ -195,13 +195,12 @@ impl Solver for Nsgs {
         ws.init_hints(r);
         ws.order.clear();
         ws.order.extend(0..nc as u32);
-        let (permuted, mut rng) = match s.order {
-            Order::Sequential => (false, SplitMix64(0)),
-            Order::Symmetric | Order::Random { .. } => (true, SplitMix64(0)),
-        };
-        if let Order::Random { seed } = s.order {
-            rng = SplitMix64(seed);
-        }
+        // Symmetric and random orders visit through `ws.order`; sequential goes 0..n.
+        let permuted = s.order != Order::Sequential;
+        let mut rng = SplitMix64(match s.order {
+            Order::Random { seed } => seed,
+            _ => 0,
+        });
 
         let mut info = SolveInfo {
             status: Status::MaxIterations,
