@@ -22,22 +22,7 @@ fn compacted_dla(n: usize, seed: u64, physics: &KneadPhysics, dt: f64) -> World 
         seed,
     )
     .unwrap();
-    let st = State {
-        discs: sample
-            .discs
-            .iter()
-            .map(|d| kneader::knead::state::DiscState {
-                x: d.x,
-                y: d.y,
-                theta: 0.0,
-                vx: 0.0,
-                vy: 0.0,
-                omega: 0.0,
-                r: d.r,
-            })
-            .collect(),
-        bbox: sample.bbox,
-    };
+    let st = State::at_rest(&sample);
     let mut w = st
         .to_world(dt, physics.disc_material(), physics.wall_material())
         .unwrap();

@@ -16,7 +16,6 @@
 
 use crate::cli::knead::SimOpts;
 use crate::knead::run::Compaction;
-use crate::knead::state::DiscState;
 use crate::knead::{SampleRow, State, compact, paper_amplitude_near};
 use crate::output::{AtomicDir, write_atomic};
 use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
@@ -167,25 +166,6 @@ pub fn raw_sample(a: &Args) -> Result<Sample> {
     }
 }
 
-fn state_of(sample: &Sample) -> State {
-    State {
-        discs: sample
-            .discs
-            .iter()
-            .map(|d| DiscState {
-                x: d.x,
-                y: d.y,
-                theta: 0.0,
-                vx: 0.0,
-                vy: 0.0,
-                omega: 0.0,
-                r: d.r,
-            })
-            .collect(),
-        bbox: sample.bbox,
-    }
-}
-
 /// `compaction.csv` text. ν at the row's time t (block centre) from the prescribed box:
 /// A(t) = A_1 e^{−t} (uniaxial) or A_1 e^{−2t} (biaxial), A_1 = disc area / ν_target, t ≤ 0.
 pub fn compaction_csv(rows: &[SampleRow], mode: Compaction, disc_area: f64, nu: f64) -> String {
@@ -274,7 +254,7 @@ pub fn run(a: Args) -> Result<()> {
             a.nu
         );
     }
-    let initial = state_of(&sample);
+    let initial = State::at_rest(&sample);
     let mode = match a.kind {
         Kind::Ballistic => Compaction::Uniaxial,
         Kind::Dla => Compaction::Biaxial,

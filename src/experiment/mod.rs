@@ -439,22 +439,7 @@ pub fn compute_run(
     let settings = cfg.knead_settings(spec.nu)?;
     let sample =
         raw_sample(cfg, spec).with_context(|| format!("run {}: preparation", spec.id()))?;
-    let state0 = State {
-        discs: sample
-            .discs
-            .iter()
-            .map(|d| crate::knead::state::DiscState {
-                x: d.x,
-                y: d.y,
-                theta: 0.0,
-                vx: 0.0,
-                vy: 0.0,
-                omega: 0.0,
-                r: d.r,
-            })
-            .collect(),
-        bbox: sample.bbox,
-    };
+    let state0 = State::at_rest(&sample);
     let mut world = state0
         .to_world(cfg.dt, physics.disc_material(), physics.wall_material())
         .with_context(|| format!("run {}: prepared sample", spec.id()))?;

@@ -7,7 +7,7 @@
 
 use crate::material::Material;
 use crate::particles::DiscSpec;
-use crate::prepare::{DiscInit, Rect};
+use crate::prepare::{DiscInit, Rect, Sample};
 use crate::walls::BoxSpeeds;
 use crate::world::World;
 use std::path::{Path, PathBuf};
@@ -99,6 +99,26 @@ impl State {
                 r: d.r,
             })
             .collect()
+    }
+
+    /// A prepared sample at rest (angles and velocities zero).
+    pub fn at_rest(sample: &Sample) -> State {
+        State {
+            discs: sample
+                .discs
+                .iter()
+                .map(|d| DiscState {
+                    x: d.x,
+                    y: d.y,
+                    theta: 0.0,
+                    vx: 0.0,
+                    vy: 0.0,
+                    omega: 0.0,
+                    r: d.r,
+                })
+                .collect(),
+            bbox: sample.bbox,
+        }
     }
 
     /// Volume fraction Σ π r² / (L_x L_y).
