@@ -396,10 +396,10 @@ fn focus_sweeps_keep_the_convergence_guarantee_and_determinism() {
                 .all(|(a, b)| a.to_bits() == b.to_bits()),
             "focus sweeps not deterministic"
         );
-        // The focus work is reported (sweep equivalents beyond the full sweeps) when it ran.
-        if i1.detail.contains("focus") {
-            assert!(i1.inner_iterations > i1.iterations, "{i1:?}");
-        }
+        // The focus ran on these problems, and its work is reported (sweep equivalents beyond
+        // the full sweeps).
+        assert!(i1.detail.contains("focus"), "focus never ran: {i1:?}");
+        assert!(i1.inner_iterations > i1.iterations, "{i1:?}");
         eprintln!(
             "seed {seed}: plain {} sweeps, focus {} sweeps + {}",
             i0.iterations, i1.iterations, i1.detail
