@@ -46,9 +46,13 @@ fn limit_study_writes_every_variant_and_resumes() {
     for col in [
         "axis",
         "value",
+        "tol",
         "S",
         "S_se",
         "rel_change",
+        "D",
+        "D_se",
+        "D_rel_change",
         "nonconverged_sample_fraction",
         "sample_median",
         "sample_max",
@@ -79,7 +83,18 @@ fn limit_study_writes_every_variant_and_resumes() {
         );
         assert!(med <= max, "{r:?}");
         assert!(r[col("S")].parse::<f64>().unwrap().is_finite(), "{r:?}");
+        assert!(r[col("D")].parse::<f64>().unwrap().is_finite(), "{r:?}");
     }
+    // The slow-rate variant ran at the matched tolerance (100× tighter per decade of I_c).
+    let tol_of = |axis: &str, value: f64| -> f64 {
+        rows.iter()
+            .find(|r| r[col("axis")] == axis && r[col("value")].parse::<f64>().unwrap() == value)
+            .unwrap()[col("tol")]
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(tol_of("ic", 1e-4), 1e-6, "{csv}");
+    assert_eq!(tol_of("ic", 1e-2), 1e-4, "{csv}");
     let md = std::fs::read_to_string(d.join("limit.md")).unwrap();
     for s in ["## ic", "## dt", "## tol", "| default |", "largest sample"] {
         assert!(md.contains(s), "{s} missing from limit.md");

@@ -2,17 +2,41 @@
 //!
 //! Each **variant** is a complete small experiment (both preparations, R runs, ν = 0.42) in its
 //! own directory `DIR/<axis>-<value>/` with the usual layout, so the study resumes and can be
-//! distributed like any experiment. The variants change one parameter at a time around the
-//! defaults: the rate number I_c over three decades, the time step over ten-fold steps, the
+//! distributed like any experiment. The variants change one physical parameter at a time around
+//! the defaults: the rate number I_c over three decades, the time step over ten-fold steps, the
 //! solver tolerance over ten-fold steps.
 //!
-//! The statistic is the **period average** `S = ⟨(σ_x + σ_y)/2⟩ r/F_c`: per run the mean of the
-//! smoothed period pattern (periods 2..P) over all phases, then mean and standard error over the
-//! 2R runs of both preparations (which agree after the transient, claim (a)). For every
-//! ten-fold change of a parameter away from its default the relative change
-//! `Δ = S(variant)/S(default) − 1` is reported with its standard error; the default is in the
-//! plateau along that axis if |Δ| < 2 %. When the standard error of Δ itself exceeds 2 % the
-//! study cannot resolve the question at this R and N, and says so.
+//! **Matched solver accuracy.** The stopping criterion is relative to the largest impulse, which
+//! in a cohesive packing is the cohesion shift `F_c h = m r ε̇² h / I_c²`. A tolerance `tol` thus
+//! allows velocity errors `≈ tol · F_c h / m`, i.e. in units of the kinematic velocity `ε̇ r`
+//!
+//! ```text
+//!   κ = tol · ε̇ h / I_c²        (0.04 at the defaults I_c = 1e-3, h = 4e-4, tol = 1e-4).
+//! ```
+//!
+//! At a fixed tol, one decade down in I_c makes the solve 100× less accurate kinematically, and
+//! ten times dt makes it 10× less accurate: a study at fixed tol confounds the physics with the
+//! solver error (at I_c = 1e-4, κ = 4 — the allowed velocity error is four times the driving
+//! velocity). So a variant that would raise κ gets the tolerance that keeps κ at the default's,
+//! `tol = tol_0 · min(1, (I_c/I_c0)² · h_0/h)`; variants that lower κ keep `tol_0`, since
+//! `tol` is also the relative accuracy of the contact forces (`~tol F_c` per contact, against
+//! forces ≈ 0.01–0.1 F_c). The tolerance of every variant is in the report.
+//!
+//! Two statistics of the smoothed period pattern (periods 2..P), per run, then mean and standard
+//! error over the 2R runs of both preparations (which agree after the transient, claim (a)):
+//!
+//! ```text
+//!   S = ⟨(σ_x + σ_y)/2⟩ r/F_c            mean pressure,
+//!   D = ⟨s(φ) (σ_x − σ_y)/2⟩ r/F_c       deviatoric flow stress, s = +1 while x is compressed
+//!                                          (first half period), −1 while it is stretched.
+//! ```
+//!
+//! Kneading at constant volume is a pure-shear test, so D (the stress that resists the imposed
+//! shape change) is the quantity a quasi-static flow rule fixes; S is what the packing's
+//! dilatancy makes of it. For every ten-fold change of a parameter away from its default the
+//! relative changes `Δ = X(variant)/X(default) − 1` are reported with their standard errors; the
+//! default is in the plateau along that axis if |Δ| < 2 %. When the standard error of Δ itself
+//! exceeds 2 % the study cannot resolve the question at this R and N, and says so.
 
 use super::{Config, analysis, compute_run, open_dir, run_done};
 use crate::output::write_atomic;
@@ -44,21 +68,48 @@ impl Variant {
     }
 }
 
+/// Tolerance that keeps the kinematic accuracy `κ = tol ε̇ h / I_c²` of `base` at `(ic, dt)`,
+/// never looser than `base.tol` (module docs).
+pub fn matched_tol(base: &Config, ic: f64, dt: f64) -> f64 {
+    let tol = base.tol * ((ic / base.ic).powi(2) * (base.dt / dt)).min(1.0);
+    // Rounded to 12 significant digits, so that 1e-4 · (1e-4/1e-3)² is reported as 1e-6.
+    format!("{tol:.11e}").parse().unwrap_or(tol)
+}
+
 /// The variants around `base`: I_c ∈ {1e-1, 1e-2, 1e-3, 1e-4}, dt ∈ {10, 1, 1/10} × default,
-/// tol ∈ {10, 1, 1/10} × default. The default configuration appears once per axis (one
-/// directory, computed once).
+/// tol ∈ {10, 1, 1/10} × default; the I_c and dt variants at the matched tolerance
+/// ([`matched_tol`]). The default configuration appears once per axis (one directory, computed
+/// once).
 pub fn variants(base: &Config) -> Vec<Variant> {
     let mut v = Vec::new();
     let mut push =
         |axis: &'static str, value: f64, cfg: Config| v.push(Variant { axis, value, cfg });
-    // Three decades, the slow end one decade below the default: I_c = 1e-5 costs ~15× the
-    // default per step and left 68 % of the samples with non-converged steps at N = 60
-    // (`notes/kneading.md` §2), without telling more about the plateau.
+    // Three decades, the slow end one decade below the default: I_c = 1e-5 would need
+    // tol = 1e-8 for the default's kinematic accuracy, beyond what NSGS reaches
+    // (`notes/kneading.md` §2).
     for ic in [1e-1, 1e-2, 1e-3, 1e-4] {
-        push("ic", ic, Config { ic, ..base.clone() });
+        let tol = matched_tol(base, ic, base.dt);
+        push(
+            "ic",
+            ic,
+            Config {
+                ic,
+                tol,
+                ..base.clone()
+            },
+        );
     }
     for dt in [base.dt * 10.0, base.dt, base.dt / 10.0] {
-        push("dt", dt, Config { dt, ..base.clone() });
+        let tol = matched_tol(base, base.ic, dt);
+        push(
+            "dt",
+            dt,
+            Config {
+                dt,
+                tol,
+                ..base.clone()
+            },
+        );
     }
     for tol in [base.tol * 10.0, base.tol, base.tol / 10.0] {
         push(
@@ -82,19 +133,45 @@ fn variant_dir(root: &Path, base: &Config, v: &Variant) -> PathBuf {
     }
 }
 
-/// Period average S and its SE over the runs of both preparations.
-pub fn period_average(cfg: &Config, dir: &Path) -> Result<(f64, f64, usize)> {
+/// The two statistics of a variant (module docs), each as (mean, SE) over the runs of both
+/// preparations.
+#[derive(Clone, Copy, Debug)]
+pub struct Stats {
+    /// Mean pressure S = ⟨(σ_x + σ_y)/2⟩ r/F_c.
+    pub s: (f64, f64),
+    /// Deviatoric flow stress D = ⟨s(φ) (σ_x − σ_y)/2⟩ r/F_c.
+    pub d: (f64, f64),
+    /// Runs.
+    pub runs: usize,
+}
+
+/// S and D of the runs in `dir`.
+pub fn period_average(cfg: &Config, dir: &Path) -> Result<Stats> {
     let groups = analysis::load(cfg, dir)?;
-    let mut per_run = Vec::new();
+    let (mut s, mut d) = (Vec::new(), Vec::new());
     for g in &groups {
         let (px, py) = (g.patterns("sigma_x"), g.patterns("sigma_y"));
+        let phases = g.phases();
         for (x, y) in px.iter().zip(&py) {
             let m = x.len() as f64;
-            per_run.push(x.iter().zip(y).map(|(a, b)| 0.5 * (a + b)).sum::<f64>() / m);
+            s.push(x.iter().zip(y).map(|(a, b)| 0.5 * (a + b)).sum::<f64>() / m);
+            // x is compressed on the first half period (ε_x = A − φ), stretched on the second.
+            let sign = |ph: f64| if ph < 0.5 { 1.0 } else { -1.0 };
+            d.push(
+                x.iter()
+                    .zip(y)
+                    .zip(&phases)
+                    .map(|((a, b), &ph)| sign(ph) * 0.5 * (a - b))
+                    .sum::<f64>()
+                    / m,
+            );
         }
     }
-    let (m, se) = analysis::mean_se(&per_run);
-    Ok((m, se, per_run.len()))
+    Ok(Stats {
+        s: analysis::mean_se(&s),
+        d: analysis::mean_se(&d),
+        runs: s.len(),
+    })
 }
 
 /// The tail of the stress samples of a variant, pooled over runs and both preparations, after
@@ -204,17 +281,47 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     report(root, &base, &vars)
 }
 
+/// Relative change `x/x0 − 1` and its standard error (both SEs combined).
+fn rel_change((x, e): (f64, f64), (x0, e0): (f64, f64)) -> (f64, f64) {
+    (
+        x / x0 - 1.0,
+        (x / x0).abs() * ((e / x).powi(2) + (e0 / x0).powi(2)).sqrt(),
+    )
+}
+
+/// The verdict of one variant on one statistic.
+fn verdict(is_default: bool, decades: f64, (rel, rel_se): (f64, f64)) -> String {
+    if is_default {
+        "default".into()
+    } else if (decades - 1.0).abs() > 1e-9 {
+        format!("({decades:.0}-decade change)")
+    } else if !(rel_se < PLATEAU_TOL) {
+        format!(
+            "not resolved (SE {:.0} % >= {:.0} %)",
+            100.0 * rel_se,
+            100.0 * PLATEAU_TOL
+        )
+    } else if rel.abs() < PLATEAU_TOL {
+        "**in plateau**".into()
+    } else {
+        "**outside plateau**".into()
+    }
+}
+
 fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
     let mut csv = String::from(
-        "axis,value,S,S_se,runs,rel_change,rel_change_se,iterations_per_step,nonconverged_steps,steps,nonconverged_sample_fraction,sample_median,sample_max\n",
+        "axis,value,tol,S,S_se,runs,rel_change,rel_change_se,D,D_se,D_rel_change,D_rel_change_se,iterations_per_step,nonconverged_steps,steps,nonconverged_sample_fraction,sample_median,sample_max\n",
     );
     let mut md =
         String::from("# Quasi-static plateau study (`kneader experiment --preset limit`)\n\n");
     let _ = writeln!(
         md,
         "Base: N = {}, nu = 0.42, {} runs per preparation, {} periods, I_c = {:e}, dt = {:e}, tol = {:e}, radius spread {}. \
-         S = period average of (sigma_x + sigma_y)/2 in units F_c/r over periods 2..{} (mean over both preparations' runs, SE across runs). \
-         Delta = S/S_default - 1; plateau if abs(Delta) < {} %. \
+         Over periods 2..{} of the smoothed pattern (mean over both preparations' runs, SE across runs): \
+         S = <(sigma_x + sigma_y)/2> r/F_c (mean pressure), \
+         D = <s (sigma_x - sigma_y)/2> r/F_c with s = +1 while x is compressed, -1 while stretched (deviatoric flow stress). \
+         Delta = X/X_default - 1; plateau if abs(Delta) < {} %. \
+         The I_c and dt variants run at the tolerance that keeps the default's kinematic accuracy tol dt / I_c^2 (column tol; never looser than the default's). \
          The last three columns pool the samples (blocks of K steps) of all runs after the first period: \
          the share with a non-converged step, the median and the largest (sigma_x + sigma_y)/2 r/F_c; \
          S far above the median, carried by a few samples at non-converged steps, means near-infeasible steps (struts), not quasi-static stress.\n",
@@ -228,95 +335,105 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
         base.periods,
         100.0 * PLATEAU_TOL
     );
-    let d0 = root.join("default");
-    let (s0, e0, _) = period_average(base, &d0)?;
+    let st0 = period_average(base, &root.join("default"))?;
     let mut panels = Vec::new();
     for axis in ["ic", "dt", "tol"] {
         let _ = writeln!(
             md,
-            "## {axis}\n\n| {axis} | S | SE | Delta | SE(Delta) | it/step | non-converged steps | samples with one | median sample | largest sample | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|"
+            "## {axis}\n\n| {axis} | tol | S | Delta S | D | Delta D | it/step | non-converged steps | samples with one | median sample | largest sample | verdict S | verdict D |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
-        let (mut xs, mut ys, mut bs) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut xs, mut ys) = (Vec::new(), [(); 2].map(|_| (Vec::new(), Vec::new())));
+        let default_value = match axis {
+            "ic" => base.ic,
+            "dt" => base.dt,
+            _ => base.tol,
+        };
         for v in vars.iter().filter(|v| v.axis == axis) {
             let d = variant_dir(root, base, v);
-            let (s, e, n) = period_average(&v.cfg, &d)?;
+            let st = period_average(&v.cfg, &d)?;
             let (it, nc, steps) = counters(&v.cfg, &d)?;
             let (bad, med, max) = tail(&v.cfg, &d)?;
-            let rel = s / s0 - 1.0;
-            let rel_se = (s / s0) * ((e / s).powi(2) + (e0 / s0).powi(2)).sqrt();
+            let (rs, rd) = (rel_change(st.s, st0.s), rel_change(st.d, st0.d));
             let is_default = v.cfg == *base;
-            let ratio = (v.value
-                / match axis {
-                    "ic" => base.ic,
-                    "dt" => base.dt,
-                    _ => base.tol,
-                })
-            .log10()
-            .abs();
-            let verdict = if is_default {
-                "default".to_string()
-            } else if (ratio - 1.0).abs() > 1e-9 {
-                format!("({:.0}-decade change)", ratio)
-            } else if rel_se >= PLATEAU_TOL {
-                format!(
-                    "not resolved (SE of Delta {:.1} % >= {:.0} %)",
-                    100.0 * rel_se,
-                    100.0 * PLATEAU_TOL
-                )
-            } else if rel.abs() < PLATEAU_TOL {
-                "**in plateau**".into()
-            } else {
-                "**outside plateau**".into()
-            };
+            let decades = (v.value / default_value).log10().abs();
             let _ = writeln!(
                 md,
-                "| {:e} | {s:.5} | {e:.5} | {:+.1} % | {:.1} % | {it:.0} | {nc} of {steps} | {:.1} % | {med:.5} | {max:.3} | {verdict} |",
+                "| {:e} | {:e} | {:.5} ± {:.5} | {:+.1} ± {:.1} % | {:.5} ± {:.5} | {:+.1} ± {:.1} % | {it:.0} | {nc} of {steps} | {:.1} % | {med:.5} | {max:.3} | {} | {} |",
                 v.value,
-                100.0 * rel,
-                100.0 * rel_se,
-                100.0 * bad
+                v.cfg.tol,
+                st.s.0,
+                st.s.1,
+                100.0 * rs.0,
+                100.0 * rs.1,
+                st.d.0,
+                st.d.1,
+                100.0 * rd.0,
+                100.0 * rd.1,
+                100.0 * bad,
+                verdict(is_default, decades, rs),
+                verdict(is_default, decades, rd),
             );
             let _ = writeln!(
                 csv,
-                "{axis},{},{s},{e},{n},{rel},{rel_se},{it},{nc},{steps},{bad},{med},{max}",
-                v.value
+                "{axis},{},{},{},{},{},{},{},{},{},{},{},{it},{nc},{steps},{bad},{med},{max}",
+                v.value,
+                v.cfg.tol,
+                st.s.0,
+                st.s.1,
+                st.runs,
+                rs.0,
+                rs.1,
+                st.d.0,
+                st.d.1,
+                rd.0,
+                rd.1
             );
             xs.push(v.value.log10());
-            let e = if e.is_finite() { e } else { 0.0 };
-            if axis == "ic" {
-                // S spans decades along I_c: plot log10 S, band = SE / (S ln 10).
-                ys.push(s.log10());
-                bs.push(e / (s * std::f64::consts::LN_10));
-            } else {
-                ys.push(s);
-                bs.push(e);
+            for (k, (m, e)) in [st.s, st.d].into_iter().enumerate() {
+                ys[k].0.push(m);
+                ys[k].1.push(if e.is_finite() { e } else { 0.0 });
             }
         }
         let _ = writeln!(md);
-        panels.push(Panel {
-            title: format!("period average vs {axis}"),
-            x_label: format!("log10 {axis}"),
-            y_label: if axis == "ic" {
-                "log10 S, S = <(sigma_x + sigma_y)/2> r / F_c".into()
-            } else {
-                "S = <(sigma_x + sigma_y)/2> r / F_c".into()
-            },
-            curves: vec![Curve {
-                label: String::new(),
-                x: xs,
-                y: ys,
-                band: Some(bs),
-                color: PALETTE[0],
-                dashed: false,
-            }],
-            vlines: vec![
-                match axis {
-                    "ic" => base.ic,
-                    "dt" => base.dt,
-                    _ => base.tol,
+        // The statistics span decades along I_c: plot log10 there (band = SE / (X ln 10)),
+        // if every value is positive.
+        let log = axis == "ic" && ys.iter().all(|(m, _)| m.iter().all(|&x| x > 0.0));
+        let curves = ys
+            .into_iter()
+            .zip(["S (mean pressure)", "D (deviatoric flow stress)"])
+            .enumerate()
+            .map(|(k, ((m, e), label))| {
+                let (y, band) = if log {
+                    (
+                        m.iter().map(|x| x.log10()).collect(),
+                        e.iter()
+                            .zip(&m)
+                            .map(|(e, x)| e / (x * std::f64::consts::LN_10))
+                            .collect(),
+                    )
+                } else {
+                    (m, e)
+                };
+                Curve {
+                    label: label.into(),
+                    x: xs.clone(),
+                    y,
+                    band: Some(band),
+                    color: PALETTE[k],
+                    dashed: false,
                 }
-                .log10(),
-            ],
+            })
+            .collect();
+        panels.push(Panel {
+            title: format!("period averages vs {axis}"),
+            x_label: format!("log10 {axis}"),
+            y_label: if log {
+                "log10 (stress r / F_c)".into()
+            } else {
+                "stress r / F_c".into()
+            },
+            curves,
+            vlines: vec![default_value.log10()],
         });
     }
     write_figure(&root.join("limit"), &panels, (480, 400))?;
@@ -362,11 +479,16 @@ mod tests {
         );
         for v in &vars {
             // Exactly one field differs from the base (or none, for the default).
+            // besides the matched tolerance of the I_c and dt variants.
             let mut c = v.cfg.clone();
             match v.axis {
                 "ic" => c.ic = base.ic,
                 "dt" => c.dt = base.dt,
                 _ => c.tol = base.tol,
+            }
+            if v.axis != "tol" {
+                assert_eq!(v.cfg.tol, matched_tol(&base, v.cfg.ic, v.cfg.dt));
+                c.tol = base.tol;
             }
             assert_eq!(c, base, "{}", v.dir_name());
         }
@@ -377,5 +499,28 @@ mod tests {
         dirs.dedup();
         assert_eq!(dirs.len(), 8);
         assert!(dirs.contains(&root.join("default")));
+    }
+
+    #[test]
+    fn matched_tolerance_keeps_the_kinematic_accuracy_and_is_never_looser() {
+        let base = Config::preset("quick").unwrap();
+        let tol = |axis, value| {
+            variants(&base)
+                .into_iter()
+                .find(|v| v.axis == axis && v.value == value)
+                .unwrap()
+                .cfg
+                .tol
+        };
+        assert_eq!((base.ic, base.tol), (1e-3, 1e-4));
+        // One decade down in I_c: 100× tighter; ten times dt: 10× tighter (rounded, so that the
+        // report shows 1e-6, not 1.0000000000000002e-6).
+        assert_eq!(tol("ic", 1e-4), 1e-6);
+        assert_eq!(tol("dt", base.dt * 10.0), 1e-5);
+        // Faster rates and smaller steps are more accurate at the default tol; kept.
+        assert_eq!(tol("ic", 1e-2), base.tol);
+        assert_eq!(tol("ic", 1e-1), base.tol);
+        assert_eq!(tol("dt", base.dt / 10.0), base.tol);
+        assert_eq!(tol("ic", 1e-3), base.tol);
     }
 }
