@@ -90,8 +90,8 @@ fn limit_study_writes_every_variant_and_resumes() {
         rows.iter()
             .find(|r| r[col("axis")] == axis && r[col("value")].parse::<f64>().unwrap() == value)
             .unwrap()[col("tol")]
-            .parse()
-            .unwrap()
+        .parse()
+        .unwrap()
     };
     assert_eq!(tol_of("ic", 1e-4), 1e-6, "{csv}");
     assert_eq!(tol_of("ic", 1e-2), 1e-4, "{csv}");

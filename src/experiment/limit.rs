@@ -376,17 +376,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
             let _ = writeln!(
                 csv,
                 "{axis},{},{},{},{},{},{},{},{},{},{},{},{it},{nc},{steps},{bad},{med},{max}",
-                v.value,
-                v.cfg.tol,
-                st.s.0,
-                st.s.1,
-                st.runs,
-                rs.0,
-                rs.1,
-                st.d.0,
-                st.d.1,
-                rd.0,
-                rd.1
+                v.value, v.cfg.tol, st.s.0, st.s.1, st.runs, rs.0, rs.1, st.d.0, st.d.1, rd.0, rd.1
             );
             xs.push(v.value.log10());
             for (k, (m, e)) in [st.s, st.d].into_iter().enumerate() {
