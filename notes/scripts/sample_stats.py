@@ -1,0 +1,32 @@
+#!/usr/bin/env python3
+"""Sample statistics of single kneading runs, after the first period.
+
+Usage: python3 notes/scripts/sample_stats.py DIR/runs/*/series.csv
+
+For each run's series.csv (one row per block of K steps), over the rows with t/T >= 1, print:
+S = mean of (sigma_x + sigma_y)/2 and its median, D = mean of s (sigma_x - sigma_y)/2 with
+s = +1 while x is compressed (phase < 1/2) and -1 while it is stretched, and its median, the
+largest (sigma_x + sigma_y)/2, and how many samples contain a non-converged step. All stresses
+are in units F_c/r. These are the unsmoothed samples, so S and D differ slightly from the
+smoothed period averages of `kneader experiment --preset limit`. Used for the single-run table
+in notes/kneading.md §2 ("Matched accuracy").
+"""
+import csv
+import statistics as st
+import sys
+
+for path in sys.argv[1:]:
+    s, d, bad = [], [], 0
+    for r in csv.DictReader(open(path)):
+        t = float(r["t_over_T"])
+        if t < 1.0:
+            continue
+        sx, sy = float(r["sigma_x"]), float(r["sigma_y"])
+        s.append(0.5 * (sx + sy))
+        d.append((1.0 if t % 1.0 < 0.5 else -1.0) * 0.5 * (sx - sy))
+        bad += int(r["nonconverged"]) > 0
+    print(
+        f"{path}: S={st.mean(s):.5f} median S={st.median(s):.5f} "
+        f"D={st.mean(d):.5f} median D={st.median(d):.5f} largest S={max(s):.3f} "
+        f"samples with a non-converged step={bad}/{len(s)}"
+    )
