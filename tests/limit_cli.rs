@@ -106,28 +106,23 @@ fn limit_study_writes_every_variant_and_resumes() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("0 runs to compute"), "{err}");
     assert_eq!(std::fs::read_to_string(d.join("limit.md")).unwrap(), md);
-    // Options the study varies itself are refused with one line.
-    let out = bin()
-        .args([
-            "experiment",
-            "--preset",
-            "limit",
-            "--tol",
-            "1e-3",
-            "--out",
-            ds,
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let e = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        e.trim()
-            .lines()
-            .last()
-            .unwrap()
-            .contains("--preset limit varies"),
-        "{e}"
-    );
+    // Options the study sets itself, or would ignore, are refused with one line naming them.
+    for (opt, value) in [
+        ("--tol", "1e-3"),
+        ("--runs", "0..2"),
+        ("--radius-spread", "0"),
+    ] {
+        let out = bin()
+            .args(["experiment", "--preset", "limit", opt, value, "--out", ds])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{opt}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        let last = e.trim().lines().last().unwrap().to_string();
+        assert!(
+            last.contains("--preset limit varies") && last.contains(opt),
+            "{opt}: {e}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -34,9 +34,10 @@
 //! Kneading at constant volume is a pure-shear test, so D (the stress that resists the imposed
 //! shape change) is the quantity a quasi-static flow rule fixes; S is what the packing's
 //! dilatancy makes of it. For every ten-fold change of a parameter away from its default the
-//! relative changes `Δ = X(variant)/X(default) − 1` are reported with their standard errors; the
-//! default is in the plateau along that axis if |Δ| < 2 %. When the standard error of Δ itself
-//! exceeds 2 % the study cannot resolve the question at this R and N, and says so.
+//! relative changes `Δ = X(variant)/X(default) − 1` are reported with their standard errors
+//! (both SEs combined). The default is in the plateau along that axis if `|Δ| + 2 SE < 2 %`,
+//! outside it if `|Δ| − 2 SE ≥ 2 %`; in between the study cannot resolve the question at this
+//! R and N, and says so.
 
 use super::{Config, analysis, compute_run, open_dir, run_done};
 use crate::output::write_atomic;
@@ -206,10 +207,21 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     base.n = a.n.unwrap_or(60);
     base.runs = a.repetitions.unwrap_or(3);
     base.periods = a.periods.unwrap_or(3);
-    if a.nu.is_some() || a.dt.is_some() || a.tol.is_some() || a.ic.is_some() || a.cohesion.is_some()
-    {
+    // Every other option would be silently ignored: refuse it by name.
+    let refused = [
+        ("--nu", a.nu.is_some()),
+        ("--dt", a.dt.is_some()),
+        ("--tol", a.tol.is_some()),
+        ("--ic", a.ic.is_some()),
+        ("--cohesion", a.cohesion.is_some()),
+        ("--runs", a.runs.is_some()),
+        ("--radius-spread", a.radius_spread.is_some()),
+        ("--overlap-budget", a.overlap_budget.is_some()),
+        ("--guard-levels", a.guard_levels.is_some()),
+    ];
+    if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
         bail!(
-            "--preset limit varies nu, dt, tol and I_c itself; give only --n, --repetitions, --periods, --seed, --focus, --threads"
+            "--preset limit varies nu, dt, tol and I_c itself and computes every run, so {name} is not accepted; give only --n, --repetitions, --periods, --seed, --focus, --threads"
         );
     }
     if let Some(s) = a.seed {
@@ -289,22 +301,20 @@ fn rel_change((x, e): (f64, f64), (x0, e0): (f64, f64)) -> (f64, f64) {
     )
 }
 
-/// The verdict of one variant on one statistic.
+/// The verdict of one variant on one statistic: in the plateau if the change is below
+/// [`PLATEAU_TOL`] by more than two standard errors, outside if it exceeds it by more than two
+/// standard errors, otherwise not resolved at this N and R.
 fn verdict(is_default: bool, decades: f64, (rel, rel_se): (f64, f64)) -> String {
     if is_default {
         "default".into()
     } else if (decades - 1.0).abs() > 1e-9 {
         format!("({decades:.0}-decade change)")
-    } else if !(rel_se < PLATEAU_TOL) {
-        format!(
-            "not resolved (SE {:.0} % >= {:.0} %)",
-            100.0 * rel_se,
-            100.0 * PLATEAU_TOL
-        )
-    } else if rel.abs() < PLATEAU_TOL {
+    } else if rel.abs() + 2.0 * rel_se < PLATEAU_TOL {
         "**in plateau**".into()
+    } else if rel.abs() - 2.0 * rel_se >= PLATEAU_TOL {
+        format!("**outside plateau** ({:.1} SE)", rel.abs() / rel_se)
     } else {
-        "**outside plateau**".into()
+        format!("not resolved (SE {:.0} %)", 100.0 * rel_se)
     }
 }
 
@@ -320,7 +330,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
          Over periods 2..{} of the smoothed pattern (mean over both preparations' runs, SE across runs): \
          S = <(sigma_x + sigma_y)/2> r/F_c (mean pressure), \
          D = <s (sigma_x - sigma_y)/2> r/F_c with s = +1 while x is compressed, -1 while stretched (deviatoric flow stress). \
-         Delta = X/X_default - 1; plateau if abs(Delta) < {} %. \
+         Delta = X/X_default - 1 (SE combines both SEs); in plateau if abs(Delta) + 2 SE < {} %, outside if abs(Delta) - 2 SE is above that, else not resolved. \
          The I_c and dt variants run at the tolerance that keeps the default's kinematic accuracy tol dt / I_c^2 (column tol; never looser than the default's). \
          The last three columns pool the samples (blocks of K steps) of all runs after the first period: \
          the share with a non-converged step, the median and the largest (sigma_x + sigma_y)/2 r/F_c; \
@@ -512,5 +522,20 @@ mod tests {
         assert_eq!(tol("ic", 1e-1), base.tol);
         assert_eq!(tol("dt", base.dt / 10.0), base.tol);
         assert_eq!(tol("ic", 1e-3), base.tol);
+    }
+
+    #[test]
+    fn verdicts_need_two_standard_errors_either_way() {
+        assert_eq!(verdict(true, 0.0, (0.0, 0.5)), "default");
+        assert_eq!(verdict(false, 2.0, (0.0, 0.0)), "(2-decade change)");
+        assert_eq!(verdict(false, 1.0, (0.005, 0.005)), "**in plateau**");
+        // |Δ| < 2 % but not by two SE: not resolved, not "in plateau".
+        assert_eq!(verdict(false, 1.0, (0.005, 0.01)), "not resolved (SE 1 %)");
+        // dt × 10 of the N = 200 study: +906 % ± 388 %.
+        assert_eq!(
+            verdict(false, 1.0, (9.06, 3.88)),
+            "**outside plateau** (2.3 SE)"
+        );
+        assert_eq!(verdict(false, 1.0, (-0.14, 0.38)), "not resolved (SE 38 %)");
     }
 }
