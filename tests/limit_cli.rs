@@ -1,7 +1,8 @@
 //! `kneader experiment --preset limit` end to end at a toy size (12 discs, 1 run per
 //! preparation, 2 periods; ~15 s): every variant is computed, the report, CSV and figure are
-//! written, a rerun resumes without recomputing and gives the same report, and options the study
-//! sets itself are refused.
+//! written, a rerun resumes without recomputing and gives the same report, options the study
+//! sets itself are refused, and the study computed in two `--runs` halves and merged per variant
+//! with `kneader aggregate` gives the same report.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -107,11 +108,7 @@ fn limit_study_writes_every_variant_and_resumes() {
     assert!(err.contains("0 runs to compute"), "{err}");
     assert_eq!(std::fs::read_to_string(d.join("limit.md")).unwrap(), md);
     // Options the study sets itself, or would ignore, are refused with one line naming them.
-    for (opt, value) in [
-        ("--tol", "1e-3"),
-        ("--runs", "0..2"),
-        ("--radius-spread", "0"),
-    ] {
+    for (opt, value) in [("--tol", "1e-3"), ("--radius-spread", "0")] {
         let out = bin()
             .args(["experiment", "--preset", "limit", opt, value, "--out", ds])
             .output()
@@ -124,5 +121,69 @@ fn limit_study_writes_every_variant_and_resumes() {
             "{opt}: {e}"
         );
     }
-    let _ = std::fs::remove_dir_all(&d);
+
+    // The same study in two halves (`--runs`, as batch-array tasks would), each variant merged
+    // with `kneader aggregate`, gives the same report as the single-machine run above.
+    let (da, db, dc) = (tmp("half-a"), tmp("half-b"), tmp("merged"));
+    let with_out = |out: &PathBuf, runs: Option<&str>| {
+        let mut v: Vec<String> = args[..args.len() - 1]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        v.push(out.to_str().unwrap().into());
+        if let Some(r) = runs {
+            v.extend(["--runs".to_string(), r.to_string()]);
+        }
+        bin().args(v).output().unwrap()
+    };
+    let out = with_out(&da, Some("0..7"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("9 of 16 runs still missing"), "{err}");
+    assert!(!da.join("limit.md").exists());
+    let out = with_out(&db, Some("7..16"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for entry in std::fs::read_dir(&d).unwrap() {
+        let entry = entry.unwrap();
+        if !entry.file_type().unwrap().is_dir() {
+            continue;
+        }
+        let v = entry.file_name();
+        let out = bin()
+            .arg("aggregate")
+            .arg(da.join(&v))
+            .arg(db.join(&v))
+            .arg("--out")
+            .arg(dc.join(&v))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{v:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = with_out(&dc, None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains(" 0 runs to compute"));
+    assert_eq!(std::fs::read_to_string(dc.join("limit.md")).unwrap(), md);
+    assert_eq!(
+        std::fs::read_to_string(dc.join("limit.csv")).unwrap(),
+        std::fs::read_to_string(d.join("limit.csv")).unwrap()
+    );
+    for x in [&d, &da, &db, &dc] {
+        let _ = std::fs::remove_dir_all(x);
+    }
 }

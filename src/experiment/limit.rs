@@ -214,14 +214,13 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
         ("--tol", a.tol.is_some()),
         ("--ic", a.ic.is_some()),
         ("--cohesion", a.cohesion.is_some()),
-        ("--runs", a.runs.is_some()),
         ("--radius-spread", a.radius_spread.is_some()),
         ("--overlap-budget", a.overlap_budget.is_some()),
         ("--guard-levels", a.guard_levels.is_some()),
     ];
     if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
         bail!(
-            "--preset limit varies nu, dt, tol and I_c itself and computes every run, so {name} is not accepted; give only --n, --repetitions, --periods, --seed, --focus, --threads"
+            "--preset limit varies nu, dt, tol and I_c itself, so {name} is not accepted; give only --n, --repetitions, --periods, --seed, --focus, --runs, --threads"
         );
     }
     if let Some(s) = a.seed {
@@ -234,7 +233,9 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     let root = &a.out;
     std::fs::create_dir_all(root)?;
     let vars = variants(&base);
-    let mut jobs = Vec::new();
+    // The global run list: every variant directory once, its runs in order. `--runs a..b`
+    // selects from it, as for an ordinary experiment.
+    let mut all = Vec::new();
     let mut seen = Vec::new();
     for v in &vars {
         let d = variant_dir(root, &base, v);
@@ -244,15 +245,25 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
         seen.push(d.clone());
         open_dir(&v.cfg, &d)?;
         for spec in v.cfg.run_list() {
-            if !run_done(&d, &spec) {
-                jobs.push((v.cfg.clone(), d.clone(), spec));
-            }
+            all.push((v.cfg.clone(), d.clone(), spec));
         }
     }
+    let range = match &a.runs {
+        Some(r) => super::parse_runs(r, all.len())?,
+        None => 0..all.len(),
+    };
+    let jobs: Vec<_> = all[range.clone()]
+        .iter()
+        .filter(|(_, d, spec)| !run_done(d, spec))
+        .cloned()
+        .collect();
     eprintln!(
-        "kneader experiment --preset limit: {} variants, {} runs to compute in {}",
+        "kneader experiment --preset limit: {} variants, {} runs in the list, {} runs to compute (of runs {}..{}) in {}",
         seen.len(),
+        all.len(),
         jobs.len(),
+        range.start,
+        range.end,
         root.display()
     );
     let total: u64 = jobs.iter().map(|(c, _, s)| c.knead_steps(s)).sum();
@@ -289,6 +300,16 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
             failed.len(),
             failed.join(" | ")
         );
+    }
+    let missing = all.iter().filter(|(_, d, s)| !run_done(d, s)).count();
+    if missing > 0 {
+        eprintln!(
+            "kneader experiment --preset limit: {missing} of {} runs still missing in {}; compute them (--runs), merge each variant directory with `kneader aggregate A/<variant> B/<variant> --out {}/<variant>`, then rerun this command to report",
+            all.len(),
+            root.display(),
+            root.display()
+        );
+        return Ok(());
     }
     report(root, &base, &vars)
 }
