@@ -97,8 +97,32 @@ fn limit_study_writes_every_variant_and_resumes() {
     assert_eq!(tol_of("ic", 1e-4), 1e-6, "{csv}");
     assert_eq!(tol_of("ic", 1e-2), 1e-4, "{csv}");
     let md = std::fs::read_to_string(d.join("limit.md")).unwrap();
-    for s in ["## ic", "## dt", "## tol", "| default |", "largest sample"] {
+    for s in [
+        "## Verdict",
+        "## ic",
+        "## dt",
+        "## tol",
+        "| default |",
+        "largest sample",
+    ] {
         assert!(md.contains(s), "{s} missing from limit.md");
+    }
+    // One overall line per statistic, over the six ten-fold changes.
+    for stat in ["- S: **", "- D: **"] {
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(stat))
+            .unwrap_or_else(|| panic!("{md}"));
+        assert!(
+            ["**met**", "**not met**", "**not decided**"]
+                .iter()
+                .any(|v| line.contains(v)),
+            "{line}"
+        );
+        assert!(
+            line.contains("of 6 changes") || line.contains("all 6 changes"),
+            "{line}"
+        );
     }
     assert!(d.join("limit.svg").is_file());
     // Rerun: everything is done, nothing recomputed, same report.

@@ -368,9 +368,12 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
     );
     let st0 = period_average(base, &root.join("default"))?;
     let mut panels = Vec::new();
+    // The verdicts of the ten-fold changes, per statistic, for the overall line.
+    let mut tally: [Vec<(String, String)>; 2] = [Vec::new(), Vec::new()];
+    let mut tables = String::new();
     for axis in ["ic", "dt", "tol"] {
         let _ = writeln!(
-            md,
+            tables,
             "## {axis}\n\n| {axis} | tol | S | Delta S | D | Delta D | it/step | non-converged steps | samples with one | median sample | largest sample | verdict S | verdict D |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         let (mut xs, mut ys) = (Vec::new(), [(); 2].map(|_| (Vec::new(), Vec::new())));
@@ -387,8 +390,13 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
             let (rs, rd) = (rel_change(st.s, st0.s), rel_change(st.d, st0.d));
             let is_default = v.cfg == *base;
             let decades = (v.value / default_value).log10().abs();
+            if !is_default && (decades - 1.0).abs() <= 1e-9 {
+                let name = format!("{axis} {:e}", v.value);
+                tally[0].push((name.clone(), verdict(false, decades, rs)));
+                tally[1].push((name, verdict(false, decades, rd)));
+            }
             let _ = writeln!(
-                md,
+                tables,
                 "| {:e} | {:e} | {:.5} ± {:.5} | {:+.1} ± {:.1} % | {:.5} ± {:.5} | {:+.1} ± {:.1} % | {it:.0} | {nc} of {steps} | {:.1} % | {med:.5} | {max:.3} | {} | {} |",
                 v.value,
                 v.cfg.tol,
@@ -415,7 +423,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
                 ys[k].1.push(if e.is_finite() { e } else { 0.0 });
             }
         }
-        let _ = writeln!(md);
+        let _ = writeln!(tables);
         // The statistics span decades along I_c: plot log10 there (band = SE / (X ln 10)),
         // if every value is positive.
         let log = axis == "ic" && ys.iter().all(|(m, _)| m.iter().all(|&x| x > 0.0));
@@ -457,6 +465,42 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
             vlines: vec![default_value.log10()],
         });
     }
+    let _ = writeln!(
+        md,
+        "## Verdict\n\nCriterion: every ten-fold change of I_c, dt or tol moves the period average by < {} %.\n",
+        100.0 * PLATEAU_TOL
+    );
+    for (name, t) in ["S", "D"].iter().zip(&tally) {
+        let names = |pick: &dyn Fn(&str) -> bool| -> Vec<&str> {
+            t.iter()
+                .filter(|(_, v)| pick(v))
+                .map(|(n, _)| n.as_str())
+                .collect()
+        };
+        let outside = names(&|v| v.contains("outside"));
+        let unresolved = names(&|v| v.starts_with("not resolved"));
+        let overall = if !outside.is_empty() {
+            format!(
+                "**not met**: {} of {} changes outside the plateau ({}); {} not resolved",
+                outside.len(),
+                t.len(),
+                outside.join(", "),
+                unresolved.len()
+            )
+        } else if !unresolved.is_empty() {
+            format!(
+                "**not decided**: {} of {} changes not resolved at this N and R ({}), none outside",
+                unresolved.len(),
+                t.len(),
+                unresolved.join(", ")
+            )
+        } else {
+            format!("**met**: all {} changes in the plateau", t.len())
+        };
+        let _ = writeln!(md, "- {name}: {overall}");
+    }
+    let _ = writeln!(md);
+    md.push_str(&tables);
     write_figure(&root.join("limit"), &panels, (480, 400))?;
     write_atomic(&root.join("limit.csv"), csv.as_bytes())?;
     write_atomic(&root.join("limit.md"), md.as_bytes())?;
