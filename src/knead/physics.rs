@@ -13,9 +13,10 @@
 //! F_c h of one step is then ~1e20 times the momentum of a moving disc, and no double-precision
 //! solver can resolve the disc velocities against it (design.md §1). We therefore simulate at a
 //! finite rate number ([`DEFAULT_IC`]) and report σ·r/F_c. Whether that is the quasi-static
-//! limit is what `kneader experiment --preset limit` measures: at ν = 0.42 (N = 200) the period
-//! average still fell by 2× per decade from I_c = 1e-3 to 1e-4, so results are those of the
-//! system at I_c = 1e-3, not of the limit (`notes/kneading.md` §2).
+//! limit is what `kneader experiment --preset limit` measures. At ν = 0.42 (N = 200), and at the
+//! matched solver accuracy (tol ∝ I_c²), the period averages fall 25× and 2.5× per decade from
+//! I_c = 1e-1 to 1e-3. From 1e-3 to 1e-4 they change by −14 % ± 38 %, which is consistent with a
+//! plateau but not shown to the 2 % criterion (`notes/kneading.md` §2).
 //!
 //! **Mapping of a requested F_c** ([`map_cohesion`]): I_c(F_c) = √(π/F_c). If it is below
 //! [`IC_FLOOR`] (the smallest rate number this code resolves reliably with the default solver
