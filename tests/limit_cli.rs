@@ -145,6 +145,21 @@ fn limit_study_writes_every_variant_and_resumes() {
             "{opt}: {e}"
         );
     }
+    // One volume fraction per study.
+    let out = bin()
+        .args([
+            "experiment",
+            "--preset",
+            "limit",
+            "--nu",
+            "0.42,0.63",
+            "--out",
+            ds,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--nu takes one value, got 2"));
 
     // The same study in two halves (`--runs`, as batch-array tasks would), each variant merged
     // with `kneader aggregate`, gives the same report as the single-machine run above.

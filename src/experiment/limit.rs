@@ -1,6 +1,7 @@
 //! `kneader experiment --preset limit`: the quasi-static plateau study (design.md §1).
 //!
-//! Each **variant** is a complete small experiment (both preparations, R runs, ν = 0.42) in its
+//! Each **variant** is a complete small experiment (both preparations, R runs, one ν: 0.42 by
+//! default, `--nu 0.63` for the denser packing) in its
 //! own directory `DIR/<axis>-<value>/` with the usual layout, so the study resumes and can be
 //! distributed like any experiment. The variants change one physical parameter at a time around
 //! the defaults: the rate number I_c over three decades, the time step over ten-fold steps, the
@@ -207,9 +208,18 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     base.n = a.n.unwrap_or(60);
     base.runs = a.repetitions.unwrap_or(3);
     base.periods = a.periods.unwrap_or(3);
+    // One volume fraction per study (default 0.42): the statistics pool both preparations.
+    if let Some(nu) = &a.nu {
+        if nu.len() != 1 {
+            bail!(
+                "--preset limit studies one volume fraction at a time: --nu takes one value, got {}",
+                nu.len()
+            );
+        }
+        base.nus = nu.clone();
+    }
     // Every other option would be silently ignored: refuse it by name.
     let refused = [
-        ("--nu", a.nu.is_some()),
         ("--dt", a.dt.is_some()),
         ("--tol", a.tol.is_some()),
         ("--ic", a.ic.is_some()),
@@ -220,7 +230,7 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     ];
     if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
         bail!(
-            "--preset limit varies nu, dt, tol and I_c itself, so {name} is not accepted; give only --n, --repetitions, --periods, --seed, --focus, --runs, --threads"
+            "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --runs, --threads"
         );
     }
     if let Some(s) = a.seed {
@@ -347,7 +357,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
         String::from("# Quasi-static plateau study (`kneader experiment --preset limit`)\n\n");
     let _ = writeln!(
         md,
-        "Base: N = {}, nu = 0.42, {} runs per preparation, {} periods, I_c = {:e}, dt = {:e}, tol = {:e}, radius spread {}. \
+        "Base: N = {}, nu = {}, {} runs per preparation, {} periods, I_c = {:e}, dt = {:e}, tol = {:e}, radius spread {}. \
          Over periods 2..{} of the smoothed pattern (mean over both preparations' runs, SE across runs): \
          S = <(sigma_x + sigma_y)/2> r/F_c (mean pressure), \
          D = <s (sigma_x - sigma_y)/2> r/F_c with s = +1 while x is compressed, -1 while stretched (deviatoric flow stress). \
@@ -357,6 +367,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
          the share with a non-converged step, the median and the largest (sigma_x + sigma_y)/2 r/F_c; \
          S far above the median, carried by a few samples at non-converged steps, means near-infeasible steps (struts), not quasi-static stress.\n",
         base.n,
+        base.nus[0],
         base.runs,
         base.periods,
         base.ic,
