@@ -9,12 +9,16 @@ s = +1 while x is compressed (phase < 1/2) and -1 while it is stretched, and its
 largest (sigma_x + sigma_y)/2, and how many samples contain a non-converged step. All stresses
 are in units F_c/r. These are the unsmoothed samples, so S and D differ slightly from the
 smoothed period averages of `kneader experiment --preset limit`. Used for the single-run table
-in notes/kneading.md §2 ("Matched accuracy").
+in notes/kneading.md §2 ("Matched accuracy"). With several files, a last line gives the mean and
+standard error over the runs of the per-run S and D (unsmoothed samples, so this agrees with the
+limit report's period averages only approximately; it serves for variants whose runs are not all
+finished).
 """
 import csv
 import statistics as st
 import sys
 
+per_run = []
 for path in sys.argv[1:]:
     s, d, bad = [], [], 0
     for r in csv.DictReader(open(path)):
@@ -30,3 +34,10 @@ for path in sys.argv[1:]:
         f"D={st.mean(d):.5f} median D={st.median(d):.5f} largest S={max(s):.3f} "
         f"samples with a non-converged step={bad}/{len(s)}"
     )
+    per_run.append((st.mean(s), st.mean(d)))
+if len(per_run) > 1:
+    n = len(per_run)
+    for k, name in enumerate(["S", "D"]):
+        v = [r[k] for r in per_run]
+        print(f"{name} over {n} runs: {st.mean(v):.5f} +- {st.stdev(v) / n**0.5:.5f} (SE)", end="; ")
+    print()

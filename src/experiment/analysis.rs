@@ -556,7 +556,7 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
         md,
         "- material: mu = 0.3, mu_R = 0.2 r, d = 1e-4 r; cohesive frictionless walls; rate number I_c = eps_dot sqrt(m r/F_c) = {:e} \
          (F_c = {:.4e} rho r^4 eps_dot^2). The paper's F_c = 1e22 (I_c = 1.8e-11) is not resolvable in double precision; \
-         sigma r/F_c is reported at this I_c (the plateau study at nu = 0.42 found no resolved change from I_c = 1e-3 to 1e-4 at matched solver accuracy, but did not show rate independence to 2 %: notes/kneading.md section 2)",
+         sigma r/F_c is reported at this I_c (with dt and tol, not the quasi-static limit: at nu = 0.63 the plateau study finds ten-fold finer dt or tol moving the period average by 10-33 %: notes/kneading.md section 2)",
         cfg.ic,
         crate::knead::physics::cohesion_of_ic(cfg.ic)
     );

@@ -15,8 +15,9 @@
 //! finite rate number ([`DEFAULT_IC`]) and report σ·r/F_c. Whether that is the quasi-static
 //! limit is what `kneader experiment --preset limit` measures. At ν = 0.42 (N = 200), and at the
 //! matched solver accuracy (tol ∝ I_c²), the period averages fall 25× and 2.5× per decade from
-//! I_c = 1e-1 to 1e-3. From 1e-3 to 1e-4 they change by −14 % ± 38 %, which is consistent with a
-//! plateau but not shown to the 2 % criterion (`notes/kneading.md` §2).
+//! I_c = 1e-1 to 1e-3. From 1e-3 to 1e-4 they change by −14 % ± 38 %, which is unresolved. At ν = 0.63
+//! a ten-fold finer dt or tol moves them by 10–33 %, so the defaults are a discretisation, not
+//! the quasi-static limit (`notes/kneading.md` §2).
 //!
 //! **Mapping of a requested F_c** ([`map_cohesion`]): I_c(F_c) = √(π/F_c). If it is below
 //! [`IC_FLOOR`] (the smallest rate number this code resolves reliably with the default solver
