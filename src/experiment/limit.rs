@@ -332,20 +332,46 @@ fn rel_change((x, e): (f64, f64), (x0, e0): (f64, f64)) -> (f64, f64) {
     )
 }
 
-/// The verdict of one variant on one statistic: in the plateau if the change is below
-/// [`PLATEAU_TOL`] by more than two standard errors, outside if it exceeds it by more than two
-/// standard errors, otherwise not resolved at this N and R.
-fn verdict(is_default: bool, decades: f64, (rel, rel_se): (f64, f64)) -> String {
-    if is_default {
-        "default".into()
-    } else if (decades - 1.0).abs() > 1e-9 {
-        format!("({decades:.0}-decade change)")
-    } else if rel.abs() + 2.0 * rel_se < PLATEAU_TOL {
-        "**in plateau**".into()
-    } else if rel.abs() - 2.0 * rel_se >= PLATEAU_TOL {
-        format!("**outside plateau** ({:.1} SE)", rel.abs() / rel_se)
-    } else {
-        format!("not resolved (SE {:.0} %)", 100.0 * rel_se)
+/// The verdict of one variant on one statistic.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Verdict {
+    /// The default configuration itself.
+    Default,
+    /// A change of this many decades (not a ten-fold change: no verdict).
+    Decades(f64),
+    /// The change is below [`PLATEAU_TOL`] by more than two standard errors.
+    InPlateau,
+    /// The change exceeds [`PLATEAU_TOL`] by more than two standard errors (|Δ|/SE given).
+    Outside(f64),
+    /// Neither, at this N and R (SE of Δ given).
+    NotResolved(f64),
+}
+
+impl Verdict {
+    fn of(is_default: bool, decades: f64, (rel, rel_se): (f64, f64)) -> Self {
+        if is_default {
+            Self::Default
+        } else if (decades - 1.0).abs() > 1e-9 {
+            Self::Decades(decades)
+        } else if rel.abs() + 2.0 * rel_se < PLATEAU_TOL {
+            Self::InPlateau
+        } else if rel.abs() - 2.0 * rel_se >= PLATEAU_TOL {
+            Self::Outside(rel.abs() / rel_se)
+        } else {
+            Self::NotResolved(rel_se)
+        }
+    }
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Default => write!(f, "default"),
+            Self::Decades(d) => write!(f, "({d:.0}-decade change)"),
+            Self::InPlateau => write!(f, "**in plateau**"),
+            Self::Outside(k) => write!(f, "**outside plateau** ({k:.1} SE)"),
+            Self::NotResolved(se) => write!(f, "not resolved (SE {:.0} %)", 100.0 * se),
+        }
     }
 }
 
@@ -380,7 +406,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
     let st0 = period_average(base, &root.join("default"))?;
     let mut panels = Vec::new();
     // The verdicts of the ten-fold changes, per statistic, for the overall line.
-    let mut tally: [Vec<(String, String)>; 2] = [Vec::new(), Vec::new()];
+    let mut tally: [Vec<(String, Verdict)>; 2] = [Vec::new(), Vec::new()];
     let mut tables = String::new();
     for axis in ["ic", "dt", "tol"] {
         let _ = writeln!(
@@ -403,8 +429,8 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
             let decades = (v.value / default_value).log10().abs();
             if !is_default && (decades - 1.0).abs() <= 1e-9 {
                 let name = format!("{axis} {:e}", v.value);
-                tally[0].push((name.clone(), verdict(false, decades, rs)));
-                tally[1].push((name, verdict(false, decades, rd)));
+                tally[0].push((name.clone(), Verdict::of(false, decades, rs)));
+                tally[1].push((name, Verdict::of(false, decades, rd)));
             }
             let _ = writeln!(
                 tables,
@@ -420,8 +446,8 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
                 100.0 * rd.0,
                 100.0 * rd.1,
                 100.0 * bad,
-                verdict(is_default, decades, rs),
-                verdict(is_default, decades, rd),
+                Verdict::of(is_default, decades, rs),
+                Verdict::of(is_default, decades, rd),
             );
             let _ = writeln!(
                 csv,
@@ -482,14 +508,14 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
         100.0 * PLATEAU_TOL
     );
     for (name, t) in ["S", "D"].iter().zip(&tally) {
-        let names = |pick: &dyn Fn(&str) -> bool| -> Vec<&str> {
+        let names = |pick: fn(&Verdict) -> bool| -> Vec<&str> {
             t.iter()
                 .filter(|(_, v)| pick(v))
                 .map(|(n, _)| n.as_str())
                 .collect()
         };
-        let outside = names(&|v| v.contains("outside"));
-        let unresolved = names(&|v| v.starts_with("not resolved"));
+        let outside = names(|v| matches!(v, Verdict::Outside(_)));
+        let unresolved = names(|v| matches!(v, Verdict::NotResolved(_)));
         let overall = if !outside.is_empty() {
             format!(
                 "**not met**: {} of {} changes outside the plateau ({}); {} not resolved",
@@ -602,16 +628,14 @@ mod tests {
 
     #[test]
     fn verdicts_need_two_standard_errors_either_way() {
-        assert_eq!(verdict(true, 0.0, (0.0, 0.5)), "default");
-        assert_eq!(verdict(false, 2.0, (0.0, 0.0)), "(2-decade change)");
-        assert_eq!(verdict(false, 1.0, (0.005, 0.005)), "**in plateau**");
+        let v = |d, x, c| Verdict::of(d, x, c).to_string();
+        assert_eq!(v(true, 0.0, (0.0, 0.5)), "default");
+        assert_eq!(v(false, 2.0, (0.0, 0.0)), "(2-decade change)");
+        assert_eq!(v(false, 1.0, (0.005, 0.005)), "**in plateau**");
         // |Δ| < 2 % but not by two SE: not resolved, not "in plateau".
-        assert_eq!(verdict(false, 1.0, (0.005, 0.01)), "not resolved (SE 1 %)");
+        assert_eq!(v(false, 1.0, (0.005, 0.01)), "not resolved (SE 1 %)");
         // dt × 10 of the N = 200 study: +906 % ± 388 %.
-        assert_eq!(
-            verdict(false, 1.0, (9.06, 3.88)),
-            "**outside plateau** (2.3 SE)"
-        );
-        assert_eq!(verdict(false, 1.0, (-0.14, 0.38)), "not resolved (SE 38 %)");
+        assert_eq!(v(false, 1.0, (9.06, 3.88)), "**outside plateau** (2.3 SE)");
+        assert_eq!(v(false, 1.0, (-0.14, 0.38)), "not resolved (SE 38 %)");
     }
 }
