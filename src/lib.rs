@@ -9,21 +9,13 @@
 //! radius r, mass = ρ r³ (unit density, so a disc of radius R has m = π R²), time = 1/|ε̇| during
 //! kneading. See `notes/formulation.md` for the equations and sign conventions.
 
-pub mod assembly;
 pub mod cli;
 pub mod compare;
-pub mod contacts;
+pub mod engine;
 pub mod experiment;
-pub mod grid;
 pub mod hardcases;
 pub mod knead;
-pub mod material;
-pub mod observables;
 pub mod output;
-pub mod particles;
 pub mod plot;
 pub mod prepare;
 pub mod scene;
-pub mod step;
-pub mod walls;
-pub mod world;

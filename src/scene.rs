@@ -3,16 +3,16 @@
 //! The file format is documented key by key in `scenes/README.md`. Parsing uses serde with
 //! `deny_unknown_fields` everywhere, so a misspelt key is an error; after parsing, the world is
 //! validated ([`World::validate`]: positive radii and dt, finite numbers, unit normals after
-//! normalisation, no overlap beyond [`crate::world::OVERLAP_TOL`]). Every error is one line
+//! normalisation, no overlap beyond [`crate::engine::world::OVERLAP_TOL`]). Every error is one line
 //! naming the key (with its line in the file) or the disc (0-based, as `id` in `final.csv`).
 //!
 //! Generators: [`dense_packing`] builds a random, gravity-deposited dense packing by the
 //! Visscher–Bolsterli rule (used by the NSGS benchmark and the convergence test).
 
-use crate::material::Material;
-use crate::particles::DiscSpec;
-use crate::walls::{BoxSpeeds, Wall};
-use crate::world::{World, WorldError};
+use crate::engine::material::Material;
+use crate::engine::particles::DiscSpec;
+use crate::engine::walls::{BoxSpeeds, Wall};
+use crate::engine::world::{World, WorldError};
 use ccp_solvers::config::{self, SolverConfig};
 use ccp_solvers::{SettingsError, Solver};
 use rand::rngs::Xoshiro256PlusPlus;

@@ -10,7 +10,7 @@ use kneader::knead::{
 };
 use kneader::prepare::dla::{DlaParams, grow};
 use kneader::prepare::{Radii, Sample};
-use kneader::world::World;
+use kneader::engine::world::World;
 
 /// A small DLA cluster (polydisperse radii in [0.9, 1.1]) compacted biaxially to ν = 0.42.
 fn compacted_dla(n: usize, seed: u64, physics: &KneadPhysics, dt: f64) -> World {
@@ -197,8 +197,8 @@ fn a_box_outside_the_kneading_range_is_refused() {
     let physics = KneadPhysics::default();
     let mut w = World::new(1e-3);
     w.material = physics.disc_material();
-    w.add_disc(kneader::particles::DiscSpec::at(5.0, 2.0, 1.0));
-    w.add_disc(kneader::particles::DiscSpec::at(8.0, 2.0, 1.0));
+    w.add_disc(kneader::engine::particles::DiscSpec::at(5.0, 2.0, 1.0));
+    w.add_disc(kneader::engine::particles::DiscSpec::at(8.0, 2.0, 1.0));
     // L_x/L_y = 20/4: ε_0 = ln(5)/2 ≈ 0.80 > A = 0.36.
     w.add_box(0.0, 20.0, 0.0, 4.0, Default::default());
     let e = knead(&mut w, &settings(physics, 2e-3, 1, 1e-3), |_| {})

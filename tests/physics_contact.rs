@@ -9,12 +9,12 @@
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings, Order};
 use ccp_solvers::{N, R, Rows, Status, T};
-use kneader::contacts::Partner;
-use kneader::material::Material;
-use kneader::observables::{angular_momentum, momentum};
-use kneader::particles::DiscSpec;
-use kneader::walls::Wall;
-use kneader::world::World;
+use kneader::engine::contacts::Partner;
+use kneader::engine::material::Material;
+use kneader::engine::observables::{angular_momentum, momentum};
+use kneader::engine::particles::DiscSpec;
+use kneader::engine::walls::Wall;
+use kneader::engine::world::World;
 use std::f64::consts::PI;
 
 fn nsgs(tol: f64) -> Nsgs {

@@ -14,7 +14,7 @@
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::{Status, residuals};
-use kneader::material::Material;
+use kneader::engine::material::Material;
 use kneader::scene::dense_packing;
 
 fn check(material: Material, tol: f64, seeds: &[u64]) {
@@ -133,7 +133,7 @@ fn measure_nsgs_sweeps_on_packings() {
                         assert_eq!(rep.info.status, Status::Converged);
                     }
                 }
-                let cell = |r: &kneader::step::StepReport| {
+                let cell = |r: &kneader::engine::world::StepReport| {
                     if r.info.status.is_converged() {
                         r.info.iterations.to_string()
                     } else {

@@ -7,12 +7,12 @@
 #![allow(clippy::needless_range_loop)] // index loops over parallel SoA vectors read better here
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
-use kneader::contacts::Partner;
-use kneader::material::Material;
-use kneader::observables::{box_stress, love_weber_stress};
-use kneader::particles::DiscSpec;
-use kneader::walls::{BoxSpeeds, Wall};
-use kneader::world::World;
+use kneader::engine::contacts::Partner;
+use kneader::engine::material::Material;
+use kneader::engine::observables::{box_stress, love_weber_stress};
+use kneader::engine::particles::DiscSpec;
+use kneader::engine::walls::{BoxSpeeds, Wall};
+use kneader::engine::world::World;
 use std::f64::consts::PI;
 
 #[test]

@@ -15,7 +15,7 @@
 //! A step whose solve does not converge is recorded with its status and the run goes on
 //! (counted in the summary); a solver error or a non-finite state aborts the run (exit 1).
 
-use crate::observables::box_stress;
+use crate::engine::observables::box_stress;
 use crate::output::AtomicDir;
 use crate::scene::Scene;
 use anyhow::{Context, Result};

@@ -22,7 +22,7 @@
 use super::segment::{Segment, SegmentStep, run_segment};
 use super::variants::parse_variant;
 use crate::knead::State;
-use crate::world::World;
+use crate::engine::world::World;
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 

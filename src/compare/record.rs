@@ -15,7 +15,7 @@
 //! With the warm start on file, a solver's warm and cold behaviour can be compared on exactly
 //! the problems the engine solved, without re-running physics.
 
-use crate::world::World;
+use crate::engine::world::World;
 use anyhow::{Context, Result, bail};
 use ccp_solvers::Ccp;
 use ccp_solvers::io::{Meta, read_problem_file, write_native_file};

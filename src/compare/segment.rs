@@ -9,14 +9,14 @@
 //! centre, and is put exactly there after the step. [`crate::knead::knead`] has no per-step
 //! hook, so the loop is repeated here (a few lines); the segment starts at `n_0 + skip`.
 
+use crate::engine::observables::box_stress;
+use crate::engine::world::StepReport;
+use crate::engine::world::World;
 use crate::knead::run::start_step;
 use crate::knead::{
     DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near,
     steps_per_period,
 };
-use crate::observables::box_stress;
-use crate::step::StepReport;
-use crate::world::World;
 use anyhow::{Context, Result, anyhow, bail};
 use ccp_solvers::Solver;
 use std::time::Instant;

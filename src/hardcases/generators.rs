@@ -26,13 +26,13 @@
 //! closed-form bounds; the generator applies `s = load_factor · s_lim`. Below 1 the arm must
 //! stay still; above 1 it must move.
 
-use crate::grid::CellGrid;
-use crate::material::Material;
-use crate::particles::DiscSpec;
+use crate::engine::grid::CellGrid;
+use crate::engine::material::Material;
+use crate::engine::particles::DiscSpec;
+use crate::engine::walls::{BoxSpeeds, Wall};
+use crate::engine::world::World;
 use crate::prepare::dla::{DlaParams, grow};
 use crate::scene::dense_packing;
-use crate::walls::{BoxSpeeds, Wall};
-use crate::world::World;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;

@@ -22,12 +22,12 @@
 
 use super::case::{CaseError, CaseInstance, CheckSpec, Op, Quantity, Select, Target};
 use super::generators::{Marks, generate};
-use crate::contacts::Partner;
-use crate::observables::box_stress;
-use crate::particles::DiscSpec;
+use crate::engine::contacts::Partner;
+use crate::engine::observables::box_stress;
+use crate::engine::particles::DiscSpec;
 use crate::scene::{Scene, SceneFile};
-use crate::step::StepReport;
-use crate::world::{World, WorldError};
+use crate::engine::world::StepReport;
+use crate::engine::world::{World, WorldError};
 use ccp_solvers::{SolverConfig, SolverKind, Status};
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -307,7 +307,7 @@ fn push_out_bound(w: &World) -> Result<f64, String> {
         return Err("kinetic_energy_over_bound needs discs at rest".into());
     }
     let mut pairs = Vec::new();
-    crate::grid::CellGrid::new().candidate_pairs(&d.x, &d.y, &d.r, 0.0, &mut pairs);
+    crate::engine::grid::CellGrid::new().candidate_pairs(&d.x, &d.y, &d.r, 0.0, &mut pairs);
     let mut s = 0.0f64;
     for (i, j) in pairs {
         let (i, j) = (i as usize, j as usize);

@@ -6,7 +6,7 @@
 //! Iterations are averaged (and the maximum kept), the residual and penetration are maxima, the
 //! status is the worst status of the block with the number of non-converged steps.
 //!
-//! - σ_x, σ_y: wall stresses ([`crate::observables::box_stress`]), force per wall length,
+//! - σ_x, σ_y: wall stresses ([`crate::engine::observables::box_stress`]), force per wall length,
 //!   compressive positive; reported raw (force/length) and reduced, `σ·r/F_c`.
 //! - Love–Weber stress `σ = (1/A) Σ_c f_c ⊗ ℓ_c` (all four components, reduced).
 //! - Coordination `z = 2 N_c / N` (disc–disc contacts with `r̃_n > 0`).
@@ -15,10 +15,10 @@
 //!   (Rothenburg–Bathurst: the contact-direction density is `(1/2π)(1 + a cos 2(θ − θ_a))`);
 //!   `fabric_dev = 2(φ_xx − φ_yy)` keeps the sign (> 0: contacts preferentially along x).
 
-use crate::contacts::Partner;
-use crate::observables::{box_stress, coordination, love_weber_stress};
-use crate::step::StepReport;
-use crate::world::World;
+use crate::engine::contacts::Partner;
+use crate::engine::observables::{box_stress, coordination, love_weber_stress};
+use crate::engine::world::StepReport;
+use crate::engine::world::World;
 use ccp_solvers::{N, Status};
 
 /// Fabric tensor of force-carrying disc–disc contacts.

@@ -25,7 +25,7 @@
 //! σ r/F_c was not found rate-independent there. A requested I_c at or above the floor is simulated as
 //! asked (above the plateau the results are rate dependent; the CLI warns).
 
-use crate::material::Material;
+use crate::engine::material::Material;
 use std::f64::consts::PI;
 
 /// Default rate number of the experiment (a cost compromise: not shown to be in a quasi-static

@@ -5,11 +5,11 @@
 //! Numbers are written with Rust's shortest round-trip formatting, so a state read back has the
 //! same bits as the one written (resume and aggregation rely on that).
 
-use crate::material::Material;
-use crate::particles::DiscSpec;
+use crate::engine::material::Material;
+use crate::engine::particles::DiscSpec;
+use crate::engine::walls::BoxSpeeds;
+use crate::engine::world::World;
 use crate::prepare::{DiscInit, Rect, Sample};
-use crate::walls::BoxSpeeds;
-use crate::world::World;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -137,7 +137,7 @@ impl State {
         dt: f64,
         material: Material,
         wall_material: Material,
-    ) -> Result<World, crate::world::WorldError> {
+    ) -> Result<World, crate::engine::world::WorldError> {
         let w = self.unvalidated_world(dt, material, wall_material);
         w.validate()?;
         Ok(w)
@@ -177,8 +177,8 @@ impl State {
         material: Material,
         wall_material: Material,
         max_overlap: f64,
-    ) -> Result<World, crate::world::WorldError> {
-        use crate::world::WorldError;
+    ) -> Result<World, crate::engine::world::WorldError> {
+        use crate::engine::world::WorldError;
         let discs = self.disc_inits();
         let ov = crate::prepare::max_overlap(&discs);
         let b = self.bbox;

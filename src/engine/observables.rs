@@ -17,8 +17,8 @@
 //!   equals the wall stresses (both are the same boundary integral); with gravity or inertia
 //!   they differ by the body-force and inertial terms.
 
-use crate::contacts::Partner;
-use crate::world::World;
+use crate::engine::contacts::Partner;
+use crate::engine::world::World;
 use ccp_solvers::N;
 
 /// Total linear momentum `Σ m v` of the free discs.

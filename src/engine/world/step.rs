@@ -3,7 +3,7 @@
 //! Stages, in order (each is a few lines of [`World::step`]):
 //! 1. **free velocities** `v_free = v + h M⁻¹ f_ext` (gravity, constant loads; walls and fixed
 //!    discs keep their prescribed velocity);
-//! 2. **detect**: alert distance ([`crate::world::DetectionSettings`]), cell-grid broad phase,
+//! 2. **detect**: alert distance ([`crate::engine::world::DetectionSettings`]), cell-grid broad phase,
 //!    narrow phase, contacts sorted by key, warm start from the previous step's impulses;
 //! 3. **assemble** the CCP: Jacobian rows, gap terms `b_n = g/h`, and the cohesion shift
 //!    `v_free −= M⁻¹ H_nᵀ c_α`, `c_α = F_c h` on contacts with `g ≤ d`;
@@ -17,10 +17,10 @@
 //! an `Err` and leaves the world unchanged. A non-finite state after the step is an `Err` naming
 //! the disc.
 
-use crate::assembly::{apply_impulses, assemble, free_velocities};
-use crate::contacts::Contact;
-use crate::contacts::{Detection, detect};
-use crate::world::{Scratch, World};
+use super::{Scratch, World};
+use crate::engine::assembly::{apply_impulses, assemble, free_velocities};
+use crate::engine::contacts::Contact;
+use crate::engine::contacts::{Detection, detect};
 use ccp_solvers::{Ccp, DOF, Residuals, SolveError, SolveInfo, Solver, Status, residuals};
 use std::time::Instant;
 use thiserror::Error;

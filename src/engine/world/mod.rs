@@ -1,18 +1,22 @@
 //! The simulated world: discs, walls, materials, gravity, time step, and the contacts (with
-//! their impulses) of the last step. [`World::step`] (in [`crate::step`]) advances it by one
-//! Moreau–Jean step.
+//! their impulses) of the last step. [`World::step`] (in [`step`]) advances it by
+//! one Moreau–Jean step.
 //!
 //! Bodies of the CCP are the discs (indices `0..N`) followed by the walls (`N..N+W`). The
 //! world keeps the last assembled CCP ([`World::last_problem`]) so that step problems can be
 //! recorded or re-solved by another solver without re-running the physics.
 
-use crate::contacts::{Contact, Partner};
-use crate::grid::CellGrid;
-use crate::material::Material;
-use crate::particles::{DiscSpec, Discs};
-use crate::walls::{BoxSpeeds, BoxWalls, Wall, box_walls};
+use crate::engine::contacts::{Contact, Partner};
+use crate::engine::grid::CellGrid;
+use crate::engine::material::Material;
+use crate::engine::particles::{DiscSpec, Discs};
+use crate::engine::walls::{BoxSpeeds, BoxWalls, Wall, box_walls};
 use ccp_solvers::{Ccp, JacobianOp, Operator};
 use thiserror::Error;
+
+pub mod step;
+
+pub use step::{StepError, StepReport};
 
 /// Relative overlap tolerated at the start of a run: discs `i, j` may overlap by at most
 /// `OVERLAP_TOL · min(R_i, R_j)` (a disc and a wall by `OVERLAP_TOL · R`). Large enough for

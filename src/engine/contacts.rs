@@ -10,7 +10,7 @@
 //!
 //! ## Candidates: the alert distance
 //! A pair becomes a contact when `g ≤ alert` (the alert distance, chosen by the stepper, see
-//! [`crate::step`]); a contact with `g > 0` is in the CCP only through its non-penetration
+//! [`crate::engine::world::step`]); a contact with `g > 0` is in the CCP only through its non-penetration
 //! condition `g + h u_n ≥ 0` and carries no impulse unless it closes within the step.
 //!
 //! ## Persistence
@@ -21,10 +21,10 @@
 //! Kinematic–kinematic pairs (a fixed disc with a wall or with another fixed disc) are skipped:
 //! no impulse can act on them.
 
-use crate::grid::CellGrid;
-use crate::material::Material;
-use crate::particles::Discs;
-use crate::walls::Wall;
+use crate::engine::grid::CellGrid;
+use crate::engine::material::Material;
+use crate::engine::particles::Discs;
+use crate::engine::walls::Wall;
 use ccp_solvers::{ContactLaw, N, R, T};
 
 /// The other side of a contact.
@@ -205,7 +205,7 @@ pub fn warm_start(prev: &[Contact], cur: &mut [Contact]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::particles::DiscSpec;
+    use crate::engine::particles::DiscSpec;
 
     #[test]
     fn detects_sorted_contacts_with_gaps_and_normals() {

@@ -22,9 +22,9 @@
 //! fixed discs keep their prescribed velocity. The gap term is `b_α = (g_α/h, 0, 0)` so that
 //! `u_n ≥ 0` of the CCP reads `g + h u_n ≥ 0` (no overlap predicted at the end of the step).
 
-use crate::contacts::{Contact, Partner};
-use crate::particles::Discs;
-use crate::walls::Wall;
+use crate::engine::contacts::{Contact, Partner};
+use crate::engine::particles::Discs;
+use crate::engine::walls::Wall;
 use ccp_solvers::{Ccp, ContactLaw, DOF, JacobianOp, N, Operator, R, T};
 
 /// Free velocities without cohesion, per dof (discs then walls): `v + h M⁻¹ f_ext`.
@@ -159,7 +159,7 @@ mod tests {
     //! gap, `u_t` the slip rate of the two material contact points along t, `u_r` the relative
     //! spin. This pins the sign conventions of `notes/formulation.md`.
     use super::*;
-    use crate::contacts::Partner;
+    use crate::engine::contacts::Partner;
     use ccp_solvers::Rows;
 
     fn rot(a: f64, v: [f64; 2]) -> [f64; 2] {
@@ -246,7 +246,7 @@ mod tests {
     #[test]
     fn cohesion_shift_and_gap_term_enter_v_free_and_b() {
         let mut discs = Discs::new();
-        discs.push(crate::particles::DiscSpec::at(0.0, 1.0, 1.0));
+        discs.push(crate::engine::particles::DiscSpec::at(0.0, 1.0, 1.0));
         let walls = [Wall::new([0.0, 0.0], [0.0, 1.0])];
         let h = 0.01;
         let c = Contact {
