@@ -15,7 +15,7 @@
 //! Run: `cargo bench --bench solvers` (numbers in notes/solver-comparison.md).
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
-use ccp_solvers::{Ccp, Solver, SolverConfig, SolverKind};
+use ccp_solvers::{Ccp, Solver, SolverSpec};
 use clap::Parser;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use kneader::cli::{Cli, Command};
@@ -51,7 +51,9 @@ fn recorded(n: usize) -> (Ccp, Vec<[f64; 3]>) {
     let state = State::read(&out).expect("prepared state");
     let seg = Segment::for_state(&state, None, DEFAULT_DT, None, 100, 1).expect("segment");
     let mut world = seg.world(&state).expect("world");
-    let mut solver = SolverConfig::new(SolverKind::Nsgs, kneader::knead::DEFAULT_TOL)
+    let mut solver = SolverSpec::named("nsgs")
+        .unwrap()
+        .with_tol(kneader::knead::DEFAULT_TOL)
         .build()
         .unwrap();
     let mut got = None;

@@ -13,8 +13,7 @@ use crate::engine::material::Material;
 use crate::engine::particles::DiscSpec;
 use crate::engine::walls::{BoxSpeeds, Wall};
 use crate::engine::world::{World, WorldError};
-use ccp_solvers::config::{self, SolverConfig};
-use ccp_solvers::{SettingsError, Solver};
+use ccp_solvers::{SettingsError, Solver, SolverSpec};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::Deserialize;
@@ -197,27 +196,22 @@ pub struct DiscSection {
     pub fixed: bool,
 }
 
-/// Which solver (`[solver] kind`); mapped to [`ccp_solvers::config::SolverKind`].
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum SolverKind {
-    /// Nonsmooth Gauss–Seidel (`"nsgs"`).
-    #[default]
-    Nsgs,
-    /// Clarabel, exact Coulomb law by the fixed point (`"clarabel"`).
-    Clarabel,
-    /// Clarabel, one relaxed (associated) QP (`"clarabel-relaxed"`).
-    ClarabelRelaxed,
-}
+/// Solver names in files (`[solver] kind` of scenes, `solver` of `experiment.toml`): a
+/// registry name or variant name ([`ccp_solvers::registry`]), written as the spec's label. The
+/// tolerance and caps are separate keys.
+pub mod solver_name {
+    use ccp_solvers::SolverSpec;
+    use serde::{Deserialize, Deserializer, Serializer};
 
-impl SolverKind {
-    /// The solver crate's kind.
-    pub fn config_kind(self) -> config::SolverKind {
-        match self {
-            SolverKind::Nsgs => config::SolverKind::Nsgs,
-            SolverKind::Clarabel => config::SolverKind::Clarabel,
-            SolverKind::ClarabelRelaxed => config::SolverKind::ClarabelRelaxed,
-        }
+    /// Write the spec's label.
+    pub fn serialize<S: Serializer>(spec: &SolverSpec, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&spec.label())
+    }
+
+    /// Read a name through the registry.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SolverSpec, D::Error> {
+        let name = String::deserialize(d)?;
+        name.parse().map_err(serde::de::Error::custom)
     }
 }
 
@@ -225,9 +219,10 @@ impl SolverKind {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
-    /// Solver kind (default `nsgs`).
-    #[serde(default)]
-    pub kind: SolverKind,
+    /// Solver (a registry name or variant, default `nsgs`); its tolerance and cap are the keys
+    /// below.
+    #[serde(default = "default_solver", with = "solver_name")]
+    pub kind: SolverSpec,
     /// Tolerance on the solver's residual (default 1e-10).
     #[serde(default = "default_tol")]
     pub tol: f64,
@@ -241,10 +236,14 @@ fn default_tol() -> f64 {
     1e-10
 }
 
+fn default_solver() -> SolverSpec {
+    SolverSpec::named("nsgs").expect("nsgs is registered")
+}
+
 impl Default for SolverSection {
     fn default() -> Self {
         SolverSection {
-            kind: SolverKind::Nsgs,
+            kind: default_solver(),
             tol: default_tol(),
             max_iter: None,
         }
@@ -252,16 +251,18 @@ impl Default for SolverSection {
 }
 
 impl SolverSection {
-    /// The solver configuration (other knobs at their defaults).
-    pub fn config(&self) -> SolverConfig {
-        let mut c = SolverConfig::new(self.kind.config_kind(), self.tol);
-        c.max_iter = self.max_iter;
-        c
+    /// The solver spec: `kind` at tolerance `tol`, capped at `max_iter` if given.
+    pub fn spec(&self) -> SolverSpec {
+        let s = self.kind.clone().with_tol(self.tol);
+        match self.max_iter {
+            Some(m) => s.with_max_iter(m),
+            None => s,
+        }
     }
 
     /// Build the solver (settings validated).
     pub fn build(&self) -> Result<Box<dyn Solver + Send>, SettingsError> {
-        self.config().build()
+        self.spec().build()
     }
 }
 
@@ -592,7 +593,7 @@ mod tests {
         assert!(e.contains("discs 0 and 1 overlap"), "{e}");
         assert!(err("[time]\ndt = 0.0\nsteps = 3\n").contains("time.dt"));
         assert!(
-            err(&format!("{base}[solver]\nkind = \"magic\"\n")).contains("unknown variant `magic`")
+            err(&format!("{base}[solver]\nkind = \"magic\"\n")).contains("unknown solver 'magic'")
         );
     }
 }

@@ -154,7 +154,7 @@ fn bad_scenes_fail_on_one_line_without_output() {
         (
             "bad-solver",
             GOOD.replace("kind = \"nsgs\"", "kind = \"magic\""),
-            "unknown variant `magic`",
+            "unknown solver 'magic'",
         ),
         ("bad-tol", GOOD.replace("tol = 1e-10", "tol = -1.0"), "tol"),
         (

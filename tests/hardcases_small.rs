@@ -4,7 +4,7 @@
 //! precision) genuinely fails must be *reported* as failing — `passed = false` with the failing
 //! check or the failure in the CSV row and the markdown report — never hidden.
 
-use ccp_solvers::SolverKind;
+use ccp_solvers::SolverSpec;
 use kneader::hardcases::report::{csv_row, markdown};
 use kneader::hardcases::runner::CaseResult;
 use kneader::hardcases::{CaseInstance, Size, case, load_case, run_case};
@@ -63,8 +63,12 @@ fn assert_reported_failure(r: &CaseResult, c: &CaseInstance) {
     );
 }
 
-fn run(c: &CaseInstance, k: SolverKind) -> CaseResult {
-    run_case(c, k, Some(60.0))
+fn run(c: &CaseInstance, k: &str) -> CaseResult {
+    run_case(c, &solver(k), Some(60.0))
+}
+
+fn solver(name: &str) -> SolverSpec {
+    SolverSpec::named(name).unwrap()
 }
 
 fn find<'a>(cs: &'a [CaseInstance], name: &str) -> &'a CaseInstance {
@@ -76,7 +80,7 @@ fn find<'a>(cs: &'a [CaseInstance], name: &str) -> &'a CaseInstance {
 #[test]
 fn column_floor_carries_the_weight() {
     let c = &cases("column100.toml")[0];
-    for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
+    for k in ["nsgs", "clarabel"] {
         let r = run(c, k);
         assert_passes(&r);
         // The check's target is n m g: 20 discs of mass π under g = 1.
@@ -88,7 +92,7 @@ fn column_floor_carries_the_weight() {
 #[test]
 fn pyramid_floor_carries_the_weight_at_rest() {
     let c = &cases("pyramid.toml")[0];
-    for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
+    for k in ["nsgs", "clarabel"] {
         assert_passes(&run(c, k));
     }
 }
@@ -96,7 +100,7 @@ fn pyramid_floor_carries_the_weight_at_rest() {
 #[test]
 fn heavy_disc_is_supported_without_penetration() {
     let c = &cases("mass_ratio.toml")[0];
-    for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
+    for k in ["nsgs", "clarabel"] {
         let r = run(c, k);
         assert_passes(&r);
         let s = r.checks.iter().find(|c| c.name == "heavy_support").unwrap();
@@ -111,7 +115,7 @@ fn heavy_disc_is_supported_without_penetration() {
 #[test]
 fn confined_packing_rests_and_walls_balance_the_weight() {
     let c = &cases("confined.toml")[0];
-    assert_passes(&run(c, SolverKind::Nsgs));
+    assert_passes(&run(c, "nsgs"));
 }
 
 #[test]
@@ -120,7 +124,7 @@ fn ramp_regimes_have_their_analytic_accelerations() {
     assert_eq!(cs.len(), 20);
     let mut regimes = std::collections::BTreeSet::new();
     for c in &cs {
-        for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
+        for k in ["nsgs", "clarabel"] {
             let r = run(c, k);
             assert_passes(&r);
             regimes.insert(r.metrics["regime"].clone());
@@ -132,7 +136,7 @@ fn ramp_regimes_have_their_analytic_accelerations() {
         ["rest", "roll", "slide"]
     );
     // One known value: mu = 0.5, mu_R = 0.1 rolls with a = (2/3)(sin − 0.1 cos).
-    let r = run(find(&cs, "ramp/mu0.5_muR0.1"), SolverKind::Nsgs);
+    let r = run(find(&cs, "ramp/mu0.5_muR0.1"), "nsgs");
     let th = 0.4f64.atan();
     assert!((r.checks[0].target - 2.0 / 3.0 * (th.sin() - 0.1 * th.cos())).abs() < 1e-15);
 }
@@ -141,7 +145,7 @@ fn ramp_regimes_have_their_analytic_accelerations() {
 fn cohesive_chain_holds_below_and_breaks_above_pull_off() {
     let hold = &cases("chain_hold.toml")[0];
     let brk = &cases("chain_break.toml")[0];
-    for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
+    for k in ["nsgs", "clarabel"] {
         assert_passes(&run(hold, k));
         assert_passes(&run(brk, k));
     }
@@ -154,8 +158,8 @@ fn dla_arm_holds_below_and_moves_above_the_rolling_limit() {
     // Clarabel resolves the static arm; NSGS hits its sweep cap on every step of this long
     // lever (rolling resistance propagating along a chain) and the residual motion exceeds
     // the hold tolerance: reported as failing.
-    assert_passes(&run(hold, SolverKind::Clarabel));
-    let r = run(hold, SolverKind::Nsgs);
+    assert_passes(&run(hold, "clarabel"));
+    let r = run(hold, "nsgs");
     assert_reported_failure(&r, hold);
     assert!(
         r.stats.status_counts[1] > 0,
@@ -168,7 +172,7 @@ fn dla_arm_holds_below_and_moves_above_the_rolling_limit() {
             .as_deref()
             .is_some_and(|s| s.contains("max_iter"))
     );
-    for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
+    for k in ["nsgs", "clarabel"] {
         let r = run(brk, k);
         assert_passes(&r);
         assert!(r.metrics.contains_key("load_limit"));
@@ -178,7 +182,7 @@ fn dla_arm_holds_below_and_moves_above_the_rolling_limit() {
 #[test]
 fn overlaps_are_pushed_out_with_bounded_energy() {
     let c = &cases("overlap_recovery.toml")[0];
-    let r = run(c, SolverKind::Nsgs);
+    let r = run(c, "nsgs");
     assert_passes(&r);
     // The initial overlap is 0.1 r (minus jitter), and it was seen.
     assert!(r.stats.max_penetration > 0.05, "{}", describe(&r));
@@ -188,8 +192,8 @@ fn overlaps_are_pushed_out_with_bounded_energy() {
 fn far_from_the_origin_precision_is_lost_at_1e12() {
     for file in ["far_roll.toml", "far_pile.toml"] {
         let cs = cases(file);
-        for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
-            if k == SolverKind::Clarabel && file == "far_pile.toml" {
+        for k in ["nsgs", "clarabel"] {
+            if k == "clarabel" && file == "far_pile.toml" {
                 continue; // seconds per run; the full suite runs it
             }
             for c in &cs {
@@ -208,7 +212,7 @@ fn far_from_the_origin_precision_is_lost_at_1e12() {
 fn quasistatic_rest_double_precision_limit() {
     let cs = cases("quasistatic_rest.toml");
     for c in &cs {
-        let r = run(c, SolverKind::Nsgs);
+        let r = run(c, "nsgs");
         let fc: f64 = c.scene.material.cohesion;
         // Up to F_c = 1e10 the lattice stays put; from 1e14 on (velocity error ~ tol·F_c h/m
         // and round-off ~ eps·F_c h/m) it cannot.
@@ -220,7 +224,7 @@ fn quasistatic_rest_double_precision_limit() {
     }
     for name in ["quasistatic_rest/Fc1e2", "quasistatic_rest/Fc1e22"] {
         let c = find(&cs, name);
-        let r = run(c, SolverKind::Clarabel);
+        let r = run(c, "clarabel");
         if name.ends_with("1e2") {
             assert_passes(&r)
         } else {
@@ -234,21 +238,21 @@ fn quasistatic_compression_plateau() {
     let cs = cases("quasistatic_compression.toml");
     // F_c = 1e2 is not quasi-static (I_c = 0.18): σ/F_c differs from the plateau.
     let c = find(&cs, "quasistatic_compression/Fc1e2");
-    assert_reported_failure(&run(c, SolverKind::Nsgs), c);
+    assert_reported_failure(&run(c, "nsgs"), c);
     // Clarabel reaches the plateau at F_c = 1e10 and breaks down at 1e14.
     let c = find(&cs, "quasistatic_compression/Fc1e10");
-    let r = run(c, SolverKind::Clarabel);
+    let r = run(c, "clarabel");
     assert_passes(&r);
     assert!(
         r.metrics.contains_key("stress_over_cohesion")
             && r.metrics.contains_key("reference_unconverged_steps")
     );
     let c = find(&cs, "quasistatic_compression/Fc1e14");
-    let r = run(c, SolverKind::Clarabel);
+    let r = run(c, "clarabel");
     assert_reported_failure(&r, c);
     // At the paper's F_c neither solver resolves the compression.
     let c = find(&cs, "quasistatic_compression/Fc1e22");
-    assert_reported_failure(&run(c, SolverKind::Nsgs), c);
+    assert_reported_failure(&run(c, "nsgs"), c);
 }
 
 #[test]
@@ -290,8 +294,8 @@ tol = 1.0
 fn a_non_finite_state_is_a_reported_failure_with_its_step() {
     let p = std::path::Path::new("nan.toml");
     let c = &case::expand("nan.toml", "nan", p, NAN_CASE, Size::Full).unwrap()[0];
-    for k in [SolverKind::Nsgs, SolverKind::Clarabel] {
-        let r = run_case(c, k, None);
+    for k in ["nsgs", "clarabel"] {
+        let r = run_case(c, &solver(k), None);
         assert_reported_failure(&r, c);
         let f = r.failure.as_deref().unwrap();
         assert!(f.starts_with("step 1:") && f.contains("not finite"), "{f}");
@@ -302,7 +306,7 @@ fn a_non_finite_state_is_a_reported_failure_with_its_step() {
 #[test]
 fn an_exhausted_time_budget_is_a_reported_failure() {
     let c = &cases("column100.toml")[0];
-    let r = run_case(c, SolverKind::Nsgs, Some(1e-12));
+    let r = run_case(c, &solver("nsgs"), Some(1e-12));
     assert_reported_failure(&r, c);
     assert!(
         r.failure.as_deref().unwrap().contains("time budget"),

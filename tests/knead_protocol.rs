@@ -1,7 +1,8 @@
 //! Kneading protocol: constant volume to rounding, exact wall kinematics, stress signs,
 //! Love–Weber = wall stress in a quasi-static state, determinism.
 
-use ccp_solvers::{SolverConfig, SolverKind};
+use ccp_solvers::SolverSpec;
+use kneader::engine::world::World;
 use kneader::knead::observe::series_csv;
 use kneader::knead::run::Compaction;
 use kneader::knead::{
@@ -10,7 +11,6 @@ use kneader::knead::{
 };
 use kneader::prepare::dla::{DlaParams, grow};
 use kneader::prepare::{Radii, Sample};
-use kneader::engine::world::World;
 
 /// A small DLA cluster (polydisperse radii in [0.9, 1.1]) compacted biaxially to ν = 0.42.
 fn compacted_dla(n: usize, seed: u64, physics: &KneadPhysics, dt: f64) -> World {
@@ -26,7 +26,7 @@ fn compacted_dla(n: usize, seed: u64, physics: &KneadPhysics, dt: f64) -> World 
     let mut w = st
         .to_world(dt, physics.disc_material(), physics.wall_material())
         .unwrap();
-    let solver = SolverConfig::new(SolverKind::Nsgs, 1e-4);
+    let solver = SolverSpec::named("nsgs").unwrap().with_tol(1e-4);
     compact(
         &mut w,
         Compaction::Biaxial,
@@ -49,7 +49,7 @@ fn settings(physics: KneadPhysics, dt: f64, periods: usize, tol: f64) -> KneadSe
         periods,
         steps_per_period: steps_per_period(signal.period(), dt, 5).unwrap(),
         every: 5,
-        solver: SolverConfig::new(SolverKind::Nsgs, tol),
+        solver: SolverSpec::named("nsgs").unwrap().with_tol(tol),
         physics,
         snapshot_periods: vec![1],
         guard: Some(GuardSettings::default()),

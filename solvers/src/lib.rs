@@ -19,18 +19,18 @@
 
 pub mod clarabel;
 pub mod cone;
-pub mod config;
 pub mod error;
 pub mod io;
 pub mod nsgs;
 pub mod problem;
+pub mod registry;
 pub mod residual;
 pub mod status;
 pub mod testing;
 
-pub use config::{SolverConfig, SolverKind};
 pub use error::{ProblemError, SettingsError, SolveError};
 pub use problem::{Ccp, ContactLaw, DOF, DelassusOp, JacobianOp, N, Operator, R, Rows, T};
+pub use registry::{SOLVERS, SolverSettings, SolverSpec, UnknownSolver};
 pub use residual::{Residuals, residuals};
 pub use status::{SolveInfo, Status};
 
@@ -43,4 +43,11 @@ pub trait Solver {
     /// the solution on exit (absent rows zero). Invalid problems or settings are an `Err`;
     /// a solve that did not converge is `Ok` with the corresponding [`Status`].
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError>;
+
+    /// The stopping tolerance of the next solves.
+    fn tol(&self) -> f64;
+
+    /// Change the stopping tolerance of the next solves (the overlap guard tightens it), so
+    /// that no one has to rebuild a solver from its settings to do so.
+    fn set_tol(&mut self, tol: f64);
 }

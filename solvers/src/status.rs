@@ -45,10 +45,11 @@ impl fmt::Display for Status {
 pub struct SolveInfo {
     /// Outcome.
     pub status: Status,
-    /// Iterations: NSGS sweeps, or Clarabel outer fixed-point iterations (1 for a single QP).
+    /// Iterations of the solver's main loop (each solver's docs say what one is, e.g. an NSGS
+    /// sweep or a Clarabel fixed-point iteration).
     pub iterations: usize,
-    /// Total inner iterations (Clarabel interior-point iterations over all QPs; equals
-    /// `iterations` for NSGS).
+    /// Total work in the solver's inner unit (each solver's docs say which; equals
+    /// `iterations` for a solver without inner iterations).
     pub inner_iterations: usize,
     /// The solver's own stopping measure at exit (see each solver's docs). Judge solvers by
     /// [`crate::residual`] instead.

@@ -8,14 +8,14 @@
 use crate::hardcases::{self, Size, report};
 use crate::output::AtomicDir;
 use anyhow::{Context, Result, bail};
-use ccp_solvers::SolverKind;
+use ccp_solvers::SolverSpec;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 /// Arguments of `kneader hardcases`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Solvers, comma separated (nsgs, clarabel, clarabel-relaxed).
+    /// Solvers, comma separated (nsgs, clarabel, clarabel-relaxed, or variants of them).
     #[arg(
         long,
         value_delimiter = ',',
@@ -48,7 +48,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let mut kinds = Vec::new();
     for s in &args.solvers {
-        let k: SolverKind = s.trim().parse().with_context(|| "--solvers")?;
+        let k: SolverSpec = s.trim().parse().with_context(|| "--solvers")?;
         if !kinds.contains(&k) {
             kinds.push(k);
         }
@@ -107,7 +107,7 @@ pub fn run(args: Args) -> Result<()> {
         return Err(e).context("cannot write hardcases.csv");
     }
     drop(csv);
-    let solvers: Vec<&str> = kinds.iter().map(|k| k.as_str()).collect();
+    let solvers: Vec<String> = kinds.iter().map(SolverSpec::label).collect();
     let budget = args
         .time_budget
         .map_or("none".to_string(), |b| format!("{b} s per run"));

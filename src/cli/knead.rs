@@ -14,30 +14,47 @@ use crate::knead::{
 use crate::output::AtomicDir;
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
 use anyhow::{Context, Result, bail};
-use ccp_solvers::{SolverConfig, SolverKind};
+use ccp_solvers::SolverSpec;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+/// NSGS focus sweeps of the kneading commands: `focus` if given, else the variant's, and
+/// [`crate::knead::DEFAULT_FOCUS`] for a variant that names none (plain `nsgs`). Other solvers
+/// are returned unchanged.
+pub fn nsgs_focus(mut spec: SolverSpec, focus: Option<usize>) -> SolverSpec {
+    if let SolverSpec::Nsgs(s) = &mut spec {
+        s.focus = match focus {
+            Some(f) => f,
+            None if s.focus == 0 => crate::knead::DEFAULT_FOCUS,
+            None => s.focus,
+        };
+    }
+    spec
+}
+
 /// Simulation options shared by `knead` and `experiment`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimOpts {
-    /// Solver: nsgs, clarabel (exact law by fixed point) or clarabel-relaxed (one QP).
+    /// Solver: nsgs, clarabel (exact law by fixed point), clarabel-relaxed (one QP), or a
+    /// variant of one (nsgs-sym, nsgs-w1.3, clarabel-dual, ...; see `kneader compare --help`).
     #[arg(long, default_value = "nsgs")]
-    pub solver: SolverKind,
+    pub solver: SolverSpec,
     /// Solver tolerance (dimensionless; NSGS: max-norm exact-law residual).
     #[arg(long, default_value_t = DEFAULT_TOL)]
     pub tol: f64,
     /// Iteration cap (NSGS sweeps; count); default: the solver's.
     #[arg(long)]
     pub max_iter: Option<usize>,
-    /// NSGS relaxation omega in (0, 2) (dimensionless; 1 = plain Gauss-Seidel).
-    #[arg(long, default_value_t = 1.0)]
-    pub relaxation: f64,
+    /// NSGS relaxation omega in (0, 2) (dimensionless; 1 = plain Gauss-Seidel); default: the
+    /// variant's (1 for plain nsgs).
+    #[arg(long)]
+    pub relaxation: Option<f64>,
     /// NSGS focus sweeps per full sweep over the contacts still above the tolerance and two
-    /// rings of neighbours (count; 0 = plain sweeps; see notes/nsgs.md).
-    #[arg(long, default_value_t = crate::knead::DEFAULT_FOCUS)]
-    pub focus: usize,
+    /// rings of neighbours (count; 0 = plain sweeps; see notes/nsgs.md); default: the
+    /// variant's, 3 for plain nsgs.
+    #[arg(long)]
+    pub focus: Option<usize>,
     /// Time step (units 1/|eps_dot|, i.e. strain per step); rounded down so that a period is a
     /// whole multiple of 4 x every steps.
     #[arg(long, default_value_t = DEFAULT_DT, allow_negative_numbers = true)]
@@ -91,12 +108,17 @@ impl SimOpts {
         })
     }
 
-    /// The solver configuration.
-    pub fn solver_config(&self) -> Result<SolverConfig> {
-        let mut c = SolverConfig::new(self.solver, self.tol);
-        c.max_iter = self.max_iter;
-        c.relaxation = self.relaxation;
-        c.focus = self.focus;
+    /// The solver spec: `--solver` at `--tol`, with `--max-iter`, and for NSGS
+    /// `--relaxation` and `--focus` (see [`nsgs_focus`]).
+    pub fn solver_spec(&self) -> Result<SolverSpec> {
+        let mut c = self.solver.clone().with_tol(self.tol);
+        if let Some(m) = self.max_iter {
+            c = c.with_max_iter(m);
+        }
+        c = nsgs_focus(c, self.focus);
+        if let (SolverSpec::Nsgs(s), Some(w)) = (&mut c, self.relaxation) {
+            s.relaxation = w;
+        }
         c.validate()
             .map_err(|e| anyhow::anyhow!("--tol/--max-iter: {e}"))?;
         Ok(c)
@@ -173,7 +195,7 @@ pub fn run(a: Args) -> Result<()> {
         bail!("--periods must be at least 1");
     }
     let (physics, mapping) = a.sim.physics()?;
-    let solver = a.sim.solver_config()?;
+    let solver = a.sim.solver_spec()?;
     let spp = steps_per_period(signal.period(), a.sim.dt, a.sim.every)
         .map_err(|e| anyhow::anyhow!("--dt/--every: {e}"))?;
     let settings = KneadSettings {
@@ -272,7 +294,7 @@ pub fn run(a: Args) -> Result<()> {
         md,
         "- solver {} tol {:e}, dt = {:.6e} ({} steps/period), every {} steps",
         settings.solver.label(),
-        settings.solver.tol,
+        settings.solver.tol(),
         settings.dt(),
         spp,
         settings.every

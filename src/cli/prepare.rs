@@ -231,7 +231,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let (physics, mapping) = a.sim.physics()?;
-    let solver = a.sim.solver_config()?;
+    let solver = a.sim.solver_spec()?;
     if !(a.sim.dt.is_finite() && a.sim.dt > 0.0) || a.sim.every == 0 {
         bail!(
             "--dt {} must be > 0 and --every {} >= 1",
@@ -383,7 +383,7 @@ pub fn run(a: Args) -> Result<()> {
         md,
         "- solver {} tol {:e}: {:.1} iterations/step, {} steps not converged, {compact_s:.2} s",
         solver.label(),
-        solver.tol,
+        solver.tol(),
         comp.iterations as f64 / comp.steps.max(1) as f64,
         comp.nonconverged
     );

@@ -18,7 +18,7 @@ use crate::knead::{DEFAULT_DT, DEFAULT_TOL, State};
 use crate::output::AtomicDir;
 use crate::scene::Scene;
 use anyhow::{Context, Result, bail};
-use ccp_solvers::{SolverConfig, SolverKind};
+use ccp_solvers::SolverSpec;
 use std::path::PathBuf;
 
 /// Arguments of `kneader record`.
@@ -48,15 +48,16 @@ pub struct Args {
     /// --init: rate number I_c (dimensionless); default: kneader knead's.
     #[arg(long, allow_negative_numbers = true)]
     pub ic: Option<f64>,
-    /// --init: solver driving the run (nsgs, clarabel, clarabel-relaxed).
+    /// --init: solver driving the run (nsgs, clarabel, clarabel-relaxed, or a variant).
     #[arg(long, default_value = "nsgs")]
-    pub solver: SolverKind,
+    pub solver: SolverSpec,
     /// --init: solver tolerance (dimensionless).
     #[arg(long, default_value_t = DEFAULT_TOL, allow_negative_numbers = true)]
     pub tol: f64,
-    /// --init: NSGS focus sweeps per full sweep (count; 0 = plain sweeps).
-    #[arg(long, default_value_t = crate::knead::DEFAULT_FOCUS)]
-    pub focus: usize,
+    /// --init: NSGS focus sweeps per full sweep (count; 0 = plain sweeps); default: the
+    /// variant's, 3 for plain nsgs.
+    #[arg(long)]
+    pub focus: Option<usize>,
     /// Output directory (replaced atomically).
     #[arg(long)]
     pub out: PathBuf,
@@ -88,8 +89,7 @@ pub fn run(a: Args) -> Result<()> {
         let steps = a.steps.context("--init needs --steps N")?;
         let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
         let seg = Segment::for_state(&state, a.amplitude, a.dt, a.ic, a.skip, steps)?;
-        let mut cfg = SolverConfig::new(a.solver, a.tol);
-        cfg.focus = a.focus;
+        let cfg = super::knead::nsgs_focus(a.solver.clone().with_tol(a.tol), a.focus);
         let mut solver = cfg.build().context("--solver/--tol")?;
         let mut world = seg
             .world(&state)

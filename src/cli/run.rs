@@ -159,7 +159,7 @@ pub fn run(args: Args) -> Result<()> {
         scene.steps,
         world.dt,
         world.time,
-        scene.solver.config().label(),
+        scene.solver.spec().label(),
         scene.solver.tol,
         world.kinetic_energy(),
     );

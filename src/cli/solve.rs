@@ -18,9 +18,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use ccp_solvers::clarabel::{Form, LinearSolver};
-use ccp_solvers::config::{SolverConfig, SolverKind};
 use ccp_solvers::io::{Format, read_problem_file};
-use ccp_solvers::{Ccp, residuals};
+use ccp_solvers::{Ccp, SolverSpec, residuals};
 
 /// Problem file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -40,21 +39,22 @@ pub struct Args {
     /// File format; default: guessed from the content (native magic line or a leading number).
     #[arg(long, value_enum)]
     pub format: Option<FormatArg>,
-    /// Solver: nsgs, clarabel (exact law by fixed point) or clarabel-relaxed (one QP).
+    /// Solver: nsgs, clarabel (exact law by fixed point), clarabel-relaxed (one QP), or a
+    /// variant of one (nsgs-sym, clarabel-dual-faer, ...).
     #[arg(long, default_value = "nsgs")]
-    pub solver: SolverKind,
+    pub solver: SolverSpec,
     /// Tolerance (dimensionless): NSGS max-norm exact residual, Clarabel exact-law residual target.
     #[arg(long, default_value_t = 1e-8, allow_negative_numbers = true)]
     pub tol: f64,
     /// Iteration cap (NSGS sweeps, or Clarabel interior-point iterations per QP; count); default: the solver's.
     #[arg(long)]
     pub max_iter: Option<usize>,
-    /// Clarabel QP form: auto (primal for Jacobian-form problems, dual for Siconos/Delassus), primal, dual.
-    #[arg(long, default_value = "auto")]
-    pub form: Form,
-    /// Clarabel sparse LDLᵀ backend: qdldl or faer.
-    #[arg(long, default_value = "qdldl")]
-    pub linear_solver: LinearSolver,
+    /// Clarabel QP form: auto (primal for Jacobian-form problems, dual for Siconos/Delassus), primal, dual; default: the variant's (auto).
+    #[arg(long)]
+    pub form: Option<Form>,
+    /// Clarabel sparse LDLᵀ backend: qdldl or faer; default: the variant's (qdldl).
+    #[arg(long)]
+    pub linear_solver: Option<LinearSolver>,
     /// Also write the solution as CSV `contact,row,r,u` (present rows only, full precision).
     #[arg(long)]
     pub solution: Option<PathBuf>,
@@ -71,10 +71,14 @@ pub fn run(args: Args) -> Result<()> {
         FormatArg::Siconos => Format::Siconos,
     });
     let (p, _meta, _format) = read_problem_file(&args.problem, format)?;
-    let mut cfg = SolverConfig::new(args.solver, args.tol);
-    cfg.max_iter = args.max_iter;
-    cfg.form = args.form;
-    cfg.linear_solver = args.linear_solver;
+    let mut cfg = args.solver.clone().with_tol(args.tol);
+    if let Some(m) = args.max_iter {
+        cfg = cfg.with_max_iter(m);
+    }
+    if let SolverSpec::Clarabel(c) = &mut cfg {
+        c.form = args.form.unwrap_or(c.form);
+        c.linear_solver = args.linear_solver.unwrap_or(c.linear_solver);
+    }
     let mut solver = cfg.build().context("invalid solver settings")?;
     let mut r = vec![[0.0; 3]; p.len()];
     let info = solver

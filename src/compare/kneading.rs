@@ -21,8 +21,8 @@
 
 use super::segment::{Segment, SegmentStep, run_segment};
 use super::variants::parse_variant;
-use crate::knead::State;
 use crate::engine::world::World;
+use crate::knead::State;
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 

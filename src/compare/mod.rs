@@ -31,7 +31,7 @@ pub mod segment;
 pub mod siconos;
 pub mod variants;
 
-use ccp_solvers::{SolverConfig, residuals};
+use ccp_solvers::{SolverSpec, residuals};
 use record::Recorded;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -145,7 +145,7 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 
 /// Solve `rec` with `cfg` `repeats` times (≥ 1) from the recorded warm start (or zeros) and
 /// judge the last solution.
-pub fn solve_one(rec: &Recorded, cfg: &SolverConfig, repeats: usize) -> Row {
+pub fn solve_one(rec: &Recorded, cfg: &SolverSpec, repeats: usize) -> Row {
     let p = &rec.ccp;
     let start: Vec<[f64; 3]> = rec.warm.clone().unwrap_or_else(|| vec![[0.0; 3]; p.len()]);
     let mut row = Row {
@@ -154,7 +154,7 @@ pub fn solve_one(rec: &Recorded, cfg: &SolverConfig, repeats: usize) -> Row {
         contacts: p.len(),
         rows: p.row_count(),
         solver: cfg.label(),
-        tol: cfg.tol,
+        tol: cfg.tol(),
         status: String::new(),
         iterations: 0,
         inner_iterations: 0,

@@ -16,7 +16,7 @@ use super::variants::parse_variant;
 use crate::knead::{DEFAULT_DT, DEFAULT_TOL, State};
 use anyhow::{Context, Result};
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
-use ccp_solvers::{Solver, SolverConfig, SolverKind, residuals};
+use ccp_solvers::{Solver, SolverSpec, residuals};
 use std::path::Path;
 use std::time::Instant;
 
@@ -41,7 +41,9 @@ pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<St
     let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
     let seg = Segment::for_state(&state, None, DEFAULT_DT, None, 0, skip.max(1))?;
     let mut world = seg.world(&state)?;
-    let mut nsgs = SolverConfig::new(SolverKind::Nsgs, DEFAULT_TOL).build()?;
+    let mut nsgs = SolverSpec::Nsgs(NsgsSettings::default())
+        .with_tol(DEFAULT_TOL)
+        .build()?;
     let (steps, _) = run_segment(&mut world, &seg, nsgs.as_mut(), |_| Ok(()))?;
     let step_s = median(&steps.iter().map(|s| s.report.time_s).collect::<Vec<f64>>());
     let (p, contacts) = world.next_problem();

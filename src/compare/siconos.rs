@@ -19,8 +19,8 @@ use super::record::Recorded;
 use super::{Row, solve_one};
 use anyhow::{Context, Result, bail};
 use ccp_solvers::io::{Storage, siconos_dimension, write_siconos_file};
-use ccp_solvers::nsgs::Order;
-use ccp_solvers::{SolverConfig, SolverKind, residuals};
+use ccp_solvers::nsgs::{NsgsSettings, Order};
+use ccp_solvers::{SolverSpec, residuals};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -231,10 +231,13 @@ pub fn matched_nsgs(
     };
     let mut best: Option<(Row, f64)> = None;
     for k in (-20..=6).rev() {
-        let mut c = SolverConfig::new(SolverKind::Nsgs, tol * 2f64.powi(k));
-        c.warm_start = false;
-        c.order = Order::Sequential;
-        c.max_iter = Some(max_iter);
+        let c = SolverSpec::Nsgs(NsgsSettings {
+            tol: tol * 2f64.powi(k),
+            warm_start: false,
+            order: Order::Sequential,
+            max_iter,
+            ..NsgsSettings::default()
+        });
         // One untimed probe first; time only the accepted tolerance.
         let probe = solve_one(&cold, &c, 1);
         if probe.siconos_error.is_finite() && probe.siconos_error <= target {
@@ -242,10 +245,10 @@ pub fn matched_nsgs(
             row.solver = "nsgs-cold@siconos-error".into();
             row.detail = format!(
                 "kneader tol {:e} tuned to siconos_error <= {target:e}",
-                c.tol
+                c.tol()
             );
             row.tol = tol;
-            best = Some((row, c.tol));
+            best = Some((row, c.tol()));
             break;
         }
     }

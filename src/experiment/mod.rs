@@ -32,7 +32,7 @@ use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
 use crate::prepare::dla::{DlaParams, grow};
 use crate::prepare::{Radii, Sample};
 use anyhow::{Context, Result, bail};
-use ccp_solvers::{SolverConfig, SolverKind};
+use ccp_solvers::SolverSpec;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -98,8 +98,9 @@ pub struct Config {
     pub dt: f64,
     /// Steps per sample row.
     pub every: usize,
-    /// Solver name (nsgs, clarabel, clarabel-relaxed).
-    pub solver: String,
+    /// Solver (a registry name or variant, written as its label: `nsgs`, `clarabel`, ...).
+    #[serde(with = "crate::scene::solver_name")]
+    pub solver: SolverSpec,
     /// Solver tolerance.
     pub tol: f64,
     /// Solver iteration cap (0 = the solver's default).
@@ -134,7 +135,7 @@ impl Config {
             periods,
             dt: crate::knead::DEFAULT_DT,
             every: crate::knead::DEFAULT_EVERY,
-            solver: "nsgs".into(),
+            solver: SolverSpec::named("nsgs").expect("nsgs is registered"),
             tol: crate::knead::DEFAULT_TOL,
             max_iter: 0,
             ic: crate::knead::DEFAULT_IC,
@@ -184,7 +185,7 @@ impl Config {
                 self.periods
             );
         }
-        self.solver_config()?;
+        self.solver_spec()?;
         self.physics().validate().map_err(|e| anyhow::anyhow!(e))?;
         for &nu in &self.nus {
             steps_per_period(self.signal(nu)?.period(), self.dt, self.every)
@@ -214,15 +215,16 @@ impl Config {
         )?)
     }
 
-    /// Solver configuration.
-    pub fn solver_config(&self) -> Result<SolverConfig> {
-        let kind: SolverKind = self
-            .solver
-            .parse()
-            .map_err(|e| anyhow::anyhow!("solver: {e}"))?;
-        let mut c = SolverConfig::new(kind, self.tol);
-        c.max_iter = (self.max_iter > 0).then_some(self.max_iter);
-        c.focus = self.focus;
+    /// The solver spec: `solver` at `tol`, capped at `max_iter` (if > 0), with `focus` focus
+    /// sweeps if it is NSGS.
+    pub fn solver_spec(&self) -> Result<SolverSpec> {
+        let mut c = self.solver.clone().with_tol(self.tol);
+        if self.max_iter > 0 {
+            c = c.with_max_iter(self.max_iter);
+        }
+        if let SolverSpec::Nsgs(s) = &mut c {
+            s.focus = self.focus;
+        }
         c.validate().map_err(|e| anyhow::anyhow!("solver: {e}"))?;
         Ok(c)
     }
@@ -244,7 +246,7 @@ impl Config {
             steps_per_period: steps_per_period(signal.period(), self.dt, self.every)
                 .map_err(|e| anyhow::anyhow!(e))?,
             every: self.every,
-            solver: self.solver_config()?,
+            solver: self.solver_spec()?,
             physics: self.physics(),
             snapshot_periods: vec![1],
             guard: (self.guard_levels > 0).then_some(crate::knead::GuardSettings {

@@ -25,7 +25,7 @@ pub mod runner;
 pub use case::{CaseError, CaseInstance, Size, load_case};
 pub use runner::{CaseResult, run_case};
 
-use ccp_solvers::SolverKind;
+use ccp_solvers::SolverSpec;
 use std::path::Path;
 
 /// Load every case file of `dir` (sorted by file name) for `size`; `only` keeps the cases
@@ -47,13 +47,13 @@ pub fn load_dir(dir: &Path, size: Size, only: &[String]) -> Result<Vec<CaseInsta
 /// each run.
 pub fn run_suite(
     cases: &[CaseInstance],
-    solvers: &[SolverKind],
+    solvers: &[SolverSpec],
     budget: Option<f64>,
     mut progress: impl FnMut(&CaseResult),
 ) -> Vec<CaseResult> {
     let mut out = Vec::new();
     for c in cases {
-        for &k in solvers {
+        for k in solvers {
             let r = run_case(c, k, budget);
             progress(&r);
             out.push(r);

@@ -25,10 +25,10 @@ use super::generators::{Marks, generate};
 use crate::engine::contacts::Partner;
 use crate::engine::observables::box_stress;
 use crate::engine::particles::DiscSpec;
-use crate::scene::{Scene, SceneFile};
 use crate::engine::world::StepReport;
 use crate::engine::world::{World, WorldError};
-use ccp_solvers::{SolverConfig, SolverKind, Status};
+use crate::scene::{Scene, SceneFile};
+use ccp_solvers::{SolverSpec, Status};
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -205,12 +205,13 @@ pub fn build_world(case: &CaseInstance) -> Result<(World, Marks), String> {
     Ok((w, marks))
 }
 
-/// The solver configuration of a case for `kind`: the case's `[solver] tol`, and its
-/// `max_iter` for NSGS (Clarabel keeps its own interior-point cap).
-pub fn solver_config(case: &CaseInstance, kind: SolverKind) -> SolverConfig {
-    let mut c = SolverConfig::new(kind, case.scene.solver.tol);
-    if kind == SolverKind::Nsgs {
-        c.max_iter = case.scene.solver.max_iter;
+/// The solver of a case: `solver` at the case's `[solver] tol`, and for NSGS the case's
+/// `max_iter` (the case files' caps count NSGS sweeps; other solvers keep their own caps, e.g.
+/// Clarabel's interior-point cap).
+pub fn case_solver(case: &CaseInstance, solver: &SolverSpec) -> SolverSpec {
+    let mut c = solver.clone().with_tol(case.scene.solver.tol);
+    if let (SolverSpec::Nsgs(s), Some(m)) = (&mut c, case.scene.solver.max_iter) {
+        s.max_iter = m;
     }
     c
 }
@@ -574,7 +575,7 @@ fn contact_name(w: &World, a: usize) -> String {
 
 fn simulate(
     case: &CaseInstance,
-    kind: SolverKind,
+    solver: &SolverSpec,
     budget: Option<f64>,
 ) -> Result<Finished, String> {
     let (world0, marks) = build_world(case)?;
@@ -583,7 +584,7 @@ fn simulate(
         .iter()
         .map(|c| Probe::new(c, &world0, &marks))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut solver = solver_config(case, kind)
+    let mut solver = case_solver(case, solver)
         .build()
         .map_err(|e| format!("solver: {e}"))?;
     let mut w = world0.clone();
@@ -751,12 +752,12 @@ fn fmt_metric(x: f64) -> String {
     format!("{x:.6e}")
 }
 
-/// Run `case` with solver `kind` (wall-time budget `budget` seconds per run, also applied to
+/// Run `case` with `solver` (wall-time budget `budget` seconds per run, also applied to
 /// each reference run) and judge its checks. Never panics on solver trouble.
-pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> CaseResult {
-    let label = solver_config(case, kind).label();
+pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -> CaseResult {
+    let label = case_solver(case, solver).label();
     let mut metrics = BTreeMap::new();
-    let fin = match simulate(case, kind, budget) {
+    let fin = match simulate(case, solver, budget) {
         Ok(f) => f,
         Err(e) => {
             return CaseResult {
@@ -791,7 +792,7 @@ pub fn run_case(case: &CaseInstance, kind: SolverKind, budget: Option<f64>) -> C
                 let r = case
                     .reference(&over)
                     .map_err(|e: CaseError| e.to_string())?;
-                let f = simulate(&r, kind, budget)?;
+                let f = simulate(&r, solver, budget)?;
                 match &f.failure {
                     Some(e) => Err(format!("reference run failed: {e}")),
                     None => Ok(f),

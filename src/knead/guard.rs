@@ -21,9 +21,7 @@
 //! that last iterate put stress spikes of σ r/F_c ≈ 40 into the period averages of the plateau
 //! study (`notes/kneading.md` §2).
 
-use ccp_solvers::{
-    Ccp, SettingsError, SolveError, SolveInfo, Solver, SolverConfig, Status, residuals,
-};
+use ccp_solvers::{Ccp, SolveError, SolveInfo, Solver, Status, residuals};
 
 /// Default overlap budget per step (units of r).
 pub const DEFAULT_OVERLAP_BUDGET: f64 = 1e-3;
@@ -32,7 +30,9 @@ pub const DEFAULT_LEVELS: usize = 2;
 
 /// The guarded solver.
 pub struct Guarded {
-    solvers: Vec<(f64, Box<dyn Solver + Send>)>,
+    solver: Box<dyn Solver + Send>,
+    /// Tolerance of level 0 (level k solves at `tol / 10^k`).
+    tol: f64,
     /// Time step h (to turn penetration velocities into overlaps).
     pub h: f64,
     /// Overlap budget δ_max (length).
@@ -42,41 +42,45 @@ pub struct Guarded {
 }
 
 impl Guarded {
-    /// Guard `cfg`'s solver with `levels` ten-fold tightenings for step `h` and budget
-    /// `budget`.
-    pub fn new(
-        cfg: &SolverConfig,
-        levels: usize,
-        h: f64,
-        budget: f64,
-    ) -> Result<Self, SettingsError> {
-        let mut solvers = Vec::with_capacity(levels + 1);
-        for k in 0..=levels {
-            let mut c = cfg.clone();
-            c.tol = cfg.tol / 10f64.powi(k as i32);
-            solvers.push((c.tol, c.build()?));
-        }
-        Ok(Guarded {
-            solvers,
+    /// Guard `solver` (at its present tolerance) with `levels` ten-fold tightenings for step
+    /// `h` and budget `budget`.
+    pub fn new(solver: Box<dyn Solver + Send>, levels: usize, h: f64, budget: f64) -> Self {
+        Guarded {
+            tol: solver.tol(),
+            solver,
             h,
             budget,
             level_counts: vec![0; levels + 1],
-        })
+        }
     }
 }
 
 impl Solver for Guarded {
     fn name(&self) -> String {
-        format!("guarded-{}", self.solvers[0].1.name())
+        format!("guarded-{}", self.solver.name())
+    }
+
+    fn tol(&self) -> f64 {
+        self.tol
+    }
+
+    fn set_tol(&mut self, tol: f64) {
+        self.tol = tol;
     }
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         let mut total: Option<SolveInfo> = None;
         // The least-overlap solution seen so far: (overlap, level, impulses).
         let mut best: Option<(f64, usize, Vec<[f64; 3]>)> = None;
-        let n = self.solvers.len();
-        for (k, (tol, s)) in self.solvers.iter_mut().enumerate() {
-            let info = s.solve(p, r)?;
+        let n = self.level_counts.len();
+        for k in 0..n {
+            // The solvers keep no state between solves that changes their result, so one
+            // solver at a tighter tolerance is the same as a fresh solver at that tolerance.
+            let tol = self.tol / 10f64.powi(k as i32);
+            self.solver.set_tol(tol);
+            let info = self.solver.solve(p, r);
+            self.solver.set_tol(self.tol);
+            let info = info?;
             let overlap = self.h * residuals(p, r).max_penetration_velocity;
             let mut t = match total.take() {
                 None => info.clone(),
@@ -135,21 +139,32 @@ impl Solver for Guarded {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ccp_solvers::{ContactLaw, JacobianOp, Operator, SolverKind};
+    use ccp_solvers::{ContactLaw, JacobianOp, Operator};
+    use std::sync::{Arc, Mutex};
 
-    /// Scripted solver: each call sets the impulses and returns the status of its script.
+    /// Scripted solver: each call sets the impulses and returns the status of its script, and
+    /// logs the tolerance it was called at.
     struct Script {
         calls: usize,
         script: Vec<([f64; 3], Status)>,
+        tol: f64,
+        tols: Arc<Mutex<Vec<f64>>>,
     }
 
     impl Solver for Script {
         fn name(&self) -> String {
             "script".into()
         }
+        fn tol(&self) -> f64 {
+            self.tol
+        }
+        fn set_tol(&mut self, tol: f64) {
+            self.tol = tol;
+        }
         fn solve(&mut self, _p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
             let (x, status) = self.script[self.calls.min(self.script.len() - 1)];
             self.calls += 1;
+            self.tols.lock().unwrap().push(self.tol);
             r[0] = x;
             Ok(SolveInfo {
                 status,
@@ -182,25 +197,24 @@ mod tests {
         }
     }
 
-    fn guarded(script: Vec<([f64; 3], Status)>) -> Guarded {
-        let mut g = Guarded::new(&SolverConfig::new(SolverKind::Nsgs, 1e-4), 2, 1.0, 1e-3)
-            .expect("valid settings");
-        // Every level shares one scripted solver state through its own copy of the script,
-        // advanced by the level index.
-        for (k, (_, s)) in g.solvers.iter_mut().enumerate() {
-            *s = Box::new(Script {
-                calls: k,
-                script: script.clone(),
-            });
-        }
-        g
+    /// The guard (2 levels, h = 1, budget 1e-3) around a script at tol 1e-4, and the log of
+    /// the tolerances the script was called at.
+    fn guarded(script: Vec<([f64; 3], Status)>) -> (Guarded, Arc<Mutex<Vec<f64>>>) {
+        let tols = Arc::new(Mutex::new(Vec::new()));
+        let s = Script {
+            calls: 0,
+            script,
+            tol: 1e-4,
+            tols: tols.clone(),
+        };
+        (Guarded::new(Box::new(s), 2, 1.0, 1e-3), tols)
     }
 
     #[test]
     fn keeps_the_least_overlap_level_when_every_level_is_over_budget() {
         let p = one_contact();
         // Level 0 converges with overlap 0.01; levels 1 and 2 hit the cap further off.
-        let mut g = guarded(vec![
+        let (mut g, tols) = guarded(vec![
             ([0.99, 0.0, 0.0], Status::Converged),
             ([0.5, 0.0, 0.0], Status::MaxIterations),
             ([0.2, 0.0, 0.0], Status::MaxIterations),
@@ -215,12 +229,14 @@ mod tests {
             info.detail
         );
         assert_eq!(g.level_counts, vec![0, 0, 1]);
+        assert_eq!(*tols.lock().unwrap(), [1e-4, 1e-4 / 10.0, 1e-4 / 100.0]);
+        assert_eq!(g.solver.tol(), 1e-4, "the tolerance is restored");
     }
 
     #[test]
     fn returns_the_first_level_within_budget() {
         let p = one_contact();
-        let mut g = guarded(vec![
+        let (mut g, tols) = guarded(vec![
             ([0.9, 0.0, 0.0], Status::Converged),
             ([1.0, 0.0, 0.0], Status::Converged),
             ([0.0, 0.0, 0.0], Status::Converged),
@@ -230,5 +246,6 @@ mod tests {
         assert_eq!(r[0][0], 1.0);
         assert_eq!(info.status, Status::Converged, "{info:?}");
         assert_eq!(g.level_counts, vec![0, 1, 0]);
+        assert_eq!(*tols.lock().unwrap(), [1e-4, 1e-4 / 10.0]);
     }
 }

@@ -25,7 +25,7 @@ use super::signal::KneadSignal;
 use super::state::State;
 use crate::engine::world::StepError;
 use crate::engine::world::World;
-use ccp_solvers::{SettingsError, Solver, SolverConfig};
+use ccp_solvers::{SettingsError, Solver, SolverSpec};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -73,7 +73,7 @@ pub struct KneadSettings {
     /// Steps per sample row K.
     pub every: usize,
     /// Solver.
-    pub solver: SolverConfig,
+    pub solver: SolverSpec,
     /// Material and rate number.
     pub physics: KneadPhysics,
     /// Record the state at t = k·T for these k.
@@ -100,14 +100,14 @@ impl Default for GuardSettings {
     }
 }
 
-/// The solver of a run: `cfg`'s, guarded if asked.
+/// The solver of a run: `spec`'s, guarded if asked.
 pub fn build_solver(
-    cfg: &SolverConfig,
+    spec: &SolverSpec,
     guard: Option<GuardSettings>,
     h: f64,
 ) -> Result<Box<dyn Solver + Send>, KneadError> {
     match guard {
-        None => Ok(cfg.build()?),
+        None => Ok(spec.build()?),
         Some(g) => {
             if !(g.budget.is_finite() && g.budget > 0.0) {
                 return Err(KneadError::Settings(format!(
@@ -115,7 +115,7 @@ pub fn build_solver(
                     g.budget
                 )));
             }
-            Ok(Box::new(Guarded::new(cfg, g.levels, h, g.budget)?))
+            Ok(Box::new(Guarded::new(spec.build()?, g.levels, h, g.budget)))
         }
     }
 }
@@ -370,7 +370,7 @@ pub fn compact(
     nu: f64,
     dt: f64,
     every: usize,
-    solver: &SolverConfig,
+    solver: &SolverSpec,
     physics: &KneadPhysics,
     period: f64,
     mut progress: impl FnMut(u64),

@@ -219,6 +219,14 @@ impl Solver for Clarabel {
         }
     }
 
+    fn tol(&self) -> f64 {
+        self.settings.tol
+    }
+
+    fn set_tol(&mut self, tol: f64) {
+        self.settings.tol = tol;
+    }
+
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         let start = Instant::now();
         self.settings.validate()?;

@@ -1,6 +1,8 @@
 //! Settings of the Clarabel solvers.
 
-use crate::SettingsError;
+use crate::registry::SolverSettings;
+use crate::{SettingsError, Solver};
+use std::str::FromStr;
 
 /// Which convex QP is handed to Clarabel (see the [module docs](super)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -43,6 +45,46 @@ impl LinearSolver {
             LinearSolver::Qdldl => "qdldl",
             LinearSolver::Faer => "faer",
         }
+    }
+}
+
+/// A QP form or linear-solver name that does not exist.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown {what} '{name}' (choose one of: {choices})")]
+pub struct UnknownName {
+    /// What was being named.
+    pub what: &'static str,
+    /// The name given.
+    pub name: String,
+    /// The admissible names.
+    pub choices: &'static str,
+}
+
+impl FromStr for Form {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        [Form::Auto, Form::Primal, Form::Dual]
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| UnknownName {
+                what: "Clarabel form",
+                name: s.to_string(),
+                choices: "auto, primal, dual",
+            })
+    }
+}
+
+impl FromStr for LinearSolver {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        [LinearSolver::Qdldl, LinearSolver::Faer]
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| UnknownName {
+                what: "linear solver",
+                name: s.to_string(),
+                choices: "qdldl, faer",
+            })
     }
 }
 
@@ -149,5 +191,56 @@ impl ClarabelSettings {
             });
         }
         Ok(())
+    }
+}
+
+impl SolverSettings for ClarabelSettings {
+    fn name(&self) -> &'static str {
+        if self.exact {
+            "clarabel"
+        } else {
+            "clarabel-relaxed"
+        }
+    }
+    fn tol(&self) -> f64 {
+        self.tol
+    }
+    fn set_tol(&mut self, tol: f64) {
+        self.tol = tol;
+    }
+    fn set_max_iter(&mut self, max_iter: usize) {
+        self.max_iter = max_iter.min(u32::MAX as usize) as u32;
+    }
+    fn validate(&self) -> Result<(), SettingsError> {
+        ClarabelSettings::validate(self)
+    }
+    fn build(&self) -> Box<dyn Solver + Send> {
+        Box::new(super::Clarabel::new(self.clone()))
+    }
+    fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
+        match m {
+            "primal" => self.form = Form::Primal,
+            "dual" => self.form = Form::Dual,
+            "auto" => self.form = Form::Auto,
+            "faer" => self.linear_solver = LinearSolver::Faer,
+            "qdldl" => self.linear_solver = LinearSolver::Qdldl,
+            _ => {
+                return Err(format!(
+                    "unknown modifier '{m}' for {} (choose from: primal, dual, auto, faer, qdldl)",
+                    self.name()
+                ));
+            }
+        }
+        Ok(())
+    }
+    fn modifiers(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if self.form != Form::Auto {
+            v.push(self.form.as_str().to_string());
+        }
+        if self.linear_solver != LinearSolver::Qdldl {
+            v.push(self.linear_solver.as_str().to_string());
+        }
+        v
     }
 }

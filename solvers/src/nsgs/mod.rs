@@ -53,6 +53,7 @@ use std::time::Instant;
 
 use crate::error::{ProblemError, SettingsError};
 use crate::problem::Operator;
+use crate::registry::{RANDOM_ORDER_SEED, SolverSettings};
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
 use sweep::{SplitMix64, Workspace};
@@ -136,6 +137,73 @@ impl NsgsSettings {
     }
 }
 
+impl SolverSettings for NsgsSettings {
+    fn name(&self) -> &'static str {
+        "nsgs"
+    }
+    fn tol(&self) -> f64 {
+        self.tol
+    }
+    fn set_tol(&mut self, tol: f64) {
+        self.tol = tol;
+    }
+    fn set_max_iter(&mut self, max_iter: usize) {
+        self.max_iter = max_iter;
+    }
+    fn validate(&self) -> Result<(), SettingsError> {
+        NsgsSettings::validate(self)
+    }
+    fn build(&self) -> Box<dyn Solver + Send> {
+        Box::new(Nsgs::new(self.clone()))
+    }
+    fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
+        match m {
+            "cold" => self.warm_start = false,
+            "sym" => self.order = Order::Symmetric,
+            "random" => {
+                self.order = Order::Random {
+                    seed: RANDOM_ORDER_SEED,
+                }
+            }
+            f if f.starts_with('f') && f.len() > 1 => {
+                self.focus = f[1..]
+                    .parse()
+                    .map_err(|_| format!("focus '{f}' is not fCOUNT"))?
+            }
+            w if w.starts_with('w') => {
+                self.relaxation = w[1..]
+                    .parse()
+                    .map_err(|_| format!("relaxation '{w}' is not wNUMBER"))?
+            }
+            _ => {
+                return Err(format!(
+                    "unknown modifier '{m}' for nsgs (choose from: cold, sym, random, fCOUNT, wNUMBER)"
+                ));
+            }
+        }
+        Ok(())
+    }
+    fn modifiers(&self) -> Vec<String> {
+        let d = NsgsSettings::default();
+        let mut v = Vec::new();
+        if !self.warm_start {
+            v.push("cold".to_string());
+        }
+        match self.order {
+            Order::Random { .. } => v.push("random".into()),
+            Order::Symmetric => v.push("sym".into()),
+            Order::Sequential => {}
+        }
+        if self.focus != d.focus {
+            v.push(format!("f{}", self.focus));
+        }
+        if self.relaxation != d.relaxation {
+            v.push(format!("w{}", self.relaxation));
+        }
+        v
+    }
+}
+
 /// The NSGS solver. Keeps its buffers across solves (no allocation once warm).
 #[derive(Clone, Debug, Default)]
 pub struct Nsgs {
@@ -157,6 +225,14 @@ impl Nsgs {
 impl Solver for Nsgs {
     fn name(&self) -> String {
         "nsgs".into()
+    }
+
+    fn tol(&self) -> f64 {
+        self.settings.tol
+    }
+
+    fn set_tol(&mut self, tol: f64) {
+        self.settings.tol = tol;
     }
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
