@@ -478,7 +478,7 @@ mod tests {
         let e = "gauss".parse::<SolverSpec>().unwrap_err().to_string();
         assert!(
             e.starts_with(
-                "unknown solver 'gauss' (choose one of: nsgs, clarabel, clarabel-relaxed;"
+                "unknown solver 'gauss' (choose one of: nsgs, clarabel, clarabel-relaxed"
             ),
             "{e}"
         );
