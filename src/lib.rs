@@ -15,6 +15,7 @@ pub mod engine;
 pub mod experiment;
 pub mod hardcases;
 pub mod knead;
+pub mod limits;
 pub mod output;
 pub mod plot;
 pub mod prepare;

@@ -56,16 +56,28 @@ pub fn project(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
     }
     let s = s.max(0.0);
     let t = if rows.has_t() {
-        b.clamp(-mu * s, mu * s)
+        clamp_abs(b, mu * s)
     } else {
         0.0
     };
     let r = if rows.has_r() {
-        c.clamp(-mr * s, mr * s)
+        clamp_abs(c, mr * s)
     } else {
         0.0
     };
     [s, t, r]
+}
+
+/// `x` clamped to `[−bound, bound]` (`bound ≥ 0`), NaN when `bound` is NaN. `f64::clamp`
+/// panics on a NaN bound, which overflowing data (`0 · ∞`) produces; a NaN instead flows into
+/// the residual, where the solvers report it as a numerical failure.
+#[inline]
+pub(crate) fn clamp_abs(x: f64, bound: f64) -> f64 {
+    if bound >= 0.0 {
+        x.clamp(-bound, bound)
+    } else {
+        f64::NAN
+    }
 }
 
 /// De Saxcé's modified velocity `û = u + (μ|u_t| + μ_R|u_r|) e_n` (exact Coulomb law).

@@ -283,6 +283,26 @@ impl Ccp {
                     if !(wnn > 0.0) {
                         return Err(ProblemError::SingularContact { contact: a });
                     }
+                    // Finite data can still overflow in W = H M⁻¹ Hᵀ or q = H v_free + b
+                    // (entries near 1e308). Finite diagonal blocks bound every block of W
+                    // (|W_ab,ij| ≤ √(W_aa,ii W_bb,jj), W is positive semi-definite).
+                    let w = self.diagonal_block(a);
+                    let (oi, oj) = (bi as usize * DOF, bj as usize * DOF);
+                    let rows = self.laws[a].rows;
+                    let q_finite = (0..3).filter(|&row| rows.has(row)).all(|row| {
+                        let mut s = j.b[a][row];
+                        for k in 0..DOF {
+                            s += j.jac[a][row][k] * j.v_free[oi + k];
+                            s += j.jac[a][row][DOF + k] * j.v_free[oj + k];
+                        }
+                        s.is_finite()
+                    });
+                    if !(w.iter().flatten().all(|x| x.is_finite()) && q_finite) {
+                        return Err(ProblemError::NonFinite {
+                            what: "W or q computed from the Jacobian form (overflow)",
+                            contact: a,
+                        });
+                    }
                 }
             }
             Operator::Delassus(d) => {

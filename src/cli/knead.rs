@@ -208,6 +208,7 @@ pub fn run(a: Args) -> Result<()> {
         snapshot_periods: vec![1],
         guard: a.sim.guard(),
     };
+    settings.validate()?;
     let rate = a.sim.report_physics(&physics, &mapping);
     eprintln!("kneader knead: {rate}");
     let mut world = state

@@ -61,6 +61,8 @@ impl Segment {
         if steps == 0 {
             bail!("--steps must be at least 1");
         }
+        // Every measured step is kept in memory (its report and observables).
+        crate::limits::check_items::<SegmentStep>("--steps (measured steps)", steps as u128)?;
         Ok(Segment {
             amplitude,
             dt,
@@ -136,9 +138,13 @@ pub fn run_segment(
     world.dt = h;
     world.time = n0 as f64 * h;
     let idx = [bw.left, bw.right, bw.bottom, bw.top];
+    crate::limits::check_items::<SegmentStep>("--steps (measured steps)", seg.steps as u128)?;
+    let end = i64::try_from(seg.skip as u128 + seg.steps as u128)
+        .ok()
+        .and_then(|len| n0.checked_add(len))
+        .with_context(|| format!("--skip {} + --steps {}: too many steps", seg.skip, seg.steps))?;
     let mut out = Vec::with_capacity(seg.steps as usize);
     let mut wall = 0.0;
-    let end = n0 + (seg.skip + seg.steps) as i64;
     for n in n0..end {
         let t1 = (n + 1) as f64 * h;
         let (lx, ly) = sig.lengths(l0, t1);

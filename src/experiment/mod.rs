@@ -178,6 +178,11 @@ impl Config {
         if !(self.radius_spread >= 0.0 && self.radius_spread < 0.5) {
             bail!("radius spread {} must be in [0, 0.5)", self.radius_spread);
         }
+        crate::limits::check_discs("n (discs per sample)", self.n)?;
+        crate::limits::check_items::<RunSpec>(
+            "runs x preparations x volume fractions (run list)",
+            self.runs as u128 * (Prep::ALL.len() * self.nus.len()) as u128,
+        )?;
         if self.runs == 0 || self.periods < 2 {
             bail!(
                 "need runs >= 1 and periods >= 2 (the first period is the transient), got runs = {}, periods = {}",
@@ -189,6 +194,9 @@ impl Config {
         self.physics().validate().map_err(|e| anyhow::anyhow!(e))?;
         for &nu in &self.nus {
             steps_per_period(self.signal(nu)?.period(), self.dt, self.every)
+                .map_err(|e| anyhow::anyhow!(e))?;
+            self.knead_settings(nu)?
+                .validate()
                 .map_err(|e| anyhow::anyhow!(e))?;
         }
         Ok(())
@@ -317,8 +325,11 @@ impl Config {
         let p = dir.join("experiment.toml");
         let s =
             std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-        toml::from_str(&s)
-            .with_context(|| format!("{}: not an experiment configuration", p.display()))
+        let c: Config = toml::from_str(&s)
+            .with_context(|| format!("{}: not an experiment configuration", p.display()))?;
+        c.validate()
+            .with_context(|| format!("{}: invalid experiment configuration", p.display()))?;
+        Ok(c)
     }
 }
 

@@ -242,12 +242,13 @@ fn positive(key: &str, v: f64) -> Result<(), GeneratorError> {
     }
 }
 
+/// A count of discs (or of rows of discs): at least `min`, and within what the memory can
+/// simulate ([`crate::limits`]), checked before any disc is added.
 fn at_least(key: &str, v: usize, min: usize) -> Result<(), GeneratorError> {
-    if v >= min {
-        Ok(())
-    } else {
-        Err(gerr(key, format!("{v} must be at least {min}")))
+    if v < min {
+        return Err(gerr(key, format!("{v} must be at least {min}")));
     }
+    crate::limits::check_discs("discs", v).map_err(|e| gerr(key, e.to_string()))
 }
 
 /// Generator names, for messages.

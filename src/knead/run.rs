@@ -163,8 +163,22 @@ impl KneadSettings {
         if self.periods == 0 {
             return bad("periods must be at least 1".into());
         }
+        // The sample rows are kept in memory: refuse a run whose rows cannot fit.
+        let rows = (self.periods as u128 * self.steps_per_period as u128) / self.every as u128 + 2;
+        crate::limits::check_items::<SampleRow>("periods x steps per period / every (sample rows)", rows)
+            .map_err(|e| KneadError::Settings(e.to_string()))?;
         self.physics.validate().map_err(KneadError::Settings)?;
         self.solver.validate()?;
+        if let Some(g) = self.guard {
+            // The tightest level's tolerance tol/10^levels must still be a positive number.
+            let tightest = self.solver.tol / 10f64.powi(g.levels.min(400) as i32);
+            if !(tightest >= f64::MIN_POSITIVE) {
+                return bad(format!(
+                    "guard levels {}: tol {:e} / 10^{} is not a usable tolerance",
+                    g.levels, self.solver.tol, g.levels
+                ));
+            }
+        }
         Ok(())
     }
 }

@@ -31,6 +31,9 @@ pub enum PrepareError {
     /// Fewer than two discs requested.
     #[error("number of discs must be at least 2, got {0}")]
     TooFewDiscs(usize),
+    /// More discs than the machine's memory can simulate.
+    #[error(transparent)]
+    TooLarge(#[from] crate::limits::LimitError),
     /// A radius (or radius range) that is not finite and positive, or min > max.
     #[error("invalid radii: {0}")]
     InvalidRadii(String),
@@ -264,12 +267,14 @@ pub(crate) fn check_nu(nu: f64) -> Result<(), PrepareError> {
     }
 }
 
+/// At least 2 discs, and no more than the memory can simulate (checked before the sample's
+/// arrays are allocated, see [`crate::limits`]).
 pub(crate) fn check_n(n: usize) -> Result<(), PrepareError> {
-    if n >= 2 {
-        Ok(())
-    } else {
-        Err(PrepareError::TooFewDiscs(n))
+    if n < 2 {
+        return Err(PrepareError::TooFewDiscs(n));
     }
+    crate::limits::check_discs("number of discs", n)?;
+    Ok(())
 }
 
 /// Deepest overlap r_i + r_j − |x_i − x_j| over all pairs (0 if none), in O(N) via a cell grid

@@ -28,11 +28,7 @@ use ::clarabel::solver::SupportedConeT;
 use faer::sparse::{SparseColMat, Triplet};
 
 use super::{BuildError, Qp};
-use crate::error::ProblemError;
 use crate::problem::{Ccp, DOF, DelassusOp, JacobianOp, N, Operator, R, T};
-
-/// Relative tolerance of the symmetry check of an explicit `W`.
-const SYMMETRY_TOL: f64 = 1e-10;
 
 /// How the QP's unknowns map back to contacts.
 #[derive(Clone, Debug)]
@@ -76,7 +72,12 @@ pub(super) fn build(p: &Ccp) -> Result<(Qp, DualMap), BuildError> {
     }
     let pmat = match &p.op {
         Operator::Jacobian(j) => delassus_from_jacobian(j, &index, n)?,
-        Operator::Delassus(d) => delassus_from_blocks(d, &index, n)?,
+        Operator::Delassus(d) => {
+            // The same check (and tolerance) as the problem-file readers, so that every file
+            // they accept is accepted here.
+            crate::io::check_symmetric(&p.laws, d).map_err(BuildError::Problem)?;
+            delassus_from_blocks(d, &index, n)
+        }
     };
 
     // Cone faces, A x + s = 0, s ≥ 0.
@@ -179,15 +180,11 @@ fn delassus_from_jacobian(
     Ok(CscMatrix::new_from_triplets(n, n, pi, pj, pv))
 }
 
-/// Upper triangle of an explicit block-sparse `W`, after a symmetry check.
-fn delassus_from_blocks(
-    d: &DelassusOp,
-    index: &[[usize; 3]],
-    n: usize,
-) -> Result<CscMatrix<f64>, BuildError> {
-    // (row, col) → (value, block row, block column); BTreeMap for a deterministic order.
-    let mut entries: BTreeMap<(usize, usize), (f64, usize, usize)> = BTreeMap::new();
-    let mut wmax = 0.0f64;
+/// Upper triangle of an explicit block-sparse `W` (symmetric up to round-off, checked by the
+/// caller), off-diagonal entries averaged with their transposes.
+fn delassus_from_blocks(d: &DelassusOp, index: &[[usize; 3]], n: usize) -> CscMatrix<f64> {
+    // (row, col) → value; BTreeMap for a deterministic order.
+    let mut entries: BTreeMap<(usize, usize), f64> = BTreeMap::new();
     for (a, ia) in index.iter().enumerate() {
         for k in d.row_ptr[a]..d.row_ptr[a + 1] {
             let b = d.cols[k] as usize;
@@ -197,42 +194,22 @@ fn delassus_from_blocks(
                     if i == usize::MAX || j == usize::MAX {
                         continue;
                     }
-                    wmax = wmax.max(v.abs());
-                    entries.insert((i, j), (v, a, b));
+                    entries.insert((i, j), v);
                 }
             }
         }
     }
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-    let mut worst: Option<(f64, usize, usize)> = None;
-    for (&(i, j), &(v, a, b)) in &entries {
+    for (&(i, j), &v) in &entries {
         if i > j {
-            // Lower entries only need a partner for the symmetry check.
-            if !entries.contains_key(&(j, i)) && v != 0.0 {
-                let diff = v.abs();
-                if diff > SYMMETRY_TOL * wmax && worst.is_none_or(|w| diff > w.0) {
-                    worst = Some((diff, a, b));
-                }
-            }
             continue;
         }
-        let vt = entries.get(&(j, i)).map_or(0.0, |e| e.0);
-        let diff = (v - vt).abs();
-        if diff > SYMMETRY_TOL * wmax && worst.is_none_or(|w| diff > w.0) {
-            worst = Some((diff, a, b));
-        }
+        let vt = entries.get(&(j, i)).copied().unwrap_or(0.0);
         pi.push(i);
         pj.push(j);
         pv.push(if i == j { v } else { 0.5 * (v + vt) });
     }
-    if let Some((diff, a, b)) = worst {
-        return Err(BuildError::Problem(ProblemError::NotSymmetric {
-            a,
-            b,
-            diff,
-        }));
-    }
-    Ok(CscMatrix::new_from_triplets(n, n, pi, pj, pv))
+    CscMatrix::new_from_triplets(n, n, pi, pj, pv)
 }
 
 impl DualMap {

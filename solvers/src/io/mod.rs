@@ -88,7 +88,15 @@ pub fn read_problem_file(
         File::open(path)?.read_to_string(&mut text)?;
         let format = match format {
             Some(f) => f,
-            None => Format::detect(&text[..text.len().min(256)])?,
+            None => {
+                // The first 256 bytes, cut at a character boundary (slicing inside a
+                // multi-byte character would panic).
+                let mut end = text.len().min(256);
+                while !text.is_char_boundary(end) {
+                    end -= 1;
+                }
+                Format::detect(&text[..end])?
+            }
         };
         match format {
             Format::Native => {
@@ -150,26 +158,17 @@ pub fn write_siconos_file(
     inner().map_err(|e| e.in_file(path))
 }
 
-/// Relative tolerance of the symmetry check of `W`: entries of `W_ab` and `W_baᵀ` may differ by
-/// this much times the largest entry of `W` (round-off of `H M⁻¹ Hᵀ` is ~1e-16).
+/// Relative tolerance of the symmetry check of `W` (round-off of `H M⁻¹ Hᵀ` is ~1e-16).
 pub const SYMMETRY_TOL: f64 = 1e-9;
 
 /// Check that a Delassus operator is symmetric on the rows the contacts carry:
-/// `|W_ab[i][j] − W_ba[j][i]| ≤ SYMMETRY_TOL · max|W|` (a missing block counts as zero).
+/// `|W_ab[i][j] − W_ba[j][i]| ≤ SYMMETRY_TOL · s` with the local scale
+/// `s = max(√|W_aa[i][i] W_bb[j][j]|, |W_ab[i][j]|, |W_ba[j][i]|)` (a missing block counts as
+/// zero). For a positive semi-definite `W`, `|W_ij| ≤ √(W_ii W_jj)`, and the round-off of
+/// `H M⁻¹ Hᵀ` is a few ulps of that bound. The scale is local, not the largest entry of `W`:
+/// with a global scale one huge entry (1e308) would let every other pair be anything.
 pub fn check_symmetric(laws: &[ContactLaw], d: &DelassusOp) -> Result<(), ProblemError> {
     let nc = laws.len();
-    let mut scale = 0.0f64;
-    for a in 0..nc {
-        let ma = laws[a].rows.mask();
-        for k in d.row_ptr[a]..d.row_ptr[a + 1] {
-            let mb = laws[d.cols[k] as usize].rows.mask();
-            for i in 0..3 {
-                for j in 0..3 {
-                    scale = scale.max((d.blocks[k][i][j] * ma[i] * mb[j]).abs());
-                }
-            }
-        }
-    }
     let find = |a: usize, b: usize| -> Option<usize> {
         let (lo, hi) = (d.row_ptr[a], d.row_ptr[a + 1]);
         d.cols[lo..hi]
@@ -177,6 +176,14 @@ pub fn check_symmetric(laws: &[ContactLaw], d: &DelassusOp) -> Result<(), Proble
             .ok()
             .map(|i| lo + i)
     };
+    let diag: Vec<[f64; 3]> = (0..nc)
+        .map(|a| {
+            let m = laws[a].rows.mask();
+            find(a, a).map_or([0.0; 3], |k| {
+                [0, 1, 2].map(|i| (d.blocks[k][i][i] * m[i]).abs())
+            })
+        })
+        .collect();
     for a in 0..nc {
         let ma = laws[a].rows.mask();
         for k in d.row_ptr[a]..d.row_ptr[a + 1] {
@@ -186,16 +193,16 @@ pub fn check_symmetric(laws: &[ContactLaw], d: &DelassusOp) -> Result<(), Proble
             }
             let mb = laws[b].rows.mask();
             let t = find(b, a).map(|kt| d.blocks[kt]);
-            let mut diff = 0.0f64;
             for i in 0..3 {
                 for j in 0..3 {
                     let w = d.blocks[k][i][j] * ma[i] * mb[j];
                     let wt = t.map_or(0.0, |t| t[j][i]) * ma[i] * mb[j];
-                    diff = diff.max((w - wt).abs());
+                    let diff = (w - wt).abs();
+                    let scale = (diag[a][i] * diag[b][j]).sqrt().max(w.abs()).max(wt.abs());
+                    if diff > SYMMETRY_TOL * scale {
+                        return Err(ProblemError::NotSymmetric { a, b, diff });
+                    }
                 }
-            }
-            if diff > SYMMETRY_TOL * scale {
-                return Err(ProblemError::NotSymmetric { a, b, diff });
             }
         }
     }

@@ -95,8 +95,11 @@ pub fn siconos_dimension(p: &Ccp) -> usize {
 /// precision formatting rounds exactly, so this round-trips every f64.
 fn c_exp(x: f64) -> String {
     let s = format!("{x:.24e}");
-    let (mant, exp) = s.split_once('e').expect("exponent form");
-    let e: i32 = exp.parse().expect("exponent");
+    // Non-finite values are refused before writing (`write_siconos`); never panic here.
+    let Some((mant, exp)) = s.split_once('e') else {
+        return format!("{s:>32}");
+    };
+    let e: i32 = exp.parse().unwrap_or(0);
     let sign = if e < 0 { '-' } else { '+' };
     format!("{:>32}", format!("{mant}e{sign}{:02}", e.abs()))
 }
@@ -120,6 +123,22 @@ pub fn write_siconos(mut w: impl Write, p: &Ccp, storage: Storage) -> Result<usi
             "internal: to_delassus returned no Delassus operator".into(),
         ));
     };
+    // A valid Jacobian-form problem can still overflow in `H M⁻¹ Hᵀ` (entries near 1e308):
+    // such a W cannot be written (nor read back), so it is refused by name.
+    for a in 0..nc {
+        let finite = del.blocks[del.row_ptr[a]..del.row_ptr[a + 1]]
+            .iter()
+            .flatten()
+            .flatten()
+            .chain(&del.q[a])
+            .all(|x| x.is_finite());
+        if !finite {
+            return Err(IoError::Problem(crate::error::ProblemError::NonFinite {
+                what: "W or q assembled from the Jacobian form (overflow)",
+                contact: a,
+            }));
+        }
+    }
     let wnn: Vec<f64> = (0..nc).map(|a| p.diagonal_block(a)[N][N]).collect();
     // The d×d block written for stored block k = (a, b): present rows copied, padding rows
     // decoupled with W_nn on the diagonal.

@@ -271,8 +271,8 @@ impl LocalBlock {
             let Some(mut r) = r else { continue };
             // Put the candidate into the cone (it is at most an ulp outside).
             r[N] = r[N].max(0.0);
-            r[T] = r[T].clamp(-self.mu * r[N], self.mu * r[N]);
-            r[R] = r[R].clamp(-self.mr * r[N], self.mr * r[N]);
+            r[T] = crate::cone::clamp_abs(r[T], self.mu * r[N]);
+            r[R] = crate::cone::clamp_abs(r[R], self.mr * r[N]);
             let u = self.velocity(&r, q);
             let e = natural_map(&law, r, u, true);
             let e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];

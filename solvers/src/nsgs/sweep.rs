@@ -242,8 +242,8 @@ pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f6
         }
     };
     let s = s.max(0.0);
-    let pt = b.clamp(-mu * s, mu * s);
-    let pr = c.clamp(-mr * s, mr * s);
+    let pt = crate::cone::clamp_abs(b, mu * s);
+    let pr = crate::cone::clamp_abs(c, mr * s);
     let (en, et, er) = (r[0] - s, r[1] - pt, r[2] - pr);
     en * en + et * et + er * er
 }
