@@ -266,6 +266,23 @@ impl SolverSection {
     }
 }
 
+/// A TOML error as (1-based line, that line's text trimmed, one-line message).
+pub fn toml_error_parts(text: &str, e: &toml::de::Error) -> (usize, String, String) {
+    let mut start = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
+    let line = text[..start].matches('\n').count() + 1;
+    let line_text = text.lines().nth(line - 1).unwrap_or("").trim().to_string();
+    (line, line_text, e.message().replace(['\n', '\r'], " "))
+}
+
+/// A TOML error on one line: `line L (`text`): message`.
+pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
+    let (line, t, m) = toml_error_parts(text, e);
+    format!("line {line} (`{t}`): {m}")
+}
+
 /// A loaded, validated scene.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -287,13 +304,11 @@ impl Scene {
     /// Parse and validate scene text.
     pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
         let file: SceneFile = toml::from_str(text).map_err(|e| {
-            let start = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
-            let line = text[..start].matches('\n').count() + 1;
-            let line_text = text.lines().nth(line - 1).unwrap_or("").trim().to_string();
+            let (line, text, message) = toml_error_parts(text, &e);
             SceneError::Parse {
                 line,
-                text: line_text,
-                message: e.message().replace('\n', " "),
+                text,
+                message,
             }
         })?;
         Scene::from_file(&file)

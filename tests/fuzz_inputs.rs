@@ -279,3 +279,30 @@ fn long_run_all_inputs() {
     });
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ------------------------------------------------------------------------------------------
+// Regressions: every failing case the runs found, with its bytes
+// ------------------------------------------------------------------------------------------
+
+/// Found by `state_files_mutated`: a disc at x = 1e11 made the overlap grid of
+/// `prepare::max_overlap` (called by `State::to_world_tolerant`) allocate by the area
+/// (64 GB, abort). The grid is now capped at ~4N cells.
+#[test]
+fn regression_far_disc_does_not_allocate_by_area() {
+    let dir = scratch("reg-far");
+    let state = "id,x,y,theta,vx,vy,omega,r\n0,1,1,0,0,0,0,1\n1,99999999999,1,0,0,0,0,1\n";
+    let bbox = "xmin,xmax,ymin,ymax\n0,100000000000,0,3\n";
+    state_property(&dir, state.as_bytes(), bbox.as_bytes()).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Found by `experiment_configs_mutated`: a TOML error in `experiment.toml` was printed on
+/// several lines (toml's caret diagram). Now one line with the line number.
+#[test]
+fn regression_experiment_toml_error_is_one_line() {
+    let dir = scratch("reg-config");
+    for bytes in [&b""[..], b"preset = \"tiny\"\nn = \n"] {
+        config_property(&dir, bytes).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

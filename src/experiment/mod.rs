@@ -325,8 +325,13 @@ impl Config {
         let p = dir.join("experiment.toml");
         let s =
             std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-        let c: Config = toml::from_str(&s)
-            .with_context(|| format!("{}: not an experiment configuration", p.display()))?;
+        let c: Config = toml::from_str(&s).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: not an experiment configuration: {}",
+                p.display(),
+                crate::scene::toml_error_line(&s, &e)
+            )
+        })?;
         c.validate()
             .with_context(|| format!("{}: invalid experiment configuration", p.display()))?;
         Ok(c)

@@ -296,7 +296,13 @@ pub fn max_overlap(discs: &[DiscInit]) -> f64 {
         x1 = x1.max(d.x);
         y1 = y1.max(d.y);
     }
-    let c = 2.0 * rmax;
+    // Cells of at least 2 r_max, enlarged until the grid has no more than ~4N cells: a far-out
+    // disc (a state file with x = 1e15) must not make the grid allocate by the area.
+    let max_cells = 4.0 * discs.len() as f64 + 16.0;
+    let mut c = 2.0 * rmax;
+    while ((x1 - x0) / c + 1.0) * ((y1 - y0) / c + 1.0) > max_cells {
+        c *= 2.0;
+    }
     let nx = (((x1 - x0) / c).floor() as usize + 1).max(1);
     let ny = (((y1 - y0) / c).floor() as usize + 1).max(1);
     let cell = |d: &DiscInit| {
