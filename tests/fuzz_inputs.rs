@@ -18,8 +18,8 @@ use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use kneader::compare::record::{read_warm, write_warm};
 use kneader::experiment::Config;
 use kneader::knead::{KneadPhysics, State};
-use kneader::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
 use kneader::prepare::Radii;
+use kneader::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
 use kneader::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -44,7 +44,10 @@ fn fresh(dir: &Path) -> PathBuf {
 
 /// The message `kneader` prints for an error (main.rs joins the chain with ": ").
 fn message(e: &anyhow::Error) -> String {
-    e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ")
+    e.chain()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
 }
 
 /// One NSGS step of a world with a small budget: must not panic; an error is fine.
@@ -190,8 +193,7 @@ fn state_property(dir: &Path, state_csv: &[u8], box_csv: &[u8]) -> Result<(), St
                 return Err(format!("accepted an invalid state: {st:?}"));
             }
             let ph = KneadPhysics::default();
-            if let Ok(w) =
-                st.to_world_tolerant(1e-3, ph.disc_material(), ph.wall_material(), 1e-3)
+            if let Ok(w) = st.to_world_tolerant(1e-3, ph.disc_material(), ph.wall_material(), 1e-3)
             {
                 step_once(w);
             }
@@ -249,9 +251,13 @@ fn experiment_configs_mutated() {
     for b in &bases {
         config_property(&dir, b).expect("base accepted");
     }
-    mutate::fuzz("experiment.toml", &bases, CASES * bases.len() as u32, 25, |b| {
-        config_property(&dir, b)
-    });
+    mutate::fuzz(
+        "experiment.toml",
+        &bases,
+        CASES * bases.len() as u32,
+        25,
+        |b| config_property(&dir, b),
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

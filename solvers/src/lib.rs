@@ -27,6 +27,7 @@ pub mod registry;
 pub mod residual;
 pub mod status;
 pub mod testing;
+pub mod torture;
 
 pub use error::{ProblemError, SettingsError, SolveError};
 pub use problem::{Ccp, ContactLaw, DOF, DelassusOp, JacobianOp, N, Operator, R, Rows, T};

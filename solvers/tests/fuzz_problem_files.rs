@@ -68,7 +68,8 @@ fn solve_checked(name: &str, s: &mut dyn Solver, p: &Ccp) -> Result<(), String> 
 
 /// What an accepted problem must satisfy.
 fn accepted(p: &Ccp) -> Result<(), String> {
-    p.validate().map_err(|e| format!("accepted but invalid: {e}"))?;
+    p.validate()
+        .map_err(|e| format!("accepted but invalid: {e}"))?;
     let text = native(p);
     let (q, _) = read_native(&text[..]).map_err(|e| format!("written back, not read: {e}"))?;
     // Shortest round-trip formatting tells every bit apart (−0 too), so equal texts are
@@ -121,7 +122,10 @@ fn bases_native() -> Vec<Vec<u8>> {
 fn bases_siconos(d3: bool) -> Vec<Vec<u8>> {
     let mix = if d3 { Mix::Rolling } else { Mix::Planar };
     let p = random_problem(5, 4, 5, mix, false);
-    let mut v = vec![siconos(&p, Storage::Dense), siconos(&p, Storage::SparseBlock)];
+    let mut v = vec![
+        siconos(&p, Storage::Dense),
+        siconos(&p, Storage::SparseBlock),
+    ];
     let shipped: &[&str] = if d3 {
         &["tiny_rfc2d_dense.dat"]
     } else {

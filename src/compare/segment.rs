@@ -142,7 +142,12 @@ pub fn run_segment(
     let end = i64::try_from(seg.skip as u128 + seg.steps as u128)
         .ok()
         .and_then(|len| n0.checked_add(len))
-        .with_context(|| format!("--skip {} + --steps {}: too many steps", seg.skip, seg.steps))?;
+        .with_context(|| {
+            format!(
+                "--skip {} + --steps {}: too many steps",
+                seg.skip, seg.steps
+            )
+        })?;
     let mut out = Vec::with_capacity(seg.steps as usize);
     let mut wall = 0.0;
     for n in n0..end {

@@ -165,8 +165,11 @@ impl KneadSettings {
         }
         // The sample rows are kept in memory: refuse a run whose rows cannot fit.
         let rows = (self.periods as u128 * self.steps_per_period as u128) / self.every as u128 + 2;
-        crate::limits::check_items::<SampleRow>("periods x steps per period / every (sample rows)", rows)
-            .map_err(|e| KneadError::Settings(e.to_string()))?;
+        crate::limits::check_items::<SampleRow>(
+            "periods x steps per period / every (sample rows)",
+            rows,
+        )
+        .map_err(|e| KneadError::Settings(e.to_string()))?;
         self.physics.validate().map_err(KneadError::Settings)?;
         self.solver.validate()?;
         if let Some(g) = self.guard {

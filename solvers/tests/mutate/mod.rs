@@ -259,12 +259,7 @@ pub fn fuzz(
                     .unwrap_or_default();
                 Err(format!("panicked: {msg}"))
             });
-        res.map_err(|e| {
-            TestCaseError::fail(format!(
-                "{e}\n  bytes: \"{}\"",
-                bytes.escape_ascii()
-            ))
-        })
+        res.map_err(|e| TestCaseError::fail(format!("{e}\n  bytes: \"{}\"", bytes.escape_ascii())))
     });
     if let Err(e) = res {
         panic!("{name}: {e}");
