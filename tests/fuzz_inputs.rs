@@ -208,10 +208,10 @@ fn state_files_mutated() {
     let st = state_base();
     let (s, b) = (st.state_csv().into_bytes(), st.box_csv().into_bytes());
     state_property(&dir, &s, &b).expect("base accepted");
-    mutate::fuzz("state.csv", &[s.clone()], 4 * CASES, 23, |m| {
+    mutate::fuzz("state.csv", std::slice::from_ref(&s), 4 * CASES, 23, |m| {
         state_property(&dir, m, &b)
     });
-    mutate::fuzz("box.csv", &[b.clone()], 2 * CASES, 24, |m| {
+    mutate::fuzz("box.csv", std::slice::from_ref(&b), 2 * CASES, 24, |m| {
         state_property(&dir, &s, m)
     });
     std::fs::remove_dir_all(&dir).ok();
@@ -273,10 +273,14 @@ fn long_run_all_inputs() {
     mutate::fuzz("warm-long", &w, 100 * CASES, 32, |b| warm_property(&dir, b));
     let st = state_base();
     let (s, b) = (st.state_csv().into_bytes(), st.box_csv().into_bytes());
-    mutate::fuzz("state-long", &[s.clone()], 100 * CASES, 33, |m| {
-        state_property(&dir, m, &b)
-    });
-    mutate::fuzz("box-long", &[b.clone()], 50 * CASES, 34, |m| {
+    mutate::fuzz(
+        "state-long",
+        std::slice::from_ref(&s),
+        100 * CASES,
+        33,
+        |m| state_property(&dir, m, &b),
+    );
+    mutate::fuzz("box-long", std::slice::from_ref(&b), 50 * CASES, 34, |m| {
         state_property(&dir, &s, m)
     });
     let c = config_bases();

@@ -199,7 +199,7 @@ fn regression_detection_cuts_at_a_character_boundary() {
     }
     text.push_str("\u{fc}\ncontacts 0\noperator delassus\nblocks 0\nend\n");
     assert_eq!(&text.as_bytes()[255..257], "\u{fc}".as_bytes());
-    let (p, _, _) = read_problem_file(&path_with(&path, &text), None).expect("valid file");
+    let (p, _, _) = read_problem_file(path_with(&path, &text), None).expect("valid file");
     assert!(p.is_empty());
 }
 
