@@ -51,7 +51,7 @@ fn message(e: &anyhow::Error) -> String {
 }
 
 /// One NSGS step of a world with a small budget: must not panic; an error is fine.
-fn step_once(mut w: kneader::world::World) {
+fn step_once(mut w: kneader::engine::world::World) {
     let mut s = Nsgs::new(NsgsSettings {
         max_iter: 50,
         ..Default::default()

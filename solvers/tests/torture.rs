@@ -27,6 +27,10 @@ fn a_lying_solver_is_caught() {
         fn name(&self) -> String {
             "liar".into()
         }
+        fn tol(&self) -> f64 {
+            1e-8
+        }
+        fn set_tol(&mut self, _tol: f64) {}
         fn solve(
             &mut self,
             _p: &ccp_solvers::Ccp,

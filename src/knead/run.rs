@@ -174,11 +174,13 @@ impl KneadSettings {
         self.solver.validate()?;
         if let Some(g) = self.guard {
             // The tightest level's tolerance tol/10^levels must still be a positive number.
-            let tightest = self.solver.tol / 10f64.powi(g.levels.min(400) as i32);
+            let tightest = self.solver.tol() / 10f64.powi(g.levels.min(400) as i32);
             if !(tightest >= f64::MIN_POSITIVE) {
                 return bad(format!(
                     "guard levels {}: tol {:e} / 10^{} is not a usable tolerance",
-                    g.levels, self.solver.tol, g.levels
+                    g.levels,
+                    self.solver.tol(),
+                    g.levels
                 ));
             }
         }
