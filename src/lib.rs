@@ -20,3 +20,4 @@ pub mod output;
 pub mod plot;
 pub mod prepare;
 pub mod scene;
+pub mod slurm;

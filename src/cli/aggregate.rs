@@ -1,5 +1,6 @@
-//! `kneader aggregate`: merge experiment directories computed separately (e.g. with
-//! `kneader experiment --runs a..b` as batch-job-array tasks) and analyse the result.
+//! `kneader aggregate`: merge folders computed separately (e.g. with `--runs a..b` as the tasks
+//! of a batch job array, see `--slurm`) and write the report. The folders are experiments,
+//! limit studies (`--preset limit`) or hard-case suites, told apart by their contents.
 
 use anyhow::Result;
 use std::path::PathBuf;
@@ -7,10 +8,10 @@ use std::path::PathBuf;
 /// Arguments of `kneader aggregate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Experiment directories holding subsets of the same experiment.
+    /// Folders holding subsets of the same experiment, limit study or hard-case suite.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Where to merge them (default: the first directory).
+    /// Where to merge them (default: the first folder).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -18,6 +19,14 @@ pub struct Args {
 /// Run `kneader aggregate`.
 pub fn run(a: Args) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.dirs[0].clone());
+    if crate::hardcases::parts::is_part(&a.dirs[0]) {
+        let s = crate::hardcases::parts::merge(&a.dirs, &out)?;
+        println!("{s}");
+        return Ok(());
+    }
+    if crate::experiment::limit::is_study(&a.dirs[0]) {
+        return crate::experiment::limit::aggregate(&a.dirs, &out);
+    }
     let cfg = crate::experiment::aggregate(&a.dirs, &out)?;
     let list = cfg.run_list();
     let missing: Vec<String> = list

@@ -3,7 +3,8 @@
 //! a progress bar; then statistics, verdicts, curves, figures and `summary.md`.
 //!
 //! Rerunning the same command resumes (finished runs are skipped); `--runs a..b` computes a
-//! subset of the run list, to be merged with `kneader aggregate`.
+//! subset of the run list, to be merged with `kneader aggregate`; `--slurm DIR` writes a Slurm
+//! job array doing both ([`super::slurm`]).
 
 use crate::experiment::{Config, analysis, compute_run, open_dir, parse_runs, run_done};
 use anyhow::{Result, bail};
@@ -72,6 +73,9 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
+    #[command(flatten)]
+    pub slurm: super::slurm::SlurmArgs,
 }
 
 /// The configuration of the arguments.
@@ -124,6 +128,10 @@ pub fn config(a: &Args) -> Result<Config> {
 
 /// Run `kneader experiment`.
 pub fn run(a: Args) -> Result<()> {
+    if let Some(dir) = &a.slurm.slurm {
+        return super::slurm::experiment(&a, dir);
+    }
+    a.slurm.refuse_without_slurm()?;
     if a.preset == "limit" {
         return crate::experiment::limit::run_cli(&a);
     }

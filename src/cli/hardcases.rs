@@ -1,11 +1,14 @@
 //! `kneader hardcases [--solvers ...] [--size small|full] --out DIR`: the numerical-stability
 //! suite (see [`crate::hardcases`] and `hardcases/README.md`).
 //!
-//! Writes `DIR/hardcases.csv` and `DIR/hardcases.md` (into a temporary sibling directory moved
-//! into place at the end). Failing cases are results, not errors: the exit status is 0 whenever
-//! the suite ran; bad input (an unknown solver, a malformed case file) exits 1 with one line.
+//! Writes `DIR/hardcases.csv`, `DIR/hardcases.md` and `DIR/hardcases.toml` (into a temporary
+//! sibling directory moved into place at the end). Failing cases are results, not errors: the
+//! exit status is 0 whenever the suite ran; bad input (an unknown solver, a malformed case
+//! file) exits 1 with one line. `--runs a..b` computes part of the run list (every case with
+//! every solver, cases outer); `kneader aggregate` merges parts ([`crate::hardcases::parts`]);
+//! `--slurm DIR` writes a job array doing both.
 
-use crate::hardcases::{self, Size, report};
+use crate::hardcases::{self, Size, parts, report};
 use crate::output::AtomicDir;
 use anyhow::{Context, Result, bail};
 use ccp_solvers::SolverSpec;
@@ -39,13 +42,20 @@ pub struct Args {
     /// Output directory (replaced if it exists, once the suite has finished).
     #[arg(long)]
     pub out: PathBuf,
+    /// Compute only these runs of the run list (every case with every solver, cases outer):
+    /// a..b (half-open) or k; merge the parts with `kneader aggregate`.
+    #[arg(long)]
+    pub runs: Option<String>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
+    #[command(flatten)]
+    pub slurm: super::slurm::SlurmArgs,
 }
 
-/// Run the suite.
-pub fn run(args: Args) -> Result<()> {
+/// The solvers of `--solvers`, without repetitions.
+pub fn kinds(args: &Args) -> Result<Vec<SolverSpec>> {
     let mut kinds = Vec::new();
     for s in &args.solvers {
         let k: SolverSpec = s.trim().parse().with_context(|| "--solvers")?;
@@ -56,6 +66,16 @@ pub fn run(args: Args) -> Result<()> {
     if kinds.is_empty() {
         bail!("--solvers: no solver given");
     }
+    Ok(kinds)
+}
+
+/// Run the suite.
+pub fn run(args: Args) -> Result<()> {
+    if let Some(dir) = &args.slurm.slurm {
+        return super::slurm::hardcases(&args, dir);
+    }
+    args.slurm.refuse_without_slurm()?;
+    let kinds = kinds(&args)?;
     if let Some(b) = args.time_budget
         && !(b.is_finite() && b > 0.0)
     {
@@ -65,11 +85,37 @@ pub fn run(args: Args) -> Result<()> {
     if cases.is_empty() {
         bail!("{}: no case selected", args.cases.display());
     }
+    let total = cases.len() * kinds.len();
+    let range = match &args.runs {
+        Some(s) => crate::experiment::parse_runs(s, total)?,
+        None => 0..total,
+    };
+    let solvers: Vec<String> = kinds.iter().map(SolverSpec::label).collect();
+    let budget = args
+        .time_budget
+        .map_or("none".to_string(), |b| format!("{b} s per run"));
+    let header = format!(
+        "Command: `kneader hardcases --size {} --solvers {}{}` (cases from `{}`, time budget {budget}).",
+        args.size.key(),
+        solvers.join(","),
+        args.time_budget
+            .map_or(String::new(), |b| format!(" --time-budget {b}")),
+        args.cases.display()
+    );
+    let suite = parts::Suite {
+        size: args.size.key().into(),
+        solvers: solvers.clone(),
+        only: args.only.clone(),
+        cases: args.cases.clone(),
+        time_budget: args.time_budget,
+        runs: total,
+        header: header.clone(),
+    };
     let dir = AtomicDir::create(&args.out)?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new((cases.len() * kinds.len()) as u64)
+        ProgressBar::new(range.len() as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
@@ -83,7 +129,7 @@ pub fn run(args: Args) -> Result<()> {
     csv.write_record(report::CSV_COLUMNS)?;
     csv.flush()?;
     let mut csv_err = None;
-    let results = hardcases::run_suite(&cases, &kinds, args.time_budget, |r| {
+    let results = hardcases::run_part(&cases, &kinds, args.time_budget, range.clone(), |r| {
         let verdict = if r.passed { "pass" } else { "FAIL" };
         if !args.quiet {
             bar.suspend(|| {
@@ -107,28 +153,33 @@ pub fn run(args: Args) -> Result<()> {
         return Err(e).context("cannot write hardcases.csv");
     }
     drop(csv);
-    let solvers: Vec<String> = kinds.iter().map(SolverSpec::label).collect();
-    let budget = args
-        .time_budget
-        .map_or("none".to_string(), |b| format!("{b} s per run"));
-    let header = format!(
-        "Command: `kneader hardcases --size {} --solvers {}{}` (cases from `{}`, time budget {budget}).",
-        args.size.key(),
-        solvers.join(","),
-        args.time_budget
-            .map_or(String::new(), |b| format!(" --time-budget {b}")),
-        args.cases.display()
-    );
+    let md_header = if range.len() == total {
+        header
+    } else {
+        format!(
+            "{header} Runs {}..{} of the {total} of the suite (merge the parts with `kneader aggregate`).",
+            range.start, range.end
+        )
+    };
     std::fs::write(
         dir.file("hardcases.md"),
-        report::markdown(&results, &cases, &header),
+        report::markdown(&results, &cases, &md_header),
     )
     .context("cannot write hardcases.md")?;
-    let out = dir.commit()?;
     let passed = results.iter().filter(|r| r.passed).count();
+    let n = results.len();
+    parts::write(
+        dir.path(),
+        &parts::Part {
+            suite,
+            start: range.start,
+            end: range.end,
+            results,
+        },
+    )?;
+    let out = dir.commit()?;
     println!(
-        "{passed} of {} runs passed; wrote {}/hardcases.csv and hardcases.md",
-        results.len(),
+        "{passed} of {n} runs passed; wrote {}/hardcases.csv and hardcases.md",
         out.display()
     );
     Ok(())

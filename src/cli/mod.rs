@@ -10,6 +10,7 @@ pub mod knead;
 pub mod prepare;
 pub mod record;
 pub mod run;
+pub mod slurm;
 pub mod solve;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
@@ -34,7 +35,7 @@ pub enum Command {
     Knead(knead::Args),
     /// The kneading experiment: both preparations, R runs each, statistics, verdicts, figures.
     Experiment(experiment::Args),
-    /// Merge experiment directories computed separately (--runs subsets) and analyse.
+    /// Merge folders computed separately (--runs subsets of an experiment, limit study or hard-case suite) and report.
     Aggregate(aggregate::Args),
     /// Run the numerical-stability suite (hard cases) with every solver; write hardcases.csv/.md.
     Hardcases(hardcases::Args),

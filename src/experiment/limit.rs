@@ -201,8 +201,9 @@ pub fn tail(cfg: &Config, dir: &Path) -> Result<(f64, f64, f64)> {
     Ok((bad as f64 / v.len() as f64, median, v[v.len() - 1]))
 }
 
-/// Run the study (the `limit` preset of `kneader experiment`).
-pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
+/// The base configuration of the study from the command's options; every option the study
+/// sets itself is refused by name.
+pub fn base_config(a: &crate::cli::experiment::Args) -> Result<Config> {
     let mut base = Config::preset("quick")?;
     base.preset = "limit".into();
     base.n = a.n.unwrap_or(60);
@@ -240,22 +241,81 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
         base.focus = f;
     }
     base.validate()?;
+    Ok(base)
+}
+
+/// The global run list of the study: every variant directory once (the default configuration
+/// shares one), its runs in order, as (configuration, directory, run).
+pub fn study_runs(base: &Config, root: &Path) -> Vec<(Config, PathBuf, super::RunSpec)> {
+    let mut all = Vec::new();
+    let mut seen = Vec::new();
+    for v in &variants(base) {
+        let d = variant_dir(root, base, v);
+        if seen.contains(&d) {
+            continue;
+        }
+        seen.push(d.clone());
+        for spec in v.cfg.run_list() {
+            all.push((v.cfg.clone(), d.clone(), spec));
+        }
+    }
+    all
+}
+
+/// Is `dir` the root of a limit study (a `default/` experiment of preset `limit`)?
+pub fn is_study(dir: &Path) -> bool {
+    !dir.join("experiment.toml").exists()
+        && Config::read(&dir.join("default")).is_ok_and(|c| c.preset == "limit")
+}
+
+/// Merge limit studies computed separately (`--runs` subsets, e.g. the tasks of a job array)
+/// into `out`, variant directory by variant directory ([`super::aggregate`]), then write the
+/// report. All must be the same study; every run must be present in one of them.
+pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<()> {
+    let Some(first) = sources.first() else {
+        bail!("no limit study given");
+    };
+    let base = Config::read(&first.join("default"))?;
+    let mut dirs: Vec<PathBuf> = study_runs(&base, Path::new(""))
+        .into_iter()
+        .map(|(_, d, _)| d)
+        .collect();
+    dirs.dedup();
+    for d in &dirs {
+        let parts: Vec<PathBuf> = sources.iter().map(|s| s.join(d)).collect();
+        super::aggregate(&parts, &out.join(d))?;
+    }
+    let all = study_runs(&base, out);
+    let missing: Vec<String> = all
+        .iter()
+        .filter(|(_, d, s)| !run_done(d, s))
+        .map(|(_, d, s)| format!("{}/{}", d.display(), s.id()))
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} of {} runs of the study still missing after merging (first: {}); compute them with --runs",
+            missing.len(),
+            all.len(),
+            missing[0]
+        );
+    }
+    report(out, &base, &variants(&base))
+}
+
+/// Run the study (the `limit` preset of `kneader experiment`).
+pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
+    let base = base_config(a)?;
     let root = &a.out;
     std::fs::create_dir_all(root)?;
     let vars = variants(&base);
     // The global run list: every variant directory once, its runs in order. `--runs a..b`
     // selects from it, as for an ordinary experiment.
-    let mut all = Vec::new();
-    let mut seen = Vec::new();
-    for v in &vars {
-        let d = variant_dir(root, &base, v);
-        if seen.contains(&d) {
-            continue;
-        }
-        seen.push(d.clone());
-        open_dir(&v.cfg, &d)?;
-        for spec in v.cfg.run_list() {
-            all.push((v.cfg.clone(), d.clone(), spec));
+    let all = study_runs(&base, root);
+    let mut seen: Vec<&PathBuf> = Vec::new();
+    for (c, d, _) in &all {
+        if !seen.contains(&d) {
+            open_dir(c, d)?;
+            seen.push(d);
         }
     }
     let range = match &a.runs {
@@ -314,9 +374,8 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
     let missing = all.iter().filter(|(_, d, s)| !run_done(d, s)).count();
     if missing > 0 {
         eprintln!(
-            "kneader experiment --preset limit: {missing} of {} runs still missing in {}; compute them (--runs), merge each variant directory with `kneader aggregate A/<variant> B/<variant> --out {}/<variant>`, then rerun this command to report",
+            "kneader experiment --preset limit: {missing} of {} runs still missing in {}; compute them (--runs) and merge the study folders with `kneader aggregate A B --out C` (it writes the report)",
             all.len(),
-            root.display(),
             root.display()
         );
         return Ok(());

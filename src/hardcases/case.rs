@@ -73,7 +73,7 @@ pub enum CaseError {
 }
 
 /// Comparison of a check.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Op {
     /// `|value − target| ≤ tol`.

@@ -13,12 +13,16 @@
 //!   hanging cohesive chain, DLA arm (with its statically determinate load limit),
 //!   overlapping lattice;
 //! - [`runner`]: building the world, stepping, sampling and judging checks, statistics;
-//! - [`report`]: `hardcases.csv` and `hardcases.md`.
+//! - [`report`]: `hardcases.csv` and `hardcases.md`;
+//! - [`parts`]: `hardcases.toml`, the results of a suite or of part of it (`--runs a..b`), and
+//!   the merge of parts into the whole suite's report (`kneader aggregate`).
 //!
-//! [`run_suite`] runs a list of cases with a list of solvers, in a fixed order.
+//! [`run_suite`] runs a list of cases with a list of solvers, in a fixed order (cases outer):
+//! the suite's run list, of which [`run_part`] runs a range.
 
 pub mod case;
 pub mod generators;
+pub mod parts;
 pub mod report;
 pub mod runner;
 
@@ -49,15 +53,35 @@ pub fn run_suite(
     cases: &[CaseInstance],
     solvers: &[SolverSpec],
     budget: Option<f64>,
+    progress: impl FnMut(&CaseResult),
+) -> Vec<CaseResult> {
+    run_part(
+        cases,
+        solvers,
+        budget,
+        0..cases.len() * solvers.len(),
+        progress,
+    )
+}
+
+/// Run the runs `range` of the suite's run list (run i: case i / S with solver i % S, S the
+/// number of solvers); `progress` is called after each run.
+pub fn run_part(
+    cases: &[CaseInstance],
+    solvers: &[SolverSpec],
+    budget: Option<f64>,
+    range: std::ops::Range<usize>,
     mut progress: impl FnMut(&CaseResult),
 ) -> Vec<CaseResult> {
     let mut out = Vec::new();
-    for c in cases {
-        for k in solvers {
-            let r = run_case(c, k, budget);
-            progress(&r);
-            out.push(r);
-        }
+    for i in range {
+        let r = run_case(
+            &cases[i / solvers.len()],
+            &solvers[i % solvers.len()],
+            budget,
+        );
+        progress(&r);
+        out.push(r);
     }
     out
 }

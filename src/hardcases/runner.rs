@@ -42,7 +42,7 @@ pub const STATUSES: [Status; 5] = [
 ];
 
 /// Per-run statistics over the steps taken.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunStats {
     /// Steps taken (successfully).
     pub steps: u64,
@@ -88,7 +88,7 @@ impl RunStats {
 }
 
 /// Verdict of one check.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CheckResult {
     /// Label.
     pub name: String,
@@ -127,8 +127,8 @@ impl CheckResult {
     }
 }
 
-/// The result of one case with one solver.
-#[derive(Clone, Debug, PartialEq)]
+/// The result of one case with one solver (serialized in `hardcases.toml`, [`super::parts`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CaseResult {
     /// Case name.
     pub case: String,

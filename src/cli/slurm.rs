@@ -1,0 +1,304 @@
+//! `--slurm DIR` of `kneader experiment` (every preset) and `kneader hardcases`: write a job
+//! array and its merge job instead of computing (see [`crate::slurm`]).
+
+use crate::slurm::{self, JobSet, Minutes, Plan, Resources, estimate};
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+
+/// Slurm's default `MaxArraySize` (array indices 0..1000).
+const MAX_ARRAY_TASKS: usize = 1001;
+
+/// The scheduler options shared by the commands.
+#[derive(clap::Args, Debug, Default)]
+pub struct SlurmArgs {
+    /// Do not compute: write a Slurm job set into this new folder (job.sh: an array job, each
+    /// task a --runs share; merge.sh: kneader aggregate into --out; submit.sh; README).
+    #[arg(long, value_name = "DIR")]
+    pub slurm: Option<PathBuf>,
+    /// With --slurm: runs per array task (count; default 1).
+    #[arg(long, value_name = "N")]
+    pub runs_per_task: Option<usize>,
+    /// With --slurm: time limit of a task (minutes, H:MM:SS or D-HH:MM:SS; default estimated
+    /// from the configuration: experiments 3x the estimate + 5 min, hard cases from the budget).
+    #[arg(long)]
+    pub time: Option<String>,
+    /// With --slurm: memory per task (sbatch --mem, e.g. 800M or 2G; default 1G).
+    #[arg(long)]
+    pub mem: Option<String>,
+    /// With --slurm: an extra sbatch option for both jobs, e.g. --slurm-opt=--partition=short
+    /// (repeatable).
+    #[arg(long, value_name = "OPTION", allow_hyphen_values = true)]
+    pub slurm_opt: Vec<String>,
+    /// With --slurm: folder of the jobs' log files (default DIR/logs).
+    #[arg(long, value_name = "DIR")]
+    pub slurm_logs: Option<PathBuf>,
+}
+
+impl SlurmArgs {
+    /// The scheduler options are errors without `--slurm` (they would be ignored).
+    pub fn refuse_without_slurm(&self) -> Result<()> {
+        let given = [
+            ("--runs-per-task", self.runs_per_task.is_some()),
+            ("--time", self.time.is_some()),
+            ("--mem", self.mem.is_some()),
+            ("--slurm-opt", !self.slurm_opt.is_empty()),
+            ("--slurm-logs", self.slurm_logs.is_some()),
+        ];
+        if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+            bail!("{name} is an option of the job set: give --slurm DIR with it, or leave it out");
+        }
+        Ok(())
+    }
+
+    /// Resources of the tasks: the given options, else `estimated` and the defaults.
+    fn resources(&self, dir: &Path, cpus: usize, estimated: Minutes) -> Result<Resources> {
+        let time = match &self.time {
+            Some(t) => t.parse()?,
+            None => estimated,
+        };
+        let r = Resources {
+            time,
+            cpus,
+            mem: self
+                .mem
+                .clone()
+                .unwrap_or_else(|| slurm::DEFAULT_MEM.into()),
+            extra: self.slurm_opt.clone(),
+            logs: match &self.slurm_logs {
+                Some(l) => absolute(l)?,
+                None => dir.join("logs"),
+            },
+        };
+        r.check()?;
+        Ok(r)
+    }
+}
+
+fn absolute(p: &Path) -> Result<PathBuf> {
+    std::path::absolute(p)
+        .with_context(|| format!("{}: cannot make the path absolute", p.display()))
+}
+
+/// Plan, estimate and write the job set; print what was written.
+fn write_job_set(
+    sa: &SlurmArgs,
+    dir: &Path,
+    out: &Path,
+    name: String,
+    task_args: Vec<String>,
+    run_s: &[f64],
+    cpus: usize,
+    safety: f64,
+) -> Result<()> {
+    let plan = Plan::new(run_s.len(), sa.runs_per_task.unwrap_or(1))?;
+    if plan.tasks() > MAX_ARRAY_TASKS {
+        bail!(
+            "--runs-per-task {}: {} array tasks exceed Slurm's default MaxArraySize of {MAX_ARRAY_TASKS}; give at least --runs-per-task {}",
+            plan.per_task(),
+            plan.tasks(),
+            run_s.len().div_ceil(MAX_ARRAY_TASKS)
+        );
+    }
+    let dir = absolute(dir)?;
+    let estimated = estimate::task_limit(run_s, &plan, cpus, safety);
+    let resources = sa.resources(&dir, cpus, estimated)?;
+    let program = std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .context("cannot find the kneader program's own path")?;
+    let js = JobSet {
+        name,
+        what: std::iter::once("kneader".to_string())
+            .chain(task_args.iter().map(|a| slurm::render::sh_quote(a)))
+            .collect::<Vec<_>>()
+            .join(" "),
+        dir: dir.clone(),
+        out: absolute(out)?,
+        program,
+        task_args,
+        plan,
+        resources,
+    };
+    slurm::write(&js)?;
+    eprintln!(
+        "kneader: wrote a Slurm job set to {}: {} runs in {} array tasks of up to {} (time limit {} each{}), merged into {}; submit with {}/submit.sh",
+        dir.display(),
+        plan.total(),
+        plan.tasks(),
+        plan.per_task(),
+        js.resources.time,
+        if sa.time.is_some() { "" } else { ", estimated" },
+        js.out.display(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// Shortest round-trip text of a number (what the command line parses back to the same bits).
+fn num(x: f64) -> String {
+    x.to_string()
+}
+
+/// The options that give exactly `c` (preset plus every field that has an option).
+fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String> {
+    let nus: Vec<String> = c.nus.iter().map(|&x| num(x)).collect();
+    let mut v: Vec<String> = vec!["experiment".into(), "--preset".into(), c.preset.clone()];
+    let pairs: Vec<(&str, String)> = if c.preset == "limit" {
+        // The study sets dt, tol, I_c, the guard and the spread itself (and refuses them).
+        vec![
+            ("--n", c.n.to_string()),
+            ("--repetitions", c.runs.to_string()),
+            ("--periods", c.periods.to_string()),
+            ("--nu", nus.join(",")),
+            ("--focus", c.focus.to_string()),
+            ("--seed", c.seed.to_string()),
+        ]
+    } else {
+        vec![
+            ("--n", c.n.to_string()),
+            ("--repetitions", c.runs.to_string()),
+            ("--periods", c.periods.to_string()),
+            ("--nu", nus.join(",")),
+            ("--dt", num(c.dt)),
+            ("--tol", num(c.tol)),
+            ("--ic", num(c.ic)),
+            ("--radius-spread", num(c.radius_spread)),
+            ("--focus", c.focus.to_string()),
+            ("--overlap-budget", num(c.overlap_budget)),
+            ("--guard-levels", c.guard_levels.to_string()),
+            ("--seed", c.seed.to_string()),
+        ]
+    };
+    for (k, val) in pairs {
+        v.push(k.into());
+        v.push(val);
+    }
+    v.extend(["--threads".into(), threads.to_string(), "--quiet".into()]);
+    v
+}
+
+/// Parse task arguments back (with a placeholder `--out`).
+fn parse_experiment(args: &[String]) -> Result<super::experiment::Args> {
+    let cli = super::Cli::try_parse_from(
+        ["kneader"]
+            .into_iter()
+            .map(String::from)
+            .chain(args.iter().cloned())
+            .chain(["--out".into(), "x".into()]),
+    )
+    .map_err(|e| anyhow::anyhow!("{}", e.to_string().lines().next().unwrap_or("")))?;
+    match cli.command {
+        super::Command::Experiment(a) => Ok(a),
+        _ => bail!("not an experiment command"),
+    }
+}
+
+use clap::Parser as _;
+
+/// `kneader experiment ... --slurm DIR`.
+pub fn experiment(a: &super::experiment::Args, dir: &Path) -> Result<()> {
+    if a.runs.is_some() {
+        bail!(
+            "--runs and --slurm: the job array computes the whole run list, split by --runs-per-task"
+        );
+    }
+    let threads = a.threads.unwrap_or(1);
+    if threads == 0 {
+        bail!("--threads 0: a task needs at least 1 thread");
+    }
+    let (task_args, run_s) = if a.preset == "limit" {
+        let base = crate::experiment::limit::base_config(a)?;
+        let args = experiment_args(&base, threads);
+        // The tasks must compute this very study: check that their options give it.
+        if crate::experiment::limit::base_config(&parse_experiment(&args)?)? != base {
+            bail!("the study's configuration cannot be written as task options");
+        }
+        let runs = crate::experiment::limit::study_runs(&base, Path::new(""));
+        let s: Vec<f64> = runs
+            .iter()
+            .map(|(c, _, spec)| estimate::run_cpu_s(c, spec))
+            .collect();
+        (args, s)
+    } else {
+        let cfg = super::experiment::config(a)?;
+        let args = experiment_args(&cfg, threads);
+        let back = super::experiment::config(&parse_experiment(&args)?)?;
+        if back != cfg {
+            bail!(
+                "the configuration cannot be written as task options ({})",
+                cfg.differences(&back).join("; ")
+            );
+        }
+        let s: Vec<f64> = cfg
+            .run_list()
+            .iter()
+            .map(|spec| estimate::run_cpu_s(&cfg, spec))
+            .collect();
+        (args, s)
+    };
+    write_job_set(
+        &a.slurm,
+        dir,
+        &a.out,
+        format!("kneader-{}", a.preset),
+        task_args,
+        &run_s,
+        threads,
+        estimate::SAFETY,
+    )
+}
+
+/// `kneader hardcases ... --slurm DIR`: one run = one case with one solver, on one CPU.
+pub fn hardcases(a: &super::hardcases::Args, dir: &Path) -> Result<()> {
+    if a.runs.is_some() {
+        bail!(
+            "--runs and --slurm: the job array computes the whole run list, split by --runs-per-task"
+        );
+    }
+    let kinds = super::hardcases::kinds(a)?;
+    if let Some(b) = a.time_budget
+        && !(b.is_finite() && b > 0.0)
+    {
+        bail!("--time-budget: {b} must be a positive number of seconds");
+    }
+    let cases_dir = absolute(&a.cases)?;
+    let cases = crate::hardcases::load_dir(&cases_dir, a.size, &a.only)?;
+    if cases.is_empty() {
+        bail!("{}: no case selected", a.cases.display());
+    }
+    let full = a.size == crate::hardcases::Size::Full;
+    let mut run_s = Vec::new();
+    for c in &cases {
+        let budget = match (a.time_budget, c.time_budget_s) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        };
+        run_s.extend(kinds.iter().map(|_| estimate::hardcase_run_s(budget, full)));
+    }
+    let solvers: Vec<String> = kinds.iter().map(|k| k.label()).collect();
+    let mut args: Vec<String> = vec![
+        "hardcases".into(),
+        "--size".into(),
+        a.size.key().into(),
+        "--solvers".into(),
+        solvers.join(","),
+        "--cases".into(),
+        cases_dir.to_string_lossy().into_owned(),
+    ];
+    if !a.only.is_empty() {
+        args.extend(["--only".into(), a.only.join(",")]);
+    }
+    if let Some(b) = a.time_budget {
+        args.extend(["--time-budget".into(), num(b)]);
+    }
+    args.push("--quiet".into());
+    write_job_set(
+        &a.slurm,
+        dir,
+        &a.out,
+        "kneader-hardcases".into(),
+        args,
+        &run_s,
+        1,
+        1.0,
+    )
+}
