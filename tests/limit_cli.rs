@@ -1,8 +1,8 @@
 //! `kneader experiment --preset limit` end to end at a toy size (12 discs, 1 run per
 //! preparation, 2 periods; ~15 s): every variant is computed, the report, CSV and figure are
 //! written, a rerun resumes without recomputing and gives the same report, options the study
-//! sets itself are refused, and the study computed in two `--runs` halves and merged per variant
-//! with `kneader aggregate` gives the same report.
+//! sets itself are refused, and the study computed in two `--runs` halves and merged (per
+//! variant, or the two study folders at once) with `kneader aggregate` gives the same report.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -222,7 +222,38 @@ fn limit_study_writes_every_variant_and_resumes() {
         std::fs::read_to_string(dc.join("limit.csv")).unwrap(),
         std::fs::read_to_string(d.join("limit.csv")).unwrap()
     );
-    for x in [&d, &da, &db, &dc] {
+    // The study folders merged in one command (what the merge job of `--slurm` runs): the same
+    // report; one half alone is refused, naming what is missing.
+    let (de, df) = (tmp("merged-roots"), tmp("merged-half"));
+    let out = bin()
+        .arg("aggregate")
+        .args([&da, &db])
+        .arg("--out")
+        .arg(&de)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(de.join("limit.md")).unwrap(), md);
+    assert_eq!(
+        std::fs::read_to_string(de.join("limit.csv")).unwrap(),
+        std::fs::read_to_string(d.join("limit.csv")).unwrap()
+    );
+    let out = bin()
+        .arg("aggregate")
+        .arg(&da)
+        .arg("--out")
+        .arg(&df)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("9 of 16 runs of the study still missing"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    for x in [&d, &da, &db, &dc, &de, &df] {
         let _ = std::fs::remove_dir_all(x);
     }
 }
