@@ -79,17 +79,29 @@ fn absolute(p: &Path) -> Result<PathBuf> {
         .with_context(|| format!("{}: cannot make the path absolute", p.display()))
 }
 
-/// Plan, estimate and write the job set; print what was written.
-fn write_job_set(
-    sa: &SlurmArgs,
-    dir: &Path,
-    out: &Path,
+/// What the tasks compute, for [`write_job_set`].
+struct Work {
+    /// Job name.
     name: String,
+    /// Arguments of every task (without `--runs` and `--out`).
     task_args: Vec<String>,
-    run_s: &[f64],
+    /// Estimated seconds of each run of the global list.
+    run_s: Vec<f64>,
+    /// CPUs (worker threads) per task.
     cpus: usize,
+    /// Factor between the estimate and the time limit.
     safety: f64,
-) -> Result<()> {
+}
+
+/// Plan, estimate and write the job set; print what was written.
+fn write_job_set(sa: &SlurmArgs, dir: &Path, out: &Path, w: Work) -> Result<()> {
+    let Work {
+        name,
+        task_args,
+        run_s,
+        cpus,
+        safety,
+    } = w;
     let plan = Plan::new(run_s.len(), sa.runs_per_task.unwrap_or(1))?;
     if plan.tasks() > MAX_ARRAY_TASKS {
         bail!(
@@ -100,7 +112,7 @@ fn write_job_set(
         );
     }
     let dir = absolute(dir)?;
-    let estimated = estimate::task_limit(run_s, &plan, cpus, safety);
+    let estimated = estimate::task_limit(&run_s, &plan, cpus, safety);
     let resources = sa.resources(&dir, cpus, estimated)?;
     let program = std::env::current_exe()
         .and_then(|p| p.canonicalize())
@@ -235,16 +247,14 @@ pub fn experiment(a: &super::experiment::Args, dir: &Path) -> Result<()> {
             .collect();
         (args, s)
     };
-    write_job_set(
-        &a.slurm,
-        dir,
-        &a.out,
-        format!("kneader-{}", a.preset),
+    let work = Work {
+        name: format!("kneader-{}", a.preset),
         task_args,
-        &run_s,
-        threads,
-        estimate::SAFETY,
-    )
+        run_s,
+        cpus: threads,
+        safety: estimate::SAFETY,
+    };
+    write_job_set(&a.slurm, dir, &a.out, work)
 }
 
 /// `kneader hardcases ... --slurm DIR`: one run = one case with one solver, on one CPU.
@@ -291,14 +301,13 @@ pub fn hardcases(a: &super::hardcases::Args, dir: &Path) -> Result<()> {
         args.extend(["--time-budget".into(), num(b)]);
     }
     args.push("--quiet".into());
-    write_job_set(
-        &a.slurm,
-        dir,
-        &a.out,
-        "kneader-hardcases".into(),
-        args,
-        &run_s,
-        1,
-        1.0,
-    )
+    // Hard-case estimates are bounds (budgets), not inflated.
+    let work = Work {
+        name: "kneader-hardcases".into(),
+        task_args: args,
+        run_s,
+        cpus: 1,
+        safety: 1.0,
+    };
+    write_job_set(&a.slurm, dir, &a.out, work)
 }
