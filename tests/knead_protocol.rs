@@ -4,10 +4,9 @@
 use ccp_solvers::SolverSpec;
 use kneader::engine::world::World;
 use kneader::knead::observe::series_csv;
-use kneader::knead::run::Compaction;
 use kneader::knead::{
-    GuardSettings, KneadPhysics, KneadSettings, KneadSignal, State, StrainMeasure, compact, knead,
-    steps_per_period,
+    Compaction, CompactionSettings, GuardSettings, KneadPhysics, KneadSettings, KneadSignal, State,
+    StrainMeasure, compact_sample, knead, steps_per_period,
 };
 use kneader::prepare::dla::{DlaParams, grow};
 use kneader::prepare::{Radii, Sample};
@@ -22,24 +21,16 @@ fn compacted_dla(n: usize, seed: u64, physics: &KneadPhysics, dt: f64) -> World 
         seed,
     )
     .unwrap();
-    let st = State::at_rest(&sample);
-    let mut w = st
-        .to_world(dt, physics.disc_material(), physics.wall_material())
-        .unwrap();
-    let solver = SolverSpec::named("nsgs").unwrap().with_tol(1e-4);
-    compact(
-        &mut w,
-        Compaction::Biaxial,
-        0.42,
+    let settings = CompactionSettings {
+        mode: Compaction::Biaxial,
+        nu: 0.42,
         dt,
-        5,
-        &solver,
-        physics,
-        1.44,
-        |_| {},
-    )
-    .unwrap();
-    w
+        every: 5,
+        solver: SolverSpec::named("nsgs").unwrap().with_tol(1e-4),
+        physics: *physics,
+        period: 1.44,
+    };
+    compact_sample(&sample, &settings, |_| {}).unwrap().world
 }
 
 fn settings(physics: KneadPhysics, dt: f64, periods: usize, tol: f64) -> KneadSettings {

@@ -327,6 +327,7 @@ mod stub {
                 solver_residual: 0.0,
                 time_s: 0.0,
                 failed_contact: None,
+                tightened_to: None,
                 detail: format!("stub at tol {:e}", self.0.tol),
             })
         }

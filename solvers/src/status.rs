@@ -58,6 +58,9 @@ pub struct SolveInfo {
     pub time_s: f64,
     /// For a numerical failure: the contact where it was detected, when known.
     pub failed_contact: Option<usize>,
-    /// Free-form detail (backend name, failure cause).
+    /// Set by a solver that continued the solve at a tighter tolerance than it was given
+    /// (kneader's overlap guard): the tightest tolerance it used. `None` for plain solvers.
+    pub tightened_to: Option<f64>,
+    /// Free-form detail (backend name, failure cause), for people: code reads the fields.
     pub detail: String,
 }

@@ -303,12 +303,12 @@ pub fn run(a: Args) -> Result<()> {
     let _ = writeln!(
         md,
         "- {} steps in {:.2} s ({:.2} s in the solver), {:.1} iterations/step, {} steps not converged, {} steps tightened by the overlap guard",
-        out.steps,
+        out.counts.steps,
         out.wall_s,
-        out.solve_s,
-        out.iterations as f64 / out.steps.max(1) as f64,
-        out.nonconverged,
-        out.tightened
+        out.counts.solve_s,
+        out.counts.iterations as f64 / out.counts.steps.max(1) as f64,
+        out.counts.nonconverged,
+        out.counts.tightened
     );
     let area_err = out.rows.iter().map(|r| r.area_rel_err).fold(0.0, f64::max);
     let _ = writeln!(
@@ -319,11 +319,11 @@ pub fn run(a: Args) -> Result<()> {
     let fin = dir.commit()?;
     eprintln!(
         "kneader knead: {} steps in {:.1} s, {:.1} it/step, {} not converged, {} tightened by the guard -> {}",
-        out.steps,
+        out.counts.steps,
         out.wall_s,
-        out.iterations as f64 / out.steps.max(1) as f64,
-        out.nonconverged,
-        out.tightened,
+        out.counts.iterations as f64 / out.counts.steps.max(1) as f64,
+        out.counts.nonconverged,
+        out.counts.tightened,
         fin.display()
     );
     Ok(())

@@ -15,8 +15,10 @@
 //!   (σ_xx, σ_yy against t, the left part of the paper's Fig. 3), `summary.md`.
 
 use crate::cli::knead::SimOpts;
-use crate::knead::run::Compaction;
-use crate::knead::{SampleRow, State, compact, paper_amplitude_near};
+use crate::knead::{
+    Compacted, Compaction, CompactionSettings, SampleRow, State, compact_sample,
+    paper_amplitude_near,
+};
 use crate::output::{AtomicDir, write_atomic};
 use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
@@ -254,14 +256,10 @@ pub fn run(a: Args) -> Result<()> {
             a.nu
         );
     }
-    let initial = State::at_rest(&sample);
     let mode = match a.kind {
         Kind::Ballistic => Compaction::Uniaxial,
         Kind::Dla => Compaction::Biaxial,
     };
-    let mut world = initial
-        .to_world(a.sim.dt, physics.disc_material(), physics.wall_material())
-        .context("prepared sample")?;
     let duration = match mode {
         Compaction::Uniaxial => (a.nu / nu0).ln(),
         Compaction::Biaxial => 0.5 * (a.nu / nu0).ln(),
@@ -276,20 +274,21 @@ pub fn run(a: Args) -> Result<()> {
             .expect("template"),
     );
     let t1 = Instant::now();
-    // The period only labels rows (t/T); compaction does not depend on it.
-    let period = 1.0;
-    let comp = compact(
-        &mut world,
+    let settings = CompactionSettings {
         mode,
-        a.nu,
-        a.sim.dt,
-        a.sim.every,
-        &solver,
-        &physics,
-        period,
-        |s| pb.set_position(s),
-    )
-    .context("compaction")?;
+        nu: a.nu,
+        dt: a.sim.dt,
+        every: a.sim.every,
+        solver: solver.clone(),
+        physics,
+        // The period only labels rows (t/T); compaction does not depend on it.
+        period: 1.0,
+    };
+    let Compacted {
+        initial,
+        world,
+        output: comp,
+    } = compact_sample(&sample, &settings, |s| pb.set_position(s)).context("compaction")?;
     pb.finish_and_clear();
     let compact_s = t1.elapsed().as_secs_f64();
     let fin = State::of_world(&world).expect("the world has a box");
@@ -376,7 +375,7 @@ pub fn run(a: Args) -> Result<()> {
     let _ = writeln!(
         md,
         "- compaction: {how}, strain rate 1, duration t_c = {:.6}, {} steps (dt = {:.6e}), every {} steps",
-        comp.duration, comp.steps, world.dt, a.sim.every
+        comp.duration, comp.counts.steps, world.dt, a.sim.every
     );
     let _ = writeln!(md, "- rate: {rate}");
     let _ = writeln!(
@@ -384,8 +383,8 @@ pub fn run(a: Args) -> Result<()> {
         "- solver {} tol {:e}: {:.1} iterations/step, {} steps not converged, {compact_s:.2} s",
         solver.label(),
         solver.tol(),
-        comp.iterations as f64 / comp.steps.max(1) as f64,
-        comp.nonconverged
+        comp.counts.iterations as f64 / comp.counts.steps.max(1) as f64,
+        comp.counts.nonconverged
     );
     let _ = writeln!(
         md,

@@ -6,13 +6,14 @@
 //! step `h = T/S` with `S = steps_per_period(T, dt, DEFAULT_EVERY)`, start step `n_0` from
 //! [`start_step`], and before step n every wall gets the velocity `(p(t_{n+1}) − p)/h` towards
 //! its analytic position `p(t)` on `L_x = L_0 e^{ε_x(t)}`, `L_y = L_0 e^{−ε_x(t)}` about the fixed
-//! centre, and is put exactly there after the step. [`crate::knead::knead`] has no per-step
-//! hook, so the loop is repeated here (a few lines); the segment starts at `n_0 + skip`.
+//! centre, and is put exactly there after the step (the one wall-driven step,
+//! [`crate::knead::drive`]). The segment starts at `n_0 + skip`.
 
 use crate::engine::observables::box_stress;
 use crate::engine::world::StepReport;
 use crate::engine::world::World;
-use crate::knead::run::start_step;
+use crate::knead::drive::BoxDrive;
+use crate::knead::run::{BoxPath, start_step};
 use crate::knead::{
     DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near,
     steps_per_period,
@@ -129,15 +130,14 @@ pub fn run_segment(
 ) -> Result<(Vec<SegmentStep>, f64)> {
     let sig = seg.signal()?;
     let h = seg.h()?;
-    let bw = world.box_walls.context("the initial state has no box")?;
-    let (x0, x1, y0, y1) = world.box_extent().context("the initial state has no box")?;
-    let (lx, ly) = (x1 - x0, y1 - y0);
-    let (n0, _eps0) = start_step(lx, ly, &sig, h)?;
-    let (cx, cy, l0) = (0.5 * (x0 + x1), 0.5 * (y0 + y1), (lx * ly).sqrt());
+    let drive = BoxDrive::new(world, h).context("the initial state has no box")?;
+    let extent = world.box_extent().context("the initial state has no box")?;
+    let (n0, _eps0) = start_step(extent.1 - extent.0, extent.3 - extent.2, &sig, h)?;
+    let path = BoxPath::of_box(extent, sig);
+    let l0 = path.l0;
     let fc = seg.physics.cohesion();
     world.dt = h;
     world.time = n0 as f64 * h;
-    let idx = [bw.left, bw.right, bw.bottom, bw.top];
     crate::limits::check_items::<SegmentStep>("--steps (measured steps)", seg.steps as u128)?;
     let end = i64::try_from(seg.skip as u128 + seg.steps as u128)
         .ok()
@@ -152,22 +152,15 @@ pub fn run_segment(
     let mut wall = 0.0;
     for n in n0..end {
         let t1 = (n + 1) as f64 * h;
-        let (lx, ly) = sig.lengths(l0, t1);
-        let target = [cx - 0.5 * lx, cx + 0.5 * lx, cy - 0.5 * ly, cy + 0.5 * ly];
-        for (q, &wi) in idx.iter().enumerate() {
-            let w = &mut world.walls[wi];
-            w.velocity = [0.0, 0.0];
-            w.velocity[q / 2] = (target[q] - w.point[q / 2]) / h;
-        }
+        let target = path.walls_at(t1);
         let measured = n >= n0 + seg.skip as i64;
         if measured {
+            // The hook sees the world about to step (walls moving), as the step will.
+            drive.aim(world, target);
             before(world)?;
         }
         let start = Instant::now();
-        let rep = world.step(solver)?;
-        for (q, &wi) in idx.iter().enumerate() {
-            world.walls[wi].point[q / 2] = target[q];
-        }
+        let rep = drive.step(world, solver, target)?;
         world.time = t1;
         if measured {
             wall += start.elapsed().as_secs_f64();

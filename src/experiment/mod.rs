@@ -23,9 +23,9 @@ pub mod analysis;
 pub mod limit;
 
 use crate::knead::physics::KneadPhysics;
-use crate::knead::run::Compaction;
 use crate::knead::{
-    KneadSettings, KneadSignal, State, StrainMeasure, compact, knead, observe, steps_per_period,
+    Compacted, Compaction, CompactionSettings, KneadSettings, KneadSignal, State, StrainMeasure,
+    compact_sample, knead, observe, steps_per_period,
 };
 use crate::output::{AtomicDir, write_atomic};
 use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
@@ -457,30 +457,27 @@ pub fn compute_run(
     let settings = cfg.knead_settings(spec.nu)?;
     let sample =
         raw_sample(cfg, spec).with_context(|| format!("run {}: preparation", spec.id()))?;
-    let state0 = State::at_rest(&sample);
-    let mut world = state0
-        .to_world(cfg.dt, physics.disc_material(), physics.wall_material())
-        .with_context(|| format!("run {}: prepared sample", spec.id()))?;
-    let mode = match spec.prep {
-        Prep::Ballistic => Compaction::Uniaxial,
-        Prep::Dla => Compaction::Biaxial,
-    };
-    let period = settings.signal.period();
-    let mut last = 0u64;
-    let comp = compact(
-        &mut world,
-        mode,
-        spec.nu,
-        cfg.dt,
-        cfg.every,
-        &settings.solver,
-        &physics,
-        period,
-        |s| {
-            progress(s - last);
-            last = s;
+    let compaction = CompactionSettings {
+        mode: match spec.prep {
+            Prep::Ballistic => Compaction::Uniaxial,
+            Prep::Dla => Compaction::Biaxial,
         },
-    )
+        nu: spec.nu,
+        dt: cfg.dt,
+        every: cfg.every,
+        solver: settings.solver.clone(),
+        physics,
+        period: settings.signal.period(),
+    };
+    let mut last = 0u64;
+    let Compacted {
+        mut world,
+        output: comp,
+        ..
+    } = compact_sample(&sample, &compaction, |s| {
+        progress(s - last);
+        last = s;
+    })
     .with_context(|| format!("run {}: compaction", spec.id()))?;
     let compacted = State::of_world(&world).expect("box");
     let prepare_s = t0.elapsed().as_secs_f64();
@@ -530,11 +527,11 @@ pub fn compute_run(
         seed: spec.seed,
         nu_initial: sample.volume_fraction(),
         compaction_time: comp.duration,
-        compaction_steps: comp.steps,
+        compaction_steps: comp.counts.steps,
         t_start: out.t_start,
-        knead_steps: out.steps,
-        iterations: comp.iterations + out.iterations,
-        nonconverged: comp.nonconverged + out.nonconverged,
+        knead_steps: out.counts.steps,
+        iterations: comp.counts.iterations + out.counts.iterations,
+        nonconverged: comp.counts.nonconverged + out.counts.nonconverged,
         prepare_s,
         knead_s: out.wall_s,
     };

@@ -102,6 +102,7 @@ impl Solver for Guarded {
             if ok || k + 1 == n || !usable {
                 self.level_counts[k] += 1;
                 if k > 0 {
+                    t.tightened_to = Some(tol);
                     t.detail = format!("{}; guard: tightened to tol {tol:e}", t.detail);
                 }
                 if !ok && usable {
@@ -173,6 +174,7 @@ mod tests {
                 solver_residual: 0.0,
                 time_s: 0.0,
                 failed_contact: None,
+                tightened_to: None,
                 detail: String::new(),
             })
         }
@@ -230,6 +232,7 @@ mod tests {
         );
         assert_eq!(g.level_counts, vec![0, 0, 1]);
         assert_eq!(*tols.lock().unwrap(), [1e-4, 1e-4 / 10.0, 1e-4 / 100.0]);
+        assert_eq!(info.tightened_to, Some(1e-4 / 100.0));
         assert_eq!(g.solver.tol(), 1e-4, "the tolerance is restored");
     }
 
@@ -247,5 +250,6 @@ mod tests {
         assert_eq!(info.status, Status::Converged, "{info:?}");
         assert_eq!(g.level_counts, vec![0, 1, 0]);
         assert_eq!(*tols.lock().unwrap(), [1e-4, 1e-4 / 10.0]);
+        assert_eq!(info.tightened_to, Some(1e-4 / 10.0));
     }
 }

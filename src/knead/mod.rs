@@ -7,13 +7,15 @@
 //! - [`physics`]: the paper's material, the rate number `I_c = ε̇ √(m r/F_c)` and the mapping of
 //!   the paper's `F_c = 1e22` to a resolvable rate number;
 //! - [`run`]: the time grid, the wall kinematics (exact positions, consistent velocities) and
-//!   the stepping loop;
+//!   the stepping loops of kneading and compaction;
+//! - [`drive`]: the one wall-driven step they (and kneading segments) share, and its counters;
 //! - [`observe`]: block-averaged observables (wall stresses, Love–Weber tensor, coordination,
 //!   fabric, solver statistics) and the `series.csv` format;
 //! - [`state`]: `state.csv` / `box.csv` reading and writing.
 //!
 //! Stresses are reported reduced, `σ·r/F_c` (compressive positive).
 
+pub mod drive;
 pub mod guard;
 pub mod observe;
 pub mod physics;
@@ -43,8 +45,8 @@ pub fn paper_amplitude_near(nu: f64) -> Option<f64> {
 pub use observe::{COLUMNS, SampleRow};
 pub use physics::{CohesionMapping, DEFAULT_IC, KneadPhysics, map_cohesion};
 pub use run::{
-    Compaction, CompactionOutput, GuardSettings, KneadError, KneadOutput, KneadSettings, compact,
-    knead, steps_per_period,
+    Compacted, Compaction, CompactionOutput, CompactionSettings, GuardSettings, KneadError,
+    KneadOutput, KneadSettings, compact, compact_sample, knead, steps_per_period,
 };
 pub use signal::{KneadSignal, SignalError, StrainMeasure};
 pub use state::State;

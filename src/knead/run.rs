@@ -18,13 +18,14 @@
 //! `L_y = L_0 e^{−ε_x(t)}`. So positions never accumulate round-off and the area is `L_0²` to a
 //! few ulps at every step (checked in `area_rel_err` and in `tests/knead_protocol.rs`).
 
+use super::drive::{BoxDrive, StepCounts};
 use super::guard::Guarded;
 use super::observe::{Accumulator, SampleRow};
 use super::physics::KneadPhysics;
 use super::signal::KneadSignal;
 use super::state::State;
-use crate::engine::world::StepError;
-use crate::engine::world::World;
+use crate::engine::world::{StepError, World, WorldError};
+use crate::prepare::Sample;
 use ccp_solvers::{SettingsError, Solver, SolverSpec};
 use std::time::Instant;
 use thiserror::Error;
@@ -56,6 +57,9 @@ pub enum KneadError {
     /// Bad solver settings.
     #[error("solver: {0}")]
     Solver(#[from] SettingsError),
+    /// The prepared sample is not a valid world.
+    #[error("prepared sample: {0}")]
+    World(#[from] WorldError),
     /// A step failed.
     #[error("{0}")]
     Step(#[from] StepError),
@@ -201,32 +205,39 @@ pub struct KneadOutput {
     pub eps0: f64,
     /// Square side L_0.
     pub l0: f64,
-    /// Steps taken.
-    pub steps: u64,
-    /// Solver iterations, summed over steps.
-    pub iterations: u64,
-    /// Steps whose solve did not converge.
-    pub nonconverged: u64,
-    /// Steps where the overlap guard had to tighten the tolerance.
-    pub tightened: u64,
+    /// Steps and solver counters.
+    pub counts: StepCounts,
     /// Wall time (s).
     pub wall_s: f64,
-    /// Of which in the solver (s).
-    pub solve_s: f64,
 }
 
-/// Where a box wall has to be at time t.
+/// Where the box walls have to be at time t: the square of side `l0` about `(cx, cy)`
+/// strained by the signal.
 #[derive(Clone, Copy, Debug)]
-struct BoxPath {
-    cx: f64,
-    cy: f64,
-    l0: f64,
-    signal: KneadSignal,
+pub struct BoxPath {
+    /// Centre x.
+    pub cx: f64,
+    /// Centre y.
+    pub cy: f64,
+    /// Side of the square of the same area, `L_0`.
+    pub l0: f64,
+    /// The strain signal.
+    pub signal: KneadSignal,
 }
 
 impl BoxPath {
+    /// The path of the box `(x0, x1, y0, y1)` for `signal`.
+    pub fn of_box((x0, x1, y0, y1): (f64, f64, f64, f64), signal: KneadSignal) -> BoxPath {
+        BoxPath {
+            cx: 0.5 * (x0 + x1),
+            cy: 0.5 * (y0 + y1),
+            l0: ((x1 - x0) * (y1 - y0)).sqrt(),
+            signal,
+        }
+    }
+
     /// (left, right, bottom, top) at t.
-    fn walls_at(&self, t: f64) -> [f64; 4] {
+    pub fn walls_at(&self, t: f64) -> [f64; 4] {
         let (lx, ly) = self.signal.lengths(self.l0, t);
         [
             self.cx - 0.5 * lx,
@@ -268,20 +279,15 @@ pub fn knead(
 ) -> Result<KneadOutput, KneadError> {
     settings.validate()?;
     let start = Instant::now();
-    let bw = world.box_walls.ok_or(KneadError::NoBox)?;
-    let (x0, x1, y0, y1) = world.box_extent().ok_or(KneadError::NoBox)?;
-    let (lx, ly) = (x1 - x0, y1 - y0);
     let h = settings.dt();
+    let drive = BoxDrive::new(world, h).ok_or(KneadError::NoBox)?;
+    let extent = world.box_extent().ok_or(KneadError::NoBox)?;
+    let (lx, ly) = (extent.1 - extent.0, extent.3 - extent.2);
     let sig = settings.signal;
     let period = sig.period();
     let s = settings.steps_per_period as i64;
     let (n0, eps0) = start_step(lx, ly, &sig, h)?;
-    let path = BoxPath {
-        cx: 0.5 * (x0 + x1),
-        cy: 0.5 * (y0 + y1),
-        l0: (lx * ly).sqrt(),
-        signal: sig,
-    };
+    let path = BoxPath::of_box(extent, sig);
     let area0 = path.l0 * path.l0;
     let fc = settings.physics.cohesion();
     world.dt = h;
@@ -296,38 +302,16 @@ pub fn knead(
         t_start: n0 as f64 * h,
         eps0,
         l0: path.l0,
-        steps: 0,
-        iterations: 0,
-        nonconverged: 0,
-        tightened: 0,
+        counts: StepCounts::default(),
         wall_s: 0.0,
-        solve_s: 0.0,
     };
-    let idx = [bw.left, bw.right, bw.bottom, bw.top];
     let mut block_start = n0;
     for n in n0..n_end {
         let t1 = (n + 1) as f64 * h;
         let target = path.walls_at(t1);
-        for (q, &wi) in idx.iter().enumerate() {
-            let axis = q / 2; // 0: x for left/right, 1: y for bottom/top
-            let w = &mut world.walls[wi];
-            w.velocity = [0.0, 0.0];
-            w.velocity[axis] = (target[q] - w.point[axis]) / h;
-        }
-        let rep = world.step(solver.as_mut())?;
-        for (q, &wi) in idx.iter().enumerate() {
-            world.walls[wi].point[q / 2] = target[q];
-        }
+        let rep = drive.step(world, solver.as_mut(), target)?;
         world.time = t1;
-        out.steps += 1;
-        out.iterations += rep.info.iterations as u64;
-        out.solve_s += rep.info.time_s;
-        if !rep.info.status.is_converged() {
-            out.nonconverged += 1;
-        }
-        if rep.info.detail.contains("guard: tightened") {
-            out.tightened += 1;
-        }
+        out.counts.add(&rep);
         acc.add(world, &rep, Some(area0));
         if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
             let tc = 0.5 * (block_start + n + 1) as f64 * h;
@@ -335,7 +319,7 @@ pub fn knead(
             out.rows
                 .push(acc.take(tc, tc / period, sig.eps_x(tc), lxe, lye, fc));
             block_start = n + 1;
-            progress(out.steps);
+            progress(out.counts.steps);
         }
         if (n + 1) > 0 && (n + 1) % s == 0 {
             let kp = ((n + 1) / s) as usize;
@@ -366,14 +350,58 @@ pub struct CompactionOutput {
     pub rows: Vec<SampleRow>,
     /// Duration t_c (units 1/|ε̇|).
     pub duration: f64,
-    /// Steps taken.
-    pub steps: u64,
-    /// Solver iterations, summed.
-    pub iterations: u64,
-    /// Steps not converged.
-    pub nonconverged: u64,
+    /// Steps and solver counters.
+    pub counts: StepCounts,
     /// Wall time (s).
     pub wall_s: f64,
+}
+
+/// Settings of a compaction ([`compact`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompactionSettings {
+    /// How the box shrinks.
+    pub mode: Compaction,
+    /// Target volume fraction.
+    pub nu: f64,
+    /// Requested time step (rounded down so that the last step ends on the target).
+    pub dt: f64,
+    /// Steps per sample row.
+    pub every: usize,
+    /// Solver (guarded with the default [`GuardSettings`]).
+    pub solver: SolverSpec,
+    /// Material and rate number.
+    pub physics: KneadPhysics,
+    /// Kneading period T: only labels the rows (`t/T`).
+    pub period: f64,
+}
+
+/// A raw sample compacted by [`compact_sample`].
+#[derive(Clone, Debug)]
+pub struct Compacted {
+    /// The raw sample at rest in its box, before compaction.
+    pub initial: State,
+    /// The world after compaction (walls at rest), ready to knead.
+    pub world: World,
+    /// The compaction's rows and counters.
+    pub output: CompactionOutput,
+}
+
+/// The one prepare-and-compact of `kneader prepare` and the experiment: the raw `sample` at
+/// rest in its box (the materials of `settings.physics`), compacted with `settings`.
+pub fn compact_sample(
+    sample: &Sample,
+    settings: &CompactionSettings,
+    progress: impl FnMut(u64),
+) -> Result<Compacted, KneadError> {
+    let initial = State::at_rest(sample);
+    let p = &settings.physics;
+    let mut world = initial.to_world(settings.dt, p.disc_material(), p.wall_material())?;
+    let output = compact(&mut world, settings, progress)?;
+    Ok(Compacted {
+        initial,
+        world,
+        output,
+    })
 }
 
 /// Compact the world's box at logarithmic strain rate 1 until its area is `disc_area / nu`.
@@ -382,20 +410,21 @@ pub struct CompactionOutput {
 /// `h = t_c / ⌈t_c / dt⌉` so that the last step ends exactly on the target box (walls set
 /// exactly as in [`knead`]). Afterwards the walls are at rest. Errors if the box is already
 /// denser than the target. The solver is guarded with the default [`GuardSettings`].
-#[allow(clippy::too_many_arguments)]
 pub fn compact(
     world: &mut World,
-    mode: Compaction,
-    nu: f64,
-    dt: f64,
-    every: usize,
-    solver: &SolverSpec,
-    physics: &KneadPhysics,
-    period: f64,
+    settings: &CompactionSettings,
     mut progress: impl FnMut(u64),
 ) -> Result<CompactionOutput, KneadError> {
+    let CompactionSettings {
+        mode,
+        nu,
+        dt,
+        every,
+        ref solver,
+        ref physics,
+        period,
+    } = *settings;
     let start = Instant::now();
-    let bw = world.box_walls.ok_or(KneadError::NoBox)?;
     let (x0, x1, y0, y1) = world.box_extent().ok_or(KneadError::NoBox)?;
     let disc_area: f64 = (0..world.discs.len()).map(|i| world.discs.mass(i)).sum();
     let (a0, a1) = ((x1 - x0) * (y1 - y0), disc_area / nu);
@@ -441,36 +470,22 @@ pub fn compact(
         }
     };
     world.dt = h;
+    let drive = BoxDrive::new(world, h).ok_or(KneadError::NoBox)?;
     let mut s = build_solver(solver, Some(GuardSettings::default()), h)?;
     let fc = physics.cohesion();
-    let idx = [bw.left, bw.right, bw.bottom, bw.top];
     let mut acc = Accumulator::default();
     let mut out = CompactionOutput {
         rows: Vec::new(),
         duration,
-        steps: 0,
-        iterations: 0,
-        nonconverged: 0,
+        counts: StepCounts::default(),
         wall_s: 0.0,
     };
     let k = every as i64;
     let mut block_start = 0;
     for n in 0..n_steps {
         let target = walls_at(n + 1);
-        for (q, &wi) in idx.iter().enumerate() {
-            let w = &mut world.walls[wi];
-            w.velocity = [0.0, 0.0];
-            w.velocity[q / 2] = (target[q] - w.point[q / 2]) / h;
-        }
-        let rep = world.step(s.as_mut())?;
-        for (q, &wi) in idx.iter().enumerate() {
-            world.walls[wi].point[q / 2] = target[q];
-        }
-        out.steps += 1;
-        out.iterations += rep.info.iterations as u64;
-        if !rep.info.status.is_converged() {
-            out.nonconverged += 1;
-        }
+        let rep = drive.step(world, s.as_mut(), target)?;
+        out.counts.add(&rep);
         acc.add(world, &rep, None);
         // Blocks are counted back from the end so that the last block ends on the target.
         if (n_steps - n - 1) % k == 0 {
@@ -479,12 +494,10 @@ pub fn compact(
             out.rows
                 .push(acc.take(tc, tc / period, 0.5 * (lx / ly).ln(), lx, ly, fc));
             block_start = n + 1;
-            progress(out.steps);
+            progress(out.counts.steps);
         }
     }
-    for &wi in &idx {
-        world.walls[wi].velocity = [0.0, 0.0];
-    }
+    drive.stop(world);
     out.wall_s = start.elapsed().as_secs_f64();
     Ok(out)
 }

@@ -246,6 +246,7 @@ impl Solver for Clarabel {
             solver_residual: 0.0,
             time_s: 0.0,
             failed_contact: None,
+            tightened_to: None,
             detail: detail.clone(),
         };
         if p.is_empty() {

@@ -285,6 +285,7 @@ impl Solver for Nsgs {
             solver_residual: f64::NAN,
             time_s: 0.0,
             failed_contact: None,
+            tightened_to: None,
             detail: String::new(),
         };
         let mut focus_visits = 0u64;

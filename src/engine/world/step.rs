@@ -81,6 +81,7 @@ fn empty_info() -> SolveInfo {
         solver_residual: 0.0,
         time_s: 0.0,
         failed_contact: None,
+        tightened_to: None,
         detail: "no contacts".into(),
     }
 }
