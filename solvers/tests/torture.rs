@@ -43,6 +43,7 @@ fn a_lying_solver_is_caught() {
                 solver_residual: 0.0,
                 time_s: 0.0,
                 failed_contact: None,
+                tightened_to: None,
                 detail: String::new(),
             })
         }
