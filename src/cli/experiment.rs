@@ -67,7 +67,7 @@ pub struct Args {
     /// Override: base seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Worker threads (count); default: all cores.
+    /// Worker threads (count); default: all cores (with --slurm: 1, the CPUs of each task).
     #[arg(long)]
     pub threads: Option<usize>,
     /// No progress bar.
