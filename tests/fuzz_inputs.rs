@@ -16,7 +16,7 @@ mod mutate;
 use anyhow::Context;
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use kneader::compare::record::{read_warm, write_warm};
-use kneader::experiment::Config;
+use kneader::experiment::{Config, Preset};
 use kneader::knead::{KneadPhysics, State};
 use kneader::prepare::Radii;
 use kneader::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
@@ -222,9 +222,9 @@ fn state_files_mutated() {
 // ------------------------------------------------------------------------------------------
 
 fn config_bases() -> Vec<Vec<u8>> {
-    ["tiny", "quick", "paper"]
-        .iter()
-        .map(|p| Config::preset(p).unwrap().to_toml().into_bytes())
+    [Preset::Tiny, Preset::Quick, Preset::Paper]
+        .into_iter()
+        .map(|p| Config::preset(p).to_toml().into_bytes())
         .collect()
 }
 

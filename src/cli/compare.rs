@@ -15,6 +15,7 @@
 use crate::compare::record::load_dir;
 use crate::compare::siconos::{self, DEFAULT_PYTHON, Siconos};
 use crate::compare::{Row, median, plot, rows_csv, summary_table, variants, work_precision};
+use crate::experiment::batch::{self, BatchOptions, Jobs};
 use crate::output::AtomicDir;
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
@@ -109,15 +110,32 @@ pub const SCALING_SOLVERS: [(&str, f64); 4] = [
     ("clarabel-relaxed", 1e-6),
 ];
 
-/// `--scaling`: one child process per state, then the fitted exponents.
+/// `--scaling`: one child process per state (one after the other: they are timed), then the
+/// fitted exponents.
 fn run_scaling(a: &Args, list: &str) -> Result<()> {
-    use crate::compare::scaling::{COLUMNS, loglog_slope};
+    use crate::compare::scaling::{COLUMNS, ScalingRow, loglog_slope};
     let out = a.out.clone().context("--out is required")?;
     let exe = std::env::current_exe().context("cannot find the kneader executable")?;
-    let mut lines = Vec::new();
-    for d in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+    let states: Vec<&str> = list
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    let jobs = Jobs {
+        list: &states,
+        range: 0..states.len(),
+        done: &|_| false,
+        name: &|d| format!("scaling {d}"),
+        units: &|_| 1,
+        unit_name: "states",
+    };
+    let opts = BatchOptions {
+        threads: Some(1),
+        quiet: a.quiet,
+    };
+    let outcome = batch::run(&jobs, &opts, |d, p| -> Result<Vec<ScalingRow>> {
         if !a.quiet {
-            eprintln!("kneader compare --scaling: {d}");
+            p.println(&format!("kneader compare --scaling: {d}"));
         }
         let o = std::process::Command::new(&exe)
             .args([
@@ -130,49 +148,49 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
             .output()
             .context("cannot run the child process")?;
         if !o.status.success() {
-            bail!("scaling {d}: {}", String::from_utf8_lossy(&o.stderr).trim());
+            bail!("{}", String::from_utf8_lossy(&o.stderr).trim());
         }
-        lines.extend(String::from_utf8_lossy(&o.stdout).lines().map(String::from));
+        p.advance(1);
+        ScalingRow::parse(&String::from_utf8_lossy(&o.stdout))
+    })?;
+    if !outcome.failed.is_empty() {
+        bail!("{}", outcome.failures());
     }
-    let rows: Vec<Vec<String>> = lines
-        .iter()
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    let f = |r: &Vec<String>, k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
+    let rows: Vec<ScalingRow> = outcome.finished.into_iter().flat_map(|(_, r)| r).collect();
     let mut md = String::from(
         "# kneader compare --scaling\n\n| quantity | exponent (time ~ N^p, least squares over N) |\n|---|---|\n",
     );
-    let mut firsts: Vec<&Vec<String>> = Vec::new();
+    // The first row of each state carries its step and sweep times and (so far) its RSS.
+    let mut firsts: Vec<&ScalingRow> = Vec::new();
     for r in &rows {
-        if !firsts.iter().any(|x| x[0] == r[0]) {
+        if !firsts.iter().any(|x| x.discs == r.discs) {
             firsts.push(r);
         }
     }
-    let n: Vec<f64> = firsts.iter().map(|r| f(r, 0)).collect();
+    let slope = |rs: &[&ScalingRow], y: fn(&ScalingRow) -> f64| {
+        let n: Vec<f64> = rs.iter().map(|r| r.discs as f64).collect();
+        loglog_slope(&n, &rs.iter().map(|r| y(r)).collect::<Vec<_>>())
+    };
     let _ = writeln!(
         md,
         "| time per step (NSGS, kneading tol) | {:.3} |",
-        loglog_slope(&n, &firsts.iter().map(|r| f(r, 3)).collect::<Vec<_>>())
+        slope(&firsts, |r| r.step_s)
     );
     let _ = writeln!(
         md,
         "| NSGS time per sweep | {:.3} |",
-        loglog_slope(&n, &firsts.iter().map(|r| f(r, 4)).collect::<Vec<_>>())
+        slope(&firsts, |r| r.sweep_s)
     );
     for (s, _) in SCALING_SOLVERS {
-        let g: Vec<&Vec<String>> = rows.iter().filter(|r| r[5] == s).collect();
-        let nn: Vec<f64> = g.iter().map(|r| f(r, 0)).collect();
-        let _ = writeln!(
-            md,
-            "| {s} solve | {:.3} |",
-            loglog_slope(&nn, &g.iter().map(|r| f(r, 10)).collect::<Vec<_>>())
-        );
+        let g: Vec<&ScalingRow> = rows.iter().filter(|r| r.solver == s).collect();
+        let _ = writeln!(md, "| {s} solve | {:.3} |", slope(&g, |r| r.time_s));
     }
     let _ = writeln!(
         md,
         "| peak RSS | {:.3} |",
-        loglog_slope(&n, &firsts.iter().map(|r| f(r, 11)).collect::<Vec<_>>())
+        slope(&firsts, |r| r.peak_rss_mb)
     );
+    let lines: Vec<String> = rows.iter().map(ScalingRow::line).collect();
     let dir = AtomicDir::create(&out)?;
     crate::output::write_atomic(
         &dir.file("scaling.csv"),
@@ -191,8 +209,10 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
 /// Run `kneader compare`.
 pub fn run(a: Args) -> Result<()> {
     if let Some(d) = &a.scaling_one {
-        let lines = crate::compare::scaling::measure(d, a.scaling_skip, &SCALING_SOLVERS)?;
-        println!("{}", lines.join("\n"));
+        let rows = crate::compare::scaling::measure(d, a.scaling_skip, &SCALING_SOLVERS)?;
+        for r in rows {
+            println!("{}", r.line());
+        }
         return Ok(());
     }
     if let Some(list) = &a.scaling {

@@ -6,10 +6,9 @@
 //! subset of the run list, to be merged with `kneader aggregate`; `--slurm DIR` writes a Slurm
 //! job array doing both ([`super::slurm`]).
 
-use crate::experiment::{Config, analysis, compute_run, open_dir, parse_runs, run_done};
+use crate::experiment::batch::BatchOptions;
+use crate::experiment::{Config, Preset, analysis, compute_runs, limit};
 use anyhow::{Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::path::PathBuf;
 
 /// Arguments of `kneader experiment`.
@@ -20,7 +19,7 @@ pub struct Args {
     /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
     /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
-    pub preset: String,
+    pub preset: Preset,
     /// Output directory (created; an existing one with the same settings is resumed).
     #[arg(long)]
     pub out: PathBuf,
@@ -78,9 +77,35 @@ pub struct Args {
     pub slurm: super::slurm::SlurmArgs,
 }
 
-/// The configuration of the arguments.
+/// The configuration of the arguments: the preset with the overrides given. The limit study
+/// varies dt, tol, I_c, the guard and the spread itself: those options are refused by name, and
+/// it studies one volume fraction at a time.
 pub fn config(a: &Args) -> Result<Config> {
-    let mut c = Config::preset(&a.preset)?;
+    let mut c = Config::preset(a.preset);
+    if a.preset == Preset::Limit {
+        let refused = [
+            ("--dt", a.dt.is_some()),
+            ("--tol", a.tol.is_some()),
+            ("--ic", a.ic.is_some()),
+            ("--cohesion", a.cohesion.is_some()),
+            ("--radius-spread", a.radius_spread.is_some()),
+            ("--overlap-budget", a.overlap_budget.is_some()),
+            ("--guard-levels", a.guard_levels.is_some()),
+        ];
+        if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
+            bail!(
+                "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --runs, --threads"
+            );
+        }
+        if let Some(nu) = &a.nu
+            && nu.len() != 1
+        {
+            bail!(
+                "--preset limit studies one volume fraction at a time: --nu takes one value, got {}",
+                nu.len()
+            );
+        }
+    }
     if let Some(n) = a.n {
         c.n = n;
     }
@@ -132,83 +157,28 @@ pub fn run(a: Args) -> Result<()> {
         return super::slurm::experiment(&a, dir);
     }
     a.slurm.refuse_without_slurm()?;
-    if a.preset == "limit" {
-        return crate::experiment::limit::run_cli(&a);
-    }
     let cfg = config(&a)?;
-    open_dir(&cfg, &a.out)?;
-    let list = cfg.run_list();
-    let range = match &a.runs {
-        Some(s) => parse_runs(s, list.len())?,
-        None => 0..list.len(),
+    let opts = BatchOptions {
+        threads: a.threads,
+        quiet: a.quiet,
     };
-    let todo: Vec<_> = list[range.clone()]
-        .iter()
-        .filter(|s| !run_done(&a.out, s))
-        .copied()
-        .collect();
-    eprintln!(
-        "kneader experiment: preset {}, {} runs in the list, computing {} of runs {}..{} ({} already done) with I_c = {:e}, dt = {:e}, tol = {:e}",
-        cfg.preset,
-        list.len(),
-        todo.len(),
-        range.start,
-        range.end,
-        range.len() - todo.len(),
-        cfg.ic,
-        cfg.dt,
-        cfg.tol
-    );
-    let total: u64 = todo.iter().map(|s| cfg.knead_steps(s)).sum();
-    let pb = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
-    };
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} steps, {msg} ({eta} left)",
-        )
-        .expect("template"),
-    );
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    pb.set_message(format!("0/{} runs", todo.len()));
-    let work = || -> Vec<(String, Result<()>)> {
-        todo.par_iter()
-            .map(|spec| {
-                let progress = |s: u64| pb.inc(s);
-                let r = compute_run(&cfg, spec, &a.out, &progress).map(|_| ());
-                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                pb.set_message(format!("{k}/{} runs", todo.len()));
-                (spec.id(), r)
-            })
-            .collect()
-    };
-    let results = match a.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
-            .build()?
-            .install(work),
-        None => work(),
-    };
-    pb.finish_and_clear();
-    let failed: Vec<String> = results
-        .into_iter()
-        .filter_map(|(id, r)| r.err().map(|e| format!("{id}: {e:#}")))
-        .collect();
-    if !failed.is_empty() {
+    if a.preset == Preset::Limit {
+        limit::run(&cfg, &a.out, a.runs.as_deref(), &opts)?;
+        return Ok(());
+    }
+    let out = compute_runs(&cfg, &a.out, a.runs.as_deref(), &opts)?;
+    if !out.failed.is_empty() {
         bail!(
             "{} run(s) failed (finished runs are kept; rerun to retry): {}",
-            failed.len(),
-            failed.join(" | ")
+            out.failed.len(),
+            out.failures()
         );
     }
-    let missing = list.iter().filter(|s| !run_done(&a.out, s)).count();
-    if missing > 0 {
+    if out.missing > 0 {
         eprintln!(
             "kneader experiment: {} of {} runs still missing in {}; compute them (--runs) and merge with `kneader aggregate`",
-            missing,
-            list.len(),
+            out.missing,
+            cfg.run_list().len(),
             a.out.display()
         );
         return Ok(());

@@ -8,11 +8,11 @@
 //! every solver, cases outer); `kneader aggregate` merges parts ([`crate::hardcases::parts`]);
 //! `--slurm DIR` writes a job array doing both.
 
-use crate::hardcases::{self, Size, parts, report};
+use crate::experiment::batch::{self, BatchOptions, Jobs};
+use crate::hardcases::{self, CaseResult, Size, parts, report};
 use crate::output::AtomicDir;
 use anyhow::{Context, Result, bail};
 use ccp_solvers::SolverSpec;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 /// Arguments of `kneader hardcases`.
@@ -112,15 +112,6 @@ pub fn run(args: Args) -> Result<()> {
         header: header.clone(),
     };
     let dir = AtomicDir::create(&args.out)?;
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(range.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
     // Rows are appended (and flushed) as runs finish, so an interrupted suite leaves the rows
     // done so far in the partial directory.
     let csv_path = dir.file("hardcases.csv");
@@ -128,31 +119,42 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("cannot create {}", csv_path.display()))?;
     csv.write_record(report::CSV_COLUMNS)?;
     csv.flush()?;
-    let mut csv_err = None;
-    let results = hardcases::run_part(&cases, &kinds, args.time_budget, range.clone(), |r| {
+    let csv = std::sync::Mutex::new(csv);
+    let list: Vec<usize> = (0..total).collect();
+    let jobs = Jobs {
+        list: &list,
+        range: range.clone(),
+        done: &|_| false,
+        name: &|i| i.to_string(),
+        units: &|_| 1,
+        unit_name: "runs",
+    };
+    // One run at a time: the runs are timed against their budgets.
+    let opts = BatchOptions {
+        threads: Some(1),
+        quiet: args.quiet,
+    };
+    let outcome = batch::run(&jobs, &opts, |&i, p| -> Result<CaseResult> {
+        let r = hardcases::run_one(&cases, &kinds, args.time_budget, i);
         let verdict = if r.passed { "pass" } else { "FAIL" };
         if !args.quiet {
-            bar.suspend(|| {
-                eprintln!(
-                    "{} {} {verdict} ({:.1} s)",
-                    r.case, r.solver, r.stats.time_s
-                )
-            });
+            p.println(&format!(
+                "{} {} {verdict} ({:.1} s)",
+                r.case, r.solver, r.stats.time_s
+            ));
         }
-        bar.set_message(format!("{} {} {verdict}", r.case, r.solver));
-        bar.inc(1);
-        if let Err(e) = csv
-            .write_record(report::csv_row(r))
+        p.advance(1);
+        let mut csv = csv.lock().expect("no panic while writing");
+        csv.write_record(report::csv_row(&r))
             .and_then(|_| csv.flush().map_err(csv::Error::from))
-        {
-            csv_err.get_or_insert(e);
-        }
-    });
-    bar.finish_and_clear();
-    if let Some(e) = csv_err {
-        return Err(e).context("cannot write hardcases.csv");
+            .context("cannot write hardcases.csv")?;
+        Ok(r)
+    })?;
+    if !outcome.failed.is_empty() {
+        bail!("{}", outcome.failures());
     }
     drop(csv);
+    let results: Vec<CaseResult> = outcome.finished.into_iter().map(|(_, r)| r).collect();
     let md_header = if range.len() == total {
         header
     } else {

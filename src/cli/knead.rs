@@ -6,6 +6,7 @@
 //! state, can be kneaded further), `cycle1/{state.csv,box.csv,snapshot.svg,snapshot.png}` (t = T)
 //! and `stress.svg` / `stress.png` (σ_x, σ_y vs t/T).
 
+use crate::experiment::batch::progress_bar;
 use crate::knead::physics::{CohesionMapping, IC_PLATEAU_MAX, cohesion_of_ic, map_cohesion};
 use crate::knead::{
     DEFAULT_DT, DEFAULT_EVERY, DEFAULT_IC, DEFAULT_TOL, KneadPhysics, KneadSettings, KneadSignal,
@@ -15,7 +16,6 @@ use crate::output::AtomicDir;
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
 use anyhow::{Context, Result, bail};
 use ccp_solvers::SolverSpec;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -224,15 +224,8 @@ pub fn run(a: Args) -> Result<()> {
         let (n0, _) = crate::knead::run::start_step(lx, ly, &signal, settings.dt())?;
         (a.periods as i64 * spp as i64 - n0) as u64
     };
-    let pb = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
-    };
-    pb.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps ({eta} left)")
-            .expect("template"),
-    );
+    let pb = progress_bar(total, a.quiet);
+    pb.set_message("steps");
     let out = knead(&mut world, &settings, |s| pb.set_position(s))?;
     pb.finish_and_clear();
 

@@ -15,6 +15,7 @@
 //!   (σ_xx, σ_yy against t, the left part of the paper's Fig. 3), `summary.md`.
 
 use crate::cli::knead::SimOpts;
+use crate::experiment::batch::progress_bar;
 use crate::knead::{
     Compacted, Compaction, CompactionSettings, SampleRow, State, compact_sample,
     paper_amplitude_near,
@@ -26,7 +27,6 @@ use crate::prepare::ballistic::{self, BallisticParams, DepositWidth};
 use crate::prepare::dla::{self, DlaParams};
 use crate::prepare::{DiscInit, Radii, Sample, max_overlap};
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -264,15 +264,8 @@ pub fn run(a: Args) -> Result<()> {
         Compaction::Uniaxial => (a.nu / nu0).ln(),
         Compaction::Biaxial => 0.5 * (a.nu / nu0).ln(),
     };
-    let pb = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new((duration / a.sim.dt).ceil() as u64)
-    };
-    pb.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps ({eta} left)")
-            .expect("template"),
-    );
+    let pb = progress_bar((duration / a.sim.dt).ceil() as u64, a.quiet);
+    pb.set_message("steps");
     let t1 = Instant::now();
     let settings = CompactionSettings {
         mode,

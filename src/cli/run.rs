@@ -16,10 +16,10 @@
 //! (counted in the summary); a solver error or a non-finite state aborts the run (exit 1).
 
 use crate::engine::observables::box_stress;
+use crate::experiment::batch::progress_bar;
 use crate::output::AtomicDir;
 use crate::scene::Scene;
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 /// Arguments of `kneader run`.
@@ -82,15 +82,7 @@ pub fn run(args: Args) -> Result<()> {
         "step_time_s",
     ])?;
 
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(scene.steps)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {elapsed} < {eta}  {msg}")
-            .expect("valid template"),
-    );
+    let bar = progress_bar(scene.steps, args.quiet);
     let (mut worst, mut not_converged, mut max_iters) = (0.0f64, 0u64, 0usize);
     for _ in 0..scene.steps {
         let rep = world.step(solver.as_mut()).with_context(|| name.clone())?;
@@ -124,7 +116,7 @@ pub fn run(args: Args) -> Result<()> {
         bar.inc(1);
         if rep.step % 100 == 0 {
             bar.set_message(format!(
-                "{} contacts, {} iterations",
+                "steps, {} contacts, {} iterations",
                 rep.contacts, rep.info.iterations
             ));
         }

@@ -153,8 +153,8 @@ fn num(x: f64) -> String {
 /// The options that give exactly `c` (preset plus every field that has an option).
 fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String> {
     let nus: Vec<String> = c.nus.iter().map(|&x| num(x)).collect();
-    let mut v: Vec<String> = vec!["experiment".into(), "--preset".into(), c.preset.clone()];
-    let pairs: Vec<(&str, String)> = if c.preset == "limit" {
+    let mut v: Vec<String> = vec!["experiment".into(), "--preset".into(), c.preset.to_string()];
+    let pairs: Vec<(&str, String)> = if c.preset == crate::experiment::Preset::Limit {
         // The study sets dt, tol, I_c, the guard and the spread itself (and refuses them).
         vec![
             ("--n", c.n.to_string()),
@@ -217,11 +217,11 @@ pub fn experiment(a: &super::experiment::Args, dir: &Path) -> Result<()> {
     if threads == 0 {
         bail!("--threads 0: a task needs at least 1 thread");
     }
-    let (task_args, run_s) = if a.preset == "limit" {
-        let base = crate::experiment::limit::base_config(a)?;
+    let (task_args, run_s) = if a.preset == crate::experiment::Preset::Limit {
+        let base = super::experiment::config(a)?;
         let args = experiment_args(&base, threads);
         // The tasks must compute this very study: check that their options give it.
-        if crate::experiment::limit::base_config(&parse_experiment(&args)?)? != base {
+        if super::experiment::config(&parse_experiment(&args)?)? != base {
             bail!("the study's configuration cannot be written as task options");
         }
         let runs = crate::experiment::limit::study_runs(&base, Path::new(""));

@@ -36,8 +36,68 @@ pub fn peak_rss_mb() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// Measure one state; returns CSV lines (no header).
-pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<String>> {
+/// One line of `scaling.csv` (columns [`COLUMNS`]): one solver on the problem of one state.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ScalingRow {
+    /// Discs N.
+    pub discs: usize,
+    /// Contacts of the problem.
+    pub contacts: usize,
+    /// Rows of the problem.
+    pub rows: usize,
+    /// Median wall time of a kneading step (s).
+    pub step_s: f64,
+    /// Time of one NSGS sweep (s).
+    pub sweep_s: f64,
+    /// Solver variant.
+    pub solver: String,
+    /// Its tolerance.
+    pub tol: f64,
+    /// Status of the solve (`error: ...` if it could not run).
+    pub status: String,
+    /// Iterations.
+    pub iterations: usize,
+    /// Exact-law residual of the solution.
+    pub residual_exact: f64,
+    /// Wall time of the solve (s).
+    pub time_s: f64,
+    /// Peak RSS of the measuring process so far (MB).
+    pub peak_rss_mb: f64,
+}
+
+impl ScalingRow {
+    /// The CSV line (no newline): times and residuals in `{:e}`, the RSS to 0.1 MB.
+    pub fn line(&self) -> String {
+        format!(
+            "{},{},{},{:e},{:e},{},{:e},{},{},{:e},{:e},{:.1}",
+            self.discs,
+            self.contacts,
+            self.rows,
+            self.step_s,
+            self.sweep_s,
+            self.solver,
+            self.tol,
+            self.status,
+            self.iterations,
+            self.residual_exact,
+            self.time_s,
+            self.peak_rss_mb
+        )
+    }
+
+    /// Rows from CSV lines without a header (what [`ScalingRow::line`] writes).
+    pub fn parse(text: &str) -> Result<Vec<ScalingRow>> {
+        csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(text.as_bytes())
+            .deserialize()
+            .collect::<Result<Vec<ScalingRow>, csv::Error>>()
+            .context("scaling rows")
+    }
+}
+
+/// Measure one state: one row per solver.
+pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<ScalingRow>> {
     let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
     let seg = Segment::for_state(&state, None, DEFAULT_DT, None, 0, skip.max(1))?;
     let mut world = seg.world(&state)?;
@@ -69,15 +129,20 @@ pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<St
         };
         let t = t0.elapsed().as_secs_f64();
         let res = residuals(&p, &r);
-        out.push(format!(
-            "{},{},{},{step_s:e},{sweep_s:e},{},{tol:e},{status},{its},{:e},{t:e},{:.1}",
-            state.discs.len(),
-            p.len(),
-            p.row_count(),
-            cfg.label(),
-            res.exact,
-            peak_rss_mb()
-        ));
+        out.push(ScalingRow {
+            discs: state.discs.len(),
+            contacts: p.len(),
+            rows: p.row_count(),
+            step_s,
+            sweep_s,
+            solver: cfg.label(),
+            tol,
+            status,
+            iterations: its,
+            residual_exact: res.exact,
+            time_s: t,
+            peak_rss_mb: peak_rss_mb(),
+        });
     }
     Ok(out)
 }
@@ -114,5 +179,28 @@ mod tests {
         assert!((loglog_slope(&x, &y) - 1.1).abs() < 1e-12);
         assert!(loglog_slope(&x[..1], &y[..1]).is_nan());
         assert!(peak_rss_mb() > 0.0 || peak_rss_mb().is_nan());
+    }
+
+    #[test]
+    fn rows_round_trip_through_their_lines() {
+        let r = ScalingRow {
+            discs: 250,
+            contacts: 512,
+            rows: 1400,
+            step_s: 1.25e-3,
+            sweep_s: 3.1e-5,
+            solver: "nsgs-cold".into(),
+            tol: 1e-4,
+            status: "converged".into(),
+            iterations: 17,
+            residual_exact: 9.5e-5,
+            time_s: 2.5e-4,
+            peak_rss_mb: 41.2,
+        };
+        let text = format!("{}\n{}\n", r.line(), r.line());
+        let back = ScalingRow::parse(&text).unwrap();
+        assert_eq!(back, [r.clone(), r.clone()]);
+        assert_eq!(back[0].line(), r.line());
+        assert!(ScalingRow::parse("250,512,x").is_err());
     }
 }

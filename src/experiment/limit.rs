@@ -40,12 +40,11 @@
 //! outside it if `|Δ| − 2 SE ≥ 2 %`; in between the study cannot resolve the question at this
 //! R and N, and says so.
 
-use super::{Config, analysis, compute_run, open_dir, run_done};
+use super::batch::{self, BatchOptions, Jobs, Outcome};
+use super::{Config, RunRecord, RunSpec, analysis, compute_run, open_dir, run_done};
 use crate::output::write_atomic;
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
 use anyhow::{Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -201,52 +200,9 @@ pub fn tail(cfg: &Config, dir: &Path) -> Result<(f64, f64, f64)> {
     Ok((bad as f64 / v.len() as f64, median, v[v.len() - 1]))
 }
 
-/// The base configuration of the study from the command's options; every option the study
-/// sets itself is refused by name.
-pub fn base_config(a: &crate::cli::experiment::Args) -> Result<Config> {
-    let mut base = Config::preset("quick")?;
-    base.preset = "limit".into();
-    base.n = a.n.unwrap_or(60);
-    base.runs = a.repetitions.unwrap_or(3);
-    base.periods = a.periods.unwrap_or(3);
-    // One volume fraction per study (default 0.42): the statistics pool both preparations.
-    if let Some(nu) = &a.nu {
-        if nu.len() != 1 {
-            bail!(
-                "--preset limit studies one volume fraction at a time: --nu takes one value, got {}",
-                nu.len()
-            );
-        }
-        base.nus = nu.clone();
-    }
-    // Every other option would be silently ignored: refuse it by name.
-    let refused = [
-        ("--dt", a.dt.is_some()),
-        ("--tol", a.tol.is_some()),
-        ("--ic", a.ic.is_some()),
-        ("--cohesion", a.cohesion.is_some()),
-        ("--radius-spread", a.radius_spread.is_some()),
-        ("--overlap-budget", a.overlap_budget.is_some()),
-        ("--guard-levels", a.guard_levels.is_some()),
-    ];
-    if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
-        bail!(
-            "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --runs, --threads"
-        );
-    }
-    if let Some(s) = a.seed {
-        base.seed = s;
-    }
-    if let Some(f) = a.focus {
-        base.focus = f;
-    }
-    base.validate()?;
-    Ok(base)
-}
-
 /// The global run list of the study: every variant directory once (the default configuration
 /// shares one), its runs in order, as (configuration, directory, run).
-pub fn study_runs(base: &Config, root: &Path) -> Vec<(Config, PathBuf, super::RunSpec)> {
+pub fn study_runs(base: &Config, root: &Path) -> Vec<(Config, PathBuf, RunSpec)> {
     let mut all = Vec::new();
     let mut seen = Vec::new();
     for v in &variants(base) {
@@ -265,7 +221,7 @@ pub fn study_runs(base: &Config, root: &Path) -> Vec<(Config, PathBuf, super::Ru
 /// Is `dir` the root of a limit study (a `default/` experiment of preset `limit`)?
 pub fn is_study(dir: &Path) -> bool {
     !dir.join("experiment.toml").exists()
-        && Config::read(&dir.join("default")).is_ok_and(|c| c.preset == "limit")
+        && Config::read(&dir.join("default")).is_ok_and(|c| c.preset == super::Preset::Limit)
 }
 
 /// Merge limit studies computed separately (`--runs` subsets, e.g. the tasks of a job array)
@@ -302,15 +258,18 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<()> {
     report(out, &base, &variants(&base))
 }
 
-/// Run the study (the `limit` preset of `kneader experiment`).
-pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
-    let base = base_config(a)?;
-    let root = &a.out;
+/// Run the study of `base` (a configuration of preset `limit`) in `root`: compute the runs
+/// `runs` (default: all) of the global run list ([`study_runs`]) that are not done, then, if
+/// none is missing, write the report. Returns the batch outcome; failed runs are an error
+/// after the others finished.
+pub fn run(
+    base: &Config,
+    root: &Path,
+    runs: Option<&str>,
+    opts: &BatchOptions,
+) -> Result<Outcome<RunRecord>> {
     std::fs::create_dir_all(root)?;
-    let vars = variants(&base);
-    // The global run list: every variant directory once, its runs in order. `--runs a..b`
-    // selects from it, as for an ordinary experiment.
-    let all = study_runs(&base, root);
+    let all = study_runs(base, root);
     let mut seen: Vec<&PathBuf> = Vec::new();
     for (c, d, _) in &all {
         if !seen.contains(&d) {
@@ -318,69 +277,49 @@ pub fn run_cli(a: &crate::cli::experiment::Args) -> Result<()> {
             seen.push(d);
         }
     }
-    let range = match &a.runs {
+    let range = match runs {
         Some(r) => super::parse_runs(r, all.len())?,
         None => 0..all.len(),
     };
-    let jobs: Vec<_> = all[range.clone()]
-        .iter()
-        .filter(|(_, d, spec)| !run_done(d, spec))
-        .cloned()
-        .collect();
+    let done = |(_, d, s): &(Config, PathBuf, RunSpec)| run_done(d, s);
     eprintln!(
         "kneader experiment --preset limit: {} variants, {} runs in the list, {} runs to compute (of runs {}..{}) in {}",
         seen.len(),
         all.len(),
-        jobs.len(),
+        all[range.clone()].iter().filter(|j| !done(j)).count(),
         range.start,
         range.end,
         root.display()
     );
-    let total: u64 = jobs.iter().map(|(c, _, s)| c.knead_steps(s)).sum();
-    let pb = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
+    let jobs = Jobs {
+        list: &all,
+        range,
+        done: &done,
+        name: &|(_, d, s)| format!("{}/{}", d.display(), s.id()),
+        units: &|(c, _, s)| c.knead_steps(s),
+        unit_name: "steps",
     };
-    pb.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps ({eta} left)")
-            .expect("template"),
-    );
-    let work = || -> Vec<String> {
-        jobs.par_iter()
-            .filter_map(|(c, d, s)| {
-                let progress = |k: u64| pb.inc(k);
-                compute_run(c, s, d, &progress)
-                    .err()
-                    .map(|e| format!("{}/{}: {e:#}", d.display(), s.id()))
-            })
-            .collect()
-    };
-    let failed = match a.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
-            .build()?
-            .install(work),
-        None => work(),
-    };
-    pb.finish_and_clear();
-    if !failed.is_empty() {
+    let out = batch::run(&jobs, opts, |(c, d, s), p| {
+        compute_run(c, s, d, &|k| p.advance(k))
+    })?;
+    if !out.failed.is_empty() {
         bail!(
             "{} run(s) failed (rerun to retry): {}",
-            failed.len(),
-            failed.join(" | ")
+            out.failed.len(),
+            out.failures()
         );
     }
-    let missing = all.iter().filter(|(_, d, s)| !run_done(d, s)).count();
-    if missing > 0 {
+    if out.missing > 0 {
         eprintln!(
-            "kneader experiment --preset limit: {missing} of {} runs still missing in {}; compute them (--runs) and merge the study folders with `kneader aggregate A B --out C` (it writes the report)",
+            "kneader experiment --preset limit: {} of {} runs still missing in {}; compute them (--runs) and merge the study folders with `kneader aggregate A B --out C` (it writes the report)",
+            out.missing,
             all.len(),
             root.display()
         );
-        return Ok(());
+        return Ok(out);
     }
-    report(root, &base, &vars)
+    report(root, base, &variants(base))?;
+    Ok(out)
 }
 
 /// Relative change `x/x0 − 1` and its standard error (both SEs combined).
@@ -621,10 +560,11 @@ fn counters(cfg: &Config, dir: &Path) -> Result<(f64, u64, u64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiment::Preset;
 
     #[test]
     fn variants_change_one_parameter_tenfold_and_share_the_default() {
-        let base = Config::preset("quick").unwrap();
+        let base = Config::preset(Preset::Quick);
         let vars = variants(&base);
         let values = |axis| -> Vec<f64> {
             vars.iter()
@@ -664,7 +604,7 @@ mod tests {
 
     #[test]
     fn matched_tolerance_keeps_the_kinematic_accuracy_and_is_never_looser() {
-        let base = Config::preset("quick").unwrap();
+        let base = Config::preset(Preset::Quick);
         let tol = |axis, value| {
             variants(&base)
                 .into_iter()

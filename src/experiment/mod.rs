@@ -20,6 +20,7 @@
 //! a resumed, a distributed and a single-machine experiment give bit-identical results.
 
 pub mod analysis;
+pub mod batch;
 pub mod limit;
 
 use crate::knead::physics::KneadPhysics;
@@ -32,6 +33,7 @@ use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
 use crate::prepare::dla::{DlaParams, grow};
 use crate::prepare::{Radii, Sample};
 use anyhow::{Context, Result, bail};
+use batch::{BatchOptions, Jobs, Outcome};
 use ccp_solvers::SolverSpec;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -80,12 +82,63 @@ impl fmt::Display for Prep {
     }
 }
 
+/// The named configurations of [`Config::preset`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// A smoke test of the machinery (seconds), not physics: coarse step and tolerance.
+    Tiny,
+    /// N = 100, ν = 0.42, 3 runs, 3 periods (minutes).
+    Quick,
+    /// The paper's statistics: N = 1000, ν = 0.42 and 0.63, 20 runs, 10 periods.
+    Paper,
+    /// The quasi-static limit study ([`limit`]): its base configuration (the quick preset at
+    /// N = 60), varied by the study.
+    Limit,
+}
+
+impl Preset {
+    /// All presets, in the order of help texts.
+    pub const ALL: [Preset; 4] = [Preset::Tiny, Preset::Quick, Preset::Paper, Preset::Limit];
+
+    /// Stable name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Preset::Tiny => "tiny",
+            Preset::Quick => "quick",
+            Preset::Paper => "paper",
+            Preset::Limit => "limit",
+        }
+    }
+}
+
+impl fmt::Display for Preset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A preset name that does not exist.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown preset '{0}' (choose one of: tiny, quick, paper, limit)")]
+pub struct UnknownPreset(pub String);
+
+impl std::str::FromStr for Preset {
+    type Err = UnknownPreset;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.as_str() == s)
+            .ok_or_else(|| UnknownPreset(s.to_string()))
+    }
+}
+
 /// Everything that defines an experiment's results (saved as `experiment.toml`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
-    /// Preset name it came from.
-    pub preset: String,
+    /// Preset it came from.
+    pub preset: Preset,
     /// Discs per sample.
     pub n: usize,
     /// Volume fractions.
@@ -108,7 +161,7 @@ pub struct Config {
     /// Rate number I_c.
     pub ic: f64,
     /// Amplitude measure (natural, engineering).
-    pub strain: String,
+    pub strain: StrainMeasure,
     /// Base seed.
     pub seed: u64,
     /// Overlap budget of the solver guard per step (units of r).
@@ -124,11 +177,10 @@ pub struct Config {
 }
 
 impl Config {
-    /// A named preset: `tiny` (tests, seconds), `quick` (minutes), `paper` (the paper's
-    /// statistics). Unknown names are an error naming the choices.
-    pub fn preset(name: &str) -> Result<Config> {
+    /// The configuration of a preset (see [`Preset`]).
+    pub fn preset(preset: Preset) -> Config {
         let base = |n, nus: Vec<f64>, runs, periods| Config {
-            preset: name.to_string(),
+            preset,
             n,
             nus,
             runs,
@@ -139,26 +191,25 @@ impl Config {
             tol: crate::knead::DEFAULT_TOL,
             max_iter: 0,
             ic: crate::knead::DEFAULT_IC,
-            strain: "natural".into(),
+            strain: StrainMeasure::Natural,
             seed: 1,
             overlap_budget: crate::knead::guard::DEFAULT_OVERLAP_BUDGET,
             guard_levels: crate::knead::guard::DEFAULT_LEVELS,
             radius_spread: DEFAULT_RADIUS_SPREAD,
             focus: crate::knead::DEFAULT_FOCUS,
         };
-        Ok(match name {
-            // A smoke test of the machinery (seconds), not physics: coarse step and tolerance.
-            "tiny" => Config {
+        match preset {
+            Preset::Tiny => Config {
                 dt: 2e-3,
                 every: 5,
                 tol: 1e-3,
                 guard_levels: 0,
                 ..base(30, vec![0.42], 2, 2)
             },
-            "quick" => base(100, vec![0.42], 3, 3),
-            "paper" => base(1000, vec![0.42, 0.63], 20, 10),
-            _ => bail!("unknown preset '{name}' (choose one of: tiny, quick, paper, limit)"),
-        })
+            Preset::Quick => base(100, vec![0.42], 3, 3),
+            Preset::Paper => base(1000, vec![0.42, 0.63], 20, 10),
+            Preset::Limit => base(60, vec![0.42], 3, 3),
+        }
     }
 
     /// Check the configuration (one-line errors naming the field).
@@ -208,19 +259,9 @@ impl Config {
             .ok_or_else(|| anyhow::anyhow!("no kneading amplitude for volume fraction {nu} (the paper's are 0.36 at 0.42, 0.16 at 0.63)"))
     }
 
-    /// The strain measure.
-    pub fn strain_measure(&self) -> Result<StrainMeasure> {
-        self.strain
-            .parse::<StrainMeasure>()
-            .map_err(|e| anyhow::anyhow!("strain: {e}"))
-    }
-
     /// The signal for ν.
     pub fn signal(&self, nu: f64) -> Result<KneadSignal> {
-        Ok(KneadSignal::new(
-            self.amplitude(nu)?,
-            self.strain_measure()?,
-        )?)
+        Ok(KneadSignal::new(self.amplitude(nu)?, self.strain)?)
     }
 
     /// The solver spec: `solver` at `tol`, capped at `max_iter` (if > 0), with `focus` focus
@@ -541,6 +582,47 @@ pub fn compute_run(
     )?;
     run_dir.commit()?;
     Ok(rec)
+}
+
+/// Compute the runs `runs` (default: all) of `cfg`'s run list into `dir` (started or resumed
+/// with [`open_dir`]; finished runs skipped) with the batch driver ([`batch`]).
+pub fn compute_runs(
+    cfg: &Config,
+    dir: &Path,
+    runs: Option<&str>,
+    opts: &BatchOptions,
+) -> Result<Outcome<RunRecord>> {
+    open_dir(cfg, dir)?;
+    let list = cfg.run_list();
+    let range = match runs {
+        Some(s) => parse_runs(s, list.len())?,
+        None => 0..list.len(),
+    };
+    let done = |s: &RunSpec| run_done(dir, s);
+    let todo = list[range.clone()].iter().filter(|s| !done(s)).count();
+    eprintln!(
+        "kneader experiment: preset {}, {} runs in the list, computing {} of runs {}..{} ({} already done) with I_c = {:e}, dt = {:e}, tol = {:e}",
+        cfg.preset,
+        list.len(),
+        todo,
+        range.start,
+        range.end,
+        range.len() - todo,
+        cfg.ic,
+        cfg.dt,
+        cfg.tol
+    );
+    let jobs = Jobs {
+        list: &list,
+        range,
+        done: &done,
+        name: &RunSpec::id,
+        units: &|s| cfg.knead_steps(s),
+        unit_name: "steps",
+    };
+    Ok(batch::run(&jobs, opts, |spec, p| {
+        compute_run(cfg, spec, dir, &|k| p.advance(k))
+    })?)
 }
 
 /// Is the run finished in `dir`?

@@ -17,8 +17,9 @@
 //! - [`parts`]: `hardcases.toml`, the results of a suite or of part of it (`--runs a..b`), and
 //!   the merge of parts into the whole suite's report (`kneader aggregate`).
 //!
-//! [`run_suite`] runs a list of cases with a list of solvers, in a fixed order (cases outer):
-//! the suite's run list, of which [`run_part`] runs a range.
+//! The suite's run list is every case with every solver, cases outer: run `i` is case `i / S`
+//! with solver `i % S` ([`run_one`]); `kneader hardcases` runs a range of it, one run after the
+//! other, through the batch driver ([`crate::experiment::batch`]).
 
 pub mod case;
 pub mod generators;
@@ -47,41 +48,17 @@ pub fn load_dir(dir: &Path, size: Size, only: &[String]) -> Result<Vec<CaseInsta
     Ok(out)
 }
 
-/// Run every case with every solver (cases outer, solvers inner); `progress` is called after
-/// each run.
-pub fn run_suite(
+/// Run `i` of the suite's run list (case `i / S` with solver `i % S`, S the number of
+/// solvers), with wall-time budget `budget` seconds per run.
+pub fn run_one(
     cases: &[CaseInstance],
     solvers: &[SolverSpec],
     budget: Option<f64>,
-    progress: impl FnMut(&CaseResult),
-) -> Vec<CaseResult> {
-    run_part(
-        cases,
-        solvers,
+    i: usize,
+) -> CaseResult {
+    run_case(
+        &cases[i / solvers.len()],
+        &solvers[i % solvers.len()],
         budget,
-        0..cases.len() * solvers.len(),
-        progress,
     )
-}
-
-/// Run the runs `range` of the suite's run list (run i: case i / S with solver i % S, S the
-/// number of solvers); `progress` is called after each run.
-pub fn run_part(
-    cases: &[CaseInstance],
-    solvers: &[SolverSpec],
-    budget: Option<f64>,
-    range: std::ops::Range<usize>,
-    mut progress: impl FnMut(&CaseResult),
-) -> Vec<CaseResult> {
-    let mut out = Vec::new();
-    for i in range {
-        let r = run_case(
-            &cases[i / solvers.len()],
-            &solvers[i % solvers.len()],
-            budget,
-        );
-        progress(&r);
-        out.push(r);
-    }
-    out
 }

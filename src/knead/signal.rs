@@ -39,8 +39,9 @@ pub enum SignalError {
     Measure(String),
 }
 
-/// What the amplitude is measured in.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// What the amplitude is measured in (written as its name in `experiment.toml`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum StrainMeasure {
     /// Logarithmic strain `ln(L/L_0)`.
     #[default]

@@ -88,6 +88,7 @@ pub fn task_limit(run_s: &[f64], plan: &Plan, threads: usize, safety: f64) -> Mi
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiment::Preset;
 
     fn cpu(cfg: &Config) -> f64 {
         cfg.run_list().iter().map(|s| run_cpu_s(cfg, s)).sum()
@@ -97,23 +98,23 @@ mod tests {
     fn the_model_reproduces_its_calibration_within_its_stated_margins() {
         // Paper-size fraction: 775 s CPU measured (module docs); the model adds one period of
         // steps per run for the compaction, where 0.3-1 were measured: 1.0-1.4x.
-        let mut frac = Config::preset("paper").unwrap();
+        let mut frac = Config::preset(Preset::Paper);
         frac.runs = 1;
         frac.periods = 2;
         let r = cpu(&frac) / 775.0;
         assert!((1.0..1.4).contains(&r), "paper fraction: {r}");
         // Quick preset: 75 s CPU measured (notes/kneading.md section 6).
-        let r = cpu(&Config::preset("quick").unwrap()) / 75.0;
+        let r = cpu(&Config::preset(Preset::Quick)) / 75.0;
         assert!((0.8..1.6).contains(&r), "quick: {r}");
         // A paper run is about a quarter of an hour of CPU (notes/kneading.md: ~14 min).
-        let paper = Config::preset("paper").unwrap();
+        let paper = Config::preset(Preset::Paper);
         let mean = cpu(&paper) / paper.run_list().len() as f64;
         assert!((600.0..1500.0).contains(&mean), "paper run: {mean} s");
     }
 
     #[test]
     fn tighter_tolerances_and_slower_rates_cost_more() {
-        let base = Config::preset("quick").unwrap();
+        let base = Config::preset(Preset::Quick);
         let spec = base.run_list()[0];
         let t = |c: Config| run_cpu_s(&c, &spec) / run_cpu_s(&base, &spec);
         let tol = t(Config {
