@@ -19,7 +19,7 @@ pub struct Args {
     /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
     /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
-    pub preset: Preset,
+    pub preset: String,
     /// Output directory (created; an existing one with the same settings is resumed).
     #[arg(long)]
     pub out: PathBuf,
@@ -81,8 +81,9 @@ pub struct Args {
 /// varies dt, tol, I_c, the guard and the spread itself: those options are refused by name, and
 /// it studies one volume fraction at a time.
 pub fn config(a: &Args) -> Result<Config> {
-    let mut c = Config::preset(a.preset);
-    if a.preset == Preset::Limit {
+    let preset: Preset = a.preset.parse()?;
+    let mut c = Config::preset(preset);
+    if preset == Preset::Limit {
         let refused = [
             ("--dt", a.dt.is_some()),
             ("--tol", a.tol.is_some()),
@@ -162,7 +163,7 @@ pub fn run(a: Args) -> Result<()> {
         threads: a.threads,
         quiet: a.quiet,
     };
-    if a.preset == Preset::Limit {
+    if cfg.preset == Preset::Limit {
         limit::run(&cfg, &a.out, a.runs.as_deref(), &opts)?;
         return Ok(());
     }

@@ -217,36 +217,28 @@ pub fn experiment(a: &super::experiment::Args, dir: &Path) -> Result<()> {
     if threads == 0 {
         bail!("--threads 0: a task needs at least 1 thread");
     }
-    let (task_args, run_s) = if a.preset == crate::experiment::Preset::Limit {
-        let base = super::experiment::config(a)?;
-        let args = experiment_args(&base, threads);
-        // The tasks must compute this very study: check that their options give it.
-        if super::experiment::config(&parse_experiment(&args)?)? != base {
-            bail!("the study's configuration cannot be written as task options");
-        }
-        let runs = crate::experiment::limit::study_runs(&base, Path::new(""));
-        let s: Vec<f64> = runs
+    let cfg = super::experiment::config(a)?;
+    let args = experiment_args(&cfg, threads);
+    // The tasks must compute this very configuration: check that their options give it.
+    let back = super::experiment::config(&parse_experiment(&args)?)?;
+    if back != cfg {
+        bail!(
+            "the configuration cannot be written as task options ({})",
+            cfg.differences(&back).join("; ")
+        );
+    }
+    let run_s: Vec<f64> = if cfg.preset == crate::experiment::Preset::Limit {
+        crate::experiment::limit::study_runs(&cfg, Path::new(""))
             .iter()
             .map(|(c, _, spec)| estimate::run_cpu_s(c, spec))
-            .collect();
-        (args, s)
+            .collect()
     } else {
-        let cfg = super::experiment::config(a)?;
-        let args = experiment_args(&cfg, threads);
-        let back = super::experiment::config(&parse_experiment(&args)?)?;
-        if back != cfg {
-            bail!(
-                "the configuration cannot be written as task options ({})",
-                cfg.differences(&back).join("; ")
-            );
-        }
-        let s: Vec<f64> = cfg
-            .run_list()
+        cfg.run_list()
             .iter()
             .map(|spec| estimate::run_cpu_s(&cfg, spec))
-            .collect();
-        (args, s)
+            .collect()
     };
+    let task_args = args;
     let work = Work {
         name: format!("kneader-{}", a.preset),
         task_args,
