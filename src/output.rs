@@ -70,10 +70,28 @@ impl Drop for AtomicDir {
     }
 }
 
-/// Write `contents` to `path` atomically (temporary file + rename).
+/// Write `contents` to `path` atomically: to a hidden temporary sibling
+/// (`.NAME.partial-PID`, never taken for a result) renamed into place. Temporaries of the
+/// same file left by a killed earlier process are removed once the file is written.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
-    let tmp = path.with_extension(format!("partial-{}", std::process::id()));
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let stem = format!(".{name}.partial-");
+    let tmp = parent.join(format!("{stem}{}", std::process::id()));
     std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    if let Ok(rd) = std::fs::read_dir(parent) {
+        for e in rd.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&stem) {
+                std::fs::remove_file(e.path()).ok();
+            }
+        }
+    }
     Ok(())
 }

@@ -93,6 +93,25 @@ fn tree(dir: &Path, keep: &dyn Fn(&str) -> bool) -> BTreeMap<String, Vec<u8>> {
         .collect()
 }
 
+/// Panics with the names of the files that differ (missing, extra, or different bytes) instead
+/// of printing the whole trees.
+fn assert_same_tree(got: &BTreeMap<String, Vec<u8>>, want: &BTreeMap<String, Vec<u8>>, what: &str) {
+    let mut diffs = Vec::new();
+    for (k, v) in want {
+        match got.get(k) {
+            None => diffs.push(format!("{k}: missing")),
+            Some(g) if g != v => diffs.push(format!("{k}: {} bytes, want {}", g.len(), v.len())),
+            _ => {}
+        }
+    }
+    diffs.extend(
+        got.keys()
+            .filter(|k| !want.contains_key(*k))
+            .map(|k| format!("{k}: extra")),
+    );
+    assert!(diffs.is_empty(), "{what}: {}", diffs.join("; "));
+}
+
 fn hidden_entries(dir: &Path) -> usize {
     std::fs::read_dir(dir).map_or(0, |rd| {
         rd.filter(|e| {
@@ -214,10 +233,10 @@ fn experiment_killed_at_several_moments_resumes_to_identical_results() {
         killed += was as usize;
         check_experiment_after_kill(&out, &reference);
         run_ok(&av);
-        assert_eq!(
-            tree(&out, &experiment_results),
-            reference,
-            "experiment killed {name} and resumed differs from the uninterrupted run"
+        assert_same_tree(
+            &tree(&out, &experiment_results),
+            &reference,
+            &format!("experiment killed {name} and resumed differs from the uninterrupted run"),
         );
         eprintln!(
             "experiment: {} partial director(y/ies) left by the kill in runs/",
@@ -363,10 +382,10 @@ fn record_killed_leaves_no_output_and_keeps_the_previous_one() {
             assert!(!out.exists(), "a killed record left {}", out.display());
         }
         run_ok(&av);
-        assert_eq!(
-            tree(&out, &all),
-            reference,
-            "record rerun after a kill differs"
+        assert_same_tree(
+            &tree(&out, &all),
+            &reference,
+            &format!("record rerun after a kill differs"),
         );
     }
     // Killed while replacing an earlier result: the earlier one stays until the new one is
@@ -383,10 +402,10 @@ fn record_killed_leaves_no_output_and_keeps_the_previous_one() {
     });
     killed += was as usize;
     if was {
-        assert_eq!(
-            tree(&out, &all),
-            reference,
-            "the earlier result was damaged by a kill"
+        assert_same_tree(
+            &tree(&out, &all),
+            &reference,
+            &format!("the earlier result was damaged by a kill"),
         );
     }
     assert!(killed >= 2, "only {killed} of 3 kills happened");
