@@ -7,7 +7,7 @@
 //! job array doing both ([`super::slurm`]).
 
 use crate::experiment::batch::BatchOptions;
-use crate::experiment::{Config, Preset, analysis, compute_runs, limit};
+use crate::experiment::{Config, Preset, analysis, compute_runs_with, limit};
 use anyhow::{Result, bail};
 use std::path::PathBuf;
 
@@ -69,6 +69,9 @@ pub struct Args {
     /// Worker threads (count); default: all cores (with --slurm: 1, the CPUs of each task).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// VTK and movie outputs (not part of the configuration: they do not change results).
+    #[command(flatten)]
+    pub views: crate::cli::view_opts::ViewOpts,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -92,6 +95,8 @@ pub fn config(a: &Args) -> Result<Config> {
             ("--radius-spread", a.radius_spread.is_some()),
             ("--overlap-budget", a.overlap_budget.is_some()),
             ("--guard-levels", a.guard_levels.is_some()),
+            ("--vtk-every", a.views.vtk_every.is_some()),
+            ("--movie", a.views.movie),
         ];
         if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
             bail!(
@@ -159,6 +164,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     a.slurm.refuse_without_slurm()?;
     let cfg = config(&a)?;
+    if a.views.vtk_every == Some(0) {
+        bail!("--vtk-every must be at least 1 (steps between VTK frames)");
+    }
     let opts = BatchOptions {
         threads: a.threads,
         quiet: a.quiet,
@@ -167,7 +175,7 @@ pub fn run(a: Args) -> Result<()> {
         limit::run(&cfg, &a.out, a.runs.as_deref(), &opts)?;
         return Ok(());
     }
-    let out = compute_runs(&cfg, &a.out, a.runs.as_deref(), &opts)?;
+    let out = compute_runs_with(&cfg, &a.out, a.runs.as_deref(), &opts, a.views.request())?;
     if !out.failed.is_empty() {
         bail!(
             "{} run(s) failed (finished runs are kept; rerun to retry): {}",

@@ -2,18 +2,22 @@
 //! write the time series, the states after one cycle and at the end, and a stress figure.
 //!
 //! Output directory (written atomically: it appears complete or not at all):
-//! `series.csv` (columns [`crate::knead::COLUMNS`]), `summary.md`, `state.csv` + `box.csv` (final
-//! state, can be kneaded further), `cycle1/{state.csv,box.csv,snapshot.svg,snapshot.png}` (t = T)
-//! and `stress.svg` / `stress.png` (σ_x, σ_y vs t/T).
+//! `series.csv` (columns [`crate::knead::COLUMNS`]), `summary.md`, `state.csv` + `box.csv` +
+//! `contacts.csv` (final state with the forces of its last step, can be kneaded further),
+//! `cycle1/{state.csv,box.csv,contacts.csv,snapshot.svg,snapshot.png}` (t = T, the picture with
+//! the force network) and `stress.svg` / `stress.png` (σ_x, σ_y vs t/T); with `--vtk-every K`
+//! `vtk/` (VTK frames and `packing.pvd`), with `--movie` `movie.png` ([`crate::views`]).
 
 use crate::experiment::batch::progress_bar;
+use crate::frame::Frame;
 use crate::knead::physics::{CohesionMapping, IC_PLATEAU_MAX, cohesion_of_ic, map_cohesion};
 use crate::knead::{
     DEFAULT_DT, DEFAULT_EVERY, DEFAULT_IC, DEFAULT_TOL, KneadPhysics, KneadSettings, KneadSignal,
-    State, StrainMeasure, knead, observe, paper_amplitude_near, steps_per_period,
+    State, StrainMeasure, knead_observed, observe, paper_amplitude_near, steps_per_period,
 };
 use crate::output::AtomicDir;
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
+use crate::views::{RunViews, save_state};
 use anyhow::{Context, Result, bail};
 use ccp_solvers::SolverSpec;
 use std::fmt::Write as _;
@@ -167,6 +171,9 @@ pub struct Args {
     /// written after contact-dynamics steps carry overlaps of the order of the solver tolerance.
     #[arg(long, default_value_t = 1e-2)]
     pub max_overlap: f64,
+    /// VTK and movie outputs.
+    #[command(flatten)]
+    pub views: crate::cli::view_opts::ViewOpts,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -226,21 +233,34 @@ pub fn run(a: Args) -> Result<()> {
     };
     let pb = progress_bar(total, a.quiet);
     pb.set_message("steps");
-    let out = knead(&mut world, &settings, |s| pb.set_position(s))?;
-    pb.finish_and_clear();
-
+    // The output directory first: the per-step outputs stream into it, and a bad request or an
+    // unwritable folder fails before any step.
     let dir = AtomicDir::create(&a.out)?;
+    let mut views = RunViews::new(dir.path(), a.views.request(), a.periods, spp)?;
+    let out = knead_observed(
+        &mut world,
+        &settings,
+        |s| pb.set_position(s),
+        |w, n| views.after_step(w, n),
+    )?;
+    pb.finish_and_clear();
+    views.finish(
+        &world,
+        (a.periods * spp) as i64,
+        &out.rows,
+        signal.period(),
+        &format!("nu = {nu:.3}, A = {amp}"),
+    )?;
     crate::output::write_atomic(
         &dir.file("series.csv"),
         observe::series_csv(&out.rows).as_bytes(),
     )?;
     State::of_world(&world).expect("box").write(dir.path())?;
-    for (k, st) in &out.snapshots {
-        let sub = dir.file(&format!("cycle{k}"));
-        std::fs::create_dir_all(&sub)?;
-        st.write(&sub)?;
-        st.write_snapshot(
-            &sub.join("snapshot"),
+    Frame::of_world(&world).write_contacts(dir.path())?;
+    for (k, f) in &out.snapshot_frames {
+        save_state(
+            &dir.file(&format!("cycle{k}")),
+            f,
             &format!("after {k} cycle(s), t = {k} T"),
         )?;
     }

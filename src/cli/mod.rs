@@ -12,6 +12,8 @@ pub mod record;
 pub mod run;
 pub mod slurm;
 pub mod solve;
+pub mod view_opts;
+pub mod vtk;
 
 /// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
 #[derive(Parser, Debug)]
@@ -43,6 +45,8 @@ pub enum Command {
     Record(record::Args),
     /// Compare solver variants and tolerances on recorded problems (optionally beside Siconos).
     Compare(compare::Args),
+    /// Write a saved state (state.csv, box.csv, contacts.csv) as VTK files for ParaView.
+    Vtk(vtk::Args),
 }
 
 /// Parse the command line and run; errors are printed on one line by `main`.
@@ -58,5 +62,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Hardcases(a) => hardcases::run(a),
         Command::Record(a) => record::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Vtk(a) => vtk::run(a),
     }
 }

@@ -6,21 +6,26 @@
 //!
 //! Output directory (written atomically: it appears complete or not at all):
 //! - `state.csv` (`id,x,y,theta,vx,vy,omega,r`) and `box.csv` (`xmin,xmax,ymin,ymax`): the
-//!   compacted sample, the input of `kneader knead`;
+//!   compacted sample, the input of `kneader knead`; `contacts.csv`: the contacts and forces of
+//!   its last compaction step ([`crate::frame`]);
 //! - `initial/state.csv`, `initial/box.csv`: the raw sample before compaction;
 //! - `compaction.csv`: one row per block of `--every` steps (block means), columns
 //!   [`COMPACTION_COLUMNS`]; `t` runs from −t_c to 0 (0 = end of compaction), stresses are
 //!   reduced `σ r / F_c` (compressive positive), `*_raw` in force per length;
-//! - `before.{svg,png}`, `after.{svg,png}` (the paper's Fig. 2 a–d), `compaction.{svg,png}`
+//! - `before.{svg,png}` (the raw sample with its touching pairs; it carries no forces yet),
+//!   `after.{svg,png}` (the compacted sample with its force network) (the paper's Fig. 2 a–d),
+//!   `compaction.{svg,png}`
 //!   (σ_xx, σ_yy against t, the left part of the paper's Fig. 3), `summary.md`.
 
 use crate::cli::knead::SimOpts;
 use crate::experiment::batch::progress_bar;
+use crate::frame::Frame;
 use crate::knead::{
     Compacted, Compaction, CompactionSettings, SampleRow, State, compact_sample,
     paper_amplitude_near,
 };
 use crate::output::{AtomicDir, write_atomic};
+use crate::plot::network::{Network, write_force_chains};
 use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
 use crate::prepare::ballistic::{self, BallisticParams, DepositWidth};
@@ -207,12 +212,10 @@ pub fn compaction_csv(rows: &[SampleRow], mode: Compaction, disc_area: f64, nu: 
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("CSV is UTF-8")
 }
 
-fn snapshot(stem: &Path, discs: &[DiscInit], sample: &State, title: String) -> Result<()> {
-    let opts = SnapshotOptions {
-        title,
-        size_px: 700,
-        ..Default::default()
-    };
+/// The raw sample: discs and the pairs that touch (within 1e-9 r), drawn thin grey — it has
+/// never been stepped, so it has no forces.
+fn snapshot_before(stem: &Path, discs: &[DiscInit], sample: &State, title: String) -> Result<()> {
+    let opts = SnapshotOptions::force_chains(title, 700, Network::touching(discs, 1e-9));
     write_svg(&stem.with_extension("svg"), discs, &sample.bbox, &opts)?;
     write_png(&stem.with_extension("png"), discs, &sample.bbox, &opts)?;
     Ok(())
@@ -307,7 +310,7 @@ pub fn run(a: Args) -> Result<()> {
         Kind::Ballistic => "ballistic deposit",
         Kind::Dla => "DLA cluster",
     };
-    snapshot(
+    snapshot_before(
         &dir.file("before"),
         &sample.discs,
         &initial,
@@ -317,11 +320,13 @@ pub fn run(a: Args) -> Result<()> {
         Compaction::Uniaxial => "uniaxially",
         Compaction::Biaxial => "biaxially",
     };
-    snapshot(
+    let fin_frame = Frame::of_world(&world);
+    fin_frame.write_contacts(dir.path())?;
+    write_force_chains(
         &dir.file("after"),
-        &fin_discs,
-        &fin,
-        format!("{kind}, compacted {how} to nu = {nu1:.3}"),
+        &fin_frame,
+        &format!("{kind}, compacted {how} to nu = {nu1:.3}"),
+        700,
     )?;
     let curve = |label: &str, y: Vec<f64>, c: usize| Curve {
         label: label.into(),

@@ -10,7 +10,9 @@
 //!   wall stresses, compressive positive, empty without a `[box]`; times in seconds);
 //! - `final.csv`: one row per disc — `id,x,y,theta,vx,vy,omega,r`;
 //! - `summary.md`: what was run and the worst residual / non-converged steps;
-//! - `scene.toml`: a copy of the input.
+//! - `scene.toml`: a copy of the input;
+//! - with `--vtk-every K`: `vtk/` with the VTK frames of every K-th step and the last one, and
+//!   `vtk/packing.pvd` ([`crate::vtk`]).
 //!
 //! A step whose solve does not converge is recorded with its status and the run goes on
 //! (counted in the summary); a solver error or a non-finite state aborts the run (exit 1).
@@ -19,6 +21,7 @@ use crate::engine::observables::box_stress;
 use crate::experiment::batch::progress_bar;
 use crate::output::AtomicDir;
 use crate::scene::Scene;
+use crate::vtk::VtkSeries;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 
@@ -31,6 +34,10 @@ pub struct Args {
     /// Output directory (created; replaced if it exists, once the run has finished).
     #[arg(long)]
     pub out: PathBuf,
+    /// Write VTK files for ParaView every K steps (count >= 1) into DIR/vtk/, collected in
+    /// DIR/vtk/packing.pvd (see notes/paraview.md).
+    #[arg(long, value_name = "K")]
+    pub vtk_every: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -60,6 +67,10 @@ pub fn run(args: Args) -> Result<()> {
     let mut world = scene.world;
 
     let dir = AtomicDir::create(&args.out)?;
+    let mut vtk = match args.vtk_every {
+        Some(k) => Some(VtkSeries::create(&dir.file("vtk"), k)?),
+        None => None,
+    };
     std::fs::write(dir.file("scene.toml"), &text).context("cannot copy the scene")?;
     let mut series =
         csv::Writer::from_path(dir.file("series.csv")).context("cannot create series.csv")?;
@@ -86,6 +97,9 @@ pub fn run(args: Args) -> Result<()> {
     let (mut worst, mut not_converged, mut max_iters) = (0.0f64, 0u64, 0usize);
     for _ in 0..scene.steps {
         let rep = world.step(solver.as_mut()).with_context(|| name.clone())?;
+        if let Some(v) = &mut vtk {
+            v.after_step(&world, rep.step as i64)?;
+        }
         let (sx, sy) = match box_stress(&world) {
             Some(b) => (num(b.sigma_x), num(b.sigma_y)),
             None => (String::new(), String::new()),
@@ -122,6 +136,9 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     bar.finish_and_clear();
+    if let Some(v) = vtk {
+        v.finish(&world, world.steps_done as i64)?;
+    }
     series.flush()?;
     drop(series);
 

@@ -477,6 +477,16 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
                         .with_context(|| format!("cannot copy {}", src.display()))?;
                 }
             }
+            // The movie of run 0, when it was asked for (`--movie`).
+            let movie = dir
+                .join("runs")
+                .join(&g.runs[0].record.id)
+                .join(crate::views::MOVIE_NAME);
+            if movie.is_file() {
+                let dst = fig_dir.join(format!("movie_{}_nu{}.png", g.prep, fmt_nu(nu)));
+                std::fs::copy(&movie, &dst)
+                    .with_context(|| format!("cannot copy {}", movie.display()))?;
+            }
         }
     }
     let panels: Vec<Panel> = cfg.nus.iter().map(|&nu| fig5_panel(&groups, nu)).collect();

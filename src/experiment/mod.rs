@@ -9,7 +9,9 @@
 //! - `experiment.toml` — the configuration ([`Config`]); a rerun or an aggregation must match it;
 //! - `runs/<prep>-nu<ν>-r<k>/` — one finished run, written atomically (it exists complete or not
 //!   at all): `run.toml` (identity, seed, counters), `compaction.csv`, `series.csv` (columns
-//!   [`crate::knead::COLUMNS`]), `compacted/` and `cycle1/` (state + snapshot pictures);
+//!   [`crate::knead::COLUMNS`]), `compacted/` and `cycle1/` (state, `contacts.csv` and the
+//!   force-chain picture `snapshot.{svg,png}`), with `--vtk-every` `vtk/` and with `--movie`
+//!   (run 0 of each preparation) `movie.png` ([`crate::views`]);
 //! - after the analysis ([`analysis`]): `curves/*.csv`, `figures/*.{svg,png}`, `summary.md`
 //!   (deterministic: computed only from the run files) and `timing.md` (wall times).
 //!
@@ -23,15 +25,17 @@ pub mod analysis;
 pub mod batch;
 pub mod limit;
 
+use crate::frame::Frame;
 use crate::knead::physics::KneadPhysics;
 use crate::knead::{
-    Compacted, Compaction, CompactionSettings, KneadSettings, KneadSignal, State, StrainMeasure,
-    compact_sample, knead, observe, steps_per_period,
+    Compacted, Compaction, CompactionSettings, KneadSettings, KneadSignal, StrainMeasure,
+    compact_sample, knead_observed, observe, steps_per_period,
 };
 use crate::output::{AtomicDir, write_atomic};
 use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
 use crate::prepare::dla::{DlaParams, grow};
 use crate::prepare::{Radii, Sample};
+use crate::views::{RunViews, ViewRequest, save_state};
 use anyhow::{Context, Result, bail};
 use batch::{BatchOptions, Jobs, Outcome};
 use ccp_solvers::SolverSpec;
@@ -493,9 +497,33 @@ pub fn compute_run(
     dir: &Path,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunRecord> {
+    compute_run_with(cfg, spec, dir, progress, ViewRequest::default())
+}
+
+/// [`compute_run`] with the per-step outputs of [`crate::views`]: VTK frames for every run,
+/// the movie for run 0 of each preparation (`runs/<id>/vtk/`, `runs/<id>/movie.png`).
+pub fn compute_run_with(
+    cfg: &Config,
+    spec: &RunSpec,
+    dir: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+    views: ViewRequest,
+) -> Result<RunRecord> {
     let t0 = std::time::Instant::now();
     let physics = cfg.physics();
     let settings = cfg.knead_settings(spec.nu)?;
+    // The run directory first: VTK frames stream into it (an unwritable folder fails here).
+    let run_dir = AtomicDir::create(&dir.join("runs").join(spec.id()))?;
+    let req = ViewRequest {
+        movie: views.movie && spec.k == 0,
+        ..views
+    };
+    let mut views = RunViews::new(
+        run_dir.path(),
+        req,
+        settings.periods,
+        settings.steps_per_period,
+    )?;
     let sample =
         raw_sample(cfg, spec).with_context(|| format!("run {}: preparation", spec.id()))?;
     let compaction = CompactionSettings {
@@ -520,16 +548,29 @@ pub fn compute_run(
         last = s;
     })
     .with_context(|| format!("run {}: compaction", spec.id()))?;
-    let compacted = State::of_world(&world).expect("box");
+    let compacted = Frame::of_world(&world);
     let prepare_s = t0.elapsed().as_secs_f64();
     let mut last = 0u64;
-    let out = knead(&mut world, &settings, |s| {
-        progress(s - last);
-        last = s;
-    })
+    let out = knead_observed(
+        &mut world,
+        &settings,
+        |s| {
+            progress(s - last);
+            last = s;
+        },
+        |w, n| views.after_step(w, n),
+    )
     .with_context(|| format!("run {}: kneading", spec.id()))?;
+    views
+        .finish(
+            &world,
+            (settings.periods * settings.steps_per_period) as i64,
+            &out.rows,
+            settings.signal.period(),
+            &format!("{}, nu = {}", spec.prep.label(), spec.nu),
+        )
+        .with_context(|| format!("run {}", spec.id()))?;
 
-    let run_dir = AtomicDir::create(&dir.join("runs").join(spec.id()))?;
     write_atomic(
         &run_dir.file("compaction.csv"),
         observe::series_csv(&comp.rows).as_bytes(),
@@ -538,7 +579,13 @@ pub fn compute_run(
         &run_dir.file("series.csv"),
         observe::series_csv(&out.rows).as_bytes(),
     )?;
-    for (name, st, title) in [
+    let cycle1 = out
+        .snapshot_frames
+        .iter()
+        .find(|(k, _)| *k == 1)
+        .map(|(_, f)| f)
+        .expect("t = T recorded");
+    for (name, frame, title) in [
         (
             "compacted",
             &compacted,
@@ -546,18 +593,11 @@ pub fn compute_run(
         ),
         (
             "cycle1",
-            &out.snapshots
-                .iter()
-                .find(|(k, _)| *k == 1)
-                .map(|(_, s)| s.clone())
-                .expect("t = T recorded"),
+            cycle1,
             format!("{}, after one cycle", spec.prep.label()),
         ),
     ] {
-        let sub = run_dir.file(name);
-        std::fs::create_dir_all(&sub)?;
-        st.write(&sub)?;
-        st.write_snapshot(&sub.join("snapshot"), &title)?;
+        save_state(&run_dir.file(name), frame, &title)?;
     }
     let rec = RunRecord {
         id: spec.id(),
@@ -592,6 +632,17 @@ pub fn compute_runs(
     runs: Option<&str>,
     opts: &BatchOptions,
 ) -> Result<Outcome<RunRecord>> {
+    compute_runs_with(cfg, dir, runs, opts, ViewRequest::default())
+}
+
+/// [`compute_runs`] with the per-step outputs of [`crate::views`] ([`compute_run_with`]).
+pub fn compute_runs_with(
+    cfg: &Config,
+    dir: &Path,
+    runs: Option<&str>,
+    opts: &BatchOptions,
+    views: ViewRequest,
+) -> Result<Outcome<RunRecord>> {
     open_dir(cfg, dir)?;
     let list = cfg.run_list();
     let range = match runs {
@@ -621,7 +672,7 @@ pub fn compute_runs(
         unit_name: "steps",
     };
     Ok(batch::run(&jobs, opts, |spec, p| {
-        compute_run(cfg, spec, dir, &|k| p.advance(k))
+        compute_run_with(cfg, spec, dir, &|k| p.advance(k), views)
     })?)
 }
 

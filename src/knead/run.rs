@@ -63,6 +63,9 @@ pub enum KneadError {
     /// A step failed.
     #[error("{0}")]
     Step(#[from] StepError),
+    /// The step observer (VTK output, movie frames) failed.
+    #[error("{0}")]
+    Observer(String),
 }
 
 /// Settings of one kneading run.
@@ -199,6 +202,8 @@ pub struct KneadOutput {
     pub rows: Vec<SampleRow>,
     /// States at t = k·T (k, state).
     pub snapshots: Vec<(usize, State)>,
+    /// The same instants with the contacts and forces of their last step (k, frame).
+    pub snapshot_frames: Vec<(usize, crate::frame::Frame)>,
     /// Start time t_0.
     pub t_start: f64,
     /// Initial strain ε_0.
@@ -275,7 +280,18 @@ pub fn start_step(
 pub fn knead(
     world: &mut World,
     settings: &KneadSettings,
+    progress: impl FnMut(u64),
+) -> Result<KneadOutput, KneadError> {
+    knead_observed(world, settings, progress, |_, _| Ok(()))
+}
+
+/// [`knead`], calling `observe(world, n)` after every step with the world at `t = n h` (step
+/// indices on the run's grid: `n0 + 1 ..= P S`); an observer error stops the run.
+pub fn knead_observed(
+    world: &mut World,
+    settings: &KneadSettings,
     mut progress: impl FnMut(u64),
+    mut observe: impl FnMut(&World, i64) -> Result<(), String>,
 ) -> Result<KneadOutput, KneadError> {
     settings.validate()?;
     let start = Instant::now();
@@ -299,6 +315,7 @@ pub fn knead(
     let mut out = KneadOutput {
         rows: Vec::with_capacity(((n_end - n0) / k + 1) as usize),
         snapshots: Vec::new(),
+        snapshot_frames: Vec::new(),
         t_start: n0 as f64 * h,
         eps0,
         l0: path.l0,
@@ -313,6 +330,7 @@ pub fn knead(
         world.time = t1;
         out.counts.add(&rep);
         acc.add(world, &rep, Some(area0));
+        observe(world, n + 1).map_err(KneadError::Observer)?;
         if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
             let tc = 0.5 * (block_start + n + 1) as f64 * h;
             let (lxe, lye) = (target[1] - target[0], target[3] - target[2]);
@@ -326,6 +344,8 @@ pub fn knead(
             if settings.snapshot_periods.contains(&kp) {
                 out.snapshots
                     .push((kp, State::of_world(world).expect("box")));
+                out.snapshot_frames
+                    .push((kp, crate::frame::Frame::of_world(world)));
             }
         }
     }

@@ -1,7 +1,11 @@
 //! # Pictures
 //!
-//! [`snapshot`]: configurations of discs in their box (the paper's Fig. 2).
+//! [`snapshot`]: configurations of discs in their box (the paper's Fig. 2), with the force
+//! network of [`network`] drawn over them; [`movie`]: an animated PNG of one kneading period;
+//! [`stress`]: line charts.
 
+pub mod movie;
+pub mod network;
 pub mod snapshot;
 pub mod stress;
 

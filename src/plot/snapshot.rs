@@ -2,7 +2,8 @@
 //!
 //! Discs as filled circles inside the box outline, aspect ratio 1:1 (one scale for x and y,
 //! y pointing up), optionally coloured by a per-disc value (e.g. a contact-force measure) with
-//! a colour bar.
+//! a colour bar, optionally with the force network drawn over them and its legend
+//! ([`super::network`]).
 //!
 //! - [`write_svg`] writes the SVG text directly: circles keep their exact (sub-pixel) centres
 //!   and radii. plotters' backend API takes integer pixel centres and radii, which visibly
@@ -12,8 +13,10 @@
 //!   plotters draw the box, the title and the colour bar labels (DejaVu/system sans-serif font)
 //!   and encode the PNG.
 
+use super::network::{self, Canvas, LEGEND_W, Network, Widths};
 use super::{PlotError, colormap};
 use crate::prepare::{DiscInit, Rect};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -35,6 +38,24 @@ pub struct SnapshotOptions {
     pub value_label: String,
     /// Uniform disc colour (RGB) when `values` is None.
     pub fill: (u8, u8, u8),
+    /// Force network drawn over the discs (with a legend); discs get a thin outline.
+    pub network: Option<Network>,
+    /// Region shown (default: the box); e.g. the largest box of a movie, so that frames keep
+    /// one scale while the box changes shape.
+    pub view: Option<Rect>,
+}
+
+impl SnapshotOptions {
+    /// Options of a force-chain picture: light discs, the network and its legend.
+    pub fn force_chains(title: String, size_px: u32, network: Network) -> Self {
+        SnapshotOptions {
+            size_px,
+            title,
+            fill: network::DISC_FILL,
+            network: Some(network),
+            ..Default::default()
+        }
+    }
 }
 
 impl Default for SnapshotOptions {
@@ -47,21 +68,31 @@ impl Default for SnapshotOptions {
             value_range: None,
             value_label: String::new(),
             fill: (60, 90, 150),
+            network: None,
+            view: None,
         }
     }
 }
 
 /// Pixel layout shared by the SVG and PNG writers.
-struct Layout {
+pub(crate) struct Layout {
     scale: f64,
     ox: f64,
     oy: f64,
-    w: u32,
-    h: u32,
-    box_w: f64,
-    box_h: f64,
+    /// Picture width and height (px).
+    pub w: u32,
+    pub h: u32,
+    /// Shown region (world).
+    view: Rect,
+    /// The box (world), outlined.
+    bbox: Rect,
+    /// Pixel size of the shown region.
+    view_w: f64,
+    view_h: f64,
     title_h: f64,
     bar: Option<(f64, f64)>,
+    /// Line widths of the network, if any.
+    widths: Option<Widths>,
 }
 
 impl Layout {
@@ -69,12 +100,16 @@ impl Layout {
         bbox: &Rect,
         opts: &SnapshotOptions,
         range: Option<(f64, f64)>,
+        r_typ: f64,
     ) -> Result<Self, PlotError> {
-        let (lx, ly) = (bbox.width(), bbox.height());
-        if !(lx.is_finite() && ly.is_finite() && lx > 0.0 && ly > 0.0) {
-            return Err(PlotError::Input(format!(
-                "box {bbox:?} has no positive finite size"
-            )));
+        let view = opts.view.unwrap_or(*bbox);
+        for r in [bbox, &view] {
+            let (lx, ly) = (r.width(), r.height());
+            if !(lx.is_finite() && ly.is_finite() && lx > 0.0 && ly > 0.0) {
+                return Err(PlotError::Input(format!(
+                    "box {r:?} has no positive finite size"
+                )));
+            }
         }
         if opts.size_px < 16 {
             return Err(PlotError::Input(format!(
@@ -82,30 +117,80 @@ impl Layout {
                 opts.size_px
             )));
         }
+        let (lx, ly) = (view.width(), view.height());
         let scale = opts.size_px as f64 / lx.max(ly);
-        let (box_w, box_h) = (lx * scale, ly * scale);
+        let (view_w, view_h) = (lx * scale, ly * scale);
         let m = opts.margin_px as f64;
         let title_h = if opts.title.is_empty() { 0.0 } else { 28.0 };
         let bar_w = if range.is_some() { 110.0 } else { 0.0 };
+        let legend_w = if opts.network.is_some() {
+            LEGEND_W
+        } else {
+            0.0
+        };
+        // The legend needs about 220 px of height.
+        let min_h = if opts.network.is_some() { 230.0 } else { 0.0 };
+        let widths = opts
+            .network
+            .as_ref()
+            .map(|n| Widths::new(n.scale_used(), r_typ * scale));
         Ok(Layout {
             scale,
             ox: m,
             oy: m + title_h,
-            w: (box_w + 2.0 * m + bar_w).ceil() as u32,
-            h: (box_h + 2.0 * m + title_h).ceil() as u32,
-            box_w,
-            box_h,
+            w: (view_w + 2.0 * m + bar_w + legend_w).ceil() as u32,
+            h: (view_h.max(min_h) + 2.0 * m + title_h).ceil() as u32,
+            view,
+            bbox: *bbox,
+            view_w,
+            view_h,
             title_h,
             bar: range,
+            widths,
         })
     }
     /// Pixel coordinates of a world point (y up → pixel row down).
-    fn px(&self, bbox: &Rect, x: f64, y: f64) -> (f64, f64) {
+    fn px(&self, x: f64, y: f64) -> (f64, f64) {
         (
-            self.ox + (x - bbox.xmin) * self.scale,
-            self.oy + (bbox.ymax - y) * self.scale,
+            self.ox + (x - self.view.xmin) * self.scale,
+            self.oy + (self.view.ymax - y) * self.scale,
         )
     }
+    /// Pixel rectangle of the box outline (x0, y0, x1, y1).
+    fn box_px(&self) -> (f64, f64, f64, f64) {
+        let (a, b) = (
+            self.px(self.bbox.xmin, self.bbox.ymax),
+            self.px(self.bbox.xmax, self.bbox.ymin),
+        );
+        (a.0, a.1, b.0, b.1)
+    }
+    /// Pixel rectangle of the shown region.
+    fn view_px(&self) -> (f64, f64, f64, f64) {
+        (
+            self.ox,
+            self.oy,
+            self.ox + self.view_w,
+            self.oy + self.view_h,
+        )
+    }
+    /// Left edge of the right-hand column (colour bar, legend).
+    fn right_x(&self) -> f64 {
+        self.ox + self.view_w + 20.0
+    }
+}
+
+/// Median radius (for line widths).
+fn typical_radius(discs: &[DiscInit]) -> f64 {
+    let mut r: Vec<f64> = discs
+        .iter()
+        .map(|d| d.r)
+        .filter(|r| r.is_finite())
+        .collect();
+    if r.is_empty() {
+        return 1.0;
+    }
+    r.sort_by(f64::total_cmp);
+    r[r.len() / 2]
 }
 
 /// Per-disc colours and the colour-scale range (None without values).
@@ -154,7 +239,8 @@ fn hex((r, g, b): (u8, u8, u8)) -> String {
     format!("#{r:02x}{g:02x}{b:02x}")
 }
 
-fn fmt_value(v: f64) -> String {
+/// A number for a label: 3 decimals, scientific for very large or small magnitudes.
+pub fn fmt_value(v: f64) -> String {
     if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-2) {
         format!("{v:.3e}")
     } else {
@@ -170,7 +256,7 @@ pub fn write_svg(
     opts: &SnapshotOptions,
 ) -> Result<(), PlotError> {
     let (cols, range) = disc_colours(discs, opts)?;
-    let l = Layout::new(bbox, opts, range)?;
+    let l = Layout::new(bbox, opts, range, typical_radius(discs))?;
     let mut s = String::with_capacity(64 * discs.len() + 1024);
     let _ = writeln!(
         s,
@@ -179,19 +265,35 @@ pub fn write_svg(
         h = l.h
     );
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let (vx0, vy0, vx1, vy1) = l.view_px();
     let _ = writeln!(
         s,
         r#"<clipPath id="box"><rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}"/></clipPath>"#,
-        l.ox, l.oy, l.box_w, l.box_h
+        vx0,
+        vy0,
+        vx1 - vx0,
+        vy1 - vy0
     );
     let uniform = opts.values.is_none();
-    if uniform {
-        let _ = writeln!(s, r#"<g clip-path="url(#box)" fill="{}">"#, hex(opts.fill));
+    let edge = if opts.network.is_some() {
+        format!(
+            r#" stroke="{}" stroke-width="0.6""#,
+            hex(network::DISC_EDGE)
+        )
     } else {
-        let _ = writeln!(s, r#"<g clip-path="url(#box)">"#);
+        String::new()
+    };
+    if uniform {
+        let _ = writeln!(
+            s,
+            r#"<g clip-path="url(#box)" fill="{}"{edge}>"#,
+            hex(opts.fill)
+        );
+    } else {
+        let _ = writeln!(s, r#"<g clip-path="url(#box)"{edge}>"#);
     }
     for (d, c) in discs.iter().zip(&cols) {
-        let (x, y) = l.px(bbox, d.x, d.y);
+        let (x, y) = l.px(d.x, d.y);
         let r = d.r * l.scale;
         if uniform {
             let _ = writeln!(s, r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r:.2}"/>"#);
@@ -203,12 +305,20 @@ pub fn write_svg(
             );
         }
     }
+    if let (Some(net), Some(w)) = (&opts.network, &l.widths) {
+        network::svg(&mut s, net, w, |x, y| l.px(x, y));
+    }
     let _ = writeln!(s, "</g>");
+    let (bx0, by0, bx1, by1) = l.box_px();
     let _ = writeln!(
         s,
         r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="none" stroke="black" stroke-width="1.5"/>"#,
-        l.ox, l.oy, l.box_w, l.box_h
+        bx0,
+        by0,
+        bx1 - bx0,
+        by1 - by0
     );
+    let font = r#"font-family="DejaVu Sans, sans-serif" font-size="12""#;
     if !opts.title.is_empty() {
         let _ = writeln!(
             s,
@@ -218,8 +328,9 @@ pub fn write_svg(
             xml_escape(&opts.title)
         );
     }
+    let mut right = l.right_x();
     if let Some((lo, hi)) = l.bar {
-        let (bx, by, bw, bh) = (l.ox + l.box_w + 20.0, l.oy, 18.0, l.box_h);
+        let (bx, by, bw, bh) = (right, l.oy, 18.0, l.view_h);
         let _ = writeln!(
             s,
             r#"<defs><linearGradient id="cbar" x1="0" y1="1" x2="0" y2="0">"#
@@ -237,7 +348,6 @@ pub fn write_svg(
             s,
             r#"<rect x="{bx:.1}" y="{by:.1}" width="{bw:.1}" height="{bh:.1}" fill="url(#cbar)" stroke="black"/>"#
         );
-        let font = r#"font-family="DejaVu Sans, sans-serif" font-size="12""#;
         let _ = writeln!(
             s,
             r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#,
@@ -259,6 +369,35 @@ pub fn write_svg(
             by + 0.5 * bh,
             xml_escape(&opts.value_label)
         );
+        right += 110.0;
+    }
+    if let (Some(net), Some(w)) = (&opts.network, &l.widths) {
+        let (head, entries) = network::legend(net, w);
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#,
+            right,
+            l.oy + 12.0,
+            xml_escape(&head)
+        );
+        for (k, e) in entries.iter().enumerate() {
+            let y = l.oy + 36.0 + 26.0 * k as f64;
+            let _ = writeln!(
+                s,
+                r#"<line x1="{:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="{}" stroke-width="{:.2}" stroke-linecap="round"/>"#,
+                right + 2.0,
+                right + 34.0,
+                hex(e.colour),
+                e.width
+            );
+            let _ = writeln!(
+                s,
+                r#"<text x="{:.1}" y="{:.1}" {font}>{}</text>"#,
+                right + 44.0,
+                y + 4.0,
+                xml_escape(&e.label)
+            );
+        }
     }
     let _ = writeln!(s, "</svg>");
     std::fs::write(path, s).map_err(|e| PlotError::Io(path.display().to_string(), e.to_string()))
@@ -270,72 +409,74 @@ fn xml_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// Write a PNG picture of the discs in the box.
-pub fn write_png(
-    path: &Path,
+/// The rasterised part of a PNG picture (discs, network lines, colour bar, legend samples) in
+/// an RGB buffer of `canvas` pixels (at least the layout's size; the picture is at the top
+/// left), and its layout.
+pub(crate) fn raster(
     discs: &[DiscInit],
     bbox: &Rect,
     opts: &SnapshotOptions,
-) -> Result<(), PlotError> {
+    canvas: Option<(u32, u32)>,
+) -> Result<(Vec<u8>, Layout, (u32, u32)), PlotError> {
     let (cols, range) = disc_colours(discs, opts)?;
-    let l = Layout::new(bbox, opts, range)?;
-    let (w, h) = (l.w as usize, l.h as usize);
+    let l = Layout::new(bbox, opts, range, typical_radius(discs))?;
+    let (cw, ch) = canvas.unwrap_or((l.w, l.h));
+    let (cw, ch) = (cw.max(l.w), ch.max(l.h));
+    let (w, h) = (cw as usize, ch as usize);
     let mut buf = vec![255u8; 3 * w * h];
-    // Anti-aliased discs, clipped to the box.
-    let (cx0, cy0, cx1, cy1) = (l.ox, l.oy, l.ox + l.box_w, l.oy + l.box_h);
-    for (d, &(cr, cg, cb)) in discs.iter().zip(&cols) {
-        let (x, y) = l.px(bbox, d.x, d.y);
-        let r = d.r * l.scale;
-        let i0 = (x - r - 1.0).floor().max(cx0.floor()).max(0.0) as usize;
-        let i1 = ((x + r + 1.0).ceil().min(cx1.ceil()) as usize).min(w);
-        let j0 = (y - r - 1.0).floor().max(cy0.floor()).max(0.0) as usize;
-        let j1 = ((y + r + 1.0).ceil().min(cy1.ceil()) as usize).min(h);
-        for j in j0..j1 {
-            let py = j as f64 + 0.5;
-            for i in i0..i1 {
-                let px = i as f64 + 0.5;
-                let dist = ((px - x).powi(2) + (py - y).powi(2)).sqrt();
-                // Coverage ≈ clamp(r − dist + ½, 0, 1): exact for a straight edge through the pixel.
-                let a = (r - dist + 0.5).clamp(0.0, 1.0);
-                if a <= 0.0 {
-                    continue;
-                }
-                let p = 3 * (j * w + i);
-                for (ch, c) in buf[p..p + 3].iter_mut().zip([cr, cg, cb]) {
-                    *ch = (a * c as f64 + (1.0 - a) * *ch as f64).round() as u8;
-                }
-            }
-        }
+    let mut c = Canvas {
+        buf: &mut buf,
+        w,
+        h,
+        clip: l.view_px(),
+    };
+    let edge = opts.network.as_ref().map(|_| (network::DISC_EDGE, 0.6));
+    for (d, &col) in discs.iter().zip(&cols) {
+        let (x, y) = l.px(d.x, d.y);
+        c.disc(x, y, d.r * l.scale, col, edge);
     }
+    if let (Some(net), Some(wd)) = (&opts.network, &l.widths) {
+        network::raster(&mut c, net, wd, |x, y| l.px(x, y));
+    }
+    c.clip = (0.0, 0.0, w as f64, h as f64);
+    let mut right = l.right_x();
     if l.bar.is_some() {
-        let (bx, by, bw, bh) = (
-            (cx1 + 20.0) as usize,
-            cy0 as usize,
-            18usize,
-            l.box_h as usize,
-        );
+        let (bx, by, bw, bh) = (right as usize, l.oy as usize, 18usize, l.view_h as usize);
         for j in 0..bh {
-            let c = colormap(1.0 - j as f64 / (bh.max(2) - 1) as f64);
+            let col = colormap(1.0 - j as f64 / (bh.max(2) - 1) as f64);
             for i in 0..bw {
                 let p = 3 * ((by + j) * w + bx + i);
-                if p + 3 <= buf.len() {
-                    buf[p..p + 3].copy_from_slice(&[c.0, c.1, c.2]);
+                if p + 3 <= c.buf.len() {
+                    c.buf[p..p + 3].copy_from_slice(&[col.0, col.1, col.2]);
                 }
             }
         }
+        right += 110.0;
     }
-    let err = |e: String| PlotError::Io(path.display().to_string(), e);
-    let mut backend = BitMapBackend::new(path, (l.w, l.h));
-    backend
-        .blit_bitmap((0, 0), (l.w, l.h), &buf)
-        .map_err(|e| err(e.to_string()))?;
-    let root = backend.into_drawing_area();
+    if let (Some(net), Some(wd)) = (&opts.network, &l.widths) {
+        let (_, entries) = network::legend(net, wd);
+        for (k, e) in entries.iter().enumerate() {
+            let y = l.oy + 36.0 + 26.0 * k as f64;
+            c.line((right + 2.0, y), (right + 34.0, y), e.width, e.colour);
+        }
+    }
+    Ok((buf, l, (cw, ch)))
+}
+
+/// Draw the vector part of a picture (box outline, title, colour-bar and legend labels) with
+/// plotters over a drawing area holding the raster.
+pub(crate) fn decorate<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    l: &Layout,
+    opts: &SnapshotOptions,
+) -> Result<(), String> {
+    let (bx0, by0, bx1, by1) = l.box_px();
     let frame = [
-        (cx0.round() as i32, cy0.round() as i32),
-        (cx1.round() as i32, cy1.round() as i32),
+        (bx0.round() as i32, by0.round() as i32),
+        (bx1.round() as i32, by1.round() as i32),
     ];
     root.draw(&Rectangle::new(frame, BLACK.stroke_width(2)))
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| e.to_string())?;
     let font = |size: f64| ("sans-serif", size).into_font().color(&BLACK);
     if !opts.title.is_empty() {
         root.draw(&Text::new(
@@ -343,28 +484,62 @@ pub fn write_png(
             (l.ox as i32, (l.oy - l.title_h + 4.0) as i32),
             font(16.0),
         ))
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| e.to_string())?;
     }
+    let mut right = l.right_x();
     if let Some((lo, hi)) = l.bar {
-        let bx = (cx1 + 20.0 + 18.0 + 4.0) as i32;
-        let by = cy0 as i32;
-        let bh = l.box_h as i32;
+        let bx = (right + 18.0 + 4.0) as i32;
+        let by = l.oy as i32;
+        let bh = l.view_h as i32;
         root.draw(&Rectangle::new(
             [(bx - 22, by), (bx - 4, by + bh)],
             BLACK.stroke_width(1),
         ))
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| e.to_string())?;
         root.draw(&Text::new(fmt_value(hi), (bx, by), font(12.0)))
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| e.to_string())?;
         root.draw(&Text::new(fmt_value(lo), (bx, by + bh - 12), font(12.0)))
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| e.to_string())?;
         root.draw(&Text::new(
             opts.value_label.clone(),
             (bx, by + bh / 2),
             font(12.0),
         ))
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| e.to_string())?;
+        right += 110.0;
     }
+    if let (Some(net), Some(wd)) = (&opts.network, &l.widths) {
+        let (head, entries) = network::legend(net, wd);
+        root.draw(&Text::new(head, (right as i32, l.oy as i32), font(13.0)))
+            .map_err(|e| e.to_string())?;
+        for (k, e) in entries.iter().enumerate() {
+            let y = l.oy + 36.0 + 26.0 * k as f64;
+            root.draw(&Text::new(
+                e.label.clone(),
+                ((right + 44.0) as i32, (y - 7.0) as i32),
+                font(12.0),
+            ))
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}
+
+/// Write a PNG picture of the discs in the box.
+pub fn write_png(
+    path: &Path,
+    discs: &[DiscInit],
+    bbox: &Rect,
+    opts: &SnapshotOptions,
+) -> Result<(), PlotError> {
+    let (buf, l, (w, h)) = raster(discs, bbox, opts, None)?;
+    let err = |e: String| PlotError::Io(path.display().to_string(), e);
+    let mut backend = BitMapBackend::new(path, (w, h));
+    backend
+        .blit_bitmap((0, 0), (w, h), &buf)
+        .map_err(|e| err(e.to_string()))?;
+    let root = backend.into_drawing_area();
+    decorate(&root, &l, opts).map_err(err)?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
