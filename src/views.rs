@@ -26,11 +26,11 @@ pub const MOVIE_NAME: &str = "movie.png";
 /// A view output that could not be written.
 #[derive(Debug, Error)]
 pub enum ViewError {
-    /// VTK files.
-    #[error("VTK output: {0}")]
+    /// VTK files (its message names the file or the option).
+    #[error(transparent)]
     Vtk(#[from] VtkError),
     /// Pictures.
-    #[error("{0}")]
+    #[error(transparent)]
     Plot(#[from] PlotError),
     /// A bad request.
     #[error("{0}")]
@@ -50,7 +50,7 @@ pub fn save_state(dir: &Path, frame: &Frame, title: &str) -> anyhow::Result<()> 
     }
     .write(dir)?;
     frame.write_contacts(dir)?;
-    crate::plot::network::write_force_chains(&dir.join("snapshot"), frame, title, 600)?;
+    crate::plot::network::write_force_chains(&dir.join("snapshot"), frame, title, 700)?;
     Ok(())
 }
 

@@ -235,6 +235,9 @@ pub fn write_apng(
     Ok(())
 }
 
+/// One chart of the inset: y label, y range, curves (label, values, colour).
+type Panel<'a> = (&'a str, (f64, f64), Vec<(&'a str, &'a [f64], RGBColor)>);
+
 fn draw_inset<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     c: &MovieCurves,
@@ -261,7 +264,7 @@ fn draw_inset<DB: DrawingBackend>(
             .map(|(t, v)| (*t, *v))
             .collect()
     };
-    let panels: [(&str, (f64, f64), Vec<(&str, &[f64], RGBColor)>); 2] = [
+    let panels: [Panel<'_>; 2] = [
         (
             "strain eps_x",
             eps,

@@ -374,7 +374,8 @@ pub fn legend(net: &Network, widths: &Widths) -> (String, Vec<LegendEntry>) {
         },
     ];
     for (k, f) in [0.25 * s, 0.5 * s, s].into_iter().enumerate() {
-        let lab = crate::plot::snapshot::fmt_value(f);
+        // Round numbers in shortest form (0.25, 0.5, 1, 2.5e-5): three significant digits.
+        let lab = format!("{}", format!("{f:.2e}").parse::<f64>().unwrap_or(f));
         v.push(LegendEntry {
             colour: (60, 60, 60),
             width: widths.of(Some(f)),

@@ -409,6 +409,9 @@ fn xml_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// An RGB buffer, its picture's layout and the buffer's size (px).
+pub(crate) type Raster = (Vec<u8>, Layout, (u32, u32));
+
 /// The rasterised part of a PNG picture (discs, network lines, colour bar, legend samples) in
 /// an RGB buffer of `canvas` pixels (at least the layout's size; the picture is at the top
 /// left), and its layout.
@@ -417,7 +420,7 @@ pub(crate) fn raster(
     bbox: &Rect,
     opts: &SnapshotOptions,
     canvas: Option<(u32, u32)>,
-) -> Result<(Vec<u8>, Layout, (u32, u32)), PlotError> {
+) -> Result<Raster, PlotError> {
     let (cols, range) = disc_colours(discs, opts)?;
     let l = Layout::new(bbox, opts, range, typical_radius(discs))?;
     let (cw, ch) = canvas.unwrap_or((l.w, l.h));

@@ -271,6 +271,13 @@ pub fn walls_vtk(f: &Frame) -> Vtk {
 
 /// Encode a VTK model as compressed XML bytes.
 pub fn encode(vtk: Vtk, path: &Path) -> Result<Vec<u8>, VtkError> {
+    let empty = match &vtk.data {
+        DataSet::PolyData { pieces, .. } => pieces.iter().any(|p| match p {
+            vtkio::model::Piece::Inline(p) => p.num_points() == 0,
+            _ => false,
+        }),
+        _ => false,
+    };
     let err = |e: &dyn std::fmt::Display| VtkError::Write {
         path: path.to_path_buf(),
         what: e.to_string(),
@@ -280,6 +287,14 @@ pub fn encode(vtk: Vtk, path: &Path) -> Result<Vec<u8>, VtkError> {
         .map_err(|e| err(&e))?;
     let mut buf = Vec::new();
     xml.write(&mut buf).map_err(|e| err(&e))?;
+    if empty {
+        // vtkio leaves out zero counts (`NumberOfPoints="0"`), which VTK's reader requires: a
+        // frame without contacts would be unreadable.
+        let text = String::from_utf8(buf).map_err(|e| err(&e))?;
+        buf = text
+            .replacen("<Piece", "<Piece NumberOfPoints=\"0\"", 1)
+            .into_bytes();
+    }
     Ok(buf)
 }
 
