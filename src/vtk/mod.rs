@@ -1,8 +1,10 @@
 //! # VTK output (ParaView)
 //!
 //! A [`Frame`] becomes three VTK XML PolyData files (`.vtp`, written with the `vtkio` crate:
-//! binary, base64 inline, zlib-compressed, 64-bit headers, little-endian, `Float64` for every
-//! real number so values read back bit for bit):
+//! binary, base64 inline, uncompressed, 64-bit headers, little-endian, `Float64` for every real
+//! number so values read back bit for bit). Uncompressed because vtkio's zlib (level 1) made a
+//! frame of an N = 1000 kneading step about 5× slower to write for a file half the size
+//! (`examples/vtk_frame_cost.rs`, `notes/paraview.md`); ParaView reads either.
 //!
 //! - `discs_K.vtp`: one point per disc at `(x, y, 0)` with one vertex cell each; point data
 //!   `id` (Int64), `radius`, `velocity` (3 components, z = 0), `angular_velocity` (about z),
@@ -18,8 +20,9 @@
 //!   the same with `_raw` (raw units), `state` (Int32 code of [`crate::frame::ContactState`]:
 //!   0 open, 1 stick, 2 slide, 3 roll, 4 cohesive-tension), `gap`, `normal` (3 components),
 //!   `disc_i` and `partner` (Int64; the partner is the disc index, or −1 − w for wall w). Point
-//!   data: `normal_force` and `normal_force_raw` repeated on both ends (the Tube filter scales
-//!   by point scalars). Without cohesion (F_c = 0) the F_c-unit arrays are left out;
+//!   data: `normal_force`, `abs_normal_force` and their `_raw` forms repeated on both ends (the
+//!   Tube filter scales by point scalars, and VTK 9.1's tube skips lines with negative scalars
+//!   even "by absolute scalar"). Without cohesion (F_c = 0) the F_c-unit arrays are left out;
 //! - `walls_K.vtp`: the box as one closed polyline (4 points), or, without a box, each wall as
 //!   a line across the discs' bounding box.
 //!
@@ -40,9 +43,8 @@ use vtkio::model::{
 };
 use vtkio::xml::Compressor;
 
-/// zlib level of the binary arrays: 1 (fastest). Positions and forces are `Float64` noise that
-/// no level compresses much; the integer arrays compress well at any level.
-pub const ZLIB_LEVEL: u32 = 1;
+/// Compression of the binary arrays (see the module docs).
+pub const COMPRESSOR: Compressor = Compressor::None;
 
 /// VTK output that could not be written.
 #[derive(Debug, Error)]
@@ -186,6 +188,9 @@ pub fn contacts_vtk(f: &Frame) -> Vtk {
         cell.push(Attribute::scalars("tangential_force", 1).with_data(f64s(n, |k| c[k].f_t / fc)));
         cell.push(Attribute::scalars("rolling_torque", 1).with_data(f64s(n, |k| c[k].torque / fc)));
         point.push(Attribute::scalars("normal_force", 1).with_data(twice(&|k| c[k].f_n / fc)));
+        point.push(
+            Attribute::scalars("abs_normal_force", 1).with_data(twice(&|k| c[k].f_n.abs() / fc)),
+        );
     }
     cell.push(Attribute::scalars("normal_force_raw", 1).with_data(f64s(n, |k| c[k].f_n)));
     cell.push(Attribute::scalars("tangential_force_raw", 1).with_data(f64s(n, |k| c[k].f_t)));
@@ -211,6 +216,7 @@ pub fn contacts_vtk(f: &Frame) -> Vtk {
         )),
     );
     point.push(Attribute::scalars("normal_force_raw", 1).with_data(twice(&|k| c[k].f_n)));
+    point.push(Attribute::scalars("abs_normal_force_raw", 1).with_data(twice(&|k| c[k].f_n.abs())));
     polydata(pts, None, Some(groups(n, 2)), Attributes { point, cell })
 }
 
@@ -283,7 +289,7 @@ pub fn encode(vtk: Vtk, path: &Path) -> Result<Vec<u8>, VtkError> {
         what: e.to_string(),
     };
     let xml = vtk
-        .try_into_xml_format(Compressor::ZLib, ZLIB_LEVEL)
+        .try_into_xml_format(COMPRESSOR, 0)
         .map_err(|e| err(&e))?;
     let mut buf = Vec::new();
     xml.write(&mut buf).map_err(|e| err(&e))?;

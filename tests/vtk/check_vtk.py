@@ -156,7 +156,9 @@ def main():
     want = CONTACT_CELL_RAW | (CONTACT_CELL_FC if fcv > 0 else set())
     if names(cd) != want:
         fail(f"contact cell fields {sorted(names(cd))} != {sorted(want)}")
-    want_p = {"normal_force_raw"} | ({"normal_force"} if fcv > 0 else set())
+    want_p = {"normal_force_raw", "abs_normal_force_raw"}
+    if fcv > 0:
+        want_p |= {"normal_force", "abs_normal_force"}
     if names(c.GetPointData()) != want_p:
         fail(f"contact point fields {sorted(names(c.GetPointData()))}")
     fnr, st, gap = cd.GetArray("normal_force_raw"), cd.GetArray("state"), cd.GetArray("gap")
