@@ -130,6 +130,34 @@ fn knead_frames_read_back_in_vtk_equal_the_csv() {
             "--out",
             s(&k),
         ]);
+        // Writing VTK does not change the run: the same bits without it.
+        let plain = d.join(format!("plain-{kind}"));
+        ok(&[
+            "knead",
+            "--init",
+            s(&p),
+            "--periods",
+            "1",
+            "--dt",
+            "2e-3",
+            "--tol",
+            "1e-3",
+            "--quiet",
+            "--out",
+            s(&plain),
+        ]);
+        for f in [
+            "series.csv",
+            "state.csv",
+            "contacts.csv",
+            "cycle1/contacts.csv",
+        ] {
+            assert_eq!(
+                std::fs::read(k.join(f)).unwrap(),
+                std::fs::read(plain.join(f)).unwrap(),
+                "{kind}: {f} differs with --vtk-every"
+            );
+        }
         // The last frame is the final state (state.csv, box.csv, contacts.csv).
         let out = check(
             &k.join("vtk/packing.pvd"),
