@@ -410,10 +410,11 @@ fn read_contacts(p: &Path, f: &mut Frame) -> Result<(), StateError> {
                 Ok(j) if (j as usize) < nd && j as usize != i => Partner::Disc(j),
                 _ => return Err(bad(format!("row {}: bad partner disc '{j}'", k + 1))),
             },
-            ("", w) => Partner::Wall(
-                w.parse()
-                    .map_err(|_| bad(format!("row {}: bad wall '{w}'", k + 1)))?,
-            ),
+            // A saved state's walls are its box: left, right, bottom, top.
+            ("", w) => match w.parse::<u32>() {
+                Ok(w) if w < 4 => Partner::Wall(w),
+                _ => return Err(bad(format!("row {}: bad box wall '{w}' (0..3)", k + 1))),
+            },
             _ => return Err(bad(format!("row {}: both j and wall given", k + 1))),
         };
         let state = rec

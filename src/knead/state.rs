@@ -237,19 +237,6 @@ impl State {
         Ok(())
     }
 
-    /// Write snapshot pictures `stem.svg` and `stem.png` (the paper's Fig. 2 style).
-    pub fn write_snapshot(&self, stem: &Path, title: &str) -> Result<(), crate::plot::PlotError> {
-        use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
-        let opts = SnapshotOptions {
-            title: title.to_string(),
-            size_px: 600,
-            ..Default::default()
-        };
-        let discs = self.disc_inits();
-        write_svg(&stem.with_extension("svg"), &discs, &self.bbox, &opts)?;
-        write_png(&stem.with_extension("png"), &discs, &self.bbox, &opts)
-    }
-
     /// Read `dir/state.csv` and `dir/box.csv`.
     pub fn read(dir: &Path) -> Result<State, StateError> {
         let sp = dir.join("state.csv");
