@@ -317,6 +317,19 @@ fn bad_input_is_a_one_line_error_before_any_step() {
             "--vtk-every",
         ),
         (
+            vec![
+                "experiment",
+                "--preset",
+                "tiny",
+                "--movie",
+                "--slurm",
+                s(&o),
+                "--out",
+                s(&o),
+            ],
+            "not passed on to Slurm",
+        ),
+        (
             [&knead[..], &["--vtk-every", "5", "--out", s(&under_file)]].concat(),
             "cannot create",
         ),

@@ -160,6 +160,11 @@ pub fn config(a: &Args) -> Result<Config> {
 /// Run `kneader experiment`.
 pub fn run(a: Args) -> Result<()> {
     if let Some(dir) = &a.slurm.slurm {
+        if a.views.vtk_every.is_some() || a.views.movie {
+            bail!(
+                "--vtk-every and --movie are not passed on to Slurm tasks; compute those runs without --slurm (e.g. --runs 0..2)"
+            );
+        }
         return super::slurm::experiment(&a, dir);
     }
     a.slurm.refuse_without_slurm()?;
