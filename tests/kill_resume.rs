@@ -385,7 +385,7 @@ fn record_killed_leaves_no_output_and_keeps_the_previous_one() {
         assert_same_tree(
             &tree(&out, &all),
             &reference,
-            &format!("record rerun after a kill differs"),
+            "record rerun after a kill differs",
         );
     }
     // Killed while replacing an earlier result: the earlier one stays until the new one is
@@ -405,7 +405,7 @@ fn record_killed_leaves_no_output_and_keeps_the_previous_one() {
         assert_same_tree(
             &tree(&out, &all),
             &reference,
-            &format!("the earlier result was damaged by a kill"),
+            "the earlier result was damaged by a kill",
         );
     }
     assert!(killed >= 2, "only {killed} of 3 kills happened");

@@ -8,6 +8,7 @@
 
 use crate::experiment::batch::BatchOptions;
 use crate::experiment::{Config, Preset, analysis, compute_runs_with, limit};
+use crate::views::ViewRequest;
 use anyhow::{Result, bail};
 use std::path::PathBuf;
 
@@ -157,6 +158,15 @@ pub fn config(a: &Args) -> Result<Config> {
     Ok(c)
 }
 
+/// What the runs write for looking at them: the paper preset's output includes the movie
+/// (run 0 of each preparation), the other presets opt in with --movie. Slurm tasks get it too:
+/// their command lines name the preset.
+fn view_request(a: &Args, cfg: &Config) -> ViewRequest {
+    let mut v = a.views.request();
+    v.movie |= cfg.preset == Preset::Paper;
+    v
+}
+
 /// Run `kneader experiment`.
 pub fn run(a: Args) -> Result<()> {
     if let Some(dir) = &a.slurm.slurm {
@@ -180,7 +190,13 @@ pub fn run(a: Args) -> Result<()> {
         limit::run(&cfg, &a.out, a.runs.as_deref(), &opts)?;
         return Ok(());
     }
-    let out = compute_runs_with(&cfg, &a.out, a.runs.as_deref(), &opts, a.views.request())?;
+    let out = compute_runs_with(
+        &cfg,
+        &a.out,
+        a.runs.as_deref(),
+        &opts,
+        view_request(&a, &cfg),
+    )?;
     if !out.failed.is_empty() {
         bail!(
             "{} run(s) failed (finished runs are kept; rerun to retry): {}",
@@ -216,4 +232,37 @@ pub fn finish(cfg: &Config, dir: &std::path::Path) -> Result<()> {
         dir.join("summary.md").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: Args,
+    }
+
+    fn request(args: &[&str]) -> ViewRequest {
+        let a = Cli::try_parse_from(["experiment"].iter().chain(args))
+            .unwrap()
+            .a;
+        view_request(&a, &config(&a).unwrap())
+    }
+
+    #[test]
+    fn the_paper_preset_writes_the_movie_the_others_opt_in() {
+        let out = ["--out", "X"];
+        let movie = |extra: &[&str]| request(&[&out[..], extra].concat()).movie;
+        assert!(movie(&["--preset", "paper"]));
+        assert!(!movie(&["--preset", "quick"]));
+        assert!(!movie(&["--preset", "tiny"]));
+        assert!(movie(&["--preset", "tiny", "--movie"]));
+        assert_eq!(
+            request(&[&out[..], &["--preset", "paper", "--vtk-every", "7"]].concat()).vtk_every,
+            Some(7)
+        );
+    }
 }

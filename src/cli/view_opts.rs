@@ -12,7 +12,7 @@ pub struct ViewOpts {
     pub vtk_every: Option<usize>,
     /// Write movie.png, an animated PNG of the period after the transient (t/T from 1 to 2):
     /// discs, force network, strain and stresses so far (experiment: run 0 of each
-    /// preparation, copied to figures/).
+    /// preparation, copied to figures/; always written by `experiment --preset paper`).
     #[arg(long)]
     pub movie: bool,
 }
