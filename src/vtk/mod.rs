@@ -275,7 +275,7 @@ pub fn walls_vtk(f: &Frame) -> Vtk {
     }
 }
 
-/// Encode a VTK model as compressed XML bytes.
+/// Encode a VTK model as XML bytes (compression [`COMPRESSOR`]).
 pub fn encode(vtk: Vtk, path: &Path) -> Result<Vec<u8>, VtkError> {
     let empty = match &vtk.data {
         DataSet::PolyData { pieces, .. } => pieces.iter().any(|p| match p {
