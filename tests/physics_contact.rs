@@ -9,6 +9,7 @@
 
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings, Order};
 use ccp_solvers::{N, R, Rows, Status, T};
+use kneader::engine::cohesion::CohesionRule;
 use kneader::engine::contacts::Partner;
 use kneader::engine::material::Material;
 use kneader::engine::observables::{angular_momentum, momentum};
@@ -213,9 +214,13 @@ fn tilted_floor_sliding_regime() {
     assert!(om.abs() < 1e-12, "ω {om}");
 }
 
-/// Disc touching a cohesive floor, pulled up by a constant force f; returns the final world.
-fn pull_off(f: f64, steps: usize, h: f64) -> World {
+/// Disc touching a cohesive floor, pulled up by a constant force f under the cohesion `rule`;
+/// returns the final world. The reference trajectory below is that of the first version
+/// (`c = F_c h` in every step that starts in range); the default law is checked here on the
+/// force and energy barriers, and at every step size in `tests/cohesion_barrier.rs`.
+fn pull_off(f: f64, steps: usize, h: f64, rule: CohesionRule) -> World {
     let mut w = World::new(h);
+    w.cohesion.rule = rule;
     w.wall_material = Material {
         mu: 0.0,
         mu_roll: 0.0,
@@ -238,17 +243,23 @@ fn pull_off(f: f64, steps: usize, h: f64) -> World {
 #[test]
 fn cohesive_contact_holds_a_pull_below_f_c() {
     let h = 1e-3;
-    let w = pull_off(0.9, 1000, h);
-    assert!((w.discs.y[0] - 1.0).abs() < 1e-13, "y = {}", w.discs.y[0]);
-    // The contact is in tension: physical r_n = −f h.
-    let r = w.contacts[0].physical_impulse();
-    assert!((r[N] + 0.9 * h).abs() < 1e-13, "r_n = {}", r[N]);
+    for rule in [CohesionRule::StartOfStep, CohesionRule::default()] {
+        let w = pull_off(0.9, 1000, h, rule);
+        assert!(
+            (w.discs.y[0] - 1.0).abs() < 1e-13,
+            "{rule}: y = {}",
+            w.discs.y[0]
+        );
+        // The contact is in tension: physical r_n = −f h.
+        let r = w.contacts[0].physical_impulse();
+        assert!((r[N] + 0.9 * h).abs() < 1e-13, "{rule}: r_n = {}", r[N]);
+    }
 }
 
 #[test]
 fn cohesive_contact_breaks_under_a_pull_above_f_c_paying_f_c_d() {
     let (h, steps, f, fc, d) = (1e-4, 10_000, 1.1, 1.0, 1e-3);
-    let w = pull_off(f, steps, h);
+    let w = pull_off(f, steps, h, CohesionRule::StartOfStep);
     let m = PI;
     // Reference: the same 1D motion, cohesion F_c acting in steps that start with gap ≤ d.
     let (mut y, mut v) = (0.0f64, 0.0f64);
@@ -271,6 +282,17 @@ fn cohesive_contact_breaks_under_a_pull_above_f_c_paying_f_c_d() {
     assert!(
         (ke - expected).abs() < 0.1 * fc * d,
         "KE {ke} vs f Δy − F_c d = {expected}"
+    );
+    // The default law pays the same barrier (its trajectory differs from the reference only in
+    // the steps that leave the range).
+    let w = pull_off(f, steps, h, CohesionRule::default());
+    let gap = w.discs.y[0] - 1.0;
+    assert!(gap > 10.0 * d, "default law: the disc left: gap {gap}");
+    let ke = 0.5 * m * w.discs.vy[0].powi(2);
+    let expected = f * gap - fc * d;
+    assert!(
+        (ke - expected).abs() < 0.1 * fc * d,
+        "default law: KE {ke} vs f Δy − F_c d = {expected}"
     );
 }
 

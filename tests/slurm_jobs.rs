@@ -73,6 +73,24 @@ fn the_tiny_experiments_job_set_run_by_hand_equals_the_single_run() {
         .arg(&single)
         .output()
         .unwrap());
+    // summary.md counts the strut steps per preparation and gives the claims without them
+    // (notes/decisions/0003-strut-steps.md).
+    let summary = std::fs::read_to_string(single.join("summary.md")).unwrap();
+    let section = summary
+        .split("## Strut steps")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("summary.md has a strut-step section");
+    for prep in ["ballistic", "dla"] {
+        assert!(
+            section.contains(&format!("| 0.42 | {prep} | ")),
+            "no strut-step count for {prep}:\n{section}"
+        );
+    }
+    assert!(
+        section.contains("No strut step") || section.contains("| without strut steps |"),
+        "{section}"
+    );
     let o = ok(kneader()
         .args(preset)
         .arg("--out")

@@ -67,6 +67,15 @@ pub struct Args {
     /// Override: base seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Override: discretisation of the cohesion barrier: energy (default: the cohesive work is
+    /// F_c times the distance moved in range at every dt), time-in-range, start-of-step (the
+    /// first version); see notes/decisions/0002-cohesion-barrier.md.
+    #[arg(long)]
+    pub cohesion_rule: Option<crate::engine::cohesion::CohesionRule>,
+    /// Override: membrane stiffness of the walls (units F_c/r; 0 = rigid walls; default 1e6:
+    /// indentation 1e-6 r under F_c); see notes/decisions/0003-strut-steps.md.
+    #[arg(long)]
+    pub wall_stiffness: Option<f64>,
     /// Worker threads (count); default: all cores (with --slurm: 1, the CPUs of each task).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -101,7 +110,7 @@ pub fn config(a: &Args) -> Result<Config> {
         ];
         if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
             bail!(
-                "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --runs, --threads"
+                "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --cohesion-rule, --wall-stiffness, --runs, --threads"
             );
         }
         if let Some(nu) = &a.nu
@@ -153,6 +162,12 @@ pub fn config(a: &Args) -> Result<Config> {
     }
     if let Some(s) = a.seed {
         c.seed = s;
+    }
+    if let Some(r) = a.cohesion_rule {
+        c.cohesion_rule = r.as_str().into();
+    }
+    if let Some(k) = a.wall_stiffness {
+        c.wall_stiffness = k;
     }
     c.validate()?;
     Ok(c)

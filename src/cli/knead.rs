@@ -83,6 +83,15 @@ pub struct SimOpts {
     /// What the amplitude means: natural (ln L/L0) or engineering (L/L0 - 1 of the longer side).
     #[arg(long, default_value = "natural")]
     pub strain: StrainMeasure,
+    /// Discretisation of the cohesion barrier: energy (the cohesive work is F_c times the
+    /// distance moved in range at every dt), time-in-range, start-of-step (the first version);
+    /// see notes/decisions/0002-cohesion-barrier.md.
+    #[arg(long, default_value = "energy")]
+    pub cohesion_rule: crate::engine::cohesion::CohesionRule,
+    /// Membrane stiffness of the walls (units F_c/r; 0 = rigid walls); see
+    /// notes/decisions/0003-strut-steps.md.
+    #[arg(long, default_value_t = crate::knead::physics::DEFAULT_WALL_STIFFNESS)]
+    pub wall_stiffness: f64,
 }
 
 impl SimOpts {
@@ -98,6 +107,8 @@ impl SimOpts {
         };
         let p = KneadPhysics {
             ic,
+            cohesion_rule: self.cohesion_rule,
+            wall_stiffness: self.wall_stiffness,
             ..Default::default()
         };
         p.validate().map_err(|e| anyhow::anyhow!("--ic: {e}"))?;

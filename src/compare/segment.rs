@@ -94,11 +94,13 @@ impl Segment {
     /// of [`World::validate`] holds for a state read by [`State::read`] (finite numbers,
     /// positive radii), and the materials come from [`KneadPhysics`].
     pub fn world(&self, state: &State) -> Result<World> {
-        Ok(state.unvalidated_world(
+        let mut w = state.unvalidated_world(
             self.h()?,
             self.physics.disc_material(),
             self.physics.wall_material(),
-        ))
+        );
+        self.physics.configure(&mut w);
+        Ok(w)
     }
 }
 

@@ -17,6 +17,16 @@
 //! The rolling velocity is the unscaled relative spin `ω_j − ω_i` (its work-conjugate `m_r` is
 //! a torque and μ_R a length). Rows a contact does not carry are zero.
 //!
+//! **Compliant walls** (`wall_stiffness = k_w > 0`, `notes/decisions/0003-strut-steps.md`): each
+//! disc–wall contact gets its own CCP body, a *membrane element* between the disc and the rigid
+//! wall, with inverse mass `ε = 1/(k_w h²)` in x and y, no rotation, and the wall's velocity as
+//! its free velocity. Its velocity after the step is `v_wall + ε n r_n` (r_n the physical normal
+//! impulse, since the cohesion shift acts on it too), so the contact's normal row reads
+//! `g + h n·(v_wall − v_disc) + h ε r_n ≥ 0`: the disc may indent the rigid wall by
+//! `δ = r_n/(h k_w) = F_n/k_w`, a linear spring of stiffness k_w, implicit in the step. Every
+//! solver sees an ordinary Jacobian-form CCP (one more body per wall contact); the element is
+//! not integrated (it starts every step at the wall). Without it (`k_w = 0`) walls are rigid.
+//!
 //! Free velocity (Moreau–Jean, θ = 1): `v_free = v + h M⁻¹ f_ext − M⁻¹ Σ_α c_α H_{n,α}ᵀ` with
 //! `f_ext` gravity plus the constant loads and `c_α = F_c h` on cohesive contacts; walls and
 //! fixed discs keep their prescribed velocity. The gap term is `b_α = (g_α/h, 0, 0)` so that
@@ -80,13 +90,15 @@ pub fn jacobian_rows(c: &Contact) -> [[f64; 6]; 3] {
 }
 
 /// Fill `ccp` (reusing its storage) with the problem of the step: `v_free0` are the free
-/// velocities without cohesion ([`free_velocities`]), `contacts` the detected contacts.
+/// velocities without cohesion ([`free_velocities`]), `contacts` the detected contacts,
+/// `wall_stiffness` the membrane stiffness k_w of compliant walls (0: rigid walls; module docs).
 pub fn assemble(
     discs: &Discs,
     walls: &[Wall],
     contacts: &[Contact],
     v_free0: &[f64],
     h: f64,
+    wall_stiffness: f64,
     ccp: &mut Ccp,
 ) {
     let nd = discs.len();
@@ -110,8 +122,21 @@ pub fn assemble(
     op.v_free.clear();
     op.v_free.extend_from_slice(v_free0);
     debug_assert_eq!(op.v_free.len(), nb * DOF);
+    debug_assert_eq!(op.inv_mass.len(), nb * DOF);
+    let eps = if wall_stiffness > 0.0 {
+        1.0 / (wall_stiffness * h * h)
+    } else {
+        0.0
+    };
     for c in contacts {
-        let (bi, bj) = (c.i as usize, body_j(c, nd));
+        let (bi, mut bj) = (c.i as usize, body_j(c, nd));
+        if eps > 0.0 && c.is_wall() {
+            // A membrane element of its own (module docs), moving with the wall.
+            let vw = [op.v_free[bj * DOF], op.v_free[bj * DOF + 1]];
+            bj = op.inv_mass.len() / DOF;
+            op.inv_mass.extend([eps, eps, 0.0]);
+            op.v_free.extend([vw[0], vw[1], 0.0]);
+        }
         let jac = jacobian_rows(c);
         let law: ContactLaw = c.law;
         // Cohesion shift: v_free −= M⁻¹ H_nᵀ c (once, so the solvers see an unshifted cone).
@@ -265,7 +290,7 @@ mod tests {
             laws: vec![],
             op: Operator::Jacobian(JacobianOp::default()),
         };
-        assemble(&discs, &walls, &[c], &v0, h, &mut ccp);
+        assemble(&discs, &walls, &[c], &v0, h, 0.0, &mut ccp);
         ccp.validate().unwrap();
         let m = discs.mass(0);
         let q = ccp.q();

@@ -5,6 +5,7 @@
 //! worlds and steps them; nothing here knows about those applications.
 
 pub mod assembly;
+pub mod cohesion;
 pub mod contacts;
 pub mod grid;
 pub mod material;

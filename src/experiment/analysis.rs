@@ -16,6 +16,14 @@
 //!   the transient) at each phase; then mean and SE over runs. Runs are independent, periods of
 //!   one run are not, so errors come from the spread across runs.
 //!
+//! - **Strut steps** (`notes/decisions/0003-strut-steps.md`): a step where a wall contact carries
+//!   more than the strut force (its membrane indentation exceeds a tenth of the cohesive range)
+//!   is counted per preparation, and every statistic is given twice: over all samples, and with
+//!   the samples (blocks of K steps) that contain a strut step removed. Removed samples are
+//!   missing values: the running mean, the period pattern and the ensemble mean are taken over
+//!   the samples present (a phase with no sample left in any run is missing too). Without strut
+//!   steps both versions are identical.
+//!
 //! ## Verdicts (paper §3)
 //! - (a) *Same pattern for both preparations*: at each phase and for σ_x and σ_y,
 //!   `z = |p_1 − p_2| / √(SE_1² + SE_2²)`; reported: the fraction of phases with z ≤ 2 and
@@ -77,19 +85,27 @@ fn get(r: &SampleRow, q: &str) -> f64 {
     }
 }
 
-/// Centred running mean over `w` samples (w odd), truncated at the ends.
+/// Centred running mean over `w` samples (w odd), truncated at the ends; missing (NaN) samples
+/// are skipped (NaN if the window has none).
 pub fn smooth(x: &[f64], w: usize) -> Vec<f64> {
     let h = w / 2;
     (0..x.len())
         .map(|i| {
             let (a, b) = (i.saturating_sub(h), (i + h + 1).min(x.len()));
-            x[a..b].iter().sum::<f64>() / (b - a) as f64
+            let (s, n) = x[a..b]
+                .iter()
+                .filter(|v| !v.is_nan())
+                .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+            if n == 0 { f64::NAN } else { s / n as f64 }
         })
         .collect()
 }
 
-/// Mean and standard error `s/√n` of values (SE NaN for n < 2).
+/// Mean and standard error `s/√n` of values (SE NaN for n < 2); missing (NaN) values are
+/// skipped.
 pub fn mean_se(v: &[f64]) -> (f64, f64) {
+    let v: Vec<f64> = v.iter().copied().filter(|x| !x.is_nan()).collect();
+    let v = &v[..];
     let n = v.len() as f64;
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
@@ -198,21 +214,64 @@ impl Group {
             .collect()
     }
 
-    /// Per-run period pattern of `q` (mean over periods 1..P−1): `[run][phase]`.
+    /// Per-run period pattern of `q` (mean over periods 1..P−1 of the samples present):
+    /// `[run][phase]`.
     pub fn patterns(&self, q: &str) -> Vec<Vec<f64>> {
         let np = self.periods() as i64;
-        let mut acc = vec![vec![0.0; self.m]; self.runs.len()];
+        let mut acc = vec![vec![(0.0, 0usize); self.m]; self.runs.len()];
         for p in 1..np {
             for (a, c) in acc.iter_mut().zip(self.period_curves(q, p)) {
                 for (x, y) in a.iter_mut().zip(c) {
-                    *x += y;
+                    if !y.is_nan() {
+                        x.0 += y;
+                        x.1 += 1;
+                    }
                 }
             }
         }
-        let d = (np - 1).max(1) as f64;
         acc.into_iter()
-            .map(|a| a.into_iter().map(|x| x / d).collect())
+            .map(|a| {
+                a.into_iter()
+                    .map(|(s, n)| if n == 0 { f64::NAN } else { s / n as f64 })
+                    .collect()
+            })
             .collect()
+    }
+
+    /// Strut steps of the kneading series, summed over runs, and the samples containing one.
+    pub fn strut_counts(&self) -> (u64, u64) {
+        let rows = self.runs.iter().flat_map(|r| &r.rows);
+        rows.fold((0, 0), |(s, b), x| {
+            (s + x.strut_steps, b + (x.strut_steps > 0) as u64)
+        })
+    }
+
+    /// The group with every sample that contains a strut step removed (its observables set
+    /// missing, NaN; module docs).
+    pub fn without_struts(&self) -> Group {
+        let mut g = self.clone();
+        for r in &mut g.runs {
+            for x in r.rows.iter_mut().filter(|x| x.strut_steps > 0) {
+                for v in [
+                    &mut x.sigma_x,
+                    &mut x.sigma_y,
+                    &mut x.lw_xx,
+                    &mut x.lw_yy,
+                    &mut x.lw_xy,
+                    &mut x.lw_yx,
+                    &mut x.sigma_x_raw,
+                    &mut x.sigma_y_raw,
+                    &mut x.z,
+                    &mut x.z_wall,
+                    &mut x.fabric,
+                    &mut x.fabric_dev,
+                    &mut x.fabric_xy,
+                ] {
+                    *v = f64::NAN;
+                }
+            }
+        }
+        g
     }
 
     /// Ensemble mean and SE at each phase of per-run curves.
@@ -512,7 +571,7 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
             .expect("group");
         let v = verdict_a(b, d);
         verdicts.push(v.clone());
-        let vb = verdict_b(b, d, &mut md, &curves_dir);
+        let vb = verdict_b(b, d, &mut md, &curves_dir, "");
         verdicts.push(vb);
         verdicts.push(verdict_c(&[b, d]));
     }
@@ -528,6 +587,7 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
         );
     }
     let _ = writeln!(md);
+    write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir)?;
     write_numbers(&mut md, cfg, &groups)?;
     let _ = writeln!(md, "## Files\n");
     let _ = writeln!(
@@ -804,7 +864,8 @@ fn verdict_a(b: &Group, d: &Group) -> Verdict {
     }
 }
 
-fn verdict_b(b: &Group, d: &Group, md: &mut String, curves_dir: &Path) -> Verdict {
+/// Verdict (b); its transient table goes to `curves/transient_nu<ν><suffix>.csv`.
+fn verdict_b(b: &Group, d: &Group, md: &mut String, curves_dir: &Path, suffix: &str) -> Verdict {
     let mut worst: f64 = 0.0;
     let mut ok = true;
     let mut table = String::from("prep,component,period,chi,rel_distance\n");
@@ -865,7 +926,7 @@ fn verdict_b(b: &Group, d: &Group, md: &mut String, curves_dir: &Path) -> Verdic
     }
     let _ = writeln!(md);
     let _ = write_atomic(
-        &curves_dir.join(format!("transient_nu{}.csv", fmt_nu(b.nu))),
+        &curves_dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(b.nu))),
         table.as_bytes(),
     );
     // With fewer than two periods after the first, the pattern is that period itself (χ = 0).
@@ -968,6 +1029,115 @@ fn verdict_d(cfg: &Config, groups: &[Group]) -> Verdict {
     }
 }
 
+/// The verdicts of `groups` (same order as the main table); `md` receives verdict (b)'s tables.
+fn all_verdicts(
+    cfg: &Config,
+    groups: &[Group],
+    md: &mut String,
+    curves_dir: &Path,
+    suffix: &str,
+) -> Vec<Verdict> {
+    let mut v = Vec::new();
+    for &nu in &cfg.nus {
+        let find = |p| groups.iter().find(|g| g.nu == nu && g.prep == p);
+        let (Some(b), Some(d)) = (find(Prep::Ballistic), find(Prep::Dla)) else {
+            continue;
+        };
+        v.push(verdict_a(b, d));
+        v.push(verdict_b(b, d, md, curves_dir, suffix));
+        v.push(verdict_c(&[b, d]));
+    }
+    v.push(verdict_d(cfg, groups));
+    v
+}
+
+/// The strut-step section: counts per preparation, and the verdicts without the samples that
+/// contain strut steps (module docs).
+fn write_struts(
+    md: &mut String,
+    cfg: &Config,
+    groups: &[Group],
+    all: &[Verdict],
+    curves_dir: &Path,
+) -> Result<()> {
+    let _ = writeln!(
+        md,
+        "## Strut steps
+"
+    );
+    let _ = writeln!(
+        md,
+        "A strut step is a step where a wall contact carries more than {} F_c, i.e. its membrane indentation (wall stiffness {:e} F_c/r) exceeds a tenth of the cohesive range: its stress is set by the wall compliance, not by the rigid discs (notes/decisions/0003-strut-steps.md). Rule: the samples (blocks of {} steps) containing one are removed from the statistics below.
+",
+        if cfg.wall_stiffness > 0.0 {
+            format!(
+                "{:.3}",
+                crate::knead::physics::STRUT_INDENT
+                    * cfg.wall_stiffness
+                    * crate::knead::physics::KneadPhysics::default().range
+            )
+        } else {
+            "(rigid walls: not detected)".into()
+        },
+        cfg.wall_stiffness,
+        cfg.every
+    );
+    let _ = writeln!(
+        md,
+        "| nu | prep | strut steps | of kneading steps | samples removed | of samples | max wall force / F_c | max disc-disc overlap / r |
+|---|---|---|---|---|---|---|---|"
+    );
+    let mut any = false;
+    for g in groups {
+        let (s, b) = g.strut_counts();
+        any |= s > 0;
+        let rows = g.runs.iter().flat_map(|r| &r.rows);
+        let (mut steps, mut samples, mut wf, mut ov) = (0u64, 0u64, 0.0f64, 0.0f64);
+        for x in rows {
+            steps += x.steps;
+            samples += 1;
+            wf = wf.max(x.wall_force_max);
+            ov = ov.max(x.disc_overlap);
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {} | {s} | {steps} | {b} | {samples} | {wf:.3e} | {ov:.2e} |",
+            g.nu, g.prep
+        );
+    }
+    let _ = writeln!(md);
+    if !any {
+        let _ = writeln!(
+            md,
+            "No strut step: the statistics without them are those above.
+"
+        );
+        return Ok(());
+    }
+    let filtered: Vec<Group> = groups.iter().map(Group::without_struts).collect();
+    let mut scratch = String::new();
+    let without = all_verdicts(cfg, &filtered, &mut scratch, curves_dir, "_without_struts");
+    let _ = writeln!(
+        md,
+        "| claim | with strut steps | verdict | without strut steps | verdict |
+|---|---|---|---|---|"
+    );
+    for (a, b) in all.iter().zip(&without) {
+        debug_assert_eq!(a.claim, b.claim);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} |",
+            a.claim,
+            a.statistic,
+            yes_no(a.holds),
+            b.statistic,
+            yes_no(b.holds)
+        );
+    }
+    let _ = writeln!(md);
+    Ok(())
+}
+
 fn write_numbers(md: &mut String, cfg: &Config, groups: &[Group]) -> Result<()> {
     let _ = writeln!(md, "## Numbers\n");
     let _ = writeln!(
@@ -1049,4 +1219,58 @@ fn write_timing(cfg: &Config, dir: &Path, groups: &[Group]) -> Result<()> {
         cfg.run_list().len()
     );
     write_atomic(&dir.join("timing.md"), md.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::knead::observe::COLUMNS;
+
+    /// One run of `n` samples with σ_x = 1, except sample `spike` (σ_x = 100, 3 strut steps).
+    fn group(n: usize, spike: usize) -> Group {
+        let mut csv = COLUMNS.join(",") + "\n";
+        for i in 0..n {
+            let (sx, struts) = if i == spike { (100.0, 3) } else { (1.0, 0) };
+            let mut row: Vec<String> = COLUMNS.iter().map(|_| "0".to_string()).collect();
+            row[6] = sx.to_string();
+            row[22] = "converged".into();
+            row[32] = struts.to_string();
+            csv += &(row.join(",") + "\n");
+        }
+        let rows = parse_series(&csv).unwrap();
+        let record: RunRecord = toml::from_str(
+            "id = 'r'\nindex = 0\nprep = 'ballistic'\nnu = 0.42\nk = 1\nseed = 1\n\
+             nu_initial = 0.4\ncompaction_time = 0.0\ncompaction_steps = 0\nt_start = 0.0\n\
+             knead_steps = 0\niterations = 0\nnonconverged = 0\nprepare_s = 0.0\nknead_s = 0.0\n",
+        )
+        .unwrap();
+        Group {
+            nu: 0.42,
+            prep: Prep::Ballistic,
+            runs: vec![RunData {
+                record,
+                rows,
+                compaction: vec![],
+                j0: 0,
+            }],
+            m: 4,
+            period: 1.0,
+            block: 0.25,
+            window: 1,
+        }
+    }
+
+    #[test]
+    fn strut_samples_are_counted_and_removed_from_the_statistics() {
+        let g = group(12, 6);
+        assert_eq!(g.strut_counts(), (3, 1));
+        // With the spike, phase 2 of the pattern (mean of periods 1 and 2) carries it; without it, every
+        // phase is 1 (the removed sample is missing, not zero).
+        let with = g.patterns("sigma_x");
+        assert_eq!(with[0][2], 50.5);
+        let without = g.without_struts();
+        assert_eq!(without.strut_counts(), (3, 1));
+        assert!(without.patterns("sigma_x")[0].iter().all(|&v| v == 1.0));
+        assert_eq!(without.runs[0].rows.len(), 12);
+    }
 }

@@ -178,6 +178,22 @@ pub struct Config {
     /// before the option existed, which ran plain sweeps).
     #[serde(default)]
     pub focus: usize,
+    /// Discretisation of the cohesion barrier (`crate::engine::cohesion`: start-of-step, time-in-range,
+    /// energy; absent in experiments written before the option existed, which ran
+    /// start-of-step).
+    #[serde(default = "legacy_cohesion_rule")]
+    pub cohesion_rule: String,
+    /// Membrane stiffness of the walls (units F_c/r; 0 = rigid walls, as in experiments written
+    /// before the field existed).
+    #[serde(default)]
+    pub wall_stiffness: f64,
+}
+
+/// The cohesion rule of experiments written before the field existed.
+fn legacy_cohesion_rule() -> String {
+    crate::engine::cohesion::CohesionRule::StartOfStep
+        .as_str()
+        .into()
 }
 
 impl Config {
@@ -201,6 +217,10 @@ impl Config {
             guard_levels: crate::knead::guard::DEFAULT_LEVELS,
             radius_spread: DEFAULT_RADIUS_SPREAD,
             focus: crate::knead::DEFAULT_FOCUS,
+            cohesion_rule: crate::engine::cohesion::CohesionRule::default()
+                .as_str()
+                .into(),
+            wall_stiffness: crate::knead::physics::DEFAULT_WALL_STIFFNESS,
         };
         match preset {
             Preset::Tiny => Config {
@@ -246,6 +266,7 @@ impl Config {
             );
         }
         self.solver_spec()?;
+        self.cohesion_rule()?;
         self.physics().validate().map_err(|e| anyhow::anyhow!(e))?;
         for &nu in &self.nus {
             steps_per_period(self.signal(nu)?.period(), self.dt, self.every)
@@ -282,10 +303,19 @@ impl Config {
         Ok(c)
     }
 
-    /// Physics (paper material at rate number `ic`).
+    /// The cohesion rule.
+    pub fn cohesion_rule(&self) -> Result<crate::engine::cohesion::CohesionRule> {
+        self.cohesion_rule
+            .parse()
+            .map_err(|e| anyhow::anyhow!("cohesion_rule: {e}"))
+    }
+
+    /// Physics (paper material at rate number `ic`, the configured cohesion rule).
     pub fn physics(&self) -> KneadPhysics {
         KneadPhysics {
             ic: self.ic,
+            cohesion_rule: self.cohesion_rule().unwrap_or_default(),
+            wall_stiffness: self.wall_stiffness,
             ..Default::default()
         }
     }

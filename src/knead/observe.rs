@@ -14,6 +14,11 @@
 //!   (trace 1). With its principal values `λ_1 ≥ λ_2` the anisotropy is `a = 2(λ_1 − λ_2)`
 //!   (Rothenburg–Bathurst: the contact-direction density is `(1/2π)(1 + a cos 2(θ − θ_a))`);
 //!   `fabric_dev = 2(φ_xx − φ_yy)` keeps the sign (> 0: contacts preferentially along x).
+//! - The contact law's numerics: shift updates of the cohesion fixed point per step
+//!   ([`crate::engine::cohesion`]) and steps where it did not converge; the largest disc–disc overlap
+//!   and the largest wall-contact force (in F_c; the wall's membrane indentation is that force
+//!   over k_w); the number of **strut steps** (a wall-contact force above
+//!   [`crate::knead::physics::KneadPhysics::strut_force`]).
 
 use crate::engine::contacts::Partner;
 use crate::engine::observables::{box_stress, coordination, love_weber_stress};
@@ -62,7 +67,7 @@ pub fn fabric(w: &World) -> Fabric {
 }
 
 /// Column names of `series.csv`, in order.
-pub const COLUMNS: [&str; 28] = [
+pub const COLUMNS: [&str; 33] = [
     "t",
     "t_over_T",
     "eps_x",
@@ -91,7 +96,16 @@ pub const COLUMNS: [&str; 28] = [
     "max_penetration",
     "kinetic",
     "steps",
+    "cohesion_updates",
+    "cohesion_unconverged",
+    "disc_overlap",
+    "wall_force_max",
+    "strut_steps",
 ];
+
+/// Columns of `series.csv` before the contact-law columns existed (still read; the missing
+/// columns read as 0).
+const COLUMNS_V1: usize = 28;
 
 /// One sample: block means (see the module docs). Stresses `sigma_*`, `lw_*` are reduced
 /// (σ·r/F_c); `*_raw` are force per length.
@@ -153,6 +167,16 @@ pub struct SampleRow {
     pub kinetic: f64,
     /// Steps in the block.
     pub steps: u64,
+    /// Mean cohesion shift updates (extra solves) per step.
+    pub cohesion_updates: f64,
+    /// Steps of the block whose cohesion fixed point did not converge.
+    pub cohesion_unconverged: u64,
+    /// Largest disc–disc overlap at the start of a step (length).
+    pub disc_overlap: f64,
+    /// Largest wall-contact normal force of the block (units F_c).
+    pub wall_force_max: f64,
+    /// Strut steps of the block (a wall-contact force above the strut force).
+    pub strut_steps: u64,
 }
 
 impl SampleRow {
@@ -188,15 +212,29 @@ impl SampleRow {
             f(self.max_penetration),
             f(self.kinetic),
             self.steps.to_string(),
+            f(self.cohesion_updates),
+            self.cohesion_unconverged.to_string(),
+            f(self.disc_overlap),
+            f(self.wall_force_max),
+            self.strut_steps.to_string(),
         ]
     }
 
     /// Parse a record written by [`SampleRow::record`] (`None` on a malformed record).
     pub fn from_record(r: &csv::StringRecord) -> Option<SampleRow> {
-        if r.len() != COLUMNS.len() {
+        if r.len() != COLUMNS.len() && r.len() != COLUMNS_V1 {
             return None;
         }
         let g = |k: usize| r.get(k)?.parse::<f64>().ok();
+        let v2 = r.len() == COLUMNS.len();
+        let gf = |k: usize| if v2 { g(k) } else { Some(0.0) };
+        let gu = |k: usize| {
+            if v2 {
+                r.get(k)?.parse::<u64>().ok()
+            } else {
+                Some(0)
+            }
+        };
         Some(SampleRow {
             t: g(0)?,
             t_over_t: g(1)?,
@@ -226,6 +264,11 @@ impl SampleRow {
             max_penetration: g(25)?,
             kinetic: g(26)?,
             steps: r.get(27)?.parse().ok()?,
+            cohesion_updates: gf(28)?,
+            cohesion_unconverged: gu(29)?,
+            disc_overlap: gf(30)?,
+            wall_force_max: gf(31)?,
+            strut_steps: gu(32)?,
         })
     }
 }
@@ -246,7 +289,8 @@ pub fn parse_series(text: &str) -> Result<Vec<SampleRow>, String> {
         .has_headers(true)
         .from_reader(text.as_bytes());
     let h = rdr.headers().map_err(|e| format!("bad header: {e}"))?;
-    if h.iter().collect::<Vec<_>>() != COLUMNS {
+    let h: Vec<&str> = h.iter().collect();
+    if h != COLUMNS && h[..] != COLUMNS[..COLUMNS_V1] {
         return Err("header differs from the series.csv columns of this version".into());
     }
     let mut out = Vec::new();
@@ -271,6 +315,14 @@ fn severity(s: Status) -> u8 {
 /// Accumulates per-step observables into block means.
 #[derive(Clone, Debug, Default)]
 pub struct Accumulator {
+    /// Wall-contact force above which a step counts as a strut step (force; kept by `take`;
+    /// build with [`Accumulator::new`]).
+    pub strut_force: f64,
+    coh_updates: f64,
+    coh_unconv: u64,
+    disc_overlap: f64,
+    wall_force: f64,
+    struts: u64,
     n: u64,
     sx: f64,
     sy: f64,
@@ -292,6 +344,14 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
+    /// An empty accumulator counting strut steps above `strut_force` (force).
+    pub fn new(strut_force: f64) -> Self {
+        Accumulator {
+            strut_force,
+            ..Default::default()
+        }
+    }
+
     /// Add the state after one step (`area0 = L_0²`, the area the box must keep, if any).
     pub fn add(&mut self, w: &World, rep: &StepReport, area0: Option<f64>) {
         let bs = box_stress(w).expect("kneading world has a box");
@@ -328,6 +388,22 @@ impl Accumulator {
         self.ke += rep.kinetic_energy;
         if let Some(a0) = area0 {
             self.area_err = self.area_err.max((area - a0).abs() / a0);
+        }
+        self.coh_updates += rep.cohesion.updates as f64;
+        if !rep.cohesion.converged {
+            self.coh_unconv += 1;
+        }
+        let mut wf = 0.0f64;
+        for c in &w.contacts {
+            if c.is_wall() {
+                wf = wf.max(c.physical_impulse()[N] / w.dt);
+            } else {
+                self.disc_overlap = self.disc_overlap.max(-c.gap);
+            }
+        }
+        self.wall_force = self.wall_force.max(wf);
+        if wf > self.strut_force {
+            self.struts += 1;
         }
     }
 
@@ -382,8 +458,13 @@ impl Accumulator {
             max_penetration: self.pen,
             kinetic: self.ke / n,
             steps: self.n,
+            cohesion_updates: self.coh_updates / n,
+            cohesion_unconverged: self.coh_unconv,
+            disc_overlap: self.disc_overlap,
+            wall_force_max: self.wall_force / fc,
+            strut_steps: self.struts,
         };
-        *self = Accumulator::default();
+        *self = Accumulator::new(self.strut_force);
         row
     }
 }

@@ -25,6 +25,7 @@
 //! σ r/F_c was not found rate-independent there. A requested I_c at or above the floor is simulated as
 //! asked (above the plateau the results are rate dependent; the CLI warns).
 
+use crate::engine::cohesion::CohesionRule;
 use crate::engine::material::Material;
 use std::f64::consts::PI;
 
@@ -48,7 +49,22 @@ pub struct KneadPhysics {
     pub mu_roll: f64,
     /// Cohesive range d in units of r (paper: 1e-4).
     pub range: f64,
+    /// Discretisation of the cohesion barrier ([`crate::engine::cohesion`]).
+    pub cohesion_rule: CohesionRule,
+    /// Membrane stiffness of the walls in units of F_c/r (0 = rigid walls;
+    /// [`crate::engine::assembly`], `notes/decisions/0003-strut-steps.md`).
+    pub wall_stiffness: f64,
 }
+
+/// Default membrane stiffness of the walls (units F_c/r): a wall contact carrying F_c is indented
+/// by 1e-6 r, a hundredth of the cohesive range (`notes/decisions/0003-strut-steps.md`).
+pub const DEFAULT_WALL_STIFFNESS: f64 = 1e6;
+
+/// A step is a **strut step** when a wall contact is indented by more than this fraction of the
+/// cohesive range d, i.e. carries a force above `STRUT_INDENT · k_w d` (10 F_c at the default
+/// stiffness): the step's answer is then set by the membrane's compliance, not by the rigid
+/// discs (`notes/decisions/0003-strut-steps.md`).
+pub const STRUT_INDENT: f64 = 0.1;
 
 impl Default for KneadPhysics {
     fn default() -> Self {
@@ -57,6 +73,8 @@ impl Default for KneadPhysics {
             mu: 0.3,
             mu_roll: 0.2,
             range: 1e-4,
+            cohesion_rule: CohesionRule::default(),
+            wall_stiffness: DEFAULT_WALL_STIFFNESS,
         }
     }
 }
@@ -88,6 +106,28 @@ impl KneadPhysics {
         }
     }
 
+    /// Membrane stiffness k_w of the walls (force/length; 0 = rigid).
+    pub fn wall_stiffness_abs(&self) -> f64 {
+        self.wall_stiffness * self.cohesion()
+    }
+
+    /// Wall-contact force above which a step is a strut step (`STRUT_INDENT · k_w d`; infinite
+    /// with rigid walls, where strut steps are not detected).
+    pub fn strut_force(&self) -> f64 {
+        if self.wall_stiffness > 0.0 {
+            STRUT_INDENT * self.wall_stiffness_abs() * self.range
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Set the contact law's numerical parts on a world: the cohesion rule and the walls'
+    /// membrane stiffness.
+    pub fn configure(&self, world: &mut crate::engine::world::World) {
+        world.cohesion.rule = self.cohesion_rule;
+        world.wall_stiffness = self.wall_stiffness_abs();
+    }
+
     /// Check the parameters (bad input → message naming the parameter).
     pub fn validate(&self) -> Result<(), String> {
         if !(self.ic.is_finite() && self.ic > 0.0) {
@@ -100,6 +140,7 @@ impl KneadPhysics {
             ("mu", self.mu),
             ("mu_roll", self.mu_roll),
             ("cohesion range", self.range),
+            ("wall stiffness", self.wall_stiffness),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{k} = {v} must be finite and >= 0"));

@@ -308,10 +308,11 @@ pub fn knead_observed(
     let fc = settings.physics.cohesion();
     world.dt = h;
     world.time = n0 as f64 * h;
+    settings.physics.configure(world);
     let mut solver = build_solver(&settings.solver, settings.guard, h)?;
     let n_end = settings.periods as i64 * s;
     let k = settings.every as i64;
-    let mut acc = Accumulator::default();
+    let mut acc = Accumulator::new(settings.physics.strut_force());
     let mut out = KneadOutput {
         rows: Vec::with_capacity(((n_end - n0) / k + 1) as usize),
         snapshots: Vec::new(),
@@ -493,7 +494,8 @@ pub fn compact(
     let drive = BoxDrive::new(world, h).ok_or(KneadError::NoBox)?;
     let mut s = build_solver(solver, Some(GuardSettings::default()), h)?;
     let fc = physics.cohesion();
-    let mut acc = Accumulator::default();
+    physics.configure(world);
+    let mut acc = Accumulator::new(physics.strut_force());
     let mut out = CompactionOutput {
         rows: Vec::new(),
         duration,

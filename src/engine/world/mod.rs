@@ -6,6 +6,7 @@
 //! world keeps the last assembled CCP ([`World::last_problem`]) so that step problems can be
 //! recorded or re-solved by another solver without re-running the physics.
 
+use crate::engine::cohesion::CohesionSettings;
 use crate::engine::contacts::{Contact, Partner};
 use crate::engine::grid::CellGrid;
 use crate::engine::material::Material;
@@ -127,6 +128,11 @@ pub struct World {
     pub steps_done: u64,
     /// Alert-distance rule.
     pub detection: DetectionSettings,
+    /// Discretisation of the cohesion barrier ([`crate::engine::cohesion`]).
+    pub cohesion: CohesionSettings,
+    /// Membrane stiffness k_w of compliant walls (force/length; 0 = rigid walls, the default;
+    /// [`crate::engine::assembly`]).
+    pub wall_stiffness: f64,
     /// Contacts of the last step with their solved impulses, sorted by [`Contact::key`].
     pub contacts: Vec<Contact>,
     /// Time origin of the current run of equal steps: `(t0, n0, h)`, so that
@@ -143,6 +149,7 @@ pub(crate) struct Scratch {
     pub pairs: Vec<(u32, u32)>,
     pub contacts: Vec<Contact>,
     pub v_free0: Vec<f64>,
+    pub v_start: Vec<f64>,
     pub v: Vec<f64>,
     pub r: Vec<[f64; 3]>,
 }
@@ -161,6 +168,8 @@ impl World {
             time: 0.0,
             steps_done: 0,
             detection: DetectionSettings::default(),
+            cohesion: CohesionSettings::default(),
+            wall_stiffness: 0.0,
             contacts: Vec::new(),
             clock: (0.0, 0, dt),
             ccp: Ccp {
@@ -276,6 +285,15 @@ impl World {
         }
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return par("gravity", format!("{:?} must be finite", self.gravity));
+        }
+        if !(self.wall_stiffness.is_finite() && self.wall_stiffness >= 0.0) {
+            return par(
+                "wall_stiffness",
+                format!("{} must be finite and >= 0", self.wall_stiffness),
+            );
+        }
+        if let Some(e) = self.cohesion.invalid() {
+            return par("cohesion_rule", e);
         }
         for (name, m) in [
             ("material", &self.material),

@@ -19,6 +19,7 @@
 
 use super::{Scratch, World};
 use crate::engine::assembly::{apply_impulses, assemble, free_velocities};
+use crate::engine::cohesion::{self, CohesionReport};
 use crate::engine::contacts::Contact;
 use crate::engine::contacts::{Detection, detect};
 use ccp_solvers::{Ccp, DOF, Residuals, SolveError, SolveInfo, Solver, Status, residuals};
@@ -46,6 +47,8 @@ pub struct StepReport {
     pub alert: f64,
     /// Wall time of the whole step (seconds).
     pub time_s: f64,
+    /// The cohesion law's fixed point ([`crate::engine::cohesion`]).
+    pub cohesion: CohesionReport,
 }
 
 /// A step that could not be taken.
@@ -95,24 +98,65 @@ impl World {
         let nd = self.discs.len();
         let mut s = std::mem::take(&mut self.scratch);
 
+        // Velocities at the start of the step (walls: their velocity in the step), for the
+        // cohesion law's mid-step velocity.
+        s.v_start.clear();
+        for i in 0..nd {
+            s.v_start
+                .extend([self.discs.vx[i], self.discs.vy[i], self.discs.omega[i]]);
+        }
+        for w in &self.walls {
+            s.v_start.extend([w.velocity[0], w.velocity[1], 0.0]);
+        }
         let (alert_disc, max_penetration) = self.prepare(&mut s);
+        // Membrane elements of compliant walls start with their wall's velocity.
+        if self.wall_stiffness > 0.0 {
+            for c in &s.contacts {
+                if let crate::engine::contacts::Partner::Wall(w) = c.partner {
+                    let v = self.walls[w as usize].velocity;
+                    s.v_start.extend([v[0], v[1], 0.0]);
+                }
+            }
+        }
 
         // ---- 4. solve ----
         s.r.clear();
         s.r.extend(s.contacts.iter().map(|c| c.impulse));
-        let info = if s.contacts.is_empty() {
-            empty_info()
+        let solved = if s.contacts.is_empty() {
+            Ok((empty_info(), CohesionReport::default()))
         } else {
-            match solver.solve(&self.ccp, &mut s.r) {
-                Ok(info) => info,
-                Err(source) => {
-                    self.scratch = s;
-                    return Err(StepError::Solve {
-                        step,
-                        solver: solver.name(),
-                        source,
-                    });
-                }
+            solver.solve(&self.ccp, &mut s.r).and_then(|info| {
+                // ---- 4b. the cohesion law's fixed point (crate::engine::cohesion) ----
+                let (dm, dw) = (
+                    self.material.cohesion_range,
+                    self.wall_material.cohesion_range,
+                );
+                let range = move |c: &Contact| if c.is_wall() { dw } else { dm };
+                let data = cohesion::StepData {
+                    settings: self.cohesion,
+                    h,
+                    range: &range,
+                    v_start: &s.v_start,
+                };
+                cohesion::settle(
+                    &data,
+                    &mut self.ccp,
+                    &mut s.contacts,
+                    &mut s.r,
+                    solver,
+                    info,
+                )
+            })
+        };
+        let (info, cohesion) = match solved {
+            Ok(x) => x,
+            Err(source) => {
+                self.scratch = s;
+                return Err(StepError::Solve {
+                    step,
+                    solver: solver.name(),
+                    source,
+                });
             }
         };
 
@@ -168,6 +212,7 @@ impl World {
             max_penetration,
             alert: alert_disc,
             time_s: start.elapsed().as_secs_f64(),
+            cohesion,
         })
     }
 
@@ -222,6 +267,7 @@ impl World {
             &s.contacts,
             &s.v_free0,
             h,
+            self.wall_stiffness,
             &mut self.ccp,
         );
         (alert_disc, max_penetration)
