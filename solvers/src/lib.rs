@@ -21,6 +21,7 @@ pub mod clarabel;
 pub mod cone;
 pub mod error;
 pub mod io;
+pub mod newton;
 pub mod nsgs;
 pub mod problem;
 pub mod registry;

@@ -1,0 +1,105 @@
+//! Newton against NSGS on recorded problems, one line per (problem, solver): status, iterations,
+//! shared residuals, time. A development diagnostic for `notes/newton.md`.
+//!
+//! ```text
+//! cargo run --release -p ccp-solvers --example newton_probe -- REC/step_*.ccp
+//! ```
+//!
+//! A `step_N.warm.csv` beside each problem is used as the warm start when present. Malformed
+//! input panics with the reason (a diagnostic, not a tool).
+
+use ccp_solvers::io::read_problem_file;
+use ccp_solvers::newton::{Newton, NewtonSettings};
+use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
+use ccp_solvers::{Solver, residuals};
+
+fn warm(path: &str, n: usize) -> Vec<[f64; 3]> {
+    let w = path.replace(".ccp", ".warm.csv");
+    let Ok(text) = std::fs::read_to_string(&w) else {
+        return vec![[0.0; 3]; n];
+    };
+    let r: Vec<[f64; 3]> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    assert_eq!(r.len(), n, "warm start length");
+    r
+}
+
+fn main() {
+    let files: Vec<String> = std::env::args().skip(1).collect();
+    let verbose = std::env::var("VERBOSE").is_ok();
+    for f in &files {
+        let (p, _, _) = read_problem_file(f, None).expect("problem");
+        let mut r0 = warm(f, p.len());
+        if let Ok(t) = std::env::var("FROM_NSGS") {
+            let mut c = Nsgs::new(NsgsSettings { tol: t.parse().unwrap(), focus: 3, max_iter: 100000, ..Default::default() });
+            let i = c.solve(&p, &mut r0).unwrap();
+            let res = residuals(&p, &r0);
+            println!("nsgs start: {} {} exact {:.2e} max {:.2e}", i.status, i.inner_iterations, res.exact, res.exact_max);
+        }
+        if std::env::var("FROM_CLARABEL").is_ok() {
+            let mut c = ccp_solvers::clarabel::Clarabel::new(ccp_solvers::clarabel::ClarabelSettings {
+                tol: 1e-10,
+                ..Default::default()
+            });
+            let i = c.solve(&p, &mut r0).unwrap();
+            let res = residuals(&p, &r0);
+            println!("clarabel start: {} exact {:.2e} max {:.2e}", i.status, res.exact, res.exact_max);
+        }
+        let mut solvers: Vec<(String, Box<dyn Solver>)> = vec![
+            (
+                "nsgs-f3@1e-4".into(),
+                Box::new(Nsgs::new(NsgsSettings {
+                    tol: 1e-4,
+                    focus: 3,
+                    ..Default::default()
+                })),
+            ),
+            (
+                "newton@1e-10".into(),
+                Box::new(Newton::new(NewtonSettings::default())),
+            ),
+            (
+                "newton-delassus@1e-10".into(),
+                Box::new(DelassusOf(Newton::new(NewtonSettings::default()))),
+            ),
+        ];
+        for (name, s) in solvers.iter_mut() {
+            let mut r = r0.clone();
+            let info = s.solve(&p, &mut r).expect("solve");
+            let res = residuals(&p, &r);
+            println!(
+                "{f} {name:18} nc={} {:10} it={:5} inner={:5} exact={:.2e} max={:.2e} t={:.4}s {}",
+                p.len(),
+                info.status.as_str(),
+                info.iterations,
+                info.inner_iterations,
+                res.exact,
+                res.exact_max,
+                info.time_s,
+                if verbose { info.detail.as_str() } else { "" }
+            );
+        }
+    }
+}
+
+/// Solve the Delassus form of the problem (to exercise the face-space system).
+struct DelassusOf<S>(S);
+
+impl<S: Solver> Solver for DelassusOf<S> {
+    fn name(&self) -> String {
+        self.0.name()
+    }
+    fn solve(
+        &mut self,
+        p: &ccp_solvers::Ccp,
+        r: &mut [[f64; 3]],
+    ) -> Result<ccp_solvers::SolveInfo, ccp_solvers::SolveError> {
+        self.0.solve(&p.to_delassus(), r)
+    }
+}

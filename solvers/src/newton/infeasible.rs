@@ -1,0 +1,102 @@
+//! Certificates that a step problem has no solution.
+//!
+//! If some `y` with only normal components `y_n ≥ 0` satisfies `W y = 0` and `qᵀ y < 0`, the
+//! exact law has no solution: any solution has `u_n ≥ 0` on every contact (`û ∈ K*`), so
+//! `yᵀ u = Σ y_n u_n ≥ 0`, while `yᵀ u = yᵀ W r̃ + qᵀ y = (W y)ᵀ r̃ + qᵀ y = qᵀ y < 0`
+//! (`W` is symmetric). `W y = 0` means `Hᵀ y` vanishes on every movable degree of freedom: `y`
+//! is a self-stress of the contact network that the free motion compresses — the straight strut
+//! of discs between two walls that approach each other is the classic case, and only the
+//! normal rows can carry such a certificate for the non-associated (exact) law.
+//!
+//! The regularised Newton step on such a problem diverges along the certificate: the proximal
+//! term is all that bounds the step, so `‖r_N‖ ~ ‖violation‖/ε`. [`check`] is called with every
+//! Newton iterate; once the iterate has grown by [`GROWTH`] over the scale of the problem it takes
+//! `y = max(r_N,n, 0)` and tests the two conditions relative to the problem's own scales.
+
+use crate::problem::{Ccp, N};
+
+/// Growth of the iterate over the problem's impulse scale that triggers a certificate test.
+pub const GROWTH: f64 = 1e7;
+/// `‖W y‖∞ ≤ NULL_TOL · max_α W_αα,nn · ‖y‖∞` counts as `W y = 0`.
+pub const NULL_TOL: f64 = 1e-6;
+/// `qᵀy ≤ −WORK_TOL · ‖q‖∞ · ‖y‖₁` counts as negative work.
+pub const WORK_TOL: f64 = 1e-9;
+
+/// A certificate of infeasibility.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Certificate {
+    /// Contacts carrying the self-stress (`y_α > 10⁻³ max y`), ascending.
+    pub contacts: Vec<usize>,
+    /// `‖W y‖∞ / (max W_nn ‖y‖∞)`.
+    pub null_ratio: f64,
+    /// `qᵀ y / (‖q‖∞ ‖y‖₁)` (negative).
+    pub work_ratio: f64,
+}
+
+impl Certificate {
+    /// One line for [`crate::SolveInfo::detail`].
+    pub fn describe(&self) -> String {
+        let shown: Vec<String> = self.contacts.iter().take(20).map(|c| c.to_string()).collect();
+        format!(
+            "infeasible: normal self-stress on {} contacts [{}{}] compressed by the free motion \
+             (|W y| ratio {:.1e}, work ratio {:.1e})",
+            self.contacts.len(),
+            shown.join(" "),
+            if self.contacts.len() > 20 { " ..." } else { "" },
+            self.null_ratio,
+            self.work_ratio
+        )
+    }
+}
+
+/// Test the Newton iterate `rn` (from `r`) for divergence along a certificate.
+pub fn check(p: &Ccp, r: &[[f64; 3]], rn: &[[f64; 3]]) -> Option<Certificate> {
+    let q = p.q();
+    let inf = |v: &[[f64; 3]]| v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let wmax = (0..p.len())
+        .map(|a| p.diagonal_block(a)[N][N])
+        .fold(0.0f64, f64::max);
+    // Impulse scale: the current impulses and the impulses that stop the free motion.
+    let qscale = q.iter().map(|x| x[N].abs()).fold(0.0f64, f64::max) / wmax;
+    let scale = inf(r).max(qscale).max(f64::MIN_POSITIVE);
+    if !(inf(rn) > GROWTH * scale) {
+        return None;
+    }
+    test(p, &q, wmax, rn.iter().map(|x| x[N].max(0.0)).collect())
+}
+
+/// Test whether the normal impulses `y` (≥ 0) form a certificate.
+pub fn test(p: &Ccp, q: &[[f64; 3]], wmax: f64, y: Vec<f64>) -> Option<Certificate> {
+    let ymax = y.iter().cloned().fold(0.0f64, f64::max);
+    if !(ymax > 0.0) {
+        return None;
+    }
+    let yv: Vec<[f64; 3]> = y.iter().map(|&v| [v / ymax, 0.0, 0.0]).collect();
+    let wy = p.velocities(&yv);
+    let mut wy_inf = 0.0f64;
+    for (w, q) in wy.iter().zip(q) {
+        for k in 0..3 {
+            wy_inf = wy_inf.max((w[k] - q[k]).abs());
+        }
+    }
+    let null_ratio = wy_inf / wmax;
+    let y1: f64 = yv.iter().map(|x| x[N]).sum();
+    let qinf = q.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let work: f64 = yv.iter().zip(q).map(|(y, q)| y[N] * q[N]).sum();
+    let work_ratio = work / (qinf * y1).max(f64::MIN_POSITIVE);
+    if null_ratio <= NULL_TOL && work_ratio <= -WORK_TOL {
+        let contacts = yv
+            .iter()
+            .enumerate()
+            .filter(|(_, y)| y[N] > 1e-3)
+            .map(|(a, _)| a)
+            .collect();
+        Some(Certificate {
+            contacts,
+            null_ratio,
+            work_ratio,
+        })
+    } else {
+        None
+    }
+}

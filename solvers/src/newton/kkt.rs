@@ -1,0 +1,535 @@
+//! The symmetric quasi-definite systems of both phases, factorised by faer's sparse LDLᵀ.
+//!
+//! Unknowns are the face multipliers `λ` ([`super::faces`]) and, in the Jacobian form, the
+//! velocities `v` of the movable degrees of freedom. With `A` the face rows
+//! (`A_f = ρ_fᵀ H_α`, movable dofs only), `P = Rᵀ W R` the Delassus operator in face
+//! coordinates, and a positive diagonal `D⁻¹` per face, the systems are
+//!
+//! ```text
+//!   body form (Jacobian):  [  M   −Aᵀ  ] [x_v]   [b_v]
+//!                          [ −A   −D⁻¹ ] [x_λ] = [b_λ]        (3·movable + faces unknowns)
+//!
+//!   face form (Delassus):  [ −P − D⁻¹ ] [x_λ] = [b_λ]          (faces unknowns)
+//! ```
+//!
+//! Both are quasi-definite (positive block on the dofs, negative on the faces), so an LDLᵀ
+//! factorisation exists for every symmetric ordering and needs no pivoting: the AMD ordering and
+//! the symbolic factorisation are computed once per problem (once per time step), and every
+//! Newton iteration only refills the values and refactorises numerically. A face can be
+//! *inactive* (its multiplier pinned to zero): its couplings are set to zero and its diagonal
+//! to −1, which keeps the pattern. Measured on a recorded 1300-contact kneading step
+//! (`examples/factor_bench.rs`): 0.9 ms per numeric LDLᵀ against 54 ms for faer's LU of the
+//! unsymmetric Alart–Curnier Newton matrix of the same size — the reason the method keeps every
+//! system symmetric.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+use super::faces::Rays;
+use crate::problem::{Ccp, DOF, DelassusOp, JacobianOp, Operator};
+
+const NONE: usize = usize::MAX;
+
+/// A failure of the linear algebra.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearError {
+    /// The symbolic analysis failed.
+    #[error("symbolic LDLᵀ analysis failed: {0}")]
+    Symbolic(String),
+    /// The numeric factorisation failed.
+    #[error("LDLᵀ factorisation failed: {0}")]
+    Numeric(String),
+    /// A solution is not finite.
+    #[error("the Newton system's solution is not finite")]
+    NonFinite,
+}
+
+/// Where the operator comes from.
+enum Form {
+    Body {
+        /// Movable index of each dof (`NONE` for kinematic dofs).
+        dof_of: Vec<usize>,
+        /// Mass of each movable dof.
+        mass: Vec<f64>,
+        /// Free velocity of each movable dof.
+        v_free: Vec<f64>,
+        /// Per face: up to 6 `(movable dof, A_f,d)`.
+        arow: Vec<[(usize, f64); 6]>,
+        /// Per face: value positions of its couplings (parallel to `arow`).
+        apos: Vec<[usize; 6]>,
+        /// Constant part of each contact's velocity: `b + H_kinematic v_free`.
+        u0: Vec<[f64; 3]>,
+    },
+    Face {
+        /// `P` values (upper triangle, in pattern order), without the diagonal term.
+        p_values: Vec<f64>,
+        /// Per stored entry: its two faces `(row, col)`.
+        entry_faces: Vec<(u32, u32)>,
+        /// The Delassus operator (for products with `P`).
+        d: DelassusOp,
+    },
+}
+
+/// The system of one problem.
+pub struct Kkt {
+    form: Form,
+    /// Rays per contact.
+    pub rays: Vec<Rays>,
+    /// Faces of contact α: `face_ptr[α]..face_ptr[α + 1]`.
+    pub face_ptr: Vec<usize>,
+    /// Number of faces.
+    pub nf: usize,
+    /// Number of movable dofs (0 in the face form).
+    pub nm: usize,
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Position of each face's diagonal.
+    fdiag: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    signs: Vec<i8>,
+    mem: MemBuffer,
+    factored: bool,
+    work: Vec<f64>,
+}
+
+fn sort_pattern(n: usize, mut entries: Vec<(usize, usize, usize)>) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    // entries: (col, row, id), upper triangle (row <= col); returns (col_ptr, row_idx, pos).
+    entries.sort_unstable();
+    let mut col_ptr = vec![0usize; n + 1];
+    let mut row_idx = Vec::with_capacity(entries.len());
+    let mut pos = vec![0usize; entries.len()];
+    let mut last = None;
+    for &(c, r, id) in &entries {
+        if last != Some((c, r)) {
+            row_idx.push(r);
+            col_ptr[c + 1] += 1;
+            last = Some((c, r));
+        }
+        pos[id] = row_idx.len() - 1;
+    }
+    for c in 0..n {
+        col_ptr[c + 1] += col_ptr[c];
+    }
+    (col_ptr, row_idx, pos)
+}
+
+impl Kkt {
+    /// Analyse the system of `p` (validated).
+    pub fn new(p: &Ccp) -> Result<Kkt, LinearError> {
+        let nc = p.len();
+        let rays: Vec<Rays> = p.laws.iter().map(Rays::of).collect();
+        let mut face_ptr = Vec::with_capacity(nc + 1);
+        face_ptr.push(0);
+        for r in &rays {
+            face_ptr.push(face_ptr.last().unwrap() + r.count);
+        }
+        let nf = *face_ptr.last().unwrap();
+        let mut entries: Vec<(usize, usize, usize)> = Vec::new();
+        let mut push = |entries: &mut Vec<(usize, usize, usize)>, r: usize, c: usize| {
+            let id = entries.len();
+            let (r, c) = if r <= c { (r, c) } else { (c, r) };
+            entries.push((c, r, id));
+            id
+        };
+        let (form, nm, parts) = match &p.op {
+            Operator::Jacobian(j) => {
+                let (dof_of, mass, v_free, nm) = movable(j);
+                let mut arow = vec![[(NONE, 0.0); 6]; nf];
+                let mut aid = vec![[NONE; 6]; nf];
+                let mut fdiag_id = vec![0; nf];
+                let mut dof_ids = vec![0; nm];
+                for (d, id) in dof_ids.iter_mut().enumerate() {
+                    *id = push(&mut entries, d, d);
+                }
+                let mut u0 = vec![[0.0; 3]; nc];
+                for a in 0..nc {
+                    let [bi, bj] = j.bodies[a];
+                    let m = p.laws[a].rows.mask();
+                    for k in 0..3 {
+                        let mut s = j.b[a][k];
+                        for (side, b) in [bi, bj].into_iter().enumerate() {
+                            for kk in 0..DOF {
+                                let d = b as usize * DOF + kk;
+                                if dof_of[d] == NONE {
+                                    s += j.jac[a][k][side * DOF + kk] * j.v_free[d];
+                                }
+                            }
+                        }
+                        u0[a][k] = s * m[k];
+                    }
+                    for f in face_ptr[a]..face_ptr[a + 1] {
+                        let ray = rays[a].rays[f - face_ptr[a]];
+                        let mut slot = 0;
+                        for (side, b) in [bi, bj].into_iter().enumerate() {
+                            for kk in 0..DOF {
+                                let d = b as usize * DOF + kk;
+                                if dof_of[d] == NONE {
+                                    continue;
+                                }
+                                let mut coef = 0.0;
+                                for k in 0..3 {
+                                    coef += ray[k] * m[k] * j.jac[a][k][side * DOF + kk];
+                                }
+                                arow[f][slot] = (dof_of[d], coef);
+                                aid[f][slot] = push(&mut entries, dof_of[d], nm + f);
+                                slot += 1;
+                            }
+                        }
+                        fdiag_id[f] = push(&mut entries, nm + f, nm + f);
+                    }
+                }
+                let n = nm + nf;
+                let (col_ptr, row_idx, pos) = sort_pattern(n, entries);
+                let apos = aid
+                    .iter()
+                    .map(|ids| ids.map(|id| if id == NONE { NONE } else { pos[id] }))
+                    .collect();
+                let fdiag: Vec<usize> = fdiag_id.iter().map(|&id| pos[id]).collect();
+                let mut values = vec![0.0; row_idx.len()];
+                for (d, &id) in dof_ids.iter().enumerate() {
+                    values[pos[id]] = mass[d];
+                }
+                let form = Form::Body {
+                    dof_of,
+                    mass,
+                    v_free,
+                    arow,
+                    apos,
+                    u0,
+                };
+                (form, nm, (col_ptr, row_idx, fdiag, values, n))
+            }
+            Operator::Delassus(d) => {
+                let mut fdiag_id = vec![0; nf];
+                let mut ids: Vec<(usize, u32, u32, f64)> = Vec::new();
+                for a in 0..nc {
+                    let ma = p.laws[a].rows.mask();
+                    for kb in d.row_ptr[a]..d.row_ptr[a + 1] {
+                        let b = d.cols[kb] as usize;
+                        if b < a {
+                            continue;
+                        }
+                        let mb = p.laws[b].rows.mask();
+                        let w = &d.blocks[kb];
+                        for f in face_ptr[a]..face_ptr[a + 1] {
+                            let rf = rays[a].rays[f - face_ptr[a]];
+                            for g in face_ptr[b]..face_ptr[b + 1] {
+                                if a == b && g < f {
+                                    continue;
+                                }
+                                let rg = rays[b].rays[g - face_ptr[b]];
+                                let mut v = 0.0;
+                                for k in 0..3 {
+                                    for l in 0..3 {
+                                        v += rf[k] * ma[k] * w[k][l] * mb[l] * rg[l];
+                                    }
+                                }
+                                let id = push(&mut entries, f, g);
+                                ids.push((id, f as u32, g as u32, v));
+                                if f == g {
+                                    fdiag_id[f] = id;
+                                }
+                            }
+                        }
+                    }
+                }
+                let n = nf;
+                let (col_ptr, row_idx, pos) = sort_pattern(n, entries);
+                let mut p_values = vec![0.0; row_idx.len()];
+                let mut entry_faces = vec![(0u32, 0u32); row_idx.len()];
+                for &(id, f, g, v) in &ids {
+                    // W is symmetric: a block stored twice (α,β) and (β,α) is read once (β ≥ α).
+                    p_values[pos[id]] += v;
+                    entry_faces[pos[id]] = (f.min(g), f.max(g));
+                }
+                let fdiag: Vec<usize> = fdiag_id.iter().map(|&id| pos[id]).collect();
+                let values = vec![0.0; row_idx.len()];
+                let form = Form::Face {
+                    p_values,
+                    entry_faces,
+                    d: d.clone(),
+                };
+                (form, 0, (col_ptr, row_idx, fdiag, values, n))
+            }
+        };
+        let (col_ptr, row_idx, fdiag, values, n) = parts;
+        Self::finish(form, rays, face_ptr, nf, nm, n, col_ptr, row_idx, values, fdiag)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        form: Form,
+        rays: Vec<Rays>,
+        face_ptr: Vec<usize>,
+        nf: usize,
+        nm: usize,
+        n: usize,
+        col_ptr: Vec<usize>,
+        row_idx: Vec<usize>,
+        values: Vec<f64>,
+        fdiag: Vec<usize>,
+    ) -> Result<Kkt, LinearError> {
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let mem =
+            MemBuffer::try_new(req).map_err(|_| LinearError::Symbolic("out of memory".into()))?;
+        let mut signs = vec![-1i8; n];
+        for s in signs.iter_mut().take(nm) {
+            *s = 1;
+        }
+        Ok(Kkt {
+            form,
+            rays,
+            face_ptr,
+            nf,
+            nm,
+            n,
+            l_values: vec![0.0; symbolic.len_val()],
+            col_ptr,
+            row_idx,
+            values,
+            fdiag,
+            symbolic,
+            signs,
+            mem,
+            factored: false,
+            work: vec![0.0; n],
+        })
+    }
+
+    /// Size of the system.
+    pub fn size(&self) -> usize {
+        self.n
+    }
+
+    /// Stored entries (upper triangle) and entries of the factor.
+    pub fn nnz(&self) -> (usize, usize) {
+        (self.row_idx.len(), self.l_values.len())
+    }
+
+    /// Fill the values with face diagonal `dinv` (> 0) and the active mask (`None`: all
+    /// active), and factorise.
+    pub fn factor(&mut self, dinv: &[f64], active: Option<&[bool]>) -> Result<(), LinearError> {
+        let on = |f: usize| active.is_none_or(|a| a[f]);
+        match &self.form {
+            Form::Body { arow, apos, .. } => {
+                for f in 0..self.nf {
+                    let act = on(f);
+                    for s in 0..6 {
+                        let pos = apos[f][s];
+                        if pos != NONE {
+                            self.values[pos] = if act { -arow[f][s].1 } else { 0.0 };
+                        }
+                    }
+                    self.values[self.fdiag[f]] = if act { -dinv[f] } else { -1.0 };
+                }
+            }
+            Form::Face {
+                p_values,
+                entry_faces,
+                ..
+            } => {
+                for (k, &(f, g)) in entry_faces.iter().enumerate() {
+                    let (f, g) = (f as usize, g as usize);
+                    self.values[k] = if on(f) && on(g) { -p_values[k] } else { 0.0 };
+                }
+                for f in 0..self.nf {
+                    self.values[self.fdiag[f]] -= if on(f) { dinv[f] } else { 1.0 };
+                }
+            }
+        }
+        if self.values.iter().any(|v| !v.is_finite()) {
+            return Err(LinearError::NonFinite);
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+        let a = SparseColMatRef::new(sym, &self.values);
+        self.factored = false;
+        self.symbolic
+            .factorize_numeric_ldlt(
+                &mut self.l_values,
+                a,
+                Side::Upper,
+                LdltRegularization {
+                    dynamic_regularization_signs: Some(&self.signs),
+                    dynamic_regularization_delta: 1e-13,
+                    dynamic_regularization_epsilon: 1e-15,
+                },
+                Par::Seq,
+                MemStack::new(&mut self.mem),
+                Default::default(),
+            )
+            .map_err(|e| LinearError::Numeric(format!("{e:?}")))?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Solve with the current factorisation: `x = [x_v; x_λ]` holds the right-hand side on
+    /// entry (length `nm + nf`). One step of iterative refinement.
+    pub fn solve(&mut self, x: &mut [f64]) -> Result<(), LinearError> {
+        assert!(self.factored, "factor before solving");
+        let b = x.to_vec();
+        self.solve_raw(x);
+        // r = b − K x (K symmetric, upper triangle stored).
+        let mut r = std::mem::take(&mut self.work);
+        r.copy_from_slice(&b);
+        for c in 0..self.n {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let row = self.row_idx[k];
+                let v = self.values[k];
+                r[row] -= v * x[c];
+                if row != c {
+                    r[c] -= v * x[row];
+                }
+            }
+        }
+        self.solve_raw(&mut r);
+        for (xi, ri) in x.iter_mut().zip(&r) {
+            *xi += ri;
+        }
+        self.work = r;
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LinearError::NonFinite)
+        }
+    }
+
+    fn solve_raw(&mut self, x: &mut [f64]) {
+        let ldlt = LdltRef::<'_, usize, f64>::new(&self.symbolic, &self.l_values);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(x, self.n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+    }
+
+    /// The linear part of the face slacks: `A v` (body form) or `P λ` (face form), into `out`
+    /// (per face).
+    pub fn slack_linear(&self, v: &[f64], lambda: &[f64], out: &mut [f64]) {
+        match &self.form {
+            Form::Body { arow, .. } => {
+                for f in 0..self.nf {
+                    let mut s = 0.0;
+                    for &(d, c) in &arow[f] {
+                        if d != NONE {
+                            s += c * v[d];
+                        }
+                    }
+                    out[f] = s;
+                }
+            }
+            Form::Face {
+                p_values,
+                entry_faces,
+                ..
+            } => {
+                out.fill(0.0);
+                for (k, &(f, g)) in entry_faces.iter().enumerate() {
+                    let (f, g) = (f as usize, g as usize);
+                    out[f] += p_values[k] * lambda[g];
+                    if f != g {
+                        out[g] += p_values[k] * lambda[f];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Body form: the dual residual `M (v − v_free) − Aᵀ λ` (per movable dof); empty otherwise.
+    pub fn dual_residual(&self, v: &[f64], lambda: &[f64], out: &mut [f64]) {
+        if let Form::Body {
+            mass, v_free, arow, ..
+        } = &self.form
+        {
+            for d in 0..self.nm {
+                out[d] = mass[d] * (v[d] - v_free[d]);
+            }
+            for f in 0..self.nf {
+                for &(d, c) in &arow[f] {
+                    if d != NONE {
+                        out[d] -= c * lambda[f];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Body form: the movable velocities of impulses `λ` (`v = v_free + M⁻¹ Aᵀ λ`).
+    pub fn velocities_of(&self, lambda: &[f64], v: &mut [f64]) {
+        if let Form::Body {
+            mass, v_free, arow, ..
+        } = &self.form
+        {
+            v.copy_from_slice(v_free);
+            for f in 0..self.nf {
+                for &(d, c) in &arow[f] {
+                    if d != NONE {
+                        v[d] += c * lambda[f] / mass[d];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Body form: contact velocities `u = H v + b` from movable velocities (absent rows 0).
+    pub fn contact_velocities(&self, p: &Ccp, v: &[f64], u: &mut [[f64; 3]]) {
+        if let (Form::Body { dof_of, u0, .. }, Operator::Jacobian(j)) = (&self.form, &p.op) {
+            for (a, ua) in u.iter_mut().enumerate() {
+                let [bi, bj] = j.bodies[a];
+                let m = p.laws[a].rows.mask();
+                for k in 0..3 {
+                    let mut s = u0[a][k];
+                    for (side, b) in [bi, bj].into_iter().enumerate() {
+                        for kk in 0..DOF {
+                            let d = dof_of[b as usize * DOF + kk];
+                            if d != NONE {
+                                s += j.jac[a][k][side * DOF + kk] * v[d];
+                            }
+                        }
+                    }
+                    ua[k] = s * m[k];
+                }
+            }
+        }
+    }
+
+    /// Is this the body (Jacobian) form?
+    pub fn is_body(&self) -> bool {
+        matches!(self.form, Form::Body { .. })
+    }
+}
+
+/// Movable dofs of a Jacobian-form problem: index map, masses, free velocities, count.
+fn movable(j: &JacobianOp) -> (Vec<usize>, Vec<f64>, Vec<f64>, usize) {
+    let mut dof_of = vec![NONE; j.inv_mass.len()];
+    let (mut mass, mut v_free) = (Vec::new(), Vec::new());
+    for (d, &im) in j.inv_mass.iter().enumerate() {
+        if im > 0.0 {
+            dof_of[d] = mass.len();
+            mass.push(1.0 / im);
+            v_free.push(j.v_free[d]);
+        }
+    }
+    let nm = mass.len();
+    (dof_of, mass, v_free, nm)
+}
