@@ -102,4 +102,10 @@ impl<S: Solver> Solver for DelassusOf<S> {
     ) -> Result<ccp_solvers::SolveInfo, ccp_solvers::SolveError> {
         self.0.solve(&p.to_delassus(), r)
     }
+    fn tol(&self) -> f64 {
+        self.0.tol()
+    }
+    fn set_tol(&mut self, tol: f64) {
+        self.0.set_tol(tol)
+    }
 }

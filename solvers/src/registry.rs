@@ -38,6 +38,7 @@
 //!    does exactly this for a stub solver.)
 
 use crate::clarabel::ClarabelSettings;
+use crate::newton::NewtonSettings;
 use crate::nsgs::NsgsSettings;
 use crate::{SettingsError, Solver};
 use std::fmt;
@@ -76,6 +77,8 @@ pub enum SolverSpec {
     Nsgs(NsgsSettings),
     /// Clarabel, exact law by the fixed point or the relaxed QP ([`crate::clarabel`]).
     Clarabel(ClarabelSettings),
+    /// Newton on the exact law: interior-point phase and active-set polish ([`crate::newton`]).
+    Newton(NewtonSettings),
     /// The stub of the registry test (`registry_claim`).
     #[cfg(test)]
     Stub(stub::StubSettings),
@@ -87,6 +90,7 @@ impl SolverSpec {
         match self {
             SolverSpec::Nsgs(s) => s,
             SolverSpec::Clarabel(s) => s,
+            SolverSpec::Newton(s) => s,
             #[cfg(test)]
             SolverSpec::Stub(s) => s,
         }
@@ -97,6 +101,7 @@ impl SolverSpec {
         match self {
             SolverSpec::Nsgs(s) => s,
             SolverSpec::Clarabel(s) => s,
+            SolverSpec::Newton(s) => s,
             #[cfg(test)]
             SolverSpec::Stub(s) => s,
         }
@@ -196,6 +201,11 @@ pub const SOLVERS: &[Entry] = &[
         },
         about: "Clarabel, one relaxed (associated) QP",
         variants: &["clarabel-relaxed-primal", "clarabel-relaxed-dual"],
+    },
+    Entry {
+        spec: || SolverSpec::Newton(NewtonSettings::default()),
+        about: "Newton on the exact law (interior point, then active-set Newton; sparse LDLt)",
+        variants: &["newton", "newton-cold"],
     },
     #[cfg(test)]
     Entry {

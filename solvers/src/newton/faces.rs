@@ -161,3 +161,76 @@ mod tests {
         }
     }
 }
+
+/// State of a friction row on the active piece.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Edge {
+    /// Both edges of the row active: its velocity is zero (stick / no rolling).
+    Stuck,
+    /// Only the rays with this sign of the row's component are active (slip against it).
+    Plus,
+    /// Only the rays with a negative component are active.
+    Minus,
+}
+
+/// The Alart–Curnier piece of a contact as active faces. With row weights `w = 1/W_kk`:
+/// open when `r_n − w_n u_n ≤ 0` (no face active); otherwise, with `s = r_n − w_n u_n`, a
+/// friction row with `z = r_k − w_k u_k` is stuck when `|z| ≤ μ_k s` and slips with its
+/// impulse on the edge of the sign of `z` otherwise. The active faces are the rays whose
+/// components have the allowed signs. Returns whether the contact is closed and, per friction
+/// row (t, r), whether it slips (then its term of the De Saxcé shift is kept).
+pub fn active_faces(
+    law: &ContactLaw,
+    rays: &Rays,
+    w: [f64; 3],
+    r: [f64; 3],
+    u: [f64; 3],
+    out: &mut [bool],
+) -> (bool, [bool; 2]) {
+    let s = r[N] - w[N] * u[N];
+    if !(s > 0.0) {
+        out[..rays.count].fill(false);
+        return (false, [false; 2]);
+    }
+    let edge = |k: usize, mu: f64| {
+        if !(law.rows.has(k) && mu > 0.0) {
+            return Edge::Stuck;
+        }
+        let z = r[k] - w[k] * u[k];
+        if z > mu * s {
+            Edge::Plus
+        } else if z < -mu * s {
+            Edge::Minus
+        } else {
+            Edge::Stuck
+        }
+    };
+    let (et, er) = (edge(T, law.mu), edge(R, law.mu_r));
+    let ok = |e: Edge, c: f64| match e {
+        Edge::Stuck => true,
+        Edge::Plus => c > 0.0,
+        Edge::Minus => c < 0.0,
+    };
+    for f in 0..rays.count {
+        out[f] = ok(et, rays.rays[f][T]) && ok(er, rays.rays[f][R]);
+    }
+    (true, [et != Edge::Stuck, er != Edge::Stuck])
+}
+
+/// The Alart–Curnier function `Φ(r, u)` of one contact with row weights `w` (zero exactly at
+/// the exact law): `s = max(0, r_n − w_n u_n)`, `Φ_n = r_n − s`,
+/// `Φ_k = r_k − clamp(r_k − w_k u_k, ±μ_k s)` for the friction rows.
+#[inline]
+pub fn ac_value(law: &ContactLaw, w: [f64; 3], r: [f64; 3], u: [f64; 3]) -> [f64; 3] {
+    let s = (r[N] - w[N] * u[N]).max(0.0);
+    let mut phi = [r[N] - s, 0.0, 0.0];
+    if law.rows.has_t() {
+        let b = law.mu * s;
+        phi[T] = r[T] - (r[T] - w[T] * u[T]).max(-b).min(b);
+    }
+    if law.rows.has_r() {
+        let b = law.mu_r * s;
+        phi[R] = r[R] - (r[R] - w[R] * u[R]).max(-b).min(b);
+    }
+    phi
+}

@@ -65,6 +65,9 @@ enum Form {
         apos: Vec<[usize; 6]>,
         /// Constant part of each contact's velocity: `b + H_kinematic v_free`.
         u0: Vec<[f64; 3]>,
+        /// Per contact: its Jacobian rows `H_k` on the coupling slots of its faces (the same
+        /// movable dofs, in the same order, as each face's `arow`).
+        hrow: Vec<[[f64; 6]; 3]>,
     },
     Face {
         /// `P` values (upper triangle, in pattern order), without the diagonal term.
@@ -83,6 +86,8 @@ pub struct Kkt {
     pub rays: Vec<Rays>,
     /// Faces of contact α: `face_ptr[α]..face_ptr[α + 1]`.
     pub face_ptr: Vec<usize>,
+    /// Contact of each face.
+    contact_of: Vec<usize>,
     /// Number of faces.
     pub nf: usize,
     /// Number of movable dofs (0 in the face form).
@@ -96,9 +101,9 @@ pub struct Kkt {
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     signs: Vec<i8>,
-    mem: MemBuffer,
+    mem: std::cell::RefCell<MemBuffer>,
     factored: bool,
-    work: Vec<f64>,
+    work: std::cell::RefCell<Vec<f64>>,
 }
 
 fn sort_pattern(n: usize, mut entries: Vec<(usize, usize, usize)>) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
@@ -151,6 +156,7 @@ impl Kkt {
                     *id = push(&mut entries, d, d);
                 }
                 let mut u0 = vec![[0.0; 3]; nc];
+                let mut hrow = vec![[[0.0; 6]; 3]; nc];
                 for a in 0..nc {
                     let [bi, bj] = j.bodies[a];
                     let m = p.laws[a].rows.mask();
@@ -180,6 +186,9 @@ impl Kkt {
                                     coef += ray[k] * m[k] * j.jac[a][k][side * DOF + kk];
                                 }
                                 arow[f][slot] = (dof_of[d], coef);
+                                for k in 0..3 {
+                                    hrow[a][k][slot] = m[k] * j.jac[a][k][side * DOF + kk];
+                                }
                                 aid[f][slot] = push(&mut entries, dof_of[d], nm + f);
                                 slot += 1;
                             }
@@ -205,6 +214,7 @@ impl Kkt {
                     arow,
                     apos,
                     u0,
+                    hrow,
                 };
                 (form, nm, (col_ptr, row_idx, fdiag, values, n))
             }
@@ -296,10 +306,17 @@ impl Kkt {
         for s in signs.iter_mut().take(nm) {
             *s = 1;
         }
+        let mut contact_of = vec![0; nf];
+        for a in 0..face_ptr.len() - 1 {
+            for f in face_ptr[a]..face_ptr[a + 1] {
+                contact_of[f] = a;
+            }
+        }
         Ok(Kkt {
             form,
             rays,
             face_ptr,
+            contact_of,
             nf,
             nm,
             n,
@@ -310,9 +327,9 @@ impl Kkt {
             fdiag,
             symbolic,
             signs,
-            mem,
+            mem: std::cell::RefCell::new(mem),
             factored: false,
-            work: vec![0.0; n],
+            work: std::cell::RefCell::new(vec![0.0; n]),
         })
     }
 
@@ -329,15 +346,35 @@ impl Kkt {
     /// Fill the values with face diagonal `dinv` (> 0) and the active mask (`None`: all
     /// active), and factorise.
     pub fn factor(&mut self, dinv: &[f64], active: Option<&[bool]>) -> Result<(), LinearError> {
+        self.factor_shifted(dinv, active, None)
+    }
+
+    /// [`Kkt::factor`] with the couplings of every face of contact α changed from `A_f` to
+    /// `A_f + c_α,t H_t + c_α,r H_r` (`shift`: per contact `[c_t, c_r]`; body form only, ignored
+    /// otherwise): the symmetric part of a Newton matrix whose face rows carry the derivative
+    /// of the De Saxcé shift.
+    pub fn factor_shifted(
+        &mut self,
+        dinv: &[f64],
+        active: Option<&[bool]>,
+        shift: Option<&[[f64; 2]]>,
+    ) -> Result<(), LinearError> {
         let on = |f: usize| active.is_none_or(|a| a[f]);
         match &self.form {
-            Form::Body { arow, apos, .. } => {
+            Form::Body {
+                arow, apos, hrow, ..
+            } => {
                 for f in 0..self.nf {
                     let act = on(f);
+                    let a = self.contact_of[f];
                     for s in 0..6 {
                         let pos = apos[f][s];
                         if pos != NONE {
-                            self.values[pos] = if act { -arow[f][s].1 } else { 0.0 };
+                            let mut coef = arow[f][s].1;
+                            if let Some(sh) = shift {
+                                coef += sh[a][0] * hrow[a][1][s] + sh[a][1] * hrow[a][2][s];
+                            }
+                            self.values[pos] = if act { -coef } else { 0.0 };
                         }
                     }
                     self.values[self.fdiag[f]] = if act { -dinv[f] } else { -1.0 };
@@ -374,7 +411,7 @@ impl Kkt {
                     dynamic_regularization_epsilon: 1e-15,
                 },
                 Par::Seq,
-                MemStack::new(&mut self.mem),
+                MemStack::new(&mut self.mem.borrow_mut()),
                 Default::default(),
             )
             .map_err(|e| LinearError::Numeric(format!("{e:?}")))?;
@@ -384,12 +421,12 @@ impl Kkt {
 
     /// Solve with the current factorisation: `x = [x_v; x_λ]` holds the right-hand side on
     /// entry (length `nm + nf`). One step of iterative refinement.
-    pub fn solve(&mut self, x: &mut [f64]) -> Result<(), LinearError> {
+    pub fn solve(&self, x: &mut [f64]) -> Result<(), LinearError> {
         assert!(self.factored, "factor before solving");
         let b = x.to_vec();
         self.solve_raw(x);
         // r = b − K x (K symmetric, upper triangle stored).
-        let mut r = std::mem::take(&mut self.work);
+        let mut r = self.work.borrow_mut();
         r.copy_from_slice(&b);
         for c in 0..self.n {
             for k in self.col_ptr[c]..self.col_ptr[c + 1] {
@@ -402,10 +439,9 @@ impl Kkt {
             }
         }
         self.solve_raw(&mut r);
-        for (xi, ri) in x.iter_mut().zip(&r) {
+        for (xi, ri) in x.iter_mut().zip(r.iter()) {
             *xi += ri;
         }
-        self.work = r;
         if x.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -413,13 +449,24 @@ impl Kkt {
         }
     }
 
-    fn solve_raw(&mut self, x: &mut [f64]) {
+    /// Solve with the current factorisation, no refinement (a preconditioner application).
+    pub fn solve_unrefined(&self, x: &mut [f64]) -> Result<(), LinearError> {
+        assert!(self.factored, "factor before solving");
+        self.solve_raw(x);
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LinearError::NonFinite)
+        }
+    }
+
+    fn solve_raw(&self, x: &mut [f64]) {
         let ldlt = LdltRef::<'_, usize, f64>::new(&self.symbolic, &self.l_values);
         ldlt.solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(x, self.n, 1),
             Par::Seq,
-            MemStack::new(&mut self.mem),
+            MemStack::new(&mut self.mem.borrow_mut()),
         );
     }
 
@@ -499,6 +546,28 @@ impl Kkt {
                 let m = p.laws[a].rows.mask();
                 for k in 0..3 {
                     let mut s = u0[a][k];
+                    for (side, b) in [bi, bj].into_iter().enumerate() {
+                        for kk in 0..DOF {
+                            let d = dof_of[b as usize * DOF + kk];
+                            if d != NONE {
+                                s += j.jac[a][k][side * DOF + kk] * v[d];
+                            }
+                        }
+                    }
+                    ua[k] = s * m[k];
+                }
+            }
+        }
+    }
+
+    /// Body form: the linear part `H v` of the contact velocities (no constant), absent rows 0.
+    pub fn contact_velocities_linear(&self, p: &Ccp, v: &[f64], u: &mut [[f64; 3]]) {
+        if let (Form::Body { dof_of, .. }, Operator::Jacobian(j)) = (&self.form, &p.op) {
+            for (a, ua) in u.iter_mut().enumerate() {
+                let [bi, bj] = j.bodies[a];
+                let m = p.laws[a].rows.mask();
+                for k in 0..3 {
+                    let mut s = 0.0;
                     for (side, b) in [bi, bj].into_iter().enumerate() {
                         for kk in 0..DOF {
                             let d = dof_of[b as usize * DOF + kk];

@@ -65,6 +65,7 @@
 //! when a factorisation fails or a value is not finite.
 
 pub mod faces;
+pub mod gmres;
 pub mod infeasible;
 pub mod kkt;
 
@@ -102,7 +103,7 @@ impl Default for NewtonSettings {
         NewtonSettings {
             tol: 1e-10,
             max_iter: 100,
-            proximal: 1e-8,
+            proximal: std::env::var("PROXE").map(|x| x.parse().unwrap()).unwrap_or(1e-10),
             warm_start: true,
             polish_after: 1e-5,
             polish_iterations: 30,
@@ -171,6 +172,8 @@ struct Work<'a> {
     rho: Vec<f64>,
     /// Face of contact α → contact (per face).
     contact_of: Vec<usize>,
+    /// Row weights `1/W_kk` per contact (Alart–Curnier classification).
+    wrow: Vec<[f64; 3]>,
     /// Constant term of the face slacks without the shift (`ρ_f·b'_α` or `ρ_f·q_α`).
     c0: Vec<f64>,
     factorizations: usize,
@@ -212,20 +215,53 @@ impl Work<'_> {
         (0..self.p.len()).map(|a| shift(&self.p.laws[a], u[a])).collect()
     }
 
-    /// The shift of every contact at velocities `u`, without the terms of the friction rows that
-    /// the active faces keep stuck (both edges of the row active: its velocity is zero on the
-    /// piece, so its term of the shift is zero at the solution; a lagged nonzero value would make
-    /// the over-determined velocity rows of a hyperstatic packing inconsistent).
-    fn shifts_on(&self, u: &[[f64; 3]], active: &[bool]) -> Vec<f64> {
+    /// The Alart–Curnier piece at impulses `r`, velocities `u` as active faces (into
+    /// `active`), and the De Saxcé shift restricted to the slipping rows of closed contacts
+    /// (the full shift on open ones): a stuck row's velocity is zero on the piece, so its term is
+    /// zero at the solution, and a lagged nonzero value would make the over-determined
+    /// velocity rows of a hyperstatic packing inconsistent.
+    fn classify(&self, r: &[[f64; 3]], u: &[[f64; 3]], active: &mut [bool]) -> Vec<f64> {
+        (0..self.p.len())
+            .map(|a| {
+                let law = &self.p.laws[a];
+                let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
+                let (closed, slip) = faces::active_faces(
+                    law,
+                    &self.kkt.rays[a],
+                    self.wrow[a],
+                    r[a],
+                    u[a],
+                    &mut active[lo..hi],
+                );
+                let full = shift(law, u[a]);
+                if !closed {
+                    return full;
+                }
+                let mut sh = 0.0;
+                if slip[0] {
+                    sh += law.mu * u[a][T].abs();
+                }
+                if slip[1] {
+                    sh += law.mu_r * u[a][crate::problem::R].abs();
+                }
+                sh
+            })
+            .collect()
+    }
+
+    /// The De Saxcé shift at velocities `u` for the piece `active`: a friction row whose two
+    /// edges are both active is stuck (its term is zero on the piece, and at the solution); an
+    /// open contact keeps its full shift.
+    fn shift_for(&self, active: &[bool], u: &[[f64; 3]]) -> Vec<f64> {
         (0..self.p.len())
             .map(|a| {
                 let law = &self.p.laws[a];
                 let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
                 let rays = &self.kkt.rays[a];
+                let any = (lo..hi).any(|f| active[f]);
                 let stuck = |k: usize| {
-                    let pos = (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] > 0.0);
-                    let neg = (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] < 0.0);
-                    pos && neg
+                    any && (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] > 0.0)
+                        && (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] < 0.0)
                 };
                 let mut sh = 0.0;
                 if law.rows.has_t() && !stuck(T) {
@@ -237,6 +273,50 @@ impl Work<'_> {
                 sh
             })
             .collect()
+    }
+
+    /// The edge sign of each friction row of contact `a` on the piece `active`: `Some(±1.0)`
+    /// when only rays with that sign of the row's component are active (the row slips with its
+    /// impulse on that edge), `None` when the row is stuck, absent or the contact open.
+    fn edges(&self, active: &[bool], a: usize) -> [Option<f64>; 2] {
+        let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
+        let rays = &self.kkt.rays[a];
+        let mut out = [None; 2];
+        for (i, k) in [T, crate::problem::R].into_iter().enumerate() {
+            let pos = (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] > 0.0);
+            let neg = (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] < 0.0);
+            out[i] = match (pos, neg) {
+                (true, false) => Some(1.0),
+                (false, true) => Some(-1.0),
+                _ => None,
+            };
+        }
+        out
+    }
+
+    /// Make friction row `i` (0: t, 1: r) of contact `a` stuck on the piece: activate the
+    /// rays of the other edge that match the active rays in the other row.
+    fn stick_row(&self, active: &mut [bool], a: usize, i: usize) {
+        let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
+        let rays = &self.kkt.rays[a];
+        let k = if i == 0 { T } else { crate::problem::R };
+        let other = if i == 0 { crate::problem::R } else { T };
+        let snapshot: Vec<bool> = active[lo..hi].to_vec();
+        for f in lo..hi {
+            if snapshot[f - lo] {
+                continue;
+            }
+            // The ray f is the mirror in row k of an active ray with the same sign in the other
+            // row (or the other row is absent).
+            let mirror = (lo..hi).any(|g| {
+                snapshot[g - lo]
+                    && rays.rays[g - lo][other].signum() == rays.rays[f - lo][other].signum()
+                    && rays.rays[g - lo][k].signum() == -rays.rays[f - lo][k].signum()
+            });
+            if mirror {
+                active[f] = true;
+            }
+        }
     }
 
     /// Face constants `c_f` for given shifts.
@@ -276,9 +356,52 @@ enum PolishOutcome {
     Failed,
 }
 
+impl crate::registry::SolverSettings for NewtonSettings {
+    fn name(&self) -> &'static str {
+        "newton"
+    }
+    fn tol(&self) -> f64 {
+        self.tol
+    }
+    fn set_tol(&mut self, tol: f64) {
+        self.tol = tol;
+    }
+    fn set_max_iter(&mut self, max_iter: usize) {
+        self.max_iter = max_iter;
+    }
+    fn validate(&self) -> Result<(), SettingsError> {
+        NewtonSettings::validate(self)
+    }
+    fn build(&self) -> Box<dyn Solver + Send> {
+        Box::new(Newton::new(self.clone()))
+    }
+    fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
+        match m {
+            "cold" => self.warm_start = false,
+            _ => return Err(format!("unknown modifier '{m}' for newton (choose from: cold)")),
+        }
+        Ok(())
+    }
+    fn modifiers(&self) -> Vec<String> {
+        if self.warm_start {
+            Vec::new()
+        } else {
+            vec!["cold".into()]
+        }
+    }
+}
+
 impl Solver for Newton {
     fn name(&self) -> String {
         "newton".into()
+    }
+
+    fn tol(&self) -> f64 {
+        self.settings.tol
+    }
+
+    fn set_tol(&mut self, tol: f64) {
+        self.settings.tol = tol;
     }
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
@@ -377,11 +500,19 @@ impl Solver for Newton {
                 c0[f] = kkt.rays[a].slack(f - kkt.face_ptr[a], u_zero[a]);
             }
         }
+        let wrow: Vec<[f64; 3]> = (0..nc)
+            .map(|a| {
+                let d = p.diagonal_block(a);
+                let wn = 1.0 / d[0][0];
+                [wn, if d[1][1] > 0.0 { 1.0 / d[1][1] } else { wn }, if d[2][2] > 0.0 { 1.0 / d[2][2] } else { wn }]
+            })
+            .collect();
         let mut w = Work {
             p,
             kkt,
             rho,
             contact_of,
+            wrow,
             c0,
             factorizations: 0,
             solves: 0,
@@ -404,6 +535,28 @@ impl Solver for Newton {
             w.kkt.velocities_of(&x.lambda, &mut x.v);
         }
         let mut u = w.velocities(&x);
+        let mut best = f64::INFINITY;
+        let mut polishes = 0;
+        let debug = std::env::var("NEWTON_DEBUG").is_ok();
+        // Phase 2 first from the warm start: on a time step whose contact states hardly
+        // changed it converges without the interior point.
+        let mut done = false;
+        if s.warm_start && std::env::var("WARM_PIVOT").is_ok() {
+            polishes += 1;
+            match pivot(&mut w, &s, &x, &u, &mut best, r, &mut info, debug) {
+                Ok(PolishOutcome::Converged(rr)) => {
+                    r.copy_from_slice(&rr);
+                    info.status = Status::Converged;
+                    done = true;
+                }
+                Ok(PolishOutcome::Failed) => {}
+                Err(e) => {
+                    info.status = Status::NumericalFailure;
+                    info.detail = e.to_string();
+                    done = true;
+                }
+            }
+        }
         let mut c = vec![0.0; nf];
         w.constants(&u, &mut c);
         let mut lin = vec![0.0; nf];
@@ -448,12 +601,23 @@ impl Solver for Newton {
         let mut dlam_aff = vec![0.0; nf];
         let mut dg_aff = vec![0.0; nf];
         let mut dg = vec![0.0; nf];
-        let mut best = f64::INFINITY;
-        let mut polishes = 0;
         let mut last_polish = f64::INFINITY;
-        let debug = std::env::var("NEWTON_DEBUG").is_ok();
+        let mut prev_measure = f64::INFINITY;
+        let mut ipm_shift: Vec<f64> = Vec::new();
+        let exact_from: f64 = std::env::var("EXACT_FROM").map(|x| x.parse().unwrap()).unwrap_or(1e-6);
+        let slip_tol: f64 = std::env::var("SLIP_TOL").map(|x| x.parse().unwrap()).unwrap_or(1e-8);
+        let mut gmres_total = 0usize;
+        let gm_tol: f64 = std::env::var("GM_TOL").map(|x| x.parse().unwrap()).unwrap_or(1e-10);
+        let gm_max: usize = std::env::var("GM_MAX").map(|x| x.parse().unwrap()).unwrap_or(60);
+        let sym_frac: f64 = std::env::var("SYM_FRAC").map(|x| x.parse().unwrap()).unwrap_or(0.5);
+        let mut ipm_anderson = Anderson::new(std::env::var("IAM").map(|x| x.parse().unwrap()).unwrap_or(6));
+        let anderson_from: f64 = std::env::var("AFROM").map(|x| x.parse().unwrap()).unwrap_or(1e-10);
+        let shift_damp: f64 = std::env::var("SHIFT_DAMP").map(|x| x.parse().unwrap()).unwrap_or(1.0);
 
         'outer: loop {
+            if done {
+                break;
+            }
             // Shared residual of the interior iterate.
             let rk = w.impulses(&x.lambda);
             let res = residuals(p, &rk);
@@ -480,10 +644,22 @@ impl Solver for Newton {
                 );
             }
             // Phase 2 attempt.
-            if measure <= s.polish_after && measure <= 0.1 * last_polish {
+            // Phase 2 attempt: once the interior point is accurate and has either reached a
+            // small complementarity or stopped improving (the lagged shift limits it).
+            let slow = measure > 0.5 * prev_measure;
+            prev_measure = measure;
+            if std::env::var("NO_POLISH").is_err() && measure <= s.polish_after
+                && measure <= 0.1 * last_polish
+                && (mu <= 1e-9 * mu0 || slow)
+            {
                 last_polish = measure;
                 polishes += 1;
-                match polish(&mut w, &s, &x, &u, &mut best, r, &mut info, debug) {
+                let out = if std::env::var("END_PIVOT").is_ok() {
+                    pivot(&mut w, &s, &x, &u, &mut best, r, &mut info, debug)
+                } else {
+                    polish(&mut w, &s, &x, &u, &mut best, r, &mut info, debug)
+                };
+                match out {
                     Ok(PolishOutcome::Converged(rr)) => {
                         r.copy_from_slice(&rr);
                         info.status = Status::Converged;
@@ -503,19 +679,113 @@ impl Solver for Newton {
             }
             info.iterations += 1;
 
-            // Phase 1: one predictor–corrector step with the lagged shift.
-            w.constants(&u, &mut c);
+            // Phase 1: one predictor–corrector step. Far from the solution the shift is lagged
+            // (it enters the right-hand side only and the symmetric system is solved directly);
+            // once μ is small the shift and its derivative (the slip term S) are exact and the
+            // unsymmetric system is solved by GMRES preconditioned with the symmetric one.
+            let exact = mu <= exact_from * mu0;
+            let target = w.shifts(&u);
+            if ipm_shift.is_empty() || exact {
+                ipm_shift = target;
+            } else if mu <= anderson_from * mu0 {
+                ipm_shift = ipm_anderson.next(&ipm_shift, &target);
+            } else {
+                for (a, t) in ipm_shift.iter_mut().zip(&target) {
+                    *a += shift_damp * (t - *a);
+                }
+            }
+            // Slip coefficients μ_k sign(u_k) of the rows that move.
+            let vscale = u
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, x| m.max(x.abs()))
+                .max(f64::MIN_POSITIVE);
+            let slipc: Vec<[f64; 2]> = (0..nc)
+                .map(|a| {
+                    if !exact {
+                        return [0.0; 2];
+                    }
+                    let law = &p.laws[a];
+                    let co = |has: bool, m: f64, x: f64| {
+                        if has && x.abs() > slip_tol * vscale {
+                            m * x.signum()
+                        } else {
+                            0.0
+                        }
+                    };
+                    [
+                        co(law.rows.has_t(), law.mu, u[a][T]),
+                        co(law.rows.has_r(), law.mu_r, u[a][crate::problem::R]),
+                    ]
+                })
+                .collect();
+            w.constants_of(&ipm_shift, &mut c);
             w.kkt.slack_linear(&x.v, &x.lambda, &mut lin);
             for f in 0..nf {
                 rp[f] = lin[f] + c[f] - x.g[f];
                 dinv[f] = x.g[f] / x.lambda[f];
             }
             w.kkt.dual_residual(&x.v, &x.lambda, &mut rd);
-            if let Err(e) = w.factor(&dinv, None) {
+            let half: Vec<[f64; 2]> = slipc.iter().map(|c| [sym_frac * c[0], sym_frac * c[1]]).collect();
+            let fres = if exact && sym_frac != 0.0 {
+                let t = Instant::now();
+                let o = w.kkt.factor_shifted(&dinv, None, Some(&half));
+                w.t_factor += t.elapsed().as_secs_f64();
+                w.factorizations += 1;
+                o
+            } else {
+                w.factor(&dinv, None)
+            };
+            if let Err(e) = fres {
                 info.status = Status::NumericalFailure;
                 info.detail = e.to_string();
                 break;
             }
+            // The slip term's product S dv (per face) and the Newton solve.
+            let slip_term = |w: &Work, dv: &[f64], out: &mut [f64]| {
+                let mut ud = vec![[0.0; 3]; nc];
+                if w.kkt.is_body() {
+                    w.kkt.contact_velocities_linear(p, dv, &mut ud);
+                }
+                for f in 0..nf {
+                    let a = w.contact_of[f];
+                    out[f] = slipc[a][0] * ud[a][T] + slipc[a][1] * ud[a][crate::problem::R];
+                }
+            };
+            let any_slip = exact && w.kkt.is_body() && slipc.iter().any(|c| c[0] != 0.0 || c[1] != 0.0);
+            let mut newton_solve = |w: &mut Work, rhs: &mut Vec<f64>| -> Result<(), kkt::LinearError> {
+                if !any_slip {
+                    return w.solve(rhs);
+                }
+                let b = rhs.clone();
+                let mut x0 = b.clone();
+                w.kkt.solve(&mut x0)?;
+                let mut lin2 = vec![0.0; nf];
+                let mut st = vec![0.0; nf];
+                let mut rdd = vec![0.0; nm];
+                let mut mv0 = vec![0.0; nm];
+                w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv0);
+                let kk = &w.kkt;
+                let apply = |xv: &[f64], out: &mut [f64]| {
+                    let (v, l) = xv.split_at(nm);
+                    // K x: [M v − Aᵀλ; −A v − D⁻¹λ] plus the slip term −S v.
+                    kk.dual_residual(v, l, &mut rdd);
+                    for d in 0..nm {
+                        out[d] = rdd[d] - mv0[d];
+                    }
+                    kk.slack_linear(v, l, &mut lin2);
+                    slip_term(w, v, &mut st);
+                    for f in 0..nf {
+                        out[nm + f] = -lin2[f] - dinv[f] * l[f] - st[f];
+                    }
+                    let _ = &half;
+                };
+                let precond = |z: &mut [f64]| kk.solve_unrefined(z);
+                let gi = gmres::gmres(apply, precond, &b, &mut x0, gm_tol, 30, gm_max)?;
+                gmres_total += gi.iterations;
+                rhs.copy_from_slice(&x0);
+                Ok(())
+            };
             // Predictor (σ = 0): r_c = λ g.
             for d in 0..nm {
                 rhs[d] = -rd[d];
@@ -523,7 +793,7 @@ impl Solver for Newton {
             for f in 0..nf {
                 rhs[nm + f] = rp[f] + x.g[f];
             }
-            if let Err(e) = w.solve(&mut rhs) {
+            if let Err(e) = newton_solve(&mut w, &mut rhs) {
                 info.status = Status::NumericalFailure;
                 info.detail = e.to_string();
                 break;
@@ -531,8 +801,12 @@ impl Solver for Newton {
             let dv_aff: Vec<f64> = rhs[..nm].to_vec();
             dlam_aff.copy_from_slice(&rhs[nm..]);
             w.kkt.slack_linear(&dv_aff, &dlam_aff, &mut dg_aff);
+            let mut st = vec![0.0; nf];
+            if any_slip {
+                slip_term(&w, &dv_aff, &mut st);
+            }
             for f in 0..nf {
-                dg_aff[f] += rp[f];
+                dg_aff[f] += rp[f] + st[f];
             }
             let a_aff = step_to_boundary(&x.lambda, &dlam_aff, 1.0)
                 .min(step_to_boundary(&x.g, &dg_aff, 1.0));
@@ -545,26 +819,37 @@ impl Solver for Newton {
                 .sum::<f64>()
                 / nf as f64;
             let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+            let target = sigma * mu;
             // Corrector: r_c = λ g + dλ_aff dg_aff − σ μ.
             for d in 0..nm {
                 rhs[d] = -rd[d];
             }
             for f in 0..nf {
-                let rc = x.lambda[f] * x.g[f] + dlam_aff[f] * dg_aff[f] - sigma * mu;
+                let rc = x.lambda[f] * x.g[f] + dlam_aff[f] * dg_aff[f] - target;
                 rhs[nm + f] = rp[f] + rc / x.lambda[f];
             }
-            if let Err(e) = w.solve(&mut rhs) {
+            if let Err(e) = newton_solve(&mut w, &mut rhs) {
                 info.status = Status::NumericalFailure;
                 info.detail = e.to_string();
                 break;
             }
             let (dv, dlam) = rhs.split_at(nm);
             w.kkt.slack_linear(dv, dlam, &mut dg);
+            if any_slip {
+                slip_term(&w, dv, &mut st);
+            } else {
+                st.fill(0.0);
+            }
             for f in 0..nf {
-                dg[f] += rp[f];
+                dg[f] += rp[f] + st[f];
             }
             let alpha = step_to_boundary(&x.lambda, dlam, 0.99)
                 .min(step_to_boundary(&x.g, &dg, 0.99));
+            if debug {
+                let rpn = rp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let rdn = rd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                eprintln!("    alpha {alpha:.2e} sigma {sigma:.2e} |rp| {rpn:.2e} |rd| {rdn:.2e} exact {exact} gmres {gmres_total}");
+            }
             if !(alpha > 1e-12) {
                 info.status = Status::Stalled;
                 info.detail = "interior point: no step to the boundary".into();
@@ -666,7 +951,7 @@ impl Anderson {
                 out[i] -= gamma[j] * (self.fs[j + 1][i] - self.fs[j][i]);
             }
         }
-        // Shifts are magnitudes: keep them non-negative.
+        // Multipliers and shifts are non-negative.
         for v in out.iter_mut() {
             *v = v.max(0.0);
         }
@@ -674,8 +959,269 @@ impl Anderson {
     }
 }
 
-/// The active-set phase from the interior iterate `x0` (see the module docs). Keeps the best
-/// impulses seen in `r`/`best`.
+/// The merit `½ Σ |Φ_AC|²` of impulses `r` and velocities `u`.
+fn ac_merit(w: &Work, r: &[[f64; 3]], u: &[[f64; 3]]) -> f64 {
+    let mut th = 0.0;
+    for a in 0..w.p.len() {
+        let phi = faces::ac_value(&w.p.laws[a], w.wrow[a], r[a], u[a]);
+        th += phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2];
+    }
+    0.5 * th
+}
+
+/// The active-set phase with bounded steps (see the module docs): primal–dual active-set
+/// iterations on the face LCP with the lagged shift, each step cut at the first face that
+/// leaves its piece (the ratio test of a pivoting method); the blocking faces change state and
+/// the system is refactorised. Once a full step is taken the piece is consistent and the
+/// exact-shift Newton steps ([`polish`]) finish.
+#[allow(clippy::too_many_arguments)]
+fn pivot(
+    w: &mut Work,
+    s: &NewtonSettings,
+    x0: &Point,
+    u0: &[[f64; 3]],
+    best: &mut f64,
+    r: &mut [[f64; 3]],
+    info: &mut SolveInfo,
+    debug: bool,
+) -> Result<PolishOutcome, kkt::LinearError> {
+    let (nf, nm, nc) = (w.kkt.nf, w.kkt.nm, w.p.len());
+    let n = w.kkt.size();
+    let dinv: Vec<f64> = w.rho.iter().map(|r| s.proximal / r).collect();
+    let mut v = x0.v.clone();
+    let mut lam = x0.lambda.clone();
+    let mut rr = w.impulses(&lam);
+    let mut u = u0.to_vec();
+    let mut active = vec![false; nf];
+    w.classify(&rr, &u, &mut active);
+    let mut mv = vec![0.0; nm];
+    w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv);
+    let mut c = vec![0.0; nf];
+    let mut lin = vec![0.0; nf];
+    let mut rhs = vec![0.0; n];
+    let mut factored_for: Option<Vec<bool>> = None;
+    let mut anderson = Anderson::new(8);
+    let mut sh: Vec<f64> = w.shift_for(&active, &u);
+    let mut full_steps = 0;
+    let mut zero_steps = 0;
+    for it in 0..s.polish_iterations {
+        // PDAS consistency of the start of the step: an active face with a non-positive
+        // multiplier leaves, an inactive face with a negative slack enters.
+        w.constants_of(&sh, &mut c);
+        w.kkt.slack_linear(&v, &lam, &mut lin);
+        for f in 0..nf {
+            if active[f] && !(lam[f] > 0.0) {
+                active[f] = false;
+            } else if !active[f] && lin[f] + c[f] < 0.0 && lam[f] >= 0.0 {
+                active[f] = true;
+            }
+        }
+        // A slipping row whose velocity has the edge's sign (friction along the slip) is not
+        // on the exact law's piece: it sticks.
+        for a in 0..nc {
+            let e = w.edges(&active, a);
+            for (i, k) in [T, crate::problem::R].into_iter().enumerate() {
+                if let Some(sg) = e[i] {
+                    if u[a][k] * sg > 0.0 {
+                        w.stick_row(&mut active, a, i);
+                    }
+                }
+            }
+        }
+        if factored_for.as_ref() != Some(&active) {
+            sh = w.shift_for(&active, &u);
+            anderson.reset();
+        }
+        w.constants_of(&sh, &mut c);
+        if factored_for.as_ref() != Some(&active) {
+            if w.factorizations >= s.max_iter {
+                return Ok(PolishOutcome::Failed);
+            }
+            w.factor(&dinv, Some(&active))?;
+            factored_for = Some(active.clone());
+        }
+        for d in 0..nm {
+            rhs[d] = -mv[d];
+        }
+        for f in 0..nf {
+            rhs[nm + f] = if active[f] { c[f] - dinv[f] * lam[f] } else { 0.0 };
+        }
+        w.solve(&mut rhs)?;
+        let (vn, ln) = rhs.split_at(nm);
+        let dv: Vec<f64> = vn.iter().zip(&v).map(|(a, b)| a - b).collect();
+        let dl: Vec<f64> = ln.iter().zip(&lam).map(|(a, b)| a - b).collect();
+        let mut dg = vec![0.0; nf];
+        w.kkt.slack_linear(&dv, &dl, &mut dg);
+        // Events along the step: an active face's multiplier or an inactive face's slack
+        // reaching zero, a slipping row's velocity reaching zero.
+        let du_lin = {
+            let mut ud = vec![[0.0; 3]; nc];
+            if w.kkt.is_body() {
+                w.kkt.contact_velocities_linear(w.p, &dv, &mut ud);
+            } else {
+                let ut = w.p.velocities(&w.impulses(&dl));
+                let q = w.p.q();
+                for a in 0..nc {
+                    for k in 0..3 {
+                        ud[a][k] = ut[a][k] - q[a][k];
+                    }
+                }
+            }
+            ud
+        };
+        // (time, face or usize::MAX, slip (contact, row))
+        let mut events: Vec<(f64, usize, (usize, usize))> = Vec::new();
+        for f in 0..nf {
+            let tf = if active[f] {
+                if dl[f] < 0.0 { -lam[f] / dl[f] } else { f64::INFINITY }
+            } else {
+                let g = lin[f] + c[f];
+                if dg[f] < 0.0 { -g / dg[f] } else { f64::INFINITY }
+            };
+            if tf < 1.0 {
+                events.push((tf.max(0.0), f, (0, 0)));
+            }
+        }
+        for a in 0..nc {
+            let e = w.edges(&active, a);
+            for (i, k) in [T, crate::problem::R].into_iter().enumerate() {
+                if let Some(sg) = e[i] {
+                    let (uk, dk) = (u[a][k], du_lin[a][k]);
+                    if uk * sg < 0.0 && dk * sg > 0.0 {
+                        let tc = -uk / dk;
+                        if tc < 1.0 {
+                            events.push((tc.max(0.0), usize::MAX, (a, i)));
+                        }
+                    }
+                }
+            }
+        }
+        events.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap());
+        // Long step: the candidate (an event time, or the full step) with the smallest merit.
+        let drr = w.impulses(&dl);
+        let mut rt = rr.clone();
+        let mut ut = u.clone();
+        let mut merit_at = |tt: f64, rt: &mut Vec<[f64; 3]>, ut: &mut Vec<[f64; 3]>| {
+            for a in 0..nc {
+                for k in 0..3 {
+                    rt[a][k] = rr[a][k] + tt * drr[a][k];
+                    ut[a][k] = u[a][k] + tt * du_lin[a][k];
+                }
+            }
+            ac_merit(w, rt, ut)
+        };
+        let theta0 = ac_merit(w, &rr, &u);
+        let mut t = 1.0f64;
+        let mut best_th = merit_at(1.0, &mut rt, &mut ut);
+        for &(te, _, _) in events.iter().take(32) {
+            let th = merit_at(te, &mut rt, &mut ut);
+            if th < best_th {
+                best_th = th;
+                t = te;
+            }
+        }
+        if !(best_th < theta0) {
+            // No decrease: pivot at the first event.
+            t = events.first().map(|e| e.0).unwrap_or(0.0);
+        }
+        let mut blocking: Vec<usize> = Vec::new();
+        let mut slip_block: Vec<(usize, usize)> = Vec::new();
+        for &(te, f, sl) in &events {
+            if te <= t + 1e-14 && !(t == 1.0 && te >= 1.0) {
+                if f != usize::MAX {
+                    blocking.push(f);
+                } else {
+                    slip_block.push(sl);
+                }
+            }
+        }
+        for d in 0..nm {
+            v[d] += t * dv[d];
+        }
+        for f in 0..nf {
+            lam[f] += t * dl[f];
+        }
+        for &f in &blocking {
+            if active[f] {
+                lam[f] = 0.0;
+            }
+        }
+        rr = w.impulses(&lam);
+        u = w.velocities(&Point {
+            v: v.clone(),
+            lambda: lam.clone(),
+            g: Vec::new(),
+        });
+        let res = residuals(w.p, &rr);
+        let measure = res.exact.max(res.exact_max);
+        if debug {
+            let na = active.iter().filter(|a| **a).count();
+            eprintln!(
+                "  pivot {it} active {na}/{nf} t {t:.2e} blocking {}+{} res {measure:.2e} fact {}",
+                blocking.len(),
+                slip_block.len(),
+                w.factorizations
+            );
+        }
+        if measure < *best {
+            *best = measure;
+            r.copy_from_slice(&rr);
+            info.solver_residual = measure;
+        }
+        if measure <= s.tol {
+            return Ok(PolishOutcome::Converged(rr));
+        }
+        if blocking.is_empty() && slip_block.is_empty() {
+            // A full step: the piece is consistent with this shift. Update the shift (same
+            // factorisation, Anderson-accelerated) and solve again.
+            full_steps += 1;
+            if std::env::var("USE_POLISH").is_ok() {
+                let x = Point {
+                    v: v.clone(),
+                    lambda: lam.clone(),
+                    g: Vec::new(),
+                };
+                return polish(w, s, &x, &u, best, r, info, debug);
+            }
+            if debug && std::env::var("PIVOT_DUMP").is_ok() && full_steps == 5 {
+                let mut e: Vec<(f64, usize)> = (0..nc)
+                    .map(|a| {
+                        let m = crate::cone::natural_map(&w.p.laws[a], rr[a], u[a], true);
+                        ((m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt(), a)
+                    })
+                    .collect();
+                e.sort_by(|x, y| y.0.partial_cmp(&x.0).unwrap());
+                for &(ev, a) in e.iter().take(6) {
+                    let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
+                    eprintln!("   top {a} e {ev:.2e} act {:?} lam {:?} r {:?} u {:?} s {:.3e}", &active[lo..hi], &lam[lo..hi], rr[a], u[a], sh[a]);
+                }
+            }
+            let target = w.shift_for(&active, &u);
+            sh = anderson.next(&sh, &target);
+            if full_steps > 3 * s.polish_iterations {
+                return Ok(PolishOutcome::Failed);
+            }
+            continue;
+        }
+        if t == 0.0 {
+            zero_steps += 1;
+            if zero_steps >= 3 {
+                // Degenerate cycling between pieces.
+                return Ok(PolishOutcome::Failed);
+            }
+        }
+        for &f in &blocking {
+            active[f] = !active[f];
+        }
+        for &(a, i) in &slip_block {
+            w.stick_row(&mut active, a, i);
+        }
+    }
+    Ok(PolishOutcome::Failed)
+}
+
+/// The active-set phase from the iterate `x0` (see the module docs). Keeps the best impulses
+/// seen in `r`/`best`.
 #[allow(clippy::too_many_arguments)]
 fn polish(
     w: &mut Work,
@@ -687,52 +1233,187 @@ fn polish(
     info: &mut SolveInfo,
     debug: bool,
 ) -> Result<PolishOutcome, kkt::LinearError> {
-    let (nf, nm) = (w.kkt.nf, w.kkt.nm);
+    let (nf, nm, nc) = (w.kkt.nf, w.kkt.nm, w.p.len());
     let n = w.kkt.size();
-    let mut active: Vec<bool> = (0..nf).map(|f| x0.lambda[f] > w.rho[f] * x0.g[f]).collect();
-    let dinv: Vec<f64> = w.rho.iter().map(|r| s.proximal / r).collect();
-    let mut lam = x0.lambda.clone();
-    let mut sh = w.shifts_on(u0, &active);
-    let mut c = vec![0.0; nf];
-    let mut rhs = vec![0.0; n];
-    let mut lin = vec![0.0; nf];
+    let peps: f64 = std::env::var("PEPS").map(|x| x.parse().unwrap()).unwrap_or(1e-6);
+    let dinv: Vec<f64> = w.rho.iter().map(|r| peps / r).collect();
+    let mut x: Vec<f64> = x0.v.iter().chain(&x0.lambda).cloned().collect();
+    let mut rr = w.impulses(&x0.lambda);
+    let mut u = u0.to_vec();
+    let mut active = vec![false; nf];
+    let mut slip = vec![[0.0f64; 2]; nc];
+    let mut factored_for: Option<Vec<bool>> = None;
+    let q = if w.kkt.is_body() {
+        let mut u = vec![[0.0; 3]; nc];
+        w.kkt.contact_velocities(w.p, &vec![0.0; nm], &mut u);
+        u
+    } else {
+        w.p.q()
+    };
     let mut mv = vec![0.0; nm];
     w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv);
-    let mut factored_for: Option<Vec<bool>> = None;
-    let mut anderson = Anderson::new(std::env::var("AM").map(|x| x.parse().unwrap()).unwrap_or(8));
-    let mut last = f64::INFINITY;
-    let mut worse = 0;
+    let mut theta = ac_merit(w, &rr, &u);
+    let mut fails = 0;
     for it in 0..s.polish_iterations {
+        // The piece at the current point: active faces and the signed slip coefficients
+        // (μ σ_t, μ_R σ_r) of the slipping rows of closed contacts (all rows of open ones).
+        w.classify(&rr, &u, &mut active);
+        for a in 0..nc {
+            let law = &w.p.laws[a];
+            let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
+            let mut act = [false; 4];
+            let (closed, sl) = faces::active_faces(
+                law,
+                &w.kkt.rays[a],
+                w.wrow[a],
+                rr[a],
+                u[a],
+                &mut act[..hi - lo],
+            );
+            let sig = |k: usize| if u[a][k] >= 0.0 { 1.0 } else { -1.0 };
+            slip[a] = [
+                if law.rows.has_t() && (!closed || sl[0]) {
+                    law.mu * sig(T)
+                } else {
+                    0.0
+                },
+                if law.rows.has_r() && (!closed || sl[1]) {
+                    law.mu_r * sig(crate::problem::R)
+                } else {
+                    0.0
+                },
+            ];
+        }
         if factored_for.as_ref() != Some(&active) {
             if w.factorizations >= s.max_iter {
                 return Ok(PolishOutcome::Failed);
             }
             w.factor(&dinv, Some(&active))?;
             factored_for = Some(active.clone());
-            anderson.reset();
         }
-        w.constants_of(&sh, &mut c);
-        // [M −A_Aᵀ; −A_A −εD] [v; λ] = [M v_free; c − εD λ⁰];  λ_I = 0.
+        // The piece's Newton equations J x = b (with the proximal term anchored at the current
+        // multipliers): dof rows M v − Aᵀλ = M v_free; active faces
+        // −(A v + Σ μσ u_lin(v)) − εD(λ − λ_k) = c0 + Σ μσ q; inactive faces −λ = 0.
+        let mut b = vec![0.0; n];
         for d in 0..nm {
-            rhs[d] = -mv[d];
+            b[d] = -mv[d];
         }
         for f in 0..nf {
-            rhs[nm + f] = if active[f] { c[f] - dinv[f] * lam[f] } else { 0.0 };
+            if active[f] {
+                let a = w.contact_of[f];
+                b[nm + f] = w.c0[f]
+                    + slip[a][0] * q[a][T]
+                    + slip[a][1] * q[a][crate::problem::R]
+                    - dinv[f] * x[nm + f];
+            }
         }
-        w.solve(&mut rhs)?;
-        let (v, lnew) = rhs.split_at(nm);
-        let x = Point {
-            v: v.to_vec(),
-            lambda: lnew.to_vec(),
-            g: vec![0.0; nf],
+        let body = w.kkt.is_body();
+        let (kkt, p, contact_of) = (&w.kkt, w.p, &w.contact_of);
+        let mut ulin = vec![[0.0; 3]; nc];
+        let mut lin = vec![0.0; nf];
+        let mut rd = vec![0.0; nm];
+        let dinv = &dinv;
+        let apply = |xv: &[f64], out: &mut [f64]| {
+            let (v, lam) = xv.split_at(nm);
+            kkt.slack_linear(v, lam, &mut lin);
+            if body {
+                kkt.contact_velocities_linear(p, v, &mut ulin);
+                kkt.dual_residual(v, lam, &mut rd);
+                for d in 0..nm {
+                    out[d] = rd[d] - mv[d];
+                }
+            } else {
+                let rl: Vec<[f64; 3]> = (0..nc)
+                    .map(|a| {
+                        let (lo, hi) = (kkt.face_ptr[a], kkt.face_ptr[a + 1]);
+                        kkt.rays[a].impulse(&lam[lo..hi])
+                    })
+                    .collect();
+                let ut = p.velocities(&rl);
+                for a in 0..nc {
+                    for k in 0..3 {
+                        ulin[a][k] = ut[a][k] - q[a][k];
+                    }
+                }
+            }
+            for f in 0..nf {
+                out[nm + f] = if active[f] {
+                    let a = contact_of[f];
+                    -(lin[f] + slip[a][0] * ulin[a][T] + slip[a][1] * ulin[a][crate::problem::R])
+                        - dinv[f] * lam[f]
+                } else {
+                    -lam[f]
+                };
+            }
         };
-        let rr = w.impulses(&x.lambda);
-        let u = w.velocities(&x);
+        let precond = |z: &mut [f64]| kkt.solve_unrefined(z);
+        let mut xn = x.clone();
+        let gi = gmres::gmres(apply, precond, &b, &mut xn, 1e-12, 30, 60)?;
+        w.solves += gi.iterations;
+        // Line search on the Alart–Curnier merit along d = xn − x: the full step, then
+        // geometrically shorter ones (a piece that is wrong on a few faces of a hyperstatic
+        // packing gives a long step whose useful part is its beginning).
+        let d: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+        let rd_imp = w.impulses(&d[nm..]);
+        let ud = if body {
+            let mut ud = vec![[0.0; 3]; nc];
+            w.kkt.contact_velocities_linear(w.p, &d[..nm], &mut ud);
+            ud
+        } else {
+            let ut = w.p.velocities(&rd_imp);
+            (0..nc)
+                .map(|a| [ut[a][0] - q[a][0], ut[a][1] - q[a][1], ut[a][2] - q[a][2]])
+                .collect()
+        };
+        let mut best_t = 0.0;
+        let mut best_th = theta;
+        let mut rt = rr.clone();
+        let mut ut = u.clone();
+        let mut tt = 1.0f64;
+        for _ in 0..12 {
+            for a in 0..nc {
+                for k in 0..3 {
+                    rt[a][k] = rr[a][k] + tt * rd_imp[a][k];
+                    ut[a][k] = u[a][k] + tt * ud[a][k];
+                }
+            }
+            let th = ac_merit(w, &rt, &ut);
+            if th < best_th {
+                best_th = th;
+                best_t = tt;
+            } else if best_t > 0.0 {
+                break;
+            }
+            tt *= if tt > 0.2 { 0.5 } else { 0.1 };
+        }
+        if best_t == 0.0 {
+            fails += 1;
+            if debug {
+                eprintln!("  polish {it} no descent (gmres {} rel {:.1e})", gi.iterations, gi.relative_residual);
+            }
+            if fails >= 2 {
+                return Ok(PolishOutcome::Failed);
+            }
+            continue;
+        }
+        for (xi, di) in x.iter_mut().zip(&d) {
+            *xi += best_t * di;
+        }
+        for a in 0..nc {
+            for k in 0..3 {
+                rr[a][k] += best_t * rd_imp[a][k];
+                u[a][k] += best_t * ud[a][k];
+            }
+        }
+        theta = best_th;
         let res = residuals(w.p, &rr);
         let measure = res.exact.max(res.exact_max);
         if debug {
             let na = active.iter().filter(|a| **a).count();
-            eprintln!("  polish {it} active {na}/{nf} res {measure:.2e} fact {}", w.factorizations);
+            eprintln!(
+                "  polish {it} active {na}/{nf} t {best_t:.1e} res {measure:.2e} fact {} gmres {} rel {:.1e}",
+                w.factorizations, gi.iterations, gi.relative_residual
+            );
         }
         if measure < *best {
             *best = measure;
@@ -741,32 +1422,6 @@ fn polish(
         }
         if measure <= s.tol {
             return Ok(PolishOutcome::Converged(rr));
-        }
-        if it == 0 && measure > 10.0 * *best {
-            // A wrong active set of a hyperstatic packing: the first solve is far off.
-            return Ok(PolishOutcome::Failed);
-        }
-        if measure < last {
-            worse = 0;
-        } else {
-            worse += 1;
-            if worse >= 3 {
-                return Ok(PolishOutcome::Failed);
-            }
-        }
-        last = last.min(measure);
-        lam.copy_from_slice(&x.lambda);
-        // New active set: min(λ, ρ g) at the new point, with its own shift.
-        let full = w.shifts(&u);
-        w.kkt.slack_linear(&x.v, &x.lambda, &mut lin);
-        w.constants_of(&full, &mut c);
-        let next: Vec<bool> = (0..nf).map(|f| lam[f] > w.rho[f] * (lin[f] + c[f])).collect();
-        if next == active {
-            let fsh = w.shifts_on(&u, &active);
-            sh = anderson.next(&sh, &fsh);
-        } else {
-            active = next;
-            sh = w.shifts_on(&u, &active);
         }
     }
     Ok(PolishOutcome::Failed)
@@ -804,7 +1459,7 @@ mod debug_tests {
             .unwrap();
         eprintln!("clarabel {:?} {:?}", i.status, residuals(&p, &r));
         let mut s = NewtonSettings::default();
-        s.proximal = std::env::var("PROXE").map(|x| x.parse().unwrap()).unwrap_or(1e-12);
+
         s.polish_after = 1.0;
         let info = Newton::new(s).solve(&p, &mut r).unwrap();
         eprintln!("{info:?} {:?}", residuals(&p, &r));
