@@ -35,7 +35,11 @@ fn main() {
     let rho: Vec<[f64; 3]> = (0..nc)
         .map(|a| {
             let w = p.diagonal_block(a);
-            [1.0 / w[0][0], 1.0 / w[1][1].max(1e-300), 1.0 / w[2][2].max(1e-300)]
+            [
+                1.0 / w[0][0],
+                1.0 / w[1][1].max(1e-300),
+                1.0 / w[2][2].max(1e-300),
+            ]
         })
         .collect();
     let comp: Vec<[f64; 3]> = rho.iter().map(|x| x.map(|v| 1e-3 / v)).collect();
@@ -146,7 +150,10 @@ fn main() {
             t.elapsed().as_secs_f64()
         })
         .collect();
-    println!("LU (symbolic+numeric) of the same matrix: median {:.2e} s", median(times));
+    println!(
+        "LU (symbolic+numeric) of the same matrix: median {:.2e} s",
+        median(times)
+    );
 
     // 3. Body space M + Hᵀ C⁻¹ H (upper triangle via triplets; duplicates summed).
     let mut trip = Vec::new();
@@ -160,12 +167,7 @@ fn main() {
         let ents: Vec<(usize, f64)> = [bi, bj]
             .into_iter()
             .enumerate()
-            .flat_map(|(s, b)| {
-                (0..DOF).filter_map(move |kk| {
-                    let d = b as usize * DOF + kk;
-                    Some((d, s * DOF + kk))
-                })
-            })
+            .flat_map(|(s, b)| (0..DOF).map(move |kk| (b as usize * DOF + kk, s * DOF + kk)))
             .filter(|&(d, _)| dof_of[d] != usize::MAX)
             .map(|(d, c)| (dof_of[d], j.jac[a][k][c]))
             .collect();

@@ -37,19 +37,31 @@ fn main() {
         let (p, _, _) = read_problem_file(f, None).expect("problem");
         let mut r0 = warm(f, p.len());
         if let Ok(t) = std::env::var("FROM_NSGS") {
-            let mut c = Nsgs::new(NsgsSettings { tol: t.parse().unwrap(), focus: 3, max_iter: 100000, ..Default::default() });
-            let i = c.solve(&p, &mut r0).unwrap();
-            let res = residuals(&p, &r0);
-            println!("nsgs start: {} {} exact {:.2e} max {:.2e}", i.status, i.inner_iterations, res.exact, res.exact_max);
-        }
-        if std::env::var("FROM_CLARABEL").is_ok() {
-            let mut c = ccp_solvers::clarabel::Clarabel::new(ccp_solvers::clarabel::ClarabelSettings {
-                tol: 1e-10,
+            let mut c = Nsgs::new(NsgsSettings {
+                tol: t.parse().unwrap(),
+                focus: 3,
+                max_iter: 100000,
                 ..Default::default()
             });
             let i = c.solve(&p, &mut r0).unwrap();
             let res = residuals(&p, &r0);
-            println!("clarabel start: {} exact {:.2e} max {:.2e}", i.status, res.exact, res.exact_max);
+            println!(
+                "nsgs start: {} {} exact {:.2e} max {:.2e}",
+                i.status, i.inner_iterations, res.exact, res.exact_max
+            );
+        }
+        if std::env::var("FROM_CLARABEL").is_ok() {
+            let mut c =
+                ccp_solvers::clarabel::Clarabel::new(ccp_solvers::clarabel::ClarabelSettings {
+                    tol: 1e-10,
+                    ..Default::default()
+                });
+            let i = c.solve(&p, &mut r0).unwrap();
+            let res = residuals(&p, &r0);
+            println!(
+                "clarabel start: {} exact {:.2e} max {:.2e}",
+                i.status, res.exact, res.exact_max
+            );
         }
         let mut solvers: Vec<(String, Box<dyn Solver>)> = vec![
             (

@@ -37,6 +37,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::clarabel::{Clarabel, ClarabelSettings};
+use crate::newton::{Newton, NewtonSettings};
 use crate::nsgs::sweep::SplitMix64;
 use crate::nsgs::{Nsgs, NsgsSettings};
 use crate::problem::{Ccp, ContactLaw, DOF, JacobianOp, N, Operator, R, Rows, T};
@@ -337,9 +338,9 @@ pub fn generate(class: Class, seed: u64) -> Planted {
 /// What a solver claims when it reports `Converged`, checked outside it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Claim {
-    /// Max-norm exact-law residual ≤ tol (NSGS).
+    /// Max-norm (and RMS) exact-law residual ≤ tol (NSGS, Newton).
     ExactMax,
-    /// Exact-law residual ≤ tol (Clarabel fixed point, Newton).
+    /// Exact-law residual ≤ tol (Clarabel fixed point).
     Exact,
     /// Relaxed-law residual ≤ tol (one relaxed QP).
     Relaxed,
@@ -386,6 +387,16 @@ pub fn solvers() -> Vec<Entry> {
                 Box::new(Clarabel::new(ClarabelSettings {
                     tol,
                     exact: false,
+                    ..Default::default()
+                }))
+            },
+        },
+        Entry {
+            name: "newton",
+            claim: Claim::ExactMax,
+            make: |tol| {
+                Box::new(Newton::new(NewtonSettings {
+                    tol,
                     ..Default::default()
                 }))
             },

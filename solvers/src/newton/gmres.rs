@@ -169,7 +169,11 @@ mod tests {
         apply(&xs, &mut b);
         let mut x = vec![0.0; n];
         let info = gmres(apply, precond, &b, &mut x, 1e-13, 30, 200).unwrap();
-        let err = x.iter().zip(&xs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = x
+            .iter()
+            .zip(&xs)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-10, "{info:?} err {err:e}");
     }
 }

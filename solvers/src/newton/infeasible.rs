@@ -36,7 +36,12 @@ pub struct Certificate {
 impl Certificate {
     /// One line for [`crate::SolveInfo::detail`].
     pub fn describe(&self) -> String {
-        let shown: Vec<String> = self.contacts.iter().take(20).map(|c| c.to_string()).collect();
+        let shown: Vec<String> = self
+            .contacts
+            .iter()
+            .take(20)
+            .map(|c| c.to_string())
+            .collect();
         format!(
             "infeasible: normal self-stress on {} contacts [{}{}] compressed by the free motion \
              (|W y| ratio {:.1e}, work ratio {:.1e})",

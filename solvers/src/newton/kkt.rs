@@ -32,7 +32,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::faces::Rays;
-use crate::problem::{Ccp, DOF, DelassusOp, JacobianOp, Operator};
+use crate::problem::{Ccp, DOF, JacobianOp, Operator};
 
 const NONE: usize = usize::MAX;
 
@@ -74,8 +74,6 @@ enum Form {
         p_values: Vec<f64>,
         /// Per stored entry: its two faces `(row, col)`.
         entry_faces: Vec<(u32, u32)>,
-        /// The Delassus operator (for products with `P`).
-        d: DelassusOp,
     },
 }
 
@@ -106,7 +104,10 @@ pub struct Kkt {
     work: std::cell::RefCell<Vec<f64>>,
 }
 
-fn sort_pattern(n: usize, mut entries: Vec<(usize, usize, usize)>) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+fn sort_pattern(
+    n: usize,
+    mut entries: Vec<(usize, usize, usize)>,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
     // entries: (col, row, id), upper triangle (row <= col); returns (col_ptr, row_idx, pos).
     entries.sort_unstable();
     let mut col_ptr = vec![0usize; n + 1];
@@ -139,7 +140,7 @@ impl Kkt {
         }
         let nf = *face_ptr.last().unwrap();
         let mut entries: Vec<(usize, usize, usize)> = Vec::new();
-        let mut push = |entries: &mut Vec<(usize, usize, usize)>, r: usize, c: usize| {
+        let push = |entries: &mut Vec<(usize, usize, usize)>, r: usize, c: usize| {
             let id = entries.len();
             let (r, c) = if r <= c { (r, c) } else { (c, r) };
             entries.push((c, r, id));
@@ -266,13 +267,14 @@ impl Kkt {
                 let form = Form::Face {
                     p_values,
                     entry_faces,
-                    d: d.clone(),
                 };
                 (form, 0, (col_ptr, row_idx, fdiag, values, n))
             }
         };
         let (col_ptr, row_idx, fdiag, values, n) = parts;
-        Self::finish(form, rays, face_ptr, nf, nm, n, col_ptr, row_idx, values, fdiag)
+        Self::finish(
+            form, rays, face_ptr, nf, nm, n, col_ptr, row_idx, values, fdiag,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -397,7 +399,13 @@ impl Kkt {
         if self.values.iter().any(|v| !v.is_finite()) {
             return Err(LinearError::NonFinite);
         }
-        let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
         let a = SparseColMatRef::new(sym, &self.values);
         self.factored = false;
         self.symbolic

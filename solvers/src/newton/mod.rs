@@ -72,7 +72,7 @@ pub mod kkt;
 use std::time::Instant;
 
 use crate::error::{ProblemError, SettingsError};
-use crate::problem::{Ccp, N, Operator, T};
+use crate::problem::{Ccp, R, T};
 use crate::residual::residuals;
 use crate::status::Status;
 use crate::{SolveError, SolveInfo, Solver};
@@ -89,6 +89,15 @@ pub struct NewtonSettings {
     pub max_iter: usize,
     /// Proximal weight ε of the active-set phase, relative to the diagonal of `A M⁻¹ Aᵀ`.
     pub proximal: f64,
+    /// The interior point switches from the lagged to the exact shift (with its derivative)
+    /// once the complementarity μ has fallen to `exact_from · μ₀`.
+    pub exact_from: f64,
+    /// In the exact-shift Jacobian a friction row slips (contributes `μ sign(u_k)`) when
+    /// `|u_k| > slip_tol · max|u|`.
+    pub slip_tol: f64,
+    /// GMRES iterations per linear solve of the exact-shift phase (preconditioned with the
+    /// LDLᵀ of the symmetrised matrix; restart 30).
+    pub gmres_iterations: usize,
     /// Start from the impulses passed in (true) or from zero.
     pub warm_start: bool,
     /// Try the active-set phase once the interior iterate's residual is below this (and again
@@ -103,7 +112,10 @@ impl Default for NewtonSettings {
         NewtonSettings {
             tol: 1e-10,
             max_iter: 100,
-            proximal: std::env::var("PROXE").map(|x| x.parse().unwrap()).unwrap_or(1e-10),
+            proximal: 1e-8,
+            exact_from: 1e-6,
+            slip_tol: 1e-6,
+            gmres_iterations: 6,
             warm_start: true,
             polish_after: 1e-5,
             polish_iterations: 30,
@@ -113,7 +125,8 @@ impl Default for NewtonSettings {
 
 impl NewtonSettings {
     /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < proximal < 1`,
-    /// `0 < polish_after ≤ 1`, `polish_iterations ≥ 1`.
+    /// `0 < exact_from ≤ 1`, `0 ≤ slip_tol < 1`, `gmres_iterations ≥ 1`, `0 < polish_after ≤ 1`,
+    /// `polish_iterations ≥ 1`.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name, value: String, why| Err(SettingsError::OutOfRange { name, value, why });
         if !(self.tol.is_finite() && self.tol > 0.0) {
@@ -126,7 +139,28 @@ impl NewtonSettings {
             return bad("proximal", self.proximal.to_string(), "must lie in (0, 1)");
         }
         if !(self.polish_after > 0.0 && self.polish_after <= 1.0) {
-            return bad("polish_after", self.polish_after.to_string(), "must lie in (0, 1]");
+            return bad(
+                "polish_after",
+                self.polish_after.to_string(),
+                "must lie in (0, 1]",
+            );
+        }
+        if !(self.exact_from > 0.0 && self.exact_from <= 1.0) {
+            return bad(
+                "exact_from",
+                self.exact_from.to_string(),
+                "must lie in (0, 1]",
+            );
+        }
+        if !(self.slip_tol >= 0.0 && self.slip_tol < 1.0) {
+            return bad("slip_tol", self.slip_tol.to_string(), "must lie in [0, 1)");
+        }
+        if self.gmres_iterations < 1 {
+            return bad(
+                "gmres_iterations",
+                self.gmres_iterations.to_string(),
+                "must be at least 1",
+            );
         }
         if self.polish_iterations < 1 {
             return bad(
@@ -212,7 +246,9 @@ impl Work<'_> {
 
     /// The shift of every contact at velocities `u`.
     fn shifts(&self, u: &[[f64; 3]]) -> Vec<f64> {
-        (0..self.p.len()).map(|a| shift(&self.p.laws[a], u[a])).collect()
+        (0..self.p.len())
+            .map(|a| shift(&self.p.laws[a], u[a]))
+            .collect()
     }
 
     /// The Alart–Curnier piece at impulses `r`, velocities `u` as active faces (into
@@ -242,81 +278,11 @@ impl Work<'_> {
                     sh += law.mu * u[a][T].abs();
                 }
                 if slip[1] {
-                    sh += law.mu_r * u[a][crate::problem::R].abs();
+                    sh += law.mu_r * u[a][R].abs();
                 }
                 sh
             })
             .collect()
-    }
-
-    /// The De Saxcé shift at velocities `u` for the piece `active`: a friction row whose two
-    /// edges are both active is stuck (its term is zero on the piece, and at the solution); an
-    /// open contact keeps its full shift.
-    fn shift_for(&self, active: &[bool], u: &[[f64; 3]]) -> Vec<f64> {
-        (0..self.p.len())
-            .map(|a| {
-                let law = &self.p.laws[a];
-                let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
-                let rays = &self.kkt.rays[a];
-                let any = (lo..hi).any(|f| active[f]);
-                let stuck = |k: usize| {
-                    any && (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] > 0.0)
-                        && (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] < 0.0)
-                };
-                let mut sh = 0.0;
-                if law.rows.has_t() && !stuck(T) {
-                    sh += law.mu * u[a][T].abs();
-                }
-                if law.rows.has_r() && !stuck(crate::problem::R) {
-                    sh += law.mu_r * u[a][crate::problem::R].abs();
-                }
-                sh
-            })
-            .collect()
-    }
-
-    /// The edge sign of each friction row of contact `a` on the piece `active`: `Some(±1.0)`
-    /// when only rays with that sign of the row's component are active (the row slips with its
-    /// impulse on that edge), `None` when the row is stuck, absent or the contact open.
-    fn edges(&self, active: &[bool], a: usize) -> [Option<f64>; 2] {
-        let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
-        let rays = &self.kkt.rays[a];
-        let mut out = [None; 2];
-        for (i, k) in [T, crate::problem::R].into_iter().enumerate() {
-            let pos = (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] > 0.0);
-            let neg = (lo..hi).any(|f| active[f] && rays.rays[f - lo][k] < 0.0);
-            out[i] = match (pos, neg) {
-                (true, false) => Some(1.0),
-                (false, true) => Some(-1.0),
-                _ => None,
-            };
-        }
-        out
-    }
-
-    /// Make friction row `i` (0: t, 1: r) of contact `a` stuck on the piece: activate the
-    /// rays of the other edge that match the active rays in the other row.
-    fn stick_row(&self, active: &mut [bool], a: usize, i: usize) {
-        let (lo, hi) = (self.kkt.face_ptr[a], self.kkt.face_ptr[a + 1]);
-        let rays = &self.kkt.rays[a];
-        let k = if i == 0 { T } else { crate::problem::R };
-        let other = if i == 0 { crate::problem::R } else { T };
-        let snapshot: Vec<bool> = active[lo..hi].to_vec();
-        for f in lo..hi {
-            if snapshot[f - lo] {
-                continue;
-            }
-            // The ray f is the mirror in row k of an active ray with the same sign in the other
-            // row (or the other row is absent).
-            let mirror = (lo..hi).any(|g| {
-                snapshot[g - lo]
-                    && rays.rays[g - lo][other].signum() == rays.rays[f - lo][other].signum()
-                    && rays.rays[g - lo][k].signum() == -rays.rays[f - lo][k].signum()
-            });
-            if mirror {
-                active[f] = true;
-            }
-        }
     }
 
     /// Face constants `c_f` for given shifts.
@@ -339,6 +305,15 @@ impl Work<'_> {
         self.kkt.solve(x)
     }
 }
+
+/// Relative residual at which GMRES stops before its iteration cap.
+const GMRES_TOL: f64 = 1e-10;
+
+/// GMRES iterations per active-set Newton step.
+const POLISH_GMRES: usize = 8;
+
+/// Re-centrings of a blocked interior-point step before the solver reports a stall.
+const MAX_RECENTERS: usize = 3;
 
 /// Largest step in (0, 1] keeping `x + α dx ≥ 0` (fraction `frac` of the way to the boundary).
 fn step_to_boundary(x: &[f64], dx: &[f64], frac: f64) -> f64 {
@@ -378,7 +353,11 @@ impl crate::registry::SolverSettings for NewtonSettings {
     fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
         match m {
             "cold" => self.warm_start = false,
-            _ => return Err(format!("unknown modifier '{m}' for newton (choose from: cold)")),
+            _ => {
+                return Err(format!(
+                    "unknown modifier '{m}' for newton (choose from: cold)"
+                ));
+            }
         }
         Ok(())
     }
@@ -438,6 +417,7 @@ impl Solver for Newton {
             solver_residual: f64::NAN,
             time_s: 0.0,
             failed_contact: None,
+            tightened_to: None,
             detail: String::new(),
         };
         if nc == 0 {
@@ -504,7 +484,11 @@ impl Solver for Newton {
             .map(|a| {
                 let d = p.diagonal_block(a);
                 let wn = 1.0 / d[0][0];
-                [wn, if d[1][1] > 0.0 { 1.0 / d[1][1] } else { wn }, if d[2][2] > 0.0 { 1.0 / d[2][2] } else { wn }]
+                [
+                    wn,
+                    if d[1][1] > 0.0 { 1.0 / d[1][1] } else { wn },
+                    if d[2][2] > 0.0 { 1.0 / d[2][2] } else { wn },
+                ]
             })
             .collect();
         let mut w = Work {
@@ -537,26 +521,7 @@ impl Solver for Newton {
         let mut u = w.velocities(&x);
         let mut best = f64::INFINITY;
         let mut polishes = 0;
-        let debug = std::env::var("NEWTON_DEBUG").is_ok();
-        // Phase 2 first from the warm start: on a time step whose contact states hardly
-        // changed it converges without the interior point.
-        let mut done = false;
-        if s.warm_start && std::env::var("WARM_PIVOT").is_ok() {
-            polishes += 1;
-            match pivot(&mut w, &s, &x, &u, &mut best, r, &mut info, debug) {
-                Ok(PolishOutcome::Converged(rr)) => {
-                    r.copy_from_slice(&rr);
-                    info.status = Status::Converged;
-                    done = true;
-                }
-                Ok(PolishOutcome::Failed) => {}
-                Err(e) => {
-                    info.status = Status::NumericalFailure;
-                    info.detail = e.to_string();
-                    done = true;
-                }
-            }
-        }
+        let done = false;
         let mut c = vec![0.0; nf];
         w.constants(&u, &mut c);
         let mut lin = vec![0.0; nf];
@@ -569,13 +534,19 @@ impl Solver for Newton {
         let lmin = x.lambda.iter().cloned().fold(f64::INFINITY, f64::min);
         let mut dg0 = (-1.5 * gmin).max(0.0);
         let mut dl0 = (-1.5 * lmin).max(0.0);
-        let gscale = x.g.iter().map(|v| v.abs()).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
+        let gscale =
+            x.g.iter()
+                .map(|v| v.abs())
+                .fold(0.0f64, f64::max)
+                .max(f64::MIN_POSITIVE);
         let lscale = x.lambda.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
         let lscale = if lscale > 0.0 {
             lscale
         } else {
             // Cold start: the impulse that stops the free motion sets the scale.
-            (0..nf).map(|f| w.rho[f] * x.g[f].abs()).fold(f64::MIN_POSITIVE, f64::max)
+            (0..nf)
+                .map(|f| w.rho[f] * x.g[f].abs())
+                .fold(f64::MIN_POSITIVE, f64::max)
         };
         dg0 = dg0.max(1e-8 * gscale);
         dl0 = dl0.max(1e-8 * lscale);
@@ -603,16 +574,13 @@ impl Solver for Newton {
         let mut dg = vec![0.0; nf];
         let mut last_polish = f64::INFINITY;
         let mut prev_measure = f64::INFINITY;
-        let mut ipm_shift: Vec<f64> = Vec::new();
-        let exact_from: f64 = std::env::var("EXACT_FROM").map(|x| x.parse().unwrap()).unwrap_or(1e-6);
-        let slip_tol: f64 = std::env::var("SLIP_TOL").map(|x| x.parse().unwrap()).unwrap_or(1e-8);
+        // Cleared when an exact-shift step is blocked: the inexact (GMRES) direction of a
+        // slip term that is wrong on a few rows can point out of the interior at once.
+        let mut exact_allowed = true;
+        let zeros = vec![[0.0; 3]; nc];
+        let mut recenters = 0;
+        let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
         let mut gmres_total = 0usize;
-        let gm_tol: f64 = std::env::var("GM_TOL").map(|x| x.parse().unwrap()).unwrap_or(1e-10);
-        let gm_max: usize = std::env::var("GM_MAX").map(|x| x.parse().unwrap()).unwrap_or(60);
-        let sym_frac: f64 = std::env::var("SYM_FRAC").map(|x| x.parse().unwrap()).unwrap_or(0.5);
-        let mut ipm_anderson = Anderson::new(std::env::var("IAM").map(|x| x.parse().unwrap()).unwrap_or(6));
-        let anderson_from: f64 = std::env::var("AFROM").map(|x| x.parse().unwrap()).unwrap_or(1e-10);
-        let shift_damp: f64 = std::env::var("SHIFT_DAMP").map(|x| x.parse().unwrap()).unwrap_or(1.0);
 
         'outer: loop {
             if done {
@@ -627,42 +595,39 @@ impl Solver for Newton {
                 r.copy_from_slice(&rk);
                 info.solver_residual = measure;
             }
-            if measure <= s.tol {
-                info.status = Status::Converged;
-                break;
-            }
-            if let Some(cert) = infeasible::check(p, &vec![[0.0; 3]; nc], &rk) {
+            // The certificate first: on a problem without solution the iterate diverges along
+            // it, and the shared residual, relative to the impulses, can fall below tol while
+            // the contacts still penetrate (measured on a straight strut: residual 1e-11 at
+            // impulses 1e8 with u_n = -1.8e-3 between walls approaching at 2e-2).
+            if let Some(cert) = infeasible::check(p, &zeros, &rk) {
                 info.status = Status::Infeasible;
                 info.detail = cert.describe();
                 break;
             }
-            let mu = x.lambda.iter().zip(&x.g).map(|(l, g)| l * g).sum::<f64>() / nf as f64;
-            if debug {
-                eprintln!(
-                    "ipm it {:3} mu/mu0 {:.2e} res {:.2e} fact {}",
-                    info.iterations, mu / mu0, measure, w.factorizations
-                );
+            if measure <= s.tol {
+                info.status = Status::Converged;
+                break;
             }
+            let mu = x.lambda.iter().zip(&x.g).map(|(l, g)| l * g).sum::<f64>() / nf as f64;
             // Phase 2 attempt.
             // Phase 2 attempt: once the interior point is accurate and has either reached a
             // small complementarity or stopped improving (the lagged shift limits it).
             let slow = measure > 0.5 * prev_measure;
             prev_measure = measure;
-            if std::env::var("NO_POLISH").is_err() && measure <= s.polish_after
+            if measure <= s.polish_after
                 && measure <= 0.1 * last_polish
                 && (mu <= 1e-9 * mu0 || slow)
             {
                 last_polish = measure;
                 polishes += 1;
-                let out = if std::env::var("END_PIVOT").is_ok() {
-                    pivot(&mut w, &s, &x, &u, &mut best, r, &mut info, debug)
-                } else {
-                    polish(&mut w, &s, &x, &u, &mut best, r, &mut info, debug)
-                };
-                match out {
+                match polish(&mut w, &s, &x, &u, &mut best, r, &mut info) {
                     Ok(PolishOutcome::Converged(rr)) => {
                         r.copy_from_slice(&rr);
                         info.status = Status::Converged;
+                        if let Some(cert) = infeasible::check(p, &zeros, r) {
+                            info.status = Status::Infeasible;
+                            info.detail = cert.describe();
+                        }
                         break 'outer;
                     }
                     Ok(PolishOutcome::Failed) => {}
@@ -683,17 +648,8 @@ impl Solver for Newton {
             // (it enters the right-hand side only and the symmetric system is solved directly);
             // once μ is small the shift and its derivative (the slip term S) are exact and the
             // unsymmetric system is solved by GMRES preconditioned with the symmetric one.
-            let exact = mu <= exact_from * mu0;
-            let target = w.shifts(&u);
-            if ipm_shift.is_empty() || exact {
-                ipm_shift = target;
-            } else if mu <= anderson_from * mu0 {
-                ipm_shift = ipm_anderson.next(&ipm_shift, &target);
-            } else {
-                for (a, t) in ipm_shift.iter_mut().zip(&target) {
-                    *a += shift_damp * (t - *a);
-                }
-            }
+            let exact = exact_allowed && mu <= exact_from * mu0;
+            let ipm_shift = w.shifts(&u);
             // Slip coefficients μ_k sign(u_k) of the rows that move.
             let vscale = u
                 .iter()
@@ -715,7 +671,7 @@ impl Solver for Newton {
                     };
                     [
                         co(law.rows.has_t(), law.mu, u[a][T]),
-                        co(law.rows.has_r(), law.mu_r, u[a][crate::problem::R]),
+                        co(law.rows.has_r(), law.mu_r, u[a][R]),
                     ]
                 })
                 .collect();
@@ -726,10 +682,11 @@ impl Solver for Newton {
                 dinv[f] = x.g[f] / x.lambda[f];
             }
             w.kkt.dual_residual(&x.v, &x.lambda, &mut rd);
-            let half: Vec<[f64; 2]> = slipc.iter().map(|c| [sym_frac * c[0], sym_frac * c[1]]).collect();
-            let fres = if exact && sym_frac != 0.0 {
+            // The preconditioner: the symmetric matrix with the slip couplings added to A
+            // (measured: better than the lagged matrix alone, notes/newton.md).
+            let fres = if exact {
                 let t = Instant::now();
-                let o = w.kkt.factor_shifted(&dinv, None, Some(&half));
+                let o = w.kkt.factor_shifted(&dinv, None, Some(&slipc));
                 w.t_factor += t.elapsed().as_secs_f64();
                 w.factorizations += 1;
                 o
@@ -749,43 +706,53 @@ impl Solver for Newton {
                 }
                 for f in 0..nf {
                     let a = w.contact_of[f];
-                    out[f] = slipc[a][0] * ud[a][T] + slipc[a][1] * ud[a][crate::problem::R];
+                    out[f] = slipc[a][0] * ud[a][T] + slipc[a][1] * ud[a][R];
                 }
             };
-            let any_slip = exact && w.kkt.is_body() && slipc.iter().any(|c| c[0] != 0.0 || c[1] != 0.0);
-            let mut newton_solve = |w: &mut Work, rhs: &mut Vec<f64>| -> Result<(), kkt::LinearError> {
-                if !any_slip {
-                    return w.solve(rhs);
-                }
-                let b = rhs.clone();
-                let mut x0 = b.clone();
-                w.kkt.solve(&mut x0)?;
-                let mut lin2 = vec![0.0; nf];
-                let mut st = vec![0.0; nf];
-                let mut rdd = vec![0.0; nm];
-                let mut mv0 = vec![0.0; nm];
-                w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv0);
-                let kk = &w.kkt;
-                let apply = |xv: &[f64], out: &mut [f64]| {
-                    let (v, l) = xv.split_at(nm);
-                    // K x: [M v − Aᵀλ; −A v − D⁻¹λ] plus the slip term −S v.
-                    kk.dual_residual(v, l, &mut rdd);
-                    for d in 0..nm {
-                        out[d] = rdd[d] - mv0[d];
+            let any_slip =
+                exact && w.kkt.is_body() && slipc.iter().any(|c| c[0] != 0.0 || c[1] != 0.0);
+            let mut newton_solve =
+                |w: &mut Work, rhs: &mut Vec<f64>| -> Result<(), kkt::LinearError> {
+                    if !any_slip {
+                        return w.solve(rhs);
                     }
-                    kk.slack_linear(v, l, &mut lin2);
-                    slip_term(w, v, &mut st);
-                    for f in 0..nf {
-                        out[nm + f] = -lin2[f] - dinv[f] * l[f] - st[f];
-                    }
-                    let _ = &half;
+                    let b = rhs.clone();
+                    let mut x0 = b.clone();
+                    w.kkt.solve(&mut x0)?;
+                    let mut lin2 = vec![0.0; nf];
+                    let mut st = vec![0.0; nf];
+                    let mut rdd = vec![0.0; nm];
+                    let mut mv0 = vec![0.0; nm];
+                    w.kkt
+                        .dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv0);
+                    let kk = &w.kkt;
+                    let apply = |xv: &[f64], out: &mut [f64]| {
+                        let (v, l) = xv.split_at(nm);
+                        // K x: [M v − Aᵀλ; −A v − D⁻¹λ] plus the slip term −S v.
+                        kk.dual_residual(v, l, &mut rdd);
+                        for d in 0..nm {
+                            out[d] = rdd[d] - mv0[d];
+                        }
+                        kk.slack_linear(v, l, &mut lin2);
+                        slip_term(w, v, &mut st);
+                        for f in 0..nf {
+                            out[nm + f] = -lin2[f] - dinv[f] * l[f] - st[f];
+                        }
+                    };
+                    let precond = |z: &mut [f64]| kk.solve_unrefined(z);
+                    let gi = gmres::gmres(
+                        apply,
+                        precond,
+                        &b,
+                        &mut x0,
+                        GMRES_TOL,
+                        30,
+                        s.gmres_iterations,
+                    )?;
+                    gmres_total += gi.iterations;
+                    rhs.copy_from_slice(&x0);
+                    Ok(())
                 };
-                let precond = |z: &mut [f64]| kk.solve_unrefined(z);
-                let gi = gmres::gmres(apply, precond, &b, &mut x0, gm_tol, 30, gm_max)?;
-                gmres_total += gi.iterations;
-                rhs.copy_from_slice(&x0);
-                Ok(())
-            };
             // Predictor (σ = 0): r_c = λ g.
             for d in 0..nm {
                 rhs[d] = -rd[d];
@@ -843,12 +810,30 @@ impl Solver for Newton {
             for f in 0..nf {
                 dg[f] += rp[f] + st[f];
             }
-            let alpha = step_to_boundary(&x.lambda, dlam, 0.99)
-                .min(step_to_boundary(&x.g, &dg, 0.99));
-            if debug {
-                let rpn = rp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let rdn = rd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                eprintln!("    alpha {alpha:.2e} sigma {sigma:.2e} |rp| {rpn:.2e} |rd| {rdn:.2e} exact {exact} gmres {gmres_total}");
+            let alpha =
+                step_to_boundary(&x.lambda, dlam, 0.99).min(step_to_boundary(&x.g, &dg, 0.99));
+            if !(alpha > 1e-12) && exact {
+                exact_allowed = false;
+                continue;
+            }
+            if !(alpha > 1e-12) && recenters < MAX_RECENTERS {
+                // A blocked lagged step: the shift moved the constants so that the Newton
+                // direction leaves the interior at once. Move every pair away from the
+                // boundary (to a hundredfold complementarity) and go on.
+                recenters += 1;
+                let gm = x.g.iter().sum::<f64>() / nf as f64;
+                let lm = x.lambda.iter().sum::<f64>() / nf as f64;
+                let t = (100.0 * mu).sqrt();
+                let (dgc, dlc) = (t * (gm / lm).sqrt(), t * (lm / gm).sqrt());
+                for f in 0..nf {
+                    x.g[f] += dgc;
+                    x.lambda[f] += dlc;
+                }
+                if w.kkt.is_body() {
+                    w.kkt.velocities_of(&x.lambda, &mut x.v);
+                }
+                u = w.velocities(&x);
+                continue;
             }
             if !(alpha > 1e-12) {
                 info.status = Status::Stalled;
@@ -883,79 +868,8 @@ impl Solver for Newton {
             w.solves,
             polishes
         );
-        let _ = T;
         info.time_s = start.elapsed().as_secs_f64();
         Ok(info)
-    }
-}
-
-/// Anderson acceleration (type II, memory `m`) of a fixed point `s = F(s)`.
-struct Anderson {
-    m: usize,
-    /// Past iterates' `F(s)` and residuals `F(s) − s`.
-    fs: Vec<Vec<f64>>,
-    res: Vec<Vec<f64>>,
-}
-
-impl Anderson {
-    fn new(m: usize) -> Self {
-        Anderson {
-            m,
-            fs: Vec::new(),
-            res: Vec::new(),
-        }
-    }
-
-    fn reset(&mut self) {
-        self.fs.clear();
-        self.res.clear();
-    }
-
-    /// Next iterate from `s` and `F(s)`.
-    fn next(&mut self, s: &[f64], fs: &[f64]) -> Vec<f64> {
-        let res: Vec<f64> = fs.iter().zip(s).map(|(a, b)| a - b).collect();
-        self.fs.push(fs.to_vec());
-        self.res.push(res.clone());
-        if self.fs.len() > self.m + 1 {
-            self.fs.remove(0);
-            self.res.remove(0);
-        }
-        let k = self.fs.len() - 1;
-        if k == 0 {
-            return fs.to_vec();
-        }
-        // min_γ ‖res_k − Σ_j γ_j (res_{j+1} − res_j)‖ by the normal equations (k ≤ m small).
-        let n = res.len();
-        let dr: Vec<Vec<f64>> = (0..k)
-            .map(|j| (0..n).map(|i| self.res[j + 1][i] - self.res[j][i]).collect())
-            .collect();
-        let mut a = nalgebra::DMatrix::<f64>::zeros(k, k);
-        let mut b = nalgebra::DVector::<f64>::zeros(k);
-        for i in 0..k {
-            for j in 0..k {
-                a[(i, j)] = dr[i].iter().zip(&dr[j]).map(|(x, y)| x * y).sum();
-            }
-            b[i] = dr[i].iter().zip(&self.res[k]).map(|(x, y)| x * y).sum();
-        }
-        let scale = (0..k).map(|i| a[(i, i)]).fold(0.0f64, f64::max);
-        for i in 0..k {
-            a[(i, i)] += 1e-12 * scale;
-        }
-        let Some(gamma) = a.lu().solve(&b) else {
-            self.reset();
-            return fs.to_vec();
-        };
-        let mut out = fs.to_vec();
-        for j in 0..k {
-            for i in 0..n {
-                out[i] -= gamma[j] * (self.fs[j + 1][i] - self.fs[j][i]);
-            }
-        }
-        // Multipliers and shifts are non-negative.
-        for v in out.iter_mut() {
-            *v = v.max(0.0);
-        }
-        out
     }
 }
 
@@ -969,257 +883,6 @@ fn ac_merit(w: &Work, r: &[[f64; 3]], u: &[[f64; 3]]) -> f64 {
     0.5 * th
 }
 
-/// The active-set phase with bounded steps (see the module docs): primal–dual active-set
-/// iterations on the face LCP with the lagged shift, each step cut at the first face that
-/// leaves its piece (the ratio test of a pivoting method); the blocking faces change state and
-/// the system is refactorised. Once a full step is taken the piece is consistent and the
-/// exact-shift Newton steps ([`polish`]) finish.
-#[allow(clippy::too_many_arguments)]
-fn pivot(
-    w: &mut Work,
-    s: &NewtonSettings,
-    x0: &Point,
-    u0: &[[f64; 3]],
-    best: &mut f64,
-    r: &mut [[f64; 3]],
-    info: &mut SolveInfo,
-    debug: bool,
-) -> Result<PolishOutcome, kkt::LinearError> {
-    let (nf, nm, nc) = (w.kkt.nf, w.kkt.nm, w.p.len());
-    let n = w.kkt.size();
-    let dinv: Vec<f64> = w.rho.iter().map(|r| s.proximal / r).collect();
-    let mut v = x0.v.clone();
-    let mut lam = x0.lambda.clone();
-    let mut rr = w.impulses(&lam);
-    let mut u = u0.to_vec();
-    let mut active = vec![false; nf];
-    w.classify(&rr, &u, &mut active);
-    let mut mv = vec![0.0; nm];
-    w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv);
-    let mut c = vec![0.0; nf];
-    let mut lin = vec![0.0; nf];
-    let mut rhs = vec![0.0; n];
-    let mut factored_for: Option<Vec<bool>> = None;
-    let mut anderson = Anderson::new(8);
-    let mut sh: Vec<f64> = w.shift_for(&active, &u);
-    let mut full_steps = 0;
-    let mut zero_steps = 0;
-    for it in 0..s.polish_iterations {
-        // PDAS consistency of the start of the step: an active face with a non-positive
-        // multiplier leaves, an inactive face with a negative slack enters.
-        w.constants_of(&sh, &mut c);
-        w.kkt.slack_linear(&v, &lam, &mut lin);
-        for f in 0..nf {
-            if active[f] && !(lam[f] > 0.0) {
-                active[f] = false;
-            } else if !active[f] && lin[f] + c[f] < 0.0 && lam[f] >= 0.0 {
-                active[f] = true;
-            }
-        }
-        // A slipping row whose velocity has the edge's sign (friction along the slip) is not
-        // on the exact law's piece: it sticks.
-        for a in 0..nc {
-            let e = w.edges(&active, a);
-            for (i, k) in [T, crate::problem::R].into_iter().enumerate() {
-                if let Some(sg) = e[i] {
-                    if u[a][k] * sg > 0.0 {
-                        w.stick_row(&mut active, a, i);
-                    }
-                }
-            }
-        }
-        if factored_for.as_ref() != Some(&active) {
-            sh = w.shift_for(&active, &u);
-            anderson.reset();
-        }
-        w.constants_of(&sh, &mut c);
-        if factored_for.as_ref() != Some(&active) {
-            if w.factorizations >= s.max_iter {
-                return Ok(PolishOutcome::Failed);
-            }
-            w.factor(&dinv, Some(&active))?;
-            factored_for = Some(active.clone());
-        }
-        for d in 0..nm {
-            rhs[d] = -mv[d];
-        }
-        for f in 0..nf {
-            rhs[nm + f] = if active[f] { c[f] - dinv[f] * lam[f] } else { 0.0 };
-        }
-        w.solve(&mut rhs)?;
-        let (vn, ln) = rhs.split_at(nm);
-        let dv: Vec<f64> = vn.iter().zip(&v).map(|(a, b)| a - b).collect();
-        let dl: Vec<f64> = ln.iter().zip(&lam).map(|(a, b)| a - b).collect();
-        let mut dg = vec![0.0; nf];
-        w.kkt.slack_linear(&dv, &dl, &mut dg);
-        // Events along the step: an active face's multiplier or an inactive face's slack
-        // reaching zero, a slipping row's velocity reaching zero.
-        let du_lin = {
-            let mut ud = vec![[0.0; 3]; nc];
-            if w.kkt.is_body() {
-                w.kkt.contact_velocities_linear(w.p, &dv, &mut ud);
-            } else {
-                let ut = w.p.velocities(&w.impulses(&dl));
-                let q = w.p.q();
-                for a in 0..nc {
-                    for k in 0..3 {
-                        ud[a][k] = ut[a][k] - q[a][k];
-                    }
-                }
-            }
-            ud
-        };
-        // (time, face or usize::MAX, slip (contact, row))
-        let mut events: Vec<(f64, usize, (usize, usize))> = Vec::new();
-        for f in 0..nf {
-            let tf = if active[f] {
-                if dl[f] < 0.0 { -lam[f] / dl[f] } else { f64::INFINITY }
-            } else {
-                let g = lin[f] + c[f];
-                if dg[f] < 0.0 { -g / dg[f] } else { f64::INFINITY }
-            };
-            if tf < 1.0 {
-                events.push((tf.max(0.0), f, (0, 0)));
-            }
-        }
-        for a in 0..nc {
-            let e = w.edges(&active, a);
-            for (i, k) in [T, crate::problem::R].into_iter().enumerate() {
-                if let Some(sg) = e[i] {
-                    let (uk, dk) = (u[a][k], du_lin[a][k]);
-                    if uk * sg < 0.0 && dk * sg > 0.0 {
-                        let tc = -uk / dk;
-                        if tc < 1.0 {
-                            events.push((tc.max(0.0), usize::MAX, (a, i)));
-                        }
-                    }
-                }
-            }
-        }
-        events.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap());
-        // Long step: the candidate (an event time, or the full step) with the smallest merit.
-        let drr = w.impulses(&dl);
-        let mut rt = rr.clone();
-        let mut ut = u.clone();
-        let mut merit_at = |tt: f64, rt: &mut Vec<[f64; 3]>, ut: &mut Vec<[f64; 3]>| {
-            for a in 0..nc {
-                for k in 0..3 {
-                    rt[a][k] = rr[a][k] + tt * drr[a][k];
-                    ut[a][k] = u[a][k] + tt * du_lin[a][k];
-                }
-            }
-            ac_merit(w, rt, ut)
-        };
-        let theta0 = ac_merit(w, &rr, &u);
-        let mut t = 1.0f64;
-        let mut best_th = merit_at(1.0, &mut rt, &mut ut);
-        for &(te, _, _) in events.iter().take(32) {
-            let th = merit_at(te, &mut rt, &mut ut);
-            if th < best_th {
-                best_th = th;
-                t = te;
-            }
-        }
-        if !(best_th < theta0) {
-            // No decrease: pivot at the first event.
-            t = events.first().map(|e| e.0).unwrap_or(0.0);
-        }
-        let mut blocking: Vec<usize> = Vec::new();
-        let mut slip_block: Vec<(usize, usize)> = Vec::new();
-        for &(te, f, sl) in &events {
-            if te <= t + 1e-14 && !(t == 1.0 && te >= 1.0) {
-                if f != usize::MAX {
-                    blocking.push(f);
-                } else {
-                    slip_block.push(sl);
-                }
-            }
-        }
-        for d in 0..nm {
-            v[d] += t * dv[d];
-        }
-        for f in 0..nf {
-            lam[f] += t * dl[f];
-        }
-        for &f in &blocking {
-            if active[f] {
-                lam[f] = 0.0;
-            }
-        }
-        rr = w.impulses(&lam);
-        u = w.velocities(&Point {
-            v: v.clone(),
-            lambda: lam.clone(),
-            g: Vec::new(),
-        });
-        let res = residuals(w.p, &rr);
-        let measure = res.exact.max(res.exact_max);
-        if debug {
-            let na = active.iter().filter(|a| **a).count();
-            eprintln!(
-                "  pivot {it} active {na}/{nf} t {t:.2e} blocking {}+{} res {measure:.2e} fact {}",
-                blocking.len(),
-                slip_block.len(),
-                w.factorizations
-            );
-        }
-        if measure < *best {
-            *best = measure;
-            r.copy_from_slice(&rr);
-            info.solver_residual = measure;
-        }
-        if measure <= s.tol {
-            return Ok(PolishOutcome::Converged(rr));
-        }
-        if blocking.is_empty() && slip_block.is_empty() {
-            // A full step: the piece is consistent with this shift. Update the shift (same
-            // factorisation, Anderson-accelerated) and solve again.
-            full_steps += 1;
-            if std::env::var("USE_POLISH").is_ok() {
-                let x = Point {
-                    v: v.clone(),
-                    lambda: lam.clone(),
-                    g: Vec::new(),
-                };
-                return polish(w, s, &x, &u, best, r, info, debug);
-            }
-            if debug && std::env::var("PIVOT_DUMP").is_ok() && full_steps == 5 {
-                let mut e: Vec<(f64, usize)> = (0..nc)
-                    .map(|a| {
-                        let m = crate::cone::natural_map(&w.p.laws[a], rr[a], u[a], true);
-                        ((m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt(), a)
-                    })
-                    .collect();
-                e.sort_by(|x, y| y.0.partial_cmp(&x.0).unwrap());
-                for &(ev, a) in e.iter().take(6) {
-                    let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
-                    eprintln!("   top {a} e {ev:.2e} act {:?} lam {:?} r {:?} u {:?} s {:.3e}", &active[lo..hi], &lam[lo..hi], rr[a], u[a], sh[a]);
-                }
-            }
-            let target = w.shift_for(&active, &u);
-            sh = anderson.next(&sh, &target);
-            if full_steps > 3 * s.polish_iterations {
-                return Ok(PolishOutcome::Failed);
-            }
-            continue;
-        }
-        if t == 0.0 {
-            zero_steps += 1;
-            if zero_steps >= 3 {
-                // Degenerate cycling between pieces.
-                return Ok(PolishOutcome::Failed);
-            }
-        }
-        for &f in &blocking {
-            active[f] = !active[f];
-        }
-        for &(a, i) in &slip_block {
-            w.stick_row(&mut active, a, i);
-        }
-    }
-    Ok(PolishOutcome::Failed)
-}
-
 /// The active-set phase from the iterate `x0` (see the module docs). Keeps the best impulses
 /// seen in `r`/`best`.
 #[allow(clippy::too_many_arguments)]
@@ -1231,12 +894,10 @@ fn polish(
     best: &mut f64,
     r: &mut [[f64; 3]],
     info: &mut SolveInfo,
-    debug: bool,
 ) -> Result<PolishOutcome, kkt::LinearError> {
     let (nf, nm, nc) = (w.kkt.nf, w.kkt.nm, w.p.len());
     let n = w.kkt.size();
-    let peps: f64 = std::env::var("PEPS").map(|x| x.parse().unwrap()).unwrap_or(1e-6);
-    let dinv: Vec<f64> = w.rho.iter().map(|r| peps / r).collect();
+    let dinv: Vec<f64> = w.rho.iter().map(|r| s.proximal / r).collect();
     let mut x: Vec<f64> = x0.v.iter().chain(&x0.lambda).cloned().collect();
     let mut rr = w.impulses(&x0.lambda);
     let mut u = u0.to_vec();
@@ -1254,7 +915,7 @@ fn polish(
     w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv);
     let mut theta = ac_merit(w, &rr, &u);
     let mut fails = 0;
-    for it in 0..s.polish_iterations {
+    for _ in 0..s.polish_iterations {
         // The piece at the current point: active faces and the signed slip coefficients
         // (μ σ_t, μ_R σ_r) of the slipping rows of closed contacts (all rows of open ones).
         w.classify(&rr, &u, &mut active);
@@ -1278,7 +939,7 @@ fn polish(
                     0.0
                 },
                 if law.rows.has_r() && (!closed || sl[1]) {
-                    law.mu_r * sig(crate::problem::R)
+                    law.mu_r * sig(R)
                 } else {
                     0.0
                 },
@@ -1301,10 +962,8 @@ fn polish(
         for f in 0..nf {
             if active[f] {
                 let a = w.contact_of[f];
-                b[nm + f] = w.c0[f]
-                    + slip[a][0] * q[a][T]
-                    + slip[a][1] * q[a][crate::problem::R]
-                    - dinv[f] * x[nm + f];
+                b[nm + f] =
+                    w.c0[f] + slip[a][0] * q[a][T] + slip[a][1] * q[a][R] - dinv[f] * x[nm + f];
             }
         }
         let body = w.kkt.is_body();
@@ -1339,8 +998,7 @@ fn polish(
             for f in 0..nf {
                 out[nm + f] = if active[f] {
                     let a = contact_of[f];
-                    -(lin[f] + slip[a][0] * ulin[a][T] + slip[a][1] * ulin[a][crate::problem::R])
-                        - dinv[f] * lam[f]
+                    -(lin[f] + slip[a][0] * ulin[a][T] + slip[a][1] * ulin[a][R]) - dinv[f] * lam[f]
                 } else {
                     -lam[f]
                 };
@@ -1348,7 +1006,7 @@ fn polish(
         };
         let precond = |z: &mut [f64]| kkt.solve_unrefined(z);
         let mut xn = x.clone();
-        let gi = gmres::gmres(apply, precond, &b, &mut xn, 1e-12, 30, 60)?;
+        let gi = gmres::gmres(apply, precond, &b, &mut xn, 1e-12, 30, POLISH_GMRES)?;
         w.solves += gi.iterations;
         // Line search on the Alart–Curnier merit along d = xn − x: the full step, then
         // geometrically shorter ones (a piece that is wrong on a few faces of a hyperstatic
@@ -1388,9 +1046,6 @@ fn polish(
         }
         if best_t == 0.0 {
             fails += 1;
-            if debug {
-                eprintln!("  polish {it} no descent (gmres {} rel {:.1e})", gi.iterations, gi.relative_residual);
-            }
             if fails >= 2 {
                 return Ok(PolishOutcome::Failed);
             }
@@ -1408,13 +1063,6 @@ fn polish(
         theta = best_th;
         let res = residuals(w.p, &rr);
         let measure = res.exact.max(res.exact_max);
-        if debug {
-            let na = active.iter().filter(|a| **a).count();
-            eprintln!(
-                "  polish {it} active {na}/{nf} t {best_t:.1e} res {measure:.2e} fact {} gmres {} rel {:.1e}",
-                w.factorizations, gi.iterations, gi.relative_residual
-            );
-        }
         if measure < *best {
             *best = measure;
             r.copy_from_slice(&rr);
@@ -1440,28 +1088,5 @@ mod tests {
         let res = residuals(&p, &r);
         assert!(info.status.is_converged(), "{info:?}");
         assert!(res.exact <= 1e-10 && res.exact_max <= 1e-10, "{res:?}");
-        let _ = Operator::Delassus;
-    }
-}
-
-#[cfg(test)]
-mod debug_tests {
-    use super::*;
-    use crate::clarabel::{Clarabel, ClarabelSettings};
-    use crate::testing::{RandomCcpOptions, random_ccp};
-
-    #[test]
-    fn polish_from_the_solution() {
-        let p = random_ccp(3, RandomCcpOptions::packing(6, 6));
-        let mut r = vec![[0.0; 3]; p.len()];
-        let i = Clarabel::new(ClarabelSettings { tol: 1e-5, ..Default::default() })
-            .solve(&p, &mut r)
-            .unwrap();
-        eprintln!("clarabel {:?} {:?}", i.status, residuals(&p, &r));
-        let mut s = NewtonSettings::default();
-
-        s.polish_after = 1.0;
-        let info = Newton::new(s).solve(&p, &mut r).unwrap();
-        eprintln!("{info:?} {:?}", residuals(&p, &r));
     }
 }

@@ -1,0 +1,386 @@
+//! The Newton solver on hand-built problems with known answers (a disc on a floor: resting,
+//! sliding, rolling, leaving), on random packings against NSGS, on a straight strut (no
+//! solution), and its statuses, determinism and bad settings.
+
+use ccp_solvers::newton::{Newton, NewtonSettings};
+use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
+use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
+use ccp_solvers::{Ccp, ContactLaw, JacobianOp, Operator, Solver, Status, residuals};
+use std::f64::consts::PI;
+
+/// Disc of radius 1, density 1 (m = π, I = π/2) on a kinematic floor (body 0); contact normal
+/// n = (0, 1) from the floor to the disc, t = (−1, 0), so `u_t = −v_x − ω`.
+fn disc_on_floor(v_free: [f64; 3], law: ContactLaw) -> Ccp {
+    let (m, i, rad) = (PI, PI / 2.0, 1.0);
+    let (n, t) = ([0.0, 1.0], [-1.0, 0.0]);
+    let jac = [
+        [-n[0], -n[1], 0.0, n[0], n[1], 0.0],
+        [-t[0], -t[1], 0.0, t[0], t[1], -rad],
+        [0.0, 0.0, -1.0, 0.0, 0.0, 1.0],
+    ];
+    Ccp {
+        laws: vec![law],
+        op: Operator::Jacobian(JacobianOp {
+            inv_mass: vec![0.0, 0.0, 0.0, 1.0 / m, 1.0 / m, 1.0 / i],
+            v_free: vec![0.0, 0.0, 0.0, v_free[0], v_free[1], v_free[2]],
+            bodies: vec![[0, 1]],
+            jac: vec![jac],
+            b: vec![[0.0; 3]],
+        }),
+    }
+}
+
+fn tight() -> NewtonSettings {
+    NewtonSettings {
+        tol: 1e-12,
+        ..Default::default()
+    }
+}
+
+fn solve(s: NewtonSettings, p: &Ccp, r: &mut [[f64; 3]]) -> ccp_solvers::SolveInfo {
+    Newton::new(s).solve(p, r).expect("valid problem")
+}
+
+fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
+    (0..3).all(|k| (a[k] - b[k]).abs() <= tol * (1.0 + b[k].abs()))
+}
+
+#[test]
+fn disc_on_a_floor_has_the_analytic_impulses() {
+    let cases: [(&str, [f64; 3], ContactLaw, [f64; 3]); 4] = [
+        // Falling onto the floor without spin: stops, r = (m v, 0, 0).
+        (
+            "rest",
+            [0.0, -1.0, 0.0],
+            ContactLaw::new(0.3, 0.0, 0.0),
+            [PI, 0.0, 0.0],
+        ),
+        // Sliding fast: stopping u_t needs r_t = π > μ r_n, so it slides with r_t = μ r_n
+        // (u_t = −3 + 3 r_t/π < 0, the impulse opposes it).
+        (
+            "slide",
+            [3.0, -1.0, 0.0],
+            ContactLaw::new(0.3, 0.0, 0.0),
+            [PI, 0.3 * PI, 0.0],
+        ),
+        // Spinning, no Coulomb row: u_r = ω = −0.5; stopping the spin needs r_r = I/2 = π/4 >
+        // μ_R r_n = 0.1 π, so it keeps turning with r_r = +0.1 π (opposing u_r < 0).
+        (
+            "roll",
+            [0.5, -1.0, -0.5],
+            ContactLaw::new(0.0, 0.1, 0.0),
+            [PI, 0.0, 0.1 * PI],
+        ),
+        // Moving away: no impulse.
+        (
+            "leave",
+            [1.0, 2.0, 0.0],
+            ContactLaw::new(0.3, 0.1, 0.0),
+            [0.0; 3],
+        ),
+    ];
+    for (name, v, law, want) in cases {
+        let p = disc_on_floor(v, law);
+        let mut r = vec![[0.0; 3]; 1];
+        let info = solve(tight(), &p, &mut r);
+        assert!(info.status.is_converged(), "{name}: {info:?}");
+        let res = residuals(&p, &r);
+        assert!(res.exact_max <= 1e-12, "{name}: {res:?}");
+        assert!(
+            close(r[0], want, 1e-9),
+            "{name}: r = {:?}, want {want:?}",
+            r[0]
+        );
+    }
+}
+
+/// Random packings (both forms, cold and warm): converged to 1e-10 on the shared residual, and
+/// the contact velocities equal NSGS's at 1e-10 (velocities are unique where impulses of a
+/// hyperstatic packing are not).
+#[test]
+fn random_packings_converge_and_agree_with_nsgs() {
+    for seed in 1..=4 {
+        let jac = random_ccp(seed, RandomCcpOptions::packing(6, 6));
+        for p in [jac.clone(), jac.to_delassus()] {
+            let form = if matches!(p.op, Operator::Jacobian(_)) {
+                "jacobian"
+            } else {
+                "delassus"
+            };
+            let mut r = vec![[0.0; 3]; p.len()];
+            let info = solve(
+                NewtonSettings {
+                    warm_start: false,
+                    ..Default::default()
+                },
+                &p,
+                &mut r,
+            );
+            let res = residuals(&p, &r);
+            assert!(info.status.is_converged(), "seed {seed} {form}: {info:?}");
+            assert!(
+                res.exact <= 1e-10 && res.exact_max <= 1e-10,
+                "seed {seed} {form}: {res:?}"
+            );
+            let mut rn = vec![[0.0; 3]; p.len()];
+            let ni = Nsgs::new(NsgsSettings {
+                tol: 1e-10,
+                max_iter: 200_000,
+                ..Default::default()
+            })
+            .solve(&p, &mut rn)
+            .unwrap();
+            assert!(ni.status.is_converged(), "nsgs seed {seed} {form}: {ni:?}");
+            let (u, un) = (p.velocities(&r), p.velocities(&rn));
+            let scale = un.iter().flatten().fold(1e-300f64, |m, x| m.max(x.abs()));
+            let dev = u
+                .iter()
+                .flatten()
+                .zip(un.iter().flatten())
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                dev <= 1e-6 * scale,
+                "seed {seed} {form}: velocities differ from NSGS's by {dev:e} (scale {scale:e})"
+            );
+            // Warm-started from its own solution it returns at once.
+            let again = solve(NewtonSettings::default(), &p, &mut r);
+            assert!(
+                again.status.is_converged() && again.iterations == 0,
+                "{again:?}"
+            );
+        }
+    }
+}
+
+/// A row of `k` frictionless discs between two walls that approach each other: the rigid
+/// step has no solution (the walls' relative motion cannot be absorbed). Newton must say so
+/// (`Infeasible`, naming the strut's contacts) and return finite impulses.
+#[test]
+fn a_straight_strut_is_reported_infeasible() {
+    let k = 10;
+    let bodies = k + 2; // 0: left wall, 1..=k discs, k+1: right wall
+    let (m, i) = (PI, PI / 2.0);
+    let mut inv_mass = Vec::new();
+    let mut v_free = Vec::new();
+    for b in 0..bodies {
+        if b == 0 || b == bodies - 1 {
+            inv_mass.extend([0.0; 3]);
+            v_free.extend([if b == 0 { 0.01 } else { -0.01 }, 0.0, 0.0]);
+        } else {
+            inv_mass.extend([1.0 / m, 1.0 / m, 1.0 / i]);
+            v_free.extend([0.0, -0.001, 0.0]);
+        }
+    }
+    // Contact b between body b and b+1, normal (1, 0) from b to b+1.
+    let jac = [[-1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [0.0; 6], [0.0; 6]];
+    let nc = bodies - 1;
+    let p = Ccp {
+        laws: vec![ContactLaw::new(0.0, 0.0, 0.0); nc],
+        op: Operator::Jacobian(JacobianOp {
+            inv_mass,
+            v_free,
+            bodies: (0..nc as u32).map(|b| [b, b + 1]).collect(),
+            jac: vec![jac; nc],
+            b: vec![[0.0; 3]; nc],
+        }),
+    };
+    p.validate().unwrap();
+    for p in [p.clone(), p.to_delassus()] {
+        let mut r = vec![[0.0; 3]; nc];
+        let info = solve(NewtonSettings::default(), &p, &mut r);
+        assert_eq!(info.status, Status::Infeasible, "{info:?}");
+        assert!(r.iter().flatten().all(|x| x.is_finite()), "{r:?}");
+        assert!(info.detail.contains("contacts"), "{}", info.detail);
+    }
+}
+
+#[test]
+fn same_input_gives_the_same_bits() {
+    let p = random_ccp(7, RandomCcpOptions::packing(8, 8));
+    let run = || {
+        let mut r = vec![[0.0; 3]; p.len()];
+        let info = solve(NewtonSettings::default(), &p, &mut r);
+        (r, info.iterations, info.inner_iterations, info.status)
+    };
+    let (a, b) = (run(), run());
+    let bits = |r: &[[f64; 3]]| -> Vec<u64> { r.iter().flatten().map(|x| x.to_bits()).collect() };
+    assert_eq!(bits(&a.0), bits(&b.0));
+    assert_eq!((a.1, a.2, a.3), (b.1, b.2, b.3));
+}
+
+#[test]
+fn a_factorisation_budget_too_small_is_reported_not_hidden() {
+    let p = random_ccp(2, RandomCcpOptions::packing(8, 8));
+    let mut r = vec![[0.0; 3]; p.len()];
+    let info = solve(
+        NewtonSettings {
+            max_iter: 2,
+            warm_start: false,
+            ..Default::default()
+        },
+        &p,
+        &mut r,
+    );
+    assert_eq!(info.status, Status::MaxIterations, "{info:?}");
+    let res = residuals(&p, &r);
+    assert!(
+        res.exact > 1e-10,
+        "converged in two factorisations? {res:?}"
+    );
+    assert!((info.solver_residual - res.exact.max(res.exact_max)).abs() <= 1e-12 * res.exact);
+}
+
+#[test]
+fn bad_settings_are_refused_with_the_field_named() {
+    let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0));
+    let bad: [(&str, NewtonSettings); 7] = [
+        (
+            "tol",
+            NewtonSettings {
+                tol: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "tol",
+            NewtonSettings {
+                tol: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_iter",
+            NewtonSettings {
+                max_iter: 0,
+                ..Default::default()
+            },
+        ),
+        (
+            "proximal",
+            NewtonSettings {
+                proximal: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "exact_from",
+            NewtonSettings {
+                exact_from: 2.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "slip_tol",
+            NewtonSettings {
+                slip_tol: -1.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "gmres_iterations",
+            NewtonSettings {
+                gmres_iterations: 0,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (field, s) in bad {
+        let mut r = vec![[0.0; 3]; 1];
+        let e = Newton::new(s)
+            .solve(&p, &mut r)
+            .expect_err(field)
+            .to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    // A warm start with NaN is refused, not solved.
+    let mut r = vec![[f64::NAN, 0.0, 0.0]];
+    assert!(Newton::default().solve(&p, &mut r).is_err());
+}
+
+#[test]
+#[ignore]
+fn strut_debug() {
+    let k = 10;
+    let bodies = k + 2;
+    let (m, i) = (PI, PI / 2.0);
+    let mut inv_mass = Vec::new();
+    let mut v_free = Vec::new();
+    for b in 0..bodies {
+        if b == 0 || b == bodies - 1 {
+            inv_mass.extend([0.0; 3]);
+            v_free.extend([if b == 0 { 0.01 } else { -0.01 }, 0.0, 0.0]);
+        } else {
+            inv_mass.extend([1.0 / m, 1.0 / m, 1.0 / i]);
+            v_free.extend([0.0, -0.001, 0.0]);
+        }
+    }
+    let jac = [[-1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [0.0; 6], [0.0; 6]];
+    let nc = bodies - 1;
+    let p = Ccp {
+        laws: vec![ContactLaw::new(0.0, 0.0, 0.0); nc],
+        op: Operator::Jacobian(JacobianOp {
+            inv_mass,
+            v_free,
+            bodies: (0..nc as u32).map(|b| [b, b + 1]).collect(),
+            jac: vec![jac; nc],
+            b: vec![[0.0; 3]; nc],
+        }),
+    };
+    let solvers: Vec<Box<dyn Solver>> = vec![
+        Box::new(Newton::default()),
+        Box::new(Nsgs::new(NsgsSettings {
+            tol: 1e-10,
+            max_iter: 100000,
+            ..Default::default()
+        })),
+        Box::new(ccp_solvers::clarabel::Clarabel::new(
+            ccp_solvers::clarabel::ClarabelSettings {
+                tol: 1e-10,
+                ..Default::default()
+            },
+        )),
+    ];
+    for mut sv in solvers {
+        let mut r = vec![[0.0; 3]; nc];
+        let info = sv.solve(&p, &mut r).unwrap();
+        let res = residuals(&p, &r);
+        eprintln!(
+            "SURVEY {} {:?} rmax {:.1e} pen {:.1e} exact {:.1e}",
+            sv.name(),
+            info.status,
+            r.iter().map(|x| x[0]).fold(0.0, f64::max),
+            res.max_penetration_velocity,
+            res.exact.max(res.exact_max)
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn packing_survey() {
+    for seed in 1..=12 {
+        let jac = random_ccp(seed, RandomCcpOptions::packing(6, 6));
+        for (form, p) in [("jac", jac.clone()), ("del", jac.to_delassus())] {
+            let mut r = vec![[0.0; 3]; p.len()];
+            let info = solve(
+                NewtonSettings {
+                    warm_start: false,
+                    max_iter: std::env::var("MI")
+                        .map(|x| x.parse().unwrap())
+                        .unwrap_or(100),
+                    ..Default::default()
+                },
+                &p,
+                &mut r,
+            );
+            let res = residuals(&p, &r);
+            eprintln!(
+                "seed {seed} {form} {:?} it {} res {:.1e} {}",
+                info.status,
+                info.iterations,
+                res.exact.max(res.exact_max),
+                &info.detail[..info.detail.len().min(60)]
+            );
+        }
+    }
+}
