@@ -297,9 +297,10 @@ fn bad_settings_are_refused_with_the_field_named() {
     assert!(Newton::default().solve(&p, &mut r).is_err());
 }
 
+/// The strut with every solver (numbers in notes/newton.md).
 #[test]
 #[ignore]
-fn strut_debug() {
+fn strut_survey() {
     let k = 10;
     let bodies = k + 2;
     let (m, i) = (PI, PI / 2.0);
@@ -355,6 +356,8 @@ fn strut_debug() {
     }
 }
 
+/// Cold-start statuses on 12 random packings in both forms (notes/newton.md); `MI` sets the
+/// factorisation budget.
 #[test]
 #[ignore]
 fn packing_survey() {

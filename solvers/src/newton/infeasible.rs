@@ -80,7 +80,11 @@ pub fn test(p: &Ccp, q: &[[f64; 3]], y: Vec<f64>) -> Option<Certificate> {
     let diag: Vec<[f64; 3]> = (0..p.len())
         .map(|a| {
             let d = p.diagonal_block(a);
-            [d[0][0].max(0.0).sqrt(), d[1][1].max(0.0).sqrt(), d[2][2].max(0.0).sqrt()]
+            [
+                d[0][0].max(0.0).sqrt(),
+                d[1][1].max(0.0).sqrt(),
+                d[2][2].max(0.0).sqrt(),
+            ]
         })
         .collect();
     let ymax = y
