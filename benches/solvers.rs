@@ -10,7 +10,7 @@
 //!
 //! Bench ids `scene/solver/size` (size = contacts): `knead-ballistic-0.42/<variant>-<tol>/<nc>`
 //! for NSGS warm (the engine's start) and cold at 1e-4, NSGS 100 fixed sweeps (per-sweep cost),
-//! Clarabel exact at 1e-8 and relaxed at 1e-8 (primal form, qdldl).
+//! Clarabel exact at 1e-8 and relaxed at 1e-8 (primal form, qdldl), Newton at 1e-4 and 1e-10.
 //!
 //! Run: `cargo bench --bench solvers` (numbers in notes/solver-comparison.md).
 
@@ -102,6 +102,8 @@ fn bench(c: &mut Criterion) {
             ("nsgs-cold", 1e-4),
             ("clarabel", 1e-8),
             ("clarabel-relaxed", 1e-8),
+            ("newton", 1e-4),
+            ("newton", 1e-10),
         ] {
             let cfg = kneader::compare::variants::parse_variant(name, tol).unwrap();
             let mut s = cfg.build().unwrap();

@@ -21,6 +21,8 @@ pub const GROWTH: f64 = 1e7;
 pub const NULL_TOL: f64 = 1e-6;
 /// `qᵀy ≤ −WORK_TOL · ‖q‖∞ · ‖y‖₁` counts as negative work.
 pub const WORK_TOL: f64 = 1e-9;
+/// ... and only when it exceeds `DOMINANCE` times the null ratio.
+pub const DOMINANCE: f64 = 1e3;
 
 /// A certificate of infeasibility.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,6 +54,16 @@ impl Certificate {
             self.work_ratio
         )
     }
+}
+
+/// The impulse scale of a problem: the largest normal impulse that stops a free normal motion
+/// on the most mobile contact, `max |q_n| / max W_nn`.
+pub fn impulse_scale(p: &Ccp) -> f64 {
+    let wmax = (0..p.len())
+        .map(|a| p.diagonal_block(a)[N][N])
+        .fold(0.0f64, f64::max);
+    let qn = p.q().iter().map(|x| x[N].abs()).fold(0.0f64, f64::max);
+    (qn / wmax).max(f64::MIN_POSITIVE)
 }
 
 /// Test the Newton iterate `rn` (from `r`) for divergence along a certificate.
@@ -111,7 +123,11 @@ pub fn test(p: &Ccp, q: &[[f64; 3]], y: Vec<f64>) -> Option<Certificate> {
     let qinf = q.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     let work: f64 = yv.iter().zip(q).map(|(y, q)| y[N] * q[N]).sum();
     let work_ratio = work / (qinf * y1).max(f64::MIN_POSITIVE);
-    if null_ratio <= NULL_TOL && work_ratio <= -WORK_TOL {
+    // The work must dominate what the rest `W y` could explain: a near-self-stress whose
+    // negative work is of the order of its null residual is a stiff, solvable step (measured:
+    // the small `mass_ratio` hard case, null 1.5e-7 and work -8e-7, which Clarabel solves to
+    // 1e-12).
+    if null_ratio <= NULL_TOL && work_ratio <= -WORK_TOL.max(DOMINANCE * null_ratio) {
         let contacts = yv
             .iter()
             .enumerate()

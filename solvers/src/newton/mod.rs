@@ -312,6 +312,10 @@ const GMRES_TOL: f64 = 1e-10;
 /// GMRES iterations per active-set Newton step.
 const POLISH_GMRES: usize = 8;
 
+/// Iterates larger than `BOUNDED` times the problem's impulse scale are not returned on an
+/// infeasible step (the certificate is tested from `infeasible::GROWTH` = 1e7 on).
+const BOUNDED: f64 = 1e4;
+
 /// Re-centrings of a blocked interior-point step before the solver reports a stall.
 const MAX_RECENTERS: usize = 3;
 
@@ -577,6 +581,9 @@ impl Solver for Newton {
         // Cleared when an exact-shift step is blocked: the inexact (GMRES) direction of a
         // slip term that is wrong on a few rows can point out of the interior at once.
         let mut exact_allowed = true;
+        let scale = infeasible::impulse_scale(p);
+        let mut bounded: Option<(f64, Vec<[f64; 3]>)> = None;
+        let r_start = r.to_vec();
         let zeros = vec![[0.0; 3]; nc];
         let mut recenters = 0;
         let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
@@ -595,6 +602,10 @@ impl Solver for Newton {
                 r.copy_from_slice(&rk);
                 info.solver_residual = measure;
             }
+            let size = rk.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            if size <= BOUNDED * scale && bounded.as_ref().is_none_or(|b| measure < b.0) {
+                bounded = Some((measure, rk.clone()));
+            }
             // The certificate first: on a problem without solution the iterate diverges along
             // it, and the shared residual, relative to the impulses, can fall below tol while
             // the contacts still penetrate (measured on a straight strut: residual 1e-11 at
@@ -602,6 +613,18 @@ impl Solver for Newton {
             if let Some(cert) = infeasible::check(p, &zeros, &rk) {
                 info.status = Status::Infeasible;
                 info.detail = cert.describe();
+                // The diverged iterate is no answer to hand to a time stepper: return the best
+                // iterate that stayed bounded (or the start).
+                match &bounded {
+                    Some((m, rb)) => {
+                        r.copy_from_slice(rb);
+                        info.solver_residual = *m;
+                    }
+                    None => {
+                        r.copy_from_slice(&r_start);
+                        info.solver_residual = res0.exact.max(res0.exact_max);
+                    }
+                }
                 break;
             }
             if measure <= s.tol {
@@ -627,6 +650,11 @@ impl Solver for Newton {
                         if let Some(cert) = infeasible::check(p, &zeros, r) {
                             info.status = Status::Infeasible;
                             info.detail = cert.describe();
+                            let (m, rb) = bounded
+                                .clone()
+                                .unwrap_or((res0.exact.max(res0.exact_max), r_start.clone()));
+                            r.copy_from_slice(&rb);
+                            info.solver_residual = m;
                         }
                         break 'outer;
                     }
