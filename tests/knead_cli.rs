@@ -267,7 +267,39 @@ fn bad_input_is_a_one_line_error() {
         out.to_str().unwrap(),
     ]);
     assert!(msg.contains("--runs"), "{msg}");
+    let msg = run_err(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--solver",
+        "bogus",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(msg.contains("--solver bogus"), "{msg}");
     let msg = run_err(&["aggregate", "/nonexistent/kneader-exp"]);
     assert!(msg.contains("experiment.toml"), "{msg}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// `--solver` chooses the experiment's solver through the registry (here Newton), and the
+/// summary says which solver computed it.
+#[test]
+fn experiment_runs_with_the_solver_given() {
+    let out = tmp("newton");
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--solver",
+        "newton",
+        "--threads",
+        "1",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("solver newton tol"), "{summary}");
     let _ = std::fs::remove_dir_all(out);
 }

@@ -289,10 +289,11 @@ fn the_limit_studys_job_set_covers_its_global_run_list() {
         job.lines().any(|l| l == "#SBATCH --cpus-per-task=2"),
         "{job}"
     );
-    // The study's own options only (it refuses --dt, --tol, ...), with the threads.
+    // The study's own options only (it refuses --dt, --tol, ...: the solver, the contact law and
+    // the walls are its inputs), with the threads.
     assert!(
         job.contains(
-            "experiment --preset limit --n 12 --repetitions 1 --periods 2 --nu 0.42 --focus 3 --seed 1 --threads 2 --quiet --runs"
+            "experiment --preset limit --n 12 --repetitions 1 --periods 2 --nu 0.42 --focus 3 --seed 1 --solver nsgs --cohesion-rule energy --wall-stiffness 1000000 --threads 2 --quiet --runs"
         ),
         "{job}"
     );

@@ -42,6 +42,10 @@ pub struct Args {
     /// Override: time step (units 1/|eps_dot|).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
+    /// Override: solver (a registry name or variant: nsgs, nsgs-f3, clarabel, clarabel-relaxed,
+    /// newton, ...; default nsgs, with --focus sweeps).
+    #[arg(long)]
+    pub solver: Option<String>,
     /// Override: solver tolerance (dimensionless).
     #[arg(long, allow_negative_numbers = true)]
     pub tol: Option<f64>,
@@ -136,6 +140,11 @@ pub fn config(a: &Args) -> Result<Config> {
     }
     if let Some(dt) = a.dt {
         c.dt = dt;
+    }
+    if let Some(name) = &a.solver {
+        c.solver = name
+            .parse::<ccp_solvers::SolverSpec>()
+            .map_err(|e| anyhow::anyhow!("--solver {name}: {e}"))?;
     }
     if let Some(t) = a.tol {
         c.tol = t;

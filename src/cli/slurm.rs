@@ -163,6 +163,9 @@ fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String>
             ("--nu", nus.join(",")),
             ("--focus", c.focus.to_string()),
             ("--seed", c.seed.to_string()),
+            ("--solver", c.solver.label()),
+            ("--cohesion-rule", c.cohesion_rule.clone()),
+            ("--wall-stiffness", num(c.wall_stiffness)),
         ]
     } else {
         vec![
@@ -178,6 +181,9 @@ fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String>
             ("--overlap-budget", num(c.overlap_budget)),
             ("--guard-levels", c.guard_levels.to_string()),
             ("--seed", c.seed.to_string()),
+            ("--solver", c.solver.label()),
+            ("--cohesion-rule", c.cohesion_rule.clone()),
+            ("--wall-stiffness", num(c.wall_stiffness)),
         ]
     };
     for (k, val) in pairs {
