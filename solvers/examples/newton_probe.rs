@@ -1,5 +1,6 @@
 //! Newton against NSGS on recorded problems, one line per (problem, solver): status, iterations,
-//! shared residuals, time. A development diagnostic for `notes/newton.md`.
+//! shared residuals, the sum of the normal impulses (a quick check that two solvers found the
+//! same answer), time. A development diagnostic for `notes/newton.md`.
 //!
 //! ```text
 //! cargo run --release -p ccp-solvers --example newton_probe -- REC/step_*.ccp
@@ -85,8 +86,9 @@ fn main() {
             let mut r = r0.clone();
             let info = s.solve(&p, &mut r).expect("solve");
             let res = residuals(&p, &r);
+            let sum_rn: f64 = r.iter().map(|x| x[0]).sum();
             println!(
-                "{f} {name:18} nc={} {:10} it={:5} inner={:5} exact={:.2e} max={:.2e} t={:.4}s {}",
+                "{f} {name:18} nc={} {:10} it={:5} inner={:5} exact={:.2e} max={:.2e} sum_rn={sum_rn:.6e} t={:.4}s {}",
                 p.len(),
                 info.status.as_str(),
                 info.iterations,
