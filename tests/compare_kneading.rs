@@ -103,6 +103,46 @@ fn kneading_speed_against_error_table() {
     assert!(err("nsgs", 1e-7) < err("clarabel", 1e-3));
     let md = std::fs::read_to_string(out.join("kneading.md")).unwrap();
     assert!(md.contains("clarabel (reference)"));
+    assert!(md.contains("walls: membrane stiffness 1e6 F_c/r"), "{md}");
+    // Rigid walls on request, with Newton as reference; a negative stiffness is refused.
+    let rigid = tmp.join("rigid");
+    kneader(&[
+        "compare",
+        "--kneading",
+        &s(&prep),
+        "--steps",
+        "10",
+        "--solvers",
+        "newton",
+        "--tols",
+        "1e-4",
+        "--reference",
+        "newton:1e-8",
+        "--wall-stiffness",
+        "0",
+        "--out",
+        &s(&rigid),
+        "--quiet",
+    ]);
+    let md = std::fs::read_to_string(rigid.join("kneading.md")).unwrap();
+    assert!(md.contains("walls: rigid"), "{md}");
+    let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
+        .args([
+            "compare",
+            "--kneading",
+            &s(&prep),
+            "--wall-stiffness",
+            "-1",
+            "--out",
+            &s(&tmp.join("bad")),
+        ])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("--wall-stiffness") && e.lines().count() == 1,
+        "{e}"
+    );
     assert!(out.join("kneading_error_vs_time.svg").exists());
     assert!(out.join("kneading_error_vs_time.png").exists());
     let _ = std::fs::remove_dir_all(&tmp);

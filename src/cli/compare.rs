@@ -44,6 +44,10 @@ pub struct Args {
     /// --kneading: reference run VARIANT:TOL (the tightest exact-law setting).
     #[arg(long, default_value = "clarabel:1e-9")]
     pub reference: String,
+    /// --kneading: membrane stiffness of the walls (units F_c/r; 0 = rigid walls); default:
+    /// knead's (1e6).
+    #[arg(long, allow_negative_numbers = true)]
+    pub wall_stiffness: Option<f64>,
     /// Kneading steps before the scaling measurement (their median step time is reported).
     #[arg(long, default_value_t = 20)]
     pub scaling_skip: u64,
@@ -227,6 +231,7 @@ pub fn run(a: Args) -> Result<()> {
             steps: a.steps,
             skip: a.skip,
             reference: a.reference.clone(),
+            wall_stiffness: a.wall_stiffness,
             quiet: a.quiet,
         };
         return crate::compare::kneading::run_cli(&k, &out);

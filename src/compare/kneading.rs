@@ -278,6 +278,8 @@ pub struct Options {
     pub skip: u64,
     /// `VARIANT:TOL` of the reference run.
     pub reference: String,
+    /// Membrane stiffness of the walls (F_c/r; 0 = rigid), if not knead's default.
+    pub wall_stiffness: Option<f64>,
     /// No progress lines.
     pub quiet: bool,
 }
@@ -289,7 +291,7 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
     let state = State::read(&o.init).with_context(|| format!("--kneading {}", o.init.display()))?;
     let reference = parse_reference(&o.reference)?;
     let names = super::variants::expand(&o.solvers, false).context("--solvers")?;
-    let seg = Segment::for_state(
+    let mut seg = Segment::for_state(
         &state,
         None,
         crate::knead::DEFAULT_DT,
@@ -297,6 +299,12 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
         o.skip,
         o.steps,
     )?;
+    if let Some(k) = o.wall_stiffness {
+        seg.physics.wall_stiffness = k;
+        seg.physics
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--wall-stiffness: {e}"))?;
+    }
     let nu0 = state.volume_fraction();
     let quiet = o.quiet;
     let (runs, ri) = study(&state, &seg, &names, &o.tols, &reference, |r| {
@@ -321,13 +329,18 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
     let mut md = String::from("# kneader compare --kneading\n\n");
     let _ = writeln!(
         md,
-        "- state: `{}` ({} discs, ν0 = {nu0:.4}); segment: amplitude {}, h = {:.4e}, skip {}, {} steps",
+        "- state: `{}` ({} discs, ν0 = {nu0:.4}); segment: amplitude {}, h = {:.4e}, skip {}, {} steps; walls: {}",
         o.init.display(),
         state.discs.len(),
         seg.amplitude,
         seg.h()?,
         seg.skip,
-        seg.steps
+        seg.steps,
+        if seg.physics.wall_stiffness > 0.0 {
+            format!("membrane stiffness {:e} F_c/r", seg.physics.wall_stiffness)
+        } else {
+            "rigid".to_string()
+        }
     );
     let _ = writeln!(
         md,
