@@ -28,7 +28,7 @@
 //!
 //! # Judging
 //!
-//! [`run_one`] calls a solver inside `catch_unwind` and classifies the outcome ([`Verdict`]):
+//! [`run_one`] calls a solver inside `catch_unwind` and classifies the outcome ([`Outcome`]):
 //! `Converged` is only a pass if the external residual the solver claims to meet
 //! ([`Claim`]) is below its tolerance; any other status is an honest non-convergence if the
 //! impulses are finite; a panic, an `Err` on a valid problem, NaN impulses, or a false
@@ -406,7 +406,7 @@ pub fn solvers() -> Vec<Entry> {
 
 /// The outcome of one solve.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Verdict {
+pub enum Outcome {
     /// `Converged`, and the claimed residual is below the tolerance.
     Converged,
     /// Another status, finite impulses.
@@ -417,7 +417,7 @@ pub enum Verdict {
 
 /// Solve `p` with a fresh solver of `e` (zero initial impulses) and judge the outcome.
 /// Returns the verdict and the exact-law residual of the returned impulses.
-pub fn run_one(e: &Entry, p: &Ccp, tol: f64) -> (Verdict, f64) {
+pub fn run_one(e: &Entry, p: &Ccp, tol: f64) -> (Outcome, f64) {
     let mut r = vec![[0.0; 3]; p.len()];
     let mut s = (e.make)(tol);
     let out = catch_unwind(AssertUnwindSafe(|| s.solve(p, &mut r)));
@@ -428,11 +428,11 @@ pub fn run_one(e: &Entry, p: &Ccp, tol: f64) -> (Verdict, f64) {
                 .map(|s| s.to_string())
                 .or_else(|| x.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
-            return (Verdict::Violation(format!("panic: {msg}")), f64::NAN);
+            return (Outcome::Violation(format!("panic: {msg}")), f64::NAN);
         }
         Ok(Err(err)) => {
             return (
-                Verdict::Violation(format!("error on a valid problem: {err}")),
+                Outcome::Violation(format!("error on a valid problem: {err}")),
                 f64::NAN,
             );
         }
@@ -440,13 +440,13 @@ pub fn run_one(e: &Entry, p: &Ccp, tol: f64) -> (Verdict, f64) {
     };
     if !r.iter().flatten().all(|x| x.is_finite()) {
         return (
-            Verdict::Violation(format!("non-finite impulses, status {}", info.status)),
+            Outcome::Violation(format!("non-finite impulses, status {}", info.status)),
             f64::NAN,
         );
     }
     let res = residuals(p, &r);
     if info.status != Status::Converged {
-        return (Verdict::NotConverged(info.status), res.exact);
+        return (Outcome::NotConverged(info.status), res.exact);
     }
     let claimed = match e.claim {
         Claim::ExactMax => res.exact_max,
@@ -455,10 +455,10 @@ pub fn run_one(e: &Entry, p: &Ccp, tol: f64) -> (Verdict, f64) {
     };
     // A little slack for the solver's own evaluation order (same formula, other summation).
     if claimed <= tol * (1.0 + 1e-6) {
-        (Verdict::Converged, res.exact)
+        (Outcome::Converged, res.exact)
     } else {
         (
-            Verdict::Violation(format!(
+            Outcome::Violation(format!(
                 "Converged but the {:?} residual is {claimed:e} > tol {tol:e}",
                 e.claim
             )),
@@ -501,17 +501,17 @@ pub fn tally(e: &Entry, class: Class, delassus: bool, cases: u64, tol: f64) -> T
         t.planted = t.planted.max(residuals(&p, &pl.r).exact);
         let (v, res) = run_one(e, &p, tol);
         match v {
-            Verdict::Converged => {
+            Outcome::Converged => {
                 t.converged += 1;
                 if e.claim != Claim::Relaxed {
                     t.worst_exact = t.worst_exact.max(res);
                 }
             }
-            Verdict::NotConverged(st) => {
+            Outcome::NotConverged(st) => {
                 t.not_converged += 1;
                 *t.statuses.entry(st.as_str()).or_default() += 1;
             }
-            Verdict::Violation(m) => t
+            Outcome::Violation(m) => t
                 .violations
                 .push(format!("{} seed {seed}: {m}", class.as_str())),
         }

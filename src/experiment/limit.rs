@@ -332,7 +332,7 @@ fn rel_change((x, e): (f64, f64), (x0, e0): (f64, f64)) -> (f64, f64) {
 
 /// The verdict of one variant on one statistic.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Verdict {
+enum PlateauVerdict {
     /// The default configuration itself.
     Default,
     /// A change of this many decades (not a ten-fold change: no verdict).
@@ -345,7 +345,7 @@ enum Verdict {
     NotResolved(f64),
 }
 
-impl Verdict {
+impl PlateauVerdict {
     fn of(is_default: bool, decades: f64, (rel, rel_se): (f64, f64)) -> Self {
         if is_default {
             Self::Default
@@ -361,7 +361,7 @@ impl Verdict {
     }
 }
 
-impl std::fmt::Display for Verdict {
+impl std::fmt::Display for PlateauVerdict {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Default => write!(f, "default"),
@@ -404,7 +404,7 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
     let st0 = period_average(base, &root.join("default"))?;
     let mut panels = Vec::new();
     // The verdicts of the ten-fold changes, per statistic, for the overall line.
-    let mut tally: [Vec<(String, Verdict)>; 2] = [Vec::new(), Vec::new()];
+    let mut tally: [Vec<(String, PlateauVerdict)>; 2] = [Vec::new(), Vec::new()];
     let mut tables = String::new();
     for axis in ["ic", "dt", "tol"] {
         let _ = writeln!(
@@ -427,8 +427,8 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
             let decades = (v.value / default_value).log10().abs();
             if !is_default && (decades - 1.0).abs() <= 1e-9 {
                 let name = format!("{axis} {:e}", v.value);
-                tally[0].push((name.clone(), Verdict::of(false, decades, rs)));
-                tally[1].push((name, Verdict::of(false, decades, rd)));
+                tally[0].push((name.clone(), PlateauVerdict::of(false, decades, rs)));
+                tally[1].push((name, PlateauVerdict::of(false, decades, rd)));
             }
             let _ = writeln!(
                 tables,
@@ -444,8 +444,8 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
                 100.0 * rd.0,
                 100.0 * rd.1,
                 100.0 * bad,
-                Verdict::of(is_default, decades, rs),
-                Verdict::of(is_default, decades, rd),
+                PlateauVerdict::of(is_default, decades, rs),
+                PlateauVerdict::of(is_default, decades, rd),
             );
             let _ = writeln!(
                 csv,
@@ -506,14 +506,14 @@ fn report(root: &Path, base: &Config, vars: &[Variant]) -> Result<()> {
         100.0 * PLATEAU_TOL
     );
     for (name, t) in ["S", "D"].iter().zip(&tally) {
-        let names = |pick: fn(&Verdict) -> bool| -> Vec<&str> {
+        let names = |pick: fn(&PlateauVerdict) -> bool| -> Vec<&str> {
             t.iter()
                 .filter(|(_, v)| pick(v))
                 .map(|(n, _)| n.as_str())
                 .collect()
         };
-        let outside = names(|v| matches!(v, Verdict::Outside(_)));
-        let unresolved = names(|v| matches!(v, Verdict::NotResolved(_)));
+        let outside = names(|v| matches!(v, PlateauVerdict::Outside(_)));
+        let unresolved = names(|v| matches!(v, PlateauVerdict::NotResolved(_)));
         let overall = if !outside.is_empty() {
             format!(
                 "**not met**: {} of {} changes outside the plateau ({}); {} not resolved",
@@ -627,7 +627,7 @@ mod tests {
 
     #[test]
     fn verdicts_need_two_standard_errors_either_way() {
-        let v = |d, x, c| Verdict::of(d, x, c).to_string();
+        let v = |d, x, c| PlateauVerdict::of(d, x, c).to_string();
         assert_eq!(v(true, 0.0, (0.0, 0.5)), "default");
         assert_eq!(v(false, 2.0, (0.0, 0.0)), "(2-decade change)");
         assert_eq!(v(false, 1.0, (0.005, 0.005)), "**in plateau**");
