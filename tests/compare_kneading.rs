@@ -103,7 +103,10 @@ fn kneading_speed_against_error_table() {
     assert!(err("nsgs", 1e-7) < err("clarabel", 1e-3));
     let md = std::fs::read_to_string(out.join("kneading.md")).unwrap();
     assert!(md.contains("clarabel (reference)"));
-    assert!(md.contains("walls: membrane stiffness 1e6 F_c/r"), "{md}");
+    assert!(
+        md.contains("walls: membrane stiffness 1e6 F_c/r; cohesion rule: energy"),
+        "{md}"
+    );
     // Rigid walls on request, with Newton as reference; a negative stiffness is refused.
     let rigid = tmp.join("rigid");
     kneader(&[
@@ -120,12 +123,17 @@ fn kneading_speed_against_error_table() {
         "newton:1e-8",
         "--wall-stiffness",
         "0",
+        "--cohesion-rule",
+        "start-of-step",
         "--out",
         &s(&rigid),
         "--quiet",
     ]);
     let md = std::fs::read_to_string(rigid.join("kneading.md")).unwrap();
-    assert!(md.contains("walls: rigid"), "{md}");
+    assert!(
+        md.contains("walls: rigid; cohesion rule: start-of-step"),
+        "{md}"
+    );
     let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
         .args([
             "compare",

@@ -48,6 +48,10 @@ pub struct Args {
     /// knead's (1e6).
     #[arg(long, allow_negative_numbers = true)]
     pub wall_stiffness: Option<f64>,
+    /// --kneading: discretisation of the cohesion barrier (energy, time-in-range,
+    /// start-of-step); default: knead's (energy).
+    #[arg(long)]
+    pub cohesion_rule: Option<crate::engine::cohesion::CohesionRule>,
     /// Kneading steps before the scaling measurement (their median step time is reported).
     #[arg(long, default_value_t = 20)]
     pub scaling_skip: u64,
@@ -232,6 +236,7 @@ pub fn run(a: Args) -> Result<()> {
             skip: a.skip,
             reference: a.reference.clone(),
             wall_stiffness: a.wall_stiffness,
+            cohesion_rule: a.cohesion_rule,
             quiet: a.quiet,
         };
         return crate::compare::kneading::run_cli(&k, &out);

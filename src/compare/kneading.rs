@@ -280,6 +280,8 @@ pub struct Options {
     pub reference: String,
     /// Membrane stiffness of the walls (F_c/r; 0 = rigid), if not knead's default.
     pub wall_stiffness: Option<f64>,
+    /// Discretisation of the cohesion barrier, if not knead's default.
+    pub cohesion_rule: Option<crate::engine::cohesion::CohesionRule>,
     /// No progress lines.
     pub quiet: bool,
 }
@@ -299,6 +301,9 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
         o.skip,
         o.steps,
     )?;
+    if let Some(rule) = o.cohesion_rule {
+        seg.physics.cohesion_rule = rule;
+    }
     if let Some(k) = o.wall_stiffness {
         seg.physics.wall_stiffness = k;
         seg.physics
@@ -329,7 +334,7 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
     let mut md = String::from("# kneader compare --kneading\n\n");
     let _ = writeln!(
         md,
-        "- state: `{}` ({} discs, ν0 = {nu0:.4}); segment: amplitude {}, h = {:.4e}, skip {}, {} steps; walls: {}",
+        "- state: `{}` ({} discs, ν0 = {nu0:.4}); segment: amplitude {}, h = {:.4e}, skip {}, {} steps; walls: {}; cohesion rule: {}",
         o.init.display(),
         state.discs.len(),
         seg.amplitude,
@@ -340,7 +345,8 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
             format!("membrane stiffness {:e} F_c/r", seg.physics.wall_stiffness)
         } else {
             "rigid".to_string()
-        }
+        },
+        seg.physics.cohesion_rule.as_str()
     );
     let _ = writeln!(
         md,
