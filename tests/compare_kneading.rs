@@ -58,7 +58,7 @@ fn kneading_speed_against_error_table() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "solver,tol,wall_s,steps,not_converged,stress_err_x,stress_err_y,stress_err_max,nu_drift,max_penetration"
+        "solver,tol,wall_s,steps,not_converged,cohesion_not_converged,stress_err_x,stress_err_y,stress_err_max,nu_drift,max_penetration"
     );
     let rows: Vec<Vec<String>> = lines
         .map(|l| l.split(',').map(String::from).collect())
@@ -81,13 +81,18 @@ fn kneading_speed_against_error_table() {
         ]
     );
     for r in &rows {
-        assert_eq!(r.len(), 10);
+        assert_eq!(r.len(), 11);
         assert_eq!(r[3], "30", "steps: {r:?}");
         assert!(f(r, 2) > 0.0, "wall time: {r:?}");
+        // Steps whose cohesion fixed point stopped at its cap: counted (a number, at most all).
+        assert!(
+            r[5].parse::<usize>().unwrap() <= 30,
+            "cohesion fixed point: {r:?}"
+        );
         // Constant-area kneading: the volume fraction is kept to rounding.
-        assert!(f(r, 8) < 1e-12, "nu drift: {r:?}");
-        assert!(f(r, 9) >= 0.0 && f(r, 9) < 0.05, "penetration: {r:?}");
-        let errs = [f(r, 5), f(r, 6), f(r, 7)];
+        assert!(f(r, 9) < 1e-12, "nu drift: {r:?}");
+        assert!(f(r, 10) >= 0.0 && f(r, 10) < 0.05, "penetration: {r:?}");
+        let errs = [f(r, 6), f(r, 7), f(r, 8)];
         if r[0] == "clarabel" && f(r, 1) == 1e-7 {
             assert_eq!(errs, [0.0, 0.0, 0.0], "reference row: {r:?}");
         } else {
@@ -97,7 +102,7 @@ fn kneading_speed_against_error_table() {
     // The loose solves are further from the reference than the tight NSGS solve.
     let err = |s: &str, t: f64| {
         let r = rows.iter().find(|r| r[0] == s && f(r, 1) == t).unwrap();
-        f(r, 5).max(f(r, 6))
+        f(r, 6).max(f(r, 7))
     };
     assert!(err("nsgs", 1e-7) < err("nsgs", 1e-3));
     assert!(err("nsgs", 1e-7) < err("clarabel", 1e-3));

@@ -7,6 +7,8 @@
 //!
 //! - `wall_s`: wall time of the segment's steps ([`run_segment`]);
 //! - `not_converged`: steps whose solver status is not `converged` (reported, never hidden);
+//! - `cohesion_not_converged`: steps whose cohesion fixed point (`src/engine/cohesion.rs`)
+//!   stopped at its update cap, each solve converged or not;
 //! - stress error, per component c ∈ {x, y}:
 //!   e_c = sqrt(Σ_n (σ_c(t_n) − σ_c^ref(t_n))²) / sqrt(Σ_n σ_c^ref(t_n)²)
 //!   (RMS of the difference normalised by the RMS of the reference, same time grid), and
@@ -27,7 +29,7 @@ use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 
 /// Columns of `kneading.csv`.
-pub const COLUMNS: &str = "solver,tol,wall_s,steps,not_converged,stress_err_x,stress_err_y,stress_err_max,nu_drift,max_penetration";
+pub const COLUMNS: &str = "solver,tol,wall_s,steps,not_converged,cohesion_not_converged,stress_err_x,stress_err_y,stress_err_max,nu_drift,max_penetration";
 
 /// One segment run, measured.
 #[derive(Clone, Debug)]
@@ -52,6 +54,14 @@ impl Run {
         self.steps
             .iter()
             .filter(|s| !s.report.info.status.is_converged())
+            .count()
+    }
+
+    /// Steps whose cohesion fixed point did not converge (stopped at its update cap).
+    pub fn cohesion_not_converged(&self) -> usize {
+        self.steps
+            .iter()
+            .filter(|s| !s.report.cohesion.converged)
             .count()
     }
 
@@ -171,7 +181,7 @@ pub fn parse_reference(s: &str) -> Result<(String, f64)> {
 pub fn csv_line(run: &Run, reference: &Run, nu0: f64) -> String {
     let (ex, ey, em) = stress_error(run, reference);
     format!(
-        "{},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e}",
+        "{},{:e},{:e},{},{},{},{:e},{:e},{:e},{:e},{:e}",
         run.solver,
         run.tol,
         run.wall_s,
@@ -180,6 +190,11 @@ pub fn csv_line(run: &Run, reference: &Run, nu0: f64) -> String {
             "error".to_string()
         } else {
             run.not_converged().to_string()
+        },
+        if run.error.is_some() {
+            "error".to_string()
+        } else {
+            run.cohesion_not_converged().to_string()
         },
         ex,
         ey,
@@ -238,19 +253,22 @@ pub fn csv(runs: &[Run], reference: usize, nu0: f64) -> String {
 /// `kneading.md` table rows (Markdown).
 pub fn table(runs: &[Run], reference: usize, nu0: f64) -> String {
     let mut s = String::from(
-        "| solver | tol | wall (s) | steps | not converged | stress err x | stress err y | max abs (σr/F_c) | ν drift | max penetration |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+        "| solver | tol | wall (s) | steps | not converged | cohesion not converged | stress err x | stress err y | max abs (σr/F_c) | ν drift | max penetration |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (k, r) in runs.iter().enumerate() {
         let (ex, ey, em) = stress_error(r, &runs[reference]);
-        let nc = if r.error.is_some() {
-            "error".to_string()
+        let (nc, ncc) = if r.error.is_some() {
+            ("error".to_string(), "error".to_string())
         } else {
-            r.not_converged().to_string()
+            (
+                r.not_converged().to_string(),
+                r.cohesion_not_converged().to_string(),
+            )
         };
         let _ = writeln!(
             s,
-            "| {}{} | {:.0e} | {:.3} | {} | {nc} | {ex:.2e} | {ey:.2e} | {em:.2e} | {:.2e} | {:.2e} |",
+            "| {}{} | {:.0e} | {:.3} | {} | {nc} | {ncc} | {ex:.2e} | {ey:.2e} | {em:.2e} | {:.2e} | {:.2e} |",
             r.solver,
             if k == reference { " (reference)" } else { "" },
             r.tol,
@@ -316,12 +334,13 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
         if !quiet {
             match &r.error {
                 None => eprintln!(
-                    "kneader compare --kneading: {} tol {:e}: {:.3} s, {} of {} steps not converged",
+                    "kneader compare --kneading: {} tol {:e}: {:.3} s, {} of {} steps not converged, {} with the cohesion fixed point not converged",
                     r.solver,
                     r.tol,
                     r.wall_s,
                     r.not_converged(),
-                    r.steps.len()
+                    r.steps.len(),
+                    r.cohesion_not_converged()
                 ),
                 Some(e) => eprintln!(
                     "kneader compare --kneading: {} tol {:e}: FAILED: {e}",

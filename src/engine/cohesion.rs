@@ -208,6 +208,13 @@ struct Row {
     lo: Option<(f64, f64, bool)>,
     /// See `lo`.
     hi: Option<(f64, f64, bool)>,
+    /// The shift in force is an exit root of the local model (the value set, to compare with
+    /// the shift the next solve used).
+    exit_shift: Option<f64>,
+    /// A solve with an exit root as shift did not take the contact out of the range: the rest
+    /// of the packing holds it, so it cannot leave in this step and the exit branch is not
+    /// offered again ([`local_root`]).
+    exit_refuted: bool,
 }
 
 /// How the rule applies to a cohesive contact within one step's fixed point.
@@ -288,12 +295,20 @@ fn exit_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> Option<f64> {
 
 /// The shift the local model `u(c) = a0 − w c` selects (`a0`: the contact's end velocity with
 /// no normal impulse of its own, open and without attraction): the exit root if the contact
-/// leaves the range with it ([`exit_root`]), otherwise the largest root of `c = T(u(c))` in
-/// `[0, full]` (continuation from the full shift; `full` itself when it satisfies the rule).
-fn local_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> f64 {
-    if let Some(c) = exit_root(rule, row, h, a0) {
-        return c;
+/// leaves the range with it ([`exit_root`]) and no solve has refuted that, otherwise the largest
+/// root of `c = T(u(c))` in `[0, full]` (continuation from the full shift; `full` itself when it
+/// satisfies the rule). The flag says whether the exit root was taken.
+fn local_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> (f64, bool) {
+    if !row.exit_refuted
+        && let Some(c) = exit_root(rule, row, h, a0)
+    {
+        return (c, true);
     }
+    (largest_root(rule, row, h, a0), false)
+}
+
+/// The largest root of `c = T(a0 − w c)` in `[0, full]` (see [`local_root`]).
+fn largest_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> f64 {
     let f = |c: f64| c - target(rule, row, h, a0 - row.w * c);
     let full = row.full;
     if !(f(full) > 0.0) {
@@ -322,6 +337,17 @@ fn local_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> f64 {
         }
     }
     lo
+}
+
+/// Is a contact open at a solution: its shifted normal impulse `rt` exactly zero, or smaller
+/// than its complementary normal velocity `un` (`u_n`, gap term included) in the same units
+/// (`rt · W_nn`)? A solver-independent test: an interior-point solution is strictly inside the
+/// cone, so an open contact carries a tiny positive `rt` there where NSGS has exactly zero, and
+/// a closed one a tiny positive `un`. Testing `rt > 0` alone took every contact of an
+/// interior-point solve for closed, and the cohesion rule then followed a different branch
+/// from NSGS's on the same step.
+fn is_open(rt: f64, wnn: f64, un: f64) -> bool {
+    !(rt > 0.0) || rt * wnn < un
 }
 
 /// Physical normal velocities `u_n − b_n` at the end of the step for every contact, from the
@@ -421,6 +447,8 @@ pub(crate) fn settle(
                 mode: Mode::Held,
                 lo: None,
                 hi: None,
+                exit_shift: None,
+                exit_refuted: false,
             });
             let row = rows.last_mut().expect("pushed");
             if row.escapes_by_inertia(data.h) {
@@ -435,6 +463,10 @@ pub(crate) fn settle(
     report.converged = false;
     let tol = data.settings.tol;
     let mut u = Vec::new();
+    let gap_rate: Vec<f64> = match &ccp.op {
+        Operator::Jacobian(op) => op.b.iter().map(|b| b[N]).collect(),
+        Operator::Delassus(_) => unreachable!("checked above"),
+    };
     loop {
         end_velocities(ccp, r, &mut u);
         // Secant slopes from the last two solves, then the shift each contact's local model
@@ -446,7 +478,7 @@ pub(crate) fn settle(
             // The contact's own physical normal impulse r_n = r̃_n − c acts through W_nn; a
             // closed contact (r̃_n > 0) is modelled as opened (r̃_n = 0).
             let rt = r[row.a][N];
-            let open = !(rt > 0.0);
+            let open = is_open(rt, row.wnn, u_k + gap_rate[row.a]);
             if !open {
                 row.prev = None;
             }
@@ -467,12 +499,78 @@ pub(crate) fn settle(
             if row.mode == Mode::Held && open && u_k > 0.0 {
                 row.mode = Mode::Opening;
             }
+            // The exit branch is a hypothesis from the local model (the pair's own compliance at
+            // first); the solve with that shift tests it. If the contact did not leave the range
+            // (closed, or short of d by more than the model's rounding) the packing holds it and
+            // the exit root is dropped for the rest of the step. Without this the iteration
+            // alternated between the exit root (open, held short of d by its neighbours) and the
+            // full shift (closed) until `max_iter`, and the step kept whichever it stopped on.
+            let room = (row.d - row.g).max(0.0);
+            if row.exit_shift == Some(c_k) && !(open && h * u_k >= (1.0 - 1e-3) * room) {
+                row.exit_refuted = true;
+            }
             let a0 = u_k - row.w * (rt - c_k);
+            let mut is_exit = false;
             let c_new = match row.mode {
                 Mode::Held => row.full,
                 // An inertial pair that is closed at the full shift has no rule value yet.
-                Mode::Inertial if !open => local_root(rule, row, h, a0),
-                Mode::Inertial | Mode::Opening => {
+                // The exit hypothesis refuted by a solve at an exit root: closed there, the
+                // packing holds the contact at every larger shift too, and a closed contact's
+                // rule value is the full shift (force barrier); open but short of d, it is a
+                // pair that cannot leave in this step (the `Opening` continuation).
+                Mode::Inertial if row.exit_refuted => {
+                    row.lo = None;
+                    row.hi = None;
+                    if open {
+                        row.mode = Mode::Opening;
+                        let (c, _) = local_root(rule, row, h, a0);
+                        c
+                    } else {
+                        row.mode = Mode::Held;
+                        row.full
+                    }
+                }
+                // A pair escaping by inertia: the root of f(c) = c − T(u(c)) on the open branch.
+                // f(0) = −T ≤ 0, and f > 0 just below the shift at which the contact closes
+                // (T → 0 there: it moves no distance), so a closed solve is an upper end of the
+                // bracket like an open one with f > 0 (the rule's value jumps to the full shift
+                // on closing, which is not the root sought). The model's root is taken inside
+                // the bracket, else regula falsi between two open ends, else the midpoint.
+                // Counting a closed solve as a lower end (f = c − full < 0) made a contact held
+                // closed by its neighbours at one shift and leaving fast at a smaller one
+                // alternate between the two until `max_iter`.
+                Mode::Inertial => {
+                    let f = if open {
+                        c_k - target(rule, row, h, u_k)
+                    } else {
+                        f64::INFINITY
+                    };
+                    if f > 0.0 {
+                        if row.hi.is_none_or(|x| c_k <= x.0) {
+                            row.hi = Some((c_k, f, true));
+                        }
+                    } else if row.lo.is_none_or(|x| c_k >= x.0) {
+                        row.lo = Some((c_k, f, true));
+                    }
+                    let hi_c = row.hi.map_or(row.full, |x| x.0);
+                    let lo_c = row.lo.map_or(0.0, |l| l.0).min(hi_c);
+                    let (model, exit) = local_root(rule, row, h, a0);
+                    if f == 0.0 {
+                        is_exit = row.exit_shift == Some(c_k);
+                        c_k
+                    } else if model > lo_c && model < hi_c {
+                        is_exit = exit;
+                        model
+                    } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
+                        && lo.0 < hi.0
+                        && hi.1.is_finite()
+                    {
+                        lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)
+                    } else {
+                        0.5 * (lo_c + hi_c)
+                    }
+                }
+                Mode::Opening => {
                     // The rule's value at the actual solution (full while closed) brackets the
                     // root of f(c) = c − T(u(c)); the local model's root is taken inside the
                     // bracket, regula falsi (Illinois) on the bracket otherwise.
@@ -508,12 +606,19 @@ pub(crate) fn settle(
                         row.lo.map_or(0.0, |l| l.0),
                         row.hi.map_or(row.full, |x| x.0),
                     );
-                    let model = local_root(rule, row, h, a0);
+                    // A lower end above the upper one comes from a closed solve (the jump of
+                    // the rule's value on closing), not from the open branch: dropped.
+                    let lo_c = if lo_c < hi_c { lo_c } else { 0.0 };
+                    let (model, exit) = local_root(rule, row, h, a0);
                     if f == 0.0 {
+                        is_exit = row.exit_shift == Some(c_k);
                         c_k
                     } else if model > lo_c && model < hi_c {
+                        is_exit = exit;
                         model
-                    } else if let (Some(lo), Some(hi)) = (row.lo, row.hi) {
+                    } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
+                        && lo.0 < hi.0
+                    {
                         lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)
                     } else {
                         0.5 * (lo_c + hi_c)
@@ -522,7 +627,7 @@ pub(crate) fn settle(
             };
             let scale = c_new.max(c_k).max(1e-9 * row.full);
             res = res.max((c_new - c_k).abs() / scale);
-            next.push((c_k, u_k, c_new));
+            next.push((c_k, u_k, c_new, is_exit));
         }
         report.residual = res;
         if res <= tol {
@@ -532,10 +637,11 @@ pub(crate) fn settle(
         if report.updates >= data.settings.max_iter {
             break;
         }
-        for (row, &(c_k, u_k, c_new)) in rows.iter_mut().zip(&next) {
-            if !(r[row.a][N] > 0.0) {
+        for (row, &(c_k, u_k, c_new, is_exit)) in rows.iter_mut().zip(&next) {
+            if is_open(r[row.a][N], row.wnn, u_k + gap_rate[row.a]) {
                 row.prev = Some((c_k, u_k));
             }
+            row.exit_shift = is_exit.then_some(c_new);
             set_shift(ccp, &mut contacts[row.a], row.a, c_new);
         }
         let info = solver.solve(ccp, r)?;
@@ -585,7 +691,34 @@ mod tests {
             mode: Mode::Inertial,
             lo: None,
             hi: None,
+            exit_shift: None,
+            exit_refuted: false,
         }
+    }
+
+    #[test]
+    fn open_and_closed_are_told_apart_alike_for_nsgs_and_interior_point_solutions() {
+        let wnn = 2.0;
+        // NSGS: exact zero impulse on an open contact, exact zero velocity on a closed one.
+        assert!(is_open(0.0, wnn, 1e-3));
+        assert!(!is_open(0.5, wnn, 0.0));
+        // An interior point: both strictly positive, one tiny (complementarity ~1e-12).
+        assert!(is_open(1e-9, wnn, 1e-3));
+        assert!(!is_open(0.5, wnn, 2e-12));
+    }
+
+    #[test]
+    fn a_refuted_exit_is_not_offered_again() {
+        // A pair the local model lets leave within the step (as in the first test).
+        let (h, fc, d, m) = (1.0, 1.0, 0.1, 1.0);
+        let mut r = row(1.0, 0.0, d, fc * h, 1.0 / m);
+        let (c, exit) = local_root(CohesionRule::Energy, &r, h, 1.0);
+        assert!(exit && c < fc * h);
+        // Once a solve at that shift kept it in range, the continuation root is taken.
+        r.exit_refuted = true;
+        let (c2, exit2) = local_root(CohesionRule::Energy, &r, h, 1.0);
+        assert!(!exit2);
+        assert_eq!(c2, largest_root(CohesionRule::Energy, &r, h, 1.0));
     }
 
     #[test]
@@ -595,7 +728,8 @@ mod tests {
         let (h, fc, d, m) = (1.0, 1.0, 0.1, 1.0);
         let r = row(1.0, 0.0, d, fc * h, 1.0 / m);
         // With c = 0 the pair would move at u = 1.
-        let c = local_root(CohesionRule::Energy, &r, h, 1.0);
+        let (c, exit) = local_root(CohesionRule::Energy, &r, h, 1.0);
+        assert!(exit);
         let u = 1.0 - c / m;
         let work = c * 0.5 * (1.0 + u);
         assert!((work - fc * d).abs() < 1e-12 * fc * d, "work {work}");
