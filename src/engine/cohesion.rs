@@ -208,12 +208,9 @@ struct Row {
     lo: Option<(f64, f64, bool)>,
     /// See `lo`.
     hi: Option<(f64, f64, bool)>,
-    /// The shift in force is an exit root of the local model (the value set, to compare with
-    /// the shift the next solve used).
-    exit_shift: Option<f64>,
-    /// A solve with an exit root as shift did not take the contact out of the range: the rest
-    /// of the packing holds it, so it cannot leave in this step and the exit branch is not
-    /// offered again ([`local_root`]).
+    /// The contact stayed closed with almost no attraction ([`EXIT_FLOOR`]): the rest of the
+    /// packing holds it, so it cannot leave in this step and the exit branch is not offered
+    /// again ([`local_root`]).
     exit_refuted: bool,
 }
 
@@ -339,6 +336,10 @@ fn largest_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> f64 {
     lo
 }
 
+/// An inertial pair closed at a shift below this fraction of the full shift is held by the
+/// packing (its exit refuted; [`settle`]).
+const EXIT_FLOOR: f64 = 1e-3;
+
 /// Is a contact open at a solution: its shifted normal impulse `rt` exactly zero, or smaller
 /// than its complementary normal velocity `un` (`u_n`, gap term included) in the same units
 /// (`rt · W_nn`)? A solver-independent test: an interior-point solution is strictly inside the
@@ -447,7 +448,6 @@ pub(crate) fn settle(
                 mode: Mode::Held,
                 lo: None,
                 hi: None,
-                exit_shift: None,
                 exit_refuted: false,
             });
             let row = rows.last_mut().expect("pushed");
@@ -499,18 +499,18 @@ pub(crate) fn settle(
             if row.mode == Mode::Held && open && u_k > 0.0 {
                 row.mode = Mode::Opening;
             }
-            // The exit branch is a hypothesis from the local model (the pair's own compliance at
-            // first); the solve with that shift tests it. If the contact did not leave the range
-            // (closed, or short of d by more than the model's rounding) the packing holds it and
-            // the exit root is dropped for the rest of the step. Without this the iteration
-            // alternated between the exit root (open, held short of d by its neighbours) and the
-            // full shift (closed) until `max_iter`, and the step kept whichever it stopped on.
-            let room = (row.d - row.g).max(0.0);
-            if row.exit_shift == Some(c_k) && !(open && h * u_k >= (1.0 - 1e-3) * room) {
+            // The exit branch is the rule's choice for a pair that escapes by inertia, and the
+            // bracket below looks for its root whatever the neighbours do meanwhile. Only a
+            // contact that stays closed with (almost) no attraction at all is held by the packing
+            // itself: its exit is refuted and it keeps the full shift (a closed contact's rule
+            // value). Refuting at the first closed solve at an exit root (tried first) made the
+            // choice depend on the iteration's path: on the first kneading step the converged
+            // solves refuted a wall contact while its neighbours' shifts were still moving, the
+            // loose ones did not, and both ended at self-consistent but different answers.
+            if row.mode == Mode::Inertial && !open && c_k <= EXIT_FLOOR * row.full {
                 row.exit_refuted = true;
             }
             let a0 = u_k - row.w * (rt - c_k);
-            let mut is_exit = false;
             let c_new = match row.mode {
                 Mode::Held => row.full,
                 // An inertial pair that is closed at the full shift has no rule value yet.
@@ -554,12 +554,10 @@ pub(crate) fn settle(
                     }
                     let hi_c = row.hi.map_or(row.full, |x| x.0);
                     let lo_c = row.lo.map_or(0.0, |l| l.0).min(hi_c);
-                    let (model, exit) = local_root(rule, row, h, a0);
+                    let (model, _) = local_root(rule, row, h, a0);
                     if f == 0.0 {
-                        is_exit = row.exit_shift == Some(c_k);
                         c_k
                     } else if model > lo_c && model < hi_c {
-                        is_exit = exit;
                         model
                     } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
                         && lo.0 < hi.0
@@ -609,12 +607,10 @@ pub(crate) fn settle(
                     // A lower end above the upper one comes from a closed solve (the jump of
                     // the rule's value on closing), not from the open branch: dropped.
                     let lo_c = if lo_c < hi_c { lo_c } else { 0.0 };
-                    let (model, exit) = local_root(rule, row, h, a0);
+                    let (model, _) = local_root(rule, row, h, a0);
                     if f == 0.0 {
-                        is_exit = row.exit_shift == Some(c_k);
                         c_k
                     } else if model > lo_c && model < hi_c {
-                        is_exit = exit;
                         model
                     } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
                         && lo.0 < hi.0
@@ -627,7 +623,7 @@ pub(crate) fn settle(
             };
             let scale = c_new.max(c_k).max(1e-9 * row.full);
             res = res.max((c_new - c_k).abs() / scale);
-            next.push((c_k, u_k, c_new, is_exit));
+            next.push((c_k, u_k, c_new));
         }
         report.residual = res;
         if res <= tol {
@@ -637,11 +633,10 @@ pub(crate) fn settle(
         if report.updates >= data.settings.max_iter {
             break;
         }
-        for (row, &(c_k, u_k, c_new, is_exit)) in rows.iter_mut().zip(&next) {
+        for (row, &(c_k, u_k, c_new)) in rows.iter_mut().zip(&next) {
             if is_open(r[row.a][N], row.wnn, u_k + gap_rate[row.a]) {
                 row.prev = Some((c_k, u_k));
             }
-            row.exit_shift = is_exit.then_some(c_new);
             set_shift(ccp, &mut contacts[row.a], row.a, c_new);
         }
         let info = solver.solve(ccp, r)?;
@@ -691,7 +686,6 @@ mod tests {
             mode: Mode::Inertial,
             lo: None,
             hi: None,
-            exit_shift: None,
             exit_refuted: false,
         }
     }
