@@ -53,6 +53,20 @@
 //!
 //! For an isolated pair one update gives the exact answer.
 //!
+//! In a packing three things keep the choice a property of the step rather than of the solver
+//! or the iteration's path (`notes/decisions/0002-cohesion-barrier.md`, "The fixed point in a
+//! packing"):
+//! - **open or closed** is read alike from every solver's solution (`is_open`): an
+//!   interior-point solution carries a tiny positive impulse on an open contact where NSGS has
+//!   exactly zero, so the impulse is compared with the contact's velocity (`r̃_n W_nn < u_n`);
+//! - a pair escaping by inertia has its **root bracketed** by actual solves: `f(c) = c − T(u(c))`
+//!   is ≤ 0 at c = 0 and > 0 just below the shift at which the contact closes (it then moves no
+//!   distance, so the rule asks for no attraction), so a closed solve is an upper end of the
+//!   bracket; the local model's root is taken inside the bracket, regula falsi or bisection
+//!   otherwise;
+//! - such a pair's exit is **refuted** only if it stays closed with almost no attraction
+//!   (`c ≤ 1e-3 F_c h`: the packing holds it); it then keeps the full shift.
+//!
 //! **Stopping.** The fixed point stops when no contact's local model asks for a relative change
 //! of its shift above `tol` (`|c_new − c| ≤ tol · max(c_new, c)`: the error of the cohesive work
 //! is then at most `tol` of it), or after `max_iter` updates; then the step is taken with the
