@@ -13,17 +13,28 @@ in notes/kneading.md §2 ("Matched accuracy"). With several files, a last line g
 standard error over the runs of the per-run S and D (unsmoothed samples, so this agrees with the
 limit report's period averages only approximately; it serves for variants whose runs are not all
 finished).
+
+With --without-struts (first argument), samples containing a strut step (column strut_steps > 0,
+`notes/decisions/0003-strut-steps.md`) are left out, the rule `summary.md` applies to its claim
+statistics.
 """
 import csv
 import statistics as st
 import sys
 
+args = sys.argv[1:]
+without_struts = bool(args) and args[0] == "--without-struts"
+if without_struts:
+    args = args[1:]
 per_run = []
-for path in sys.argv[1:]:
-    s, d, bad = [], [], 0
+for path in args:
+    s, d, bad, struts = [], [], 0, 0
     for r in csv.DictReader(open(path)):
         t = float(r["t_over_T"])
         if t < 1.0:
+            continue
+        if without_struts and int(r.get("strut_steps", "0") or 0) > 0:
+            struts += 1
             continue
         sx, sy = float(r["sigma_x"]), float(r["sigma_y"])
         s.append(0.5 * (sx + sy))
@@ -33,6 +44,7 @@ for path in sys.argv[1:]:
         f"{path}: S={st.mean(s):.5f} median S={st.median(s):.5f} "
         f"D={st.mean(d):.5f} median D={st.median(d):.5f} largest S={max(s):.3f} "
         f"samples with a non-converged step={bad}/{len(s)}"
+        + (f" strut samples left out={struts}" if without_struts else "")
     )
     per_run.append((st.mean(s), st.mean(d)))
 if len(per_run) > 1:
