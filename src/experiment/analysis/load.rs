@@ -1,0 +1,109 @@
+//! Reading a finished experiment's run files into [`Group`]s.
+//!
+//! Per run, `runs/<id>/run.toml` (the [`RunRecord`]), `series.csv` (the kneading samples) and
+//! `compaction.csv` (the compaction samples) are read; the CSV files are parsed by
+//! [`parse_series`] (positional, version-checked columns). The runs of one (ν, preparation) must
+//! share the time grid (same number of samples, same first block).
+//!
+//! - **Block index of the first sample.** The first row of `series.csv` may be a partial block;
+//!   with `t` its centre time and `steps_0` its steps, its end is
+//!   `t_end = t + ½ steps_0 · K h / K'` with `K'` the longest block of the series (a full
+//!   block), and `j0 = round(t_end / (K h)) − 1`.
+//! - **Blocks per period** `M = S / K` (S the steps per period of the ν, K = `every`), block
+//!   duration `K h`, period `T` from the kneading signal.
+//! - **Smoothing window** `w = max(1, round(0.05 M))`, made odd by adding 1 if even.
+
+use super::group::{Group, RunData};
+use crate::experiment::{Config, Prep, RunRecord, RunSpec, run_done};
+use crate::knead::observe::{SampleRow, parse_series};
+use anyhow::{Context, Result, bail};
+use std::path::Path;
+
+/// Load every run of the configuration from `dir` (all must be finished).
+pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
+    let specs = cfg.run_list();
+    let missing: Vec<String> = specs
+        .iter()
+        .filter(|s| !run_done(dir, s))
+        .map(|s| s.id())
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} of {} runs missing in {} (first: {})",
+            missing.len(),
+            specs.len(),
+            dir.display(),
+            missing[0]
+        );
+    }
+    let mut groups = Vec::new();
+    for &nu in &cfg.nus {
+        let settings = cfg.knead_settings(nu)?;
+        let period = settings.signal.period();
+        let h = settings.dt();
+        let block = cfg.every as f64 * h;
+        let m = settings.steps_per_period / cfg.every;
+        for prep in Prep::ALL {
+            let mut runs = Vec::new();
+            for spec in specs.iter().filter(|s| s.nu == nu && s.prep == prep) {
+                runs.push(load_run(dir, spec, block)?);
+            }
+            let (n0, j0) = (runs[0].rows.len(), runs[0].j0);
+            if let Some(r) = runs.iter().find(|r| r.rows.len() != n0 || r.j0 != j0) {
+                bail!(
+                    "run {} has a different time grid than run {}",
+                    r.record.id,
+                    runs[0].record.id
+                );
+            }
+            let window = {
+                let w = (0.05 * m as f64).round().max(1.0) as usize;
+                if w.is_multiple_of(2) { w + 1 } else { w }
+            };
+            groups.push(Group {
+                nu,
+                prep,
+                runs,
+                m,
+                period,
+                block,
+                window,
+            });
+        }
+    }
+    Ok(groups)
+}
+
+fn load_run(dir: &Path, spec: &RunSpec, block: f64) -> Result<RunData> {
+    let d = dir.join("runs").join(spec.id());
+    let read = |f: &str| -> Result<Vec<SampleRow>> {
+        let p = d.join(f);
+        let s =
+            std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
+        parse_series(&s).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+    };
+    let rt = std::fs::read_to_string(d.join("run.toml"))
+        .with_context(|| format!("{}/run.toml: cannot read", d.display()))?;
+    let record: RunRecord =
+        toml::from_str(&rt).with_context(|| format!("{}/run.toml: malformed", d.display()))?;
+    let rows = read("series.csv")?;
+    let compaction = read("compaction.csv")?;
+    if rows.is_empty() {
+        bail!("{}/series.csv has no rows", d.display());
+    }
+    let r0 = &rows[0];
+    // Block index from the end of the first block.
+    let t_end = r0.t + 0.5 * r0.steps as f64 * (block / spec_every(&rows));
+    let j0 = (t_end / block).round() as i64 - 1;
+    Ok(RunData {
+        record,
+        rows,
+        compaction,
+        j0,
+    })
+}
+
+/// Steps of a full block (the most frequent block length).
+fn spec_every(rows: &[SampleRow]) -> f64 {
+    rows.iter().map(|r| r.steps).max().unwrap_or(1) as f64
+}

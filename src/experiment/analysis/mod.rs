@@ -1,0 +1,35 @@
+//! Statistics, verdicts, curves, figures and `summary.md` of a finished experiment.
+//!
+//! Everything here is computed from the run files only (see the module docs of
+//! [`crate::experiment`]), in a fixed order, so the results are bit-identical however the runs
+//! were computed. The formulas are in the module docs of each part:
+//!
+//! - `load.rs`: the run files (`run.toml`, `series.csv`, `compaction.csv`) into [`Group`]s on a
+//!   common block grid ([`load()`]);
+//! - `group.rs`: the grid, smoothing, ensemble, period patterns and the removal of strut-step
+//!   samples ([`Group`], [`RunData`]);
+//! - `stats.rs`: running mean, mean and standard error, RMS, periodic resampling ([`smooth`],
+//!   [`mean_se`]);
+//! - `verdict.rs`: the verdicts on the paper's claims (a)–(d) ([`Verdict`], [`FRACTION_REQUIRED`],
+//!   [`CHI_MAX`]);
+//! - `curves.rs`, `figures.rs`: `curves/*.csv` and `figures/*`;
+//! - `report.rs`: `summary.md`, `timing.md` and [`analyze`], which writes them all.
+
+mod curves;
+mod figures;
+mod group;
+mod load;
+mod report;
+mod stats;
+mod verdict;
+
+pub use group::{Group, RunData};
+pub use load::load;
+pub use report::analyze;
+pub use stats::{mean_se, smooth};
+pub use verdict::{CHI_MAX, FRACTION_REQUIRED, Verdict};
+
+/// ν as written in file names and tags (two decimals).
+fn fmt_nu(nu: f64) -> String {
+    format!("{nu:.2}")
+}

@@ -1,0 +1,318 @@
+//! `summary.md` (setup, verdicts, strut steps, numbers, list of files) and `timing.md` of a
+//! finished experiment, and [`analyze`], which writes everything in a fixed order: curves,
+//! figures, then the summary (so an interrupted analysis leaves no summary) and the timing.
+//!
+//! - **Strut-step section**: per group the strut steps, the samples containing one, the largest
+//!   wall force and disc–disc overlap; if there is any strut step, every verdict is computed
+//!   again on the groups without those samples ([`super::Group::without_struts`]) and shown next
+//!   to the verdict over all samples.
+//! - **Numbers**: per group the mean, max and min of the σ_x pattern, the mean z and fabric
+//!   pattern, the largest relative difference over runs between the Love–Weber and the wall
+//!   stress trace summed over the run's kneading samples,
+//!   `|Σ(lw_xx + lw_yy) − Σ(σ_x + σ_y)| / |Σ(σ_x + σ_y)|`, the
+//!   largest area error and residual, and the non-converged steps.
+
+use super::curves::write_curves;
+use super::figures::write_figures;
+use super::group::Group;
+use super::load::load;
+use super::verdict::{Verdict, all_verdicts, verdict_a, verdict_b, verdict_c, verdict_d};
+use crate::experiment::{Config, Prep};
+use crate::output::write_atomic;
+use anyhow::Result;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn yes_no(h: Option<bool>) -> &'static str {
+    match h {
+        Some(true) => "**holds**",
+        Some(false) => "**does not hold**",
+        None => "not computable",
+    }
+}
+
+/// Write curves, figures and summary.md for the finished experiment in `dir`; returns the
+/// verdicts.
+pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
+    let groups = load(cfg, dir)?;
+    let curves_dir = dir.join("curves");
+    let fig_dir = dir.join("figures");
+    std::fs::create_dir_all(&curves_dir)?;
+    std::fs::create_dir_all(&fig_dir)?;
+    let mut md = String::new();
+    let mut verdicts = Vec::new();
+    let _ = writeln!(md, "# Kneading experiment: preset `{}`\n", cfg.preset);
+    write_config(&mut md, cfg, &groups);
+
+    write_curves(cfg, &groups, &curves_dir)?;
+    write_figures(cfg, dir, &groups, &fig_dir)?;
+
+    // ---- verdicts ----
+    let _ = writeln!(md, "## Verdicts\n");
+    let _ = writeln!(
+        md,
+        "Computed from the period patterns (mean over periods 2..{} of each run, after the first period), \
+         smoothed over {} blocks (5 % of the period); errors are standard errors across the {} runs per preparation. \
+         Definitions: `src/experiment/analysis.rs` (module docs) and `notes/kneading.md`.\n",
+        cfg.periods, groups[0].window, cfg.runs
+    );
+    for &nu in &cfg.nus {
+        let b = groups
+            .iter()
+            .find(|g| g.nu == nu && g.prep == Prep::Ballistic)
+            .expect("group");
+        let d = groups
+            .iter()
+            .find(|g| g.nu == nu && g.prep == Prep::Dla)
+            .expect("group");
+        let v = verdict_a(b, d);
+        verdicts.push(v.clone());
+        let vb = verdict_b(b, d, &mut md, &curves_dir, "");
+        verdicts.push(vb);
+        verdicts.push(verdict_c(&[b, d]));
+    }
+    verdicts.push(verdict_d(cfg, &groups));
+    let _ = writeln!(md, "\n| claim | statistic | verdict |\n|---|---|---|");
+    for v in &verdicts {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} |",
+            v.claim,
+            v.statistic,
+            yes_no(v.holds)
+        );
+    }
+    let _ = writeln!(md);
+    write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir)?;
+    write_numbers(&mut md, cfg, &groups)?;
+    let _ = writeln!(md, "## Files\n");
+    let _ = writeln!(
+        md,
+        "- `figures/fig3_nu*.{{svg,png}}`: sigma_x, sigma_y vs t/T incl. compaction (paper Fig. 3), mean over runs with SE band"
+    );
+    let _ = writeln!(
+        md,
+        "- `figures/fig5.{{svg,png}}`: one period after the transient, both preparations (solid: type 1, dashed: type 2), SE bands (paper Fig. 5)"
+    );
+    let _ = writeln!(
+        md,
+        "- `figures/shift_nu*.{{svg,png}}`: sigma_y(t) and sigma_x(t + T/2) (claim c)"
+    );
+    let _ = writeln!(
+        md,
+        "- `figures/fig2{{c,d,e,f}}_*`: run 0 after compaction and after one cycle (paper Fig. 2 c-f)"
+    );
+    let _ = writeln!(
+        md,
+        "- `curves/time_*.csv`, `curves/compaction_*.csv`, `curves/period_*.csv`, `curves/transient_nu*.csv`: every curve of the figures"
+    );
+    write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    write_timing(cfg, dir, &groups)?;
+    Ok(verdicts)
+}
+
+fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
+    let _ = writeln!(md, "## Setup\n");
+    let _ = writeln!(
+        md,
+        "- {} discs (radius r = 1) per sample; volume fractions {:?}; {} runs per preparation; {} periods after t = 0",
+        cfg.n, cfg.nus, cfg.runs, cfg.periods
+    );
+    let _ = writeln!(
+        md,
+        "- material: mu = 0.3, mu_R = 0.2 r, d = 1e-4 r; cohesive frictionless walls; rate number I_c = eps_dot sqrt(m r/F_c) = {:e} \
+         (F_c = {:.4e} rho r^4 eps_dot^2). The paper's F_c = 1e22 (I_c = 1.8e-11) is not resolvable in double precision; \
+         sigma r/F_c is reported at this I_c (with dt and tol, not the quasi-static limit: at nu = 0.63 the plateau study finds ten-fold finer dt or tol moving the period average by 10-33 %: notes/kneading.md section 2)",
+        cfg.ic,
+        crate::knead::physics::cohesion_of_ic(cfg.ic)
+    );
+    for g in groups.iter().filter(|g| g.prep == Prep::Ballistic) {
+        let _ = writeln!(
+            md,
+            "- nu = {}: amplitude {} ({}), period T = {:.4}, {} steps per period (dt = {:.3e}), {} blocks of {} steps per period",
+            g.nu,
+            cfg.amplitude(g.nu).unwrap_or(f64::NAN),
+            cfg.strain,
+            g.period,
+            g.m * cfg.every,
+            g.block / cfg.every as f64,
+            g.m,
+            cfg.every
+        );
+    }
+    let _ = writeln!(
+        md,
+        "- solver {} tol {:e} (max-norm exact-law residual), seed {}\n",
+        cfg.solver, cfg.tol, cfg.seed
+    );
+}
+
+/// The strut-step section: counts per preparation, and the verdicts without the samples that
+/// contain strut steps (module docs of `group.rs`).
+fn write_struts(
+    md: &mut String,
+    cfg: &Config,
+    groups: &[Group],
+    all: &[Verdict],
+    curves_dir: &Path,
+) -> Result<()> {
+    let _ = writeln!(
+        md,
+        "## Strut steps
+"
+    );
+    let _ = writeln!(
+        md,
+        "A strut step is a step where a wall contact carries more than {} F_c, i.e. its membrane indentation (wall stiffness {:e} F_c/r) exceeds a tenth of the cohesive range: its stress is set by the wall compliance, not by the rigid discs (notes/decisions/0003-strut-steps.md). Rule: the samples (blocks of {} steps) containing one are removed from the statistics below.
+",
+        if cfg.wall_stiffness > 0.0 {
+            format!(
+                "{:.3}",
+                crate::knead::physics::STRUT_INDENT
+                    * cfg.wall_stiffness
+                    * crate::knead::physics::KneadPhysics::default().range
+            )
+        } else {
+            "(rigid walls: not detected)".into()
+        },
+        cfg.wall_stiffness,
+        cfg.every
+    );
+    let _ = writeln!(
+        md,
+        "| nu | prep | strut steps | of kneading steps | samples removed | of samples | max wall force / F_c | max disc-disc overlap / r |
+|---|---|---|---|---|---|---|---|"
+    );
+    let mut any = false;
+    for g in groups {
+        let (s, b) = g.strut_counts();
+        any |= s > 0;
+        let rows = g.runs.iter().flat_map(|r| &r.rows);
+        let (mut steps, mut samples, mut wf, mut ov) = (0u64, 0u64, 0.0f64, 0.0f64);
+        for x in rows {
+            steps += x.steps;
+            samples += 1;
+            wf = wf.max(x.wall_force_max);
+            ov = ov.max(x.disc_overlap);
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {} | {s} | {steps} | {b} | {samples} | {wf:.3e} | {ov:.2e} |",
+            g.nu, g.prep
+        );
+    }
+    let _ = writeln!(md);
+    if !any {
+        let _ = writeln!(
+            md,
+            "No strut step: the statistics without them are those above.
+"
+        );
+        return Ok(());
+    }
+    let filtered: Vec<Group> = groups.iter().map(Group::without_struts).collect();
+    let mut scratch = String::new();
+    let without = all_verdicts(cfg, &filtered, &mut scratch, curves_dir, "_without_struts");
+    let _ = writeln!(
+        md,
+        "| claim | with strut steps | verdict | without strut steps | verdict |
+|---|---|---|---|---|"
+    );
+    for (a, b) in all.iter().zip(&without) {
+        debug_assert_eq!(a.claim, b.claim);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} |",
+            a.claim,
+            a.statistic,
+            yes_no(a.holds),
+            b.statistic,
+            yes_no(b.holds)
+        );
+    }
+    let _ = writeln!(md);
+    Ok(())
+}
+
+fn write_numbers(md: &mut String, cfg: &Config, groups: &[Group]) -> Result<()> {
+    let _ = writeln!(md, "## Numbers\n");
+    let _ = writeln!(
+        md,
+        "| nu | prep | mean sigma_x r/F_c | max | min | mean z | mean fabric a | max LW-wall rel. diff | max area err | non-converged steps | max residual |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for g in groups {
+        let (p, _) = Group::ensemble(&g.patterns("sigma_x"));
+        let (z, _) = Group::ensemble(&g.patterns("z"));
+        let (fa, _) = Group::ensemble(&g.patterns("fabric"));
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let mut lw_diff: f64 = 0.0;
+        let mut area: f64 = 0.0;
+        let mut res: f64 = 0.0;
+        let mut nonconv = 0u64;
+        let mut steps = 0u64;
+        for r in &g.runs {
+            // Period-averaged Love–Weber vs wall stress (trace parts), relative to the mean pressure.
+            let (mut w, mut l) = (0.0, 0.0);
+            for x in &r.rows {
+                w += x.sigma_x + x.sigma_y;
+                l += x.lw_xx + x.lw_yy;
+                area = area.max(x.area_rel_err);
+                res = res.max(x.residual);
+                nonconv += x.nonconverged;
+                steps += x.steps;
+            }
+            lw_diff = lw_diff.max(((l - w) / w).abs());
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.3} | {:.3} | {:.2e} | {:.1e} | {} of {} | {:.2e} |",
+            g.nu,
+            g.prep,
+            mean(&p),
+            p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            p.iter().copied().fold(f64::INFINITY, f64::min),
+            mean(&z),
+            mean(&fa),
+            lw_diff,
+            area,
+            nonconv,
+            steps,
+            res
+        );
+    }
+    let _ = writeln!(md);
+    let _ = cfg;
+    Ok(())
+}
+
+fn write_timing(cfg: &Config, dir: &Path, groups: &[Group]) -> Result<()> {
+    let mut md = String::from(
+        "# Timing (wall-clock; not part of the deterministic results)\n\n| run | prepare+compact s | knead s | steps | iterations/step |\n|---|---|---|---|---|\n",
+    );
+    let (mut tp, mut tk) = (0.0, 0.0);
+    for g in groups {
+        for r in &g.runs {
+            let rec = &r.record;
+            let steps = rec.compaction_steps + rec.knead_steps;
+            let _ = writeln!(
+                md,
+                "| {} | {:.1} | {:.1} | {} | {:.1} |",
+                rec.id,
+                rec.prepare_s,
+                rec.knead_s,
+                steps,
+                rec.iterations as f64 / steps.max(1) as f64
+            );
+            tp += rec.prepare_s;
+            tk += rec.knead_s;
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nTotal CPU time of the runs: {:.1} s preparation+compaction, {:.1} s kneading ({} runs).",
+        tp,
+        tk,
+        cfg.run_list().len()
+    );
+    write_atomic(&dir.join("timing.md"), md.as_bytes())
+}
