@@ -342,7 +342,7 @@ impl Frame {
     }
 
     /// Write `contacts.csv` into `dir` (atomically).
-    pub fn write_contacts(&self, dir: &Path) -> anyhow::Result<()> {
+    pub fn write_contacts(&self, dir: &Path) -> Result<(), crate::output::OutputError> {
         crate::output::write_atomic(&dir.join("contacts.csv"), self.contacts_csv().as_bytes())
     }
 

@@ -121,5 +121,6 @@ fn write_solution(path: &std::path::Path, p: &Ccp, r: &[[f64; 3]]) -> Result<()>
             }
         }
     }
-    crate::output::write_atomic(path, s.as_bytes())
+    crate::output::write_atomic(path, s.as_bytes())?;
+    Ok(())
 }

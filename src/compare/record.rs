@@ -129,7 +129,8 @@ pub fn write_warm(path: &Path, r: &[[f64; 3]]) -> Result<()> {
     for (a, x) in r.iter().enumerate() {
         let _ = writeln!(s, "{a},{:e},{:e},{:e}", x[0], x[1], x[2]);
     }
-    crate::output::write_atomic(path, s.as_bytes())
+    crate::output::write_atomic(path, s.as_bytes())?;
+    Ok(())
 }
 
 /// Read a warm-start sidecar written by [`write_warm`]; `n` is the number of contacts expected.

@@ -82,7 +82,8 @@ pub fn is_part(dir: &Path) -> bool {
 /// Write `dir/hardcases.toml`.
 pub fn write(dir: &Path, part: &Part) -> Result<()> {
     let text = toml::to_string(part).context("hardcases.toml: cannot serialize the results")?;
-    write_atomic(&dir.join(FILE), text.as_bytes())
+    write_atomic(&dir.join(FILE), text.as_bytes())?;
+    Ok(())
 }
 
 /// Read `dir/hardcases.toml`.

@@ -231,7 +231,7 @@ impl State {
     }
 
     /// Write `state.csv` and `box.csv` into `dir`.
-    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+    pub fn write(&self, dir: &Path) -> Result<(), crate::output::OutputError> {
         crate::output::write_atomic(&dir.join("state.csv"), self.state_csv().as_bytes())?;
         crate::output::write_atomic(&dir.join("box.csv"), self.box_csv().as_bytes())?;
         Ok(())

@@ -53,7 +53,7 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
         md,
         "Computed from the period patterns (mean over periods 2..{} of each run, after the first period), \
          smoothed over {} blocks (5 % of the period); errors are standard errors across the {} runs per preparation. \
-         Definitions: `src/experiment/analysis.rs` (module docs) and `notes/kneading.md`.\n",
+         Definitions: `src/experiment/analysis/` (module docs) and `notes/kneading.md`.\n",
         cfg.periods, groups[0].window, cfg.runs
     );
     for &nu in &cfg.nus {
@@ -314,5 +314,6 @@ fn write_timing(cfg: &Config, dir: &Path, groups: &[Group]) -> Result<()> {
         tk,
         cfg.run_list().len()
     );
-    write_atomic(&dir.join("timing.md"), md.as_bytes())
+    write_atomic(&dir.join("timing.md"), md.as_bytes())?;
+    Ok(())
 }
