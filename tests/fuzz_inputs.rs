@@ -131,7 +131,7 @@ fn warm_property(dir: &Path, bytes: &[u8]) -> Result<(), String> {
     let path = fresh(dir).join("step.warm.csv");
     std::fs::write(&path, bytes).unwrap();
     match read_warm(&path, WARM_N) {
-        Err(e) => mutate::one_line_naming(&message(&e), &path.display().to_string()),
+        Err(e) => mutate::one_line_naming(&message(&e.into()), &path.display().to_string()),
         Ok(r) => {
             if r.len() != WARM_N || !r.iter().flatten().all(|x| x.is_finite()) {
                 return Err(format!("accepted a bad warm start: {r:?}"));

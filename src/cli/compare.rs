@@ -159,7 +159,7 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
             bail!("{}", String::from_utf8_lossy(&o.stderr).trim());
         }
         p.advance(1);
-        ScalingRow::parse(&String::from_utf8_lossy(&o.stdout))
+        Ok(ScalingRow::parse(&String::from_utf8_lossy(&o.stdout))?)
     })?;
     if !outcome.failed.is_empty() {
         bail!("{}", outcome.failures());
@@ -239,7 +239,7 @@ pub fn run(a: Args) -> Result<()> {
             cohesion_rule: a.cohesion_rule,
             quiet: a.quiet,
         };
-        return crate::compare::kneading::run_cli(&k, &out);
+        return Ok(crate::compare::kneading::run_cli(&k, &out)?);
     }
     let problems_dir = a.problems.clone().context("--problems is required")?;
     let out = a.out.clone().context("--out is required")?;

@@ -21,11 +21,11 @@
 //! `error` and NaN measures; the reference run's own non-convergence count is reported, so a
 //! reference that did not converge is visible in the table and the reading.
 
+use super::error::{CompareError, Result, chain};
 use super::segment::{Segment, SegmentStep, run_segment};
 use super::variants::parse_variant;
 use crate::engine::world::World;
 use crate::knead::State;
-use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 
 /// Columns of `kneading.csv`.
@@ -124,7 +124,7 @@ pub fn stress_error(run: &Run, reference: &Run) -> (f64, f64, f64) {
 
 /// Volume fraction of `world`: disc area (given) over the box area.
 fn nu_of(world: &World, disc_area: f64) -> Result<f64> {
-    let (x0, x1, y0, y1) = world.box_extent().context("the world has no box")?;
+    let (x0, x1, y0, y1) = world.box_extent().ok_or(CompareError::WorldNoBox)?;
     Ok(disc_area / ((x1 - x0) * (y1 - y0)))
 }
 
@@ -157,7 +157,7 @@ pub fn run_one(state: &State, seg: &Segment, name: &str, tol: f64) -> Result<Run
             wall_s: f64::NAN,
             steps: Vec::new(),
             nu: Vec::new(),
-            error: Some(format!("{e:#}")),
+            error: Some(chain(&e)),
         },
     })
 }
@@ -165,15 +165,19 @@ pub fn run_one(state: &State, seg: &Segment, name: &str, tol: f64) -> Result<Run
 /// Parse `VARIANT:TOL` (e.g. `clarabel:1e-9`).
 pub fn parse_reference(s: &str) -> Result<(String, f64)> {
     let Some((v, t)) = s.rsplit_once(':') else {
-        bail!("--reference: '{s}' is not VARIANT:TOL (e.g. clarabel:1e-9)");
+        return Err(CompareError::ReferenceFormat {
+            given: s.to_string(),
+        });
     };
     let tol: f64 = t
         .trim()
         .parse()
         .ok()
         .filter(|x: &f64| x.is_finite() && *x > 0.0)
-        .with_context(|| format!("--reference: tolerance '{t}' is not a positive number"))?;
-    parse_variant(v, tol).context("--reference")?;
+        .ok_or_else(|| CompareError::ReferenceTol {
+            given: t.to_string(),
+        })?;
+    parse_variant(v, tol).map_err(|e| CompareError::Reference(Box::new(e)))?;
     Ok((v.trim().to_string(), tol))
 }
 
@@ -216,7 +220,7 @@ pub fn study(
     mut progress: impl FnMut(&Run),
 ) -> Result<(Vec<Run>, usize)> {
     for n in names {
-        parse_variant(n, 1e-6).context("--solvers")?;
+        parse_variant(n, 1e-6).map_err(|e| CompareError::Solvers(Box::new(e)))?;
     }
     let mut runs = Vec::new();
     for n in names {
@@ -308,9 +312,13 @@ pub struct Options {
 /// `kneading_error_vs_time.{svg,png}` into `out` (replaced atomically).
 pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
     use super::plot::{WpCurve, write};
-    let state = State::read(&o.init).with_context(|| format!("--kneading {}", o.init.display()))?;
+    let state = State::read(&o.init).map_err(|source| CompareError::KneadingState {
+        path: o.init.clone(),
+        source,
+    })?;
     let reference = parse_reference(&o.reference)?;
-    let names = super::variants::expand(&o.solvers, false).context("--solvers")?;
+    let names = super::variants::expand(&o.solvers, false)
+        .map_err(|e| CompareError::Solvers(Box::new(e)))?;
     let mut seg = Segment::for_state(
         &state,
         None,
@@ -326,7 +334,7 @@ pub fn run_cli(o: &Options, out: &std::path::Path) -> Result<()> {
         seg.physics.wall_stiffness = k;
         seg.physics
             .validate()
-            .map_err(|e| anyhow::anyhow!("--wall-stiffness: {e}"))?;
+            .map_err(CompareError::WallStiffness)?;
     }
     let nu0 = state.volume_fraction();
     let quiet = o.quiet;

@@ -8,7 +8,8 @@
 //! - [`siconos`]: the same problems exported to Siconos and solved by its fc2d / rolling fc2d
 //!   NSGS in a subprocess, judged by the same residuals;
 //! - [`scaling`]: time per step, per sweep and per solve against the number of discs, peak RSS;
-//! - [`plot`]: the work–precision figure.
+//! - [`plot`]: the work–precision figure;
+//! - [`error`]: what can go wrong ([`CompareError`]).
 //!
 //! **Judging.** Every solve is judged by [`ccp_solvers::residuals`] of the impulses it returns
 //! (`residual_exact`, `residual_relaxed`, `siconos_error`, `max_penetration_velocity`),
@@ -23,6 +24,7 @@
 //! spent on the point (a 4 s Clarabel solve is timed once; its relative timing noise is small).
 //! Solves run one at a time on one thread.
 
+pub mod error;
 pub mod kneading;
 pub mod plot;
 pub mod record;
@@ -32,6 +34,7 @@ pub mod siconos;
 pub mod variants;
 
 use ccp_solvers::{SolverSpec, residuals};
+pub use error::CompareError;
 use record::Recorded;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -225,7 +228,7 @@ pub fn work_precision(
     tols: &[f64],
     repeats: usize,
     mut progress: impl FnMut(usize, usize, &Row),
-) -> anyhow::Result<Vec<Row>> {
+) -> Result<Vec<Row>, CompareError> {
     let mut cfgs = Vec::new();
     for v in variants {
         for &t in tols {

@@ -5,6 +5,7 @@
 //! inter-quartile range over problems in both coordinates. Log–log axes; residuals below 1e-16
 //! are drawn at 1e-16. Written as SVG and PNG (plotters).
 
+use super::error::CompareError;
 use super::{Row, median, quantile};
 use crate::plot::stress::PALETTE;
 use plotters::prelude::*;
@@ -166,9 +167,11 @@ pub fn write(
     x_label: &str,
     y_label: &str,
     cs: &[WpCurve],
-) -> anyhow::Result<()> {
+) -> Result<(), CompareError> {
     if cs.is_empty() {
-        anyhow::bail!("work-precision plot {}: no finite points", stem.display());
+        return Err(CompareError::NoPoints {
+            stem: stem.to_path_buf(),
+        });
     }
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
@@ -179,7 +182,10 @@ pub fn write(
         y_label,
         cs,
     )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+    .map_err(|message| CompareError::Plot {
+        path: svg.clone(),
+        message,
+    })?;
     draw(
         BitMapBackend::new(&png, (900, 600)).into_drawing_area(),
         title,
@@ -187,6 +193,9 @@ pub fn write(
         y_label,
         cs,
     )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
+    .map_err(|message| CompareError::Plot {
+        path: png.clone(),
+        message,
+    })?;
     Ok(())
 }

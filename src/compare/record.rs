@@ -15,8 +15,8 @@
 //! With the warm start on file, a solver's warm and cold behaviour can be compared on exactly
 //! the problems the engine solved, without re-running physics.
 
+use super::error::{CompareError, Result};
 use crate::engine::world::World;
-use anyhow::{Context, Result, bail};
 use ccp_solvers::Ccp;
 use ccp_solvers::io::{Meta, read_problem_file, write_native_file};
 use std::fmt::Write as _;
@@ -56,7 +56,7 @@ impl Recorder {
     /// Record into `dir` (must exist) every `every`-th step; `source` names the run (one line).
     pub fn new(dir: &Path, every: u64, source: &str) -> Result<Recorder> {
         if every == 0 {
-            bail!("--every must be at least 1 step");
+            return Err(CompareError::Every);
         }
         Ok(Recorder {
             dir: dir.to_path_buf(),
@@ -135,30 +135,33 @@ pub fn write_warm(path: &Path, r: &[[f64; 3]]) -> Result<()> {
 
 /// Read a warm-start sidecar written by [`write_warm`]; `n` is the number of contacts expected.
 pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(|source| CompareError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut lines = text.lines();
     if lines.next() != Some("contact,r_n,r_t,r_r") {
-        bail!("{}: header is not 'contact,r_n,r_t,r_r'", path.display());
+        return Err(CompareError::WarmHeader {
+            path: path.to_path_buf(),
+        });
     }
     let mut r = Vec::with_capacity(n);
     for (k, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 4 {
-            bail!(
-                "{}: line {}: expected 4 fields, found {}",
-                path.display(),
-                k + 2,
-                f.len()
-            );
+            return Err(CompareError::WarmFields {
+                path: path.to_path_buf(),
+                line: k + 2,
+                found: f.len(),
+            });
         }
         if f[0].parse::<usize>().ok() != Some(k) {
-            bail!(
-                "{}: line {}: contact index '{}' out of order (expected {k})",
-                path.display(),
-                k + 2,
-                f[0]
-            );
+            return Err(CompareError::WarmOrder {
+                path: path.to_path_buf(),
+                line: k + 2,
+                index: f[0].to_string(),
+                expected: k,
+            });
         }
         let mut x = [0.0; 3];
         for (j, v) in f[1..].iter().enumerate() {
@@ -166,22 +169,20 @@ pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .with_context(|| {
-                    format!(
-                        "{}: line {}: '{v}' is not a finite number",
-                        path.display(),
-                        k + 2
-                    )
+                .ok_or_else(|| CompareError::WarmNumber {
+                    path: path.to_path_buf(),
+                    line: k + 2,
+                    value: v.to_string(),
                 })?;
         }
         r.push(x);
     }
     if r.len() != n {
-        bail!(
-            "{}: {} contacts, but the problem has {n}",
-            path.display(),
-            r.len()
-        );
+        return Err(CompareError::WarmCount {
+            path: path.to_path_buf(),
+            found: r.len(),
+            expected: n,
+        });
     }
     Ok(r)
 }
@@ -206,19 +207,20 @@ pub struct Recorded {
 /// sidecar. An empty directory is an error.
 pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
     if !dir.is_dir() {
-        bail!("--problems {}: not a directory", dir.display());
+        return Err(CompareError::NotADirectory {
+            path: dir.to_path_buf(),
+        });
     }
     let index = dir.join("index.csv");
     let files: Vec<PathBuf> = if index.is_file() {
-        let text = std::fs::read_to_string(&index)
-            .with_context(|| format!("cannot read {}", index.display()))?;
+        let text = std::fs::read_to_string(&index).map_err(|source| CompareError::Read {
+            path: index.clone(),
+            source,
+        })?;
         let mut lines = text.lines();
         match lines.next() {
             Some(h) if h.starts_with("file,") => {}
-            _ => bail!(
-                "{}: first line is not a header starting with 'file,'",
-                index.display()
-            ),
+            _ => return Err(CompareError::IndexHeader { path: index }),
         }
         lines
             .filter(|l| !l.trim().is_empty())
@@ -226,7 +228,10 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
             .collect()
     } else {
         let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-            .with_context(|| format!("cannot list {}", dir.display()))?
+            .map_err(|source| CompareError::List {
+                path: dir.to_path_buf(),
+                source,
+            })?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| {
                 matches!(
@@ -239,10 +244,9 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
         v
     };
     if files.is_empty() {
-        bail!(
-            "--problems {}: no problem files (index.csv, *.ccp or *.dat)",
-            dir.display()
-        );
+        return Err(CompareError::NoProblems {
+            path: dir.to_path_buf(),
+        });
     }
     let mut out = Vec::with_capacity(files.len());
     for path in files {

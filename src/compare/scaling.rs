@@ -10,11 +10,11 @@
 //!
 //! The exponent is the least-squares slope of log(time) against log(N).
 
+use super::error::{CompareError, Result};
 use super::median;
 use super::segment::{Segment, run_segment};
 use super::variants::parse_variant;
 use crate::knead::{DEFAULT_DT, DEFAULT_TOL, State};
-use anyhow::{Context, Result};
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::{Solver, SolverSpec, residuals};
 use std::path::Path;
@@ -92,13 +92,16 @@ impl ScalingRow {
             .from_reader(text.as_bytes())
             .deserialize()
             .collect::<Result<Vec<ScalingRow>, csv::Error>>()
-            .context("scaling rows")
+            .map_err(CompareError::ScalingRows)
     }
 }
 
 /// Measure one state: one row per solver.
 pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<ScalingRow>> {
-    let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
+    let state = State::read(init).map_err(|source| CompareError::InitState {
+        path: init.to_path_buf(),
+        source,
+    })?;
     let seg = Segment::for_state(&state, None, DEFAULT_DT, None, 0, skip.max(1))?;
     let mut world = seg.world(&state)?;
     let mut nsgs = SolverSpec::Nsgs(NsgsSettings::default())

@@ -9,6 +9,7 @@
 //! centre, and is put exactly there after the step (the one wall-driven step,
 //! [`crate::knead::drive`]). The segment starts at `n_0 + skip`.
 
+use super::error::{CompareError, Result};
 use crate::engine::observables::box_stress;
 use crate::engine::world::StepReport;
 use crate::engine::world::World;
@@ -18,7 +19,6 @@ use crate::knead::{
     DEFAULT_EVERY, KneadPhysics, KneadSignal, State, StrainMeasure, paper_amplitude_near,
     steps_per_period,
 };
-use anyhow::{Context, Result, anyhow, bail};
 use ccp_solvers::Solver;
 use std::time::Instant;
 
@@ -50,17 +50,15 @@ impl Segment {
         let nu = state.volume_fraction();
         let amplitude = match amplitude {
             Some(a) => a,
-            None => paper_amplitude_near(nu).ok_or_else(|| {
-                anyhow!("no paper amplitude for volume fraction {nu:.4} (paper: 0.42 -> 0.36, 0.63 -> 0.16); give --amplitude")
-            })?,
+            None => paper_amplitude_near(nu).ok_or(CompareError::NoAmplitude { nu })?,
         };
         let mut physics = KneadPhysics::default();
         if let Some(ic) = ic {
             physics.ic = ic;
         }
-        physics.validate().map_err(|e| anyhow!("--ic: {e}"))?;
+        physics.validate().map_err(CompareError::Ic)?;
         if steps == 0 {
-            bail!("--steps must be at least 1");
+            return Err(CompareError::Steps);
         }
         // Every measured step is kept in memory (its report and observables).
         crate::limits::check_items::<SegmentStep>("--steps (measured steps)", steps as u128)?;
@@ -75,14 +73,14 @@ impl Segment {
 
     /// The signal.
     pub fn signal(&self) -> Result<KneadSignal> {
-        KneadSignal::new(self.amplitude, StrainMeasure::Natural).context("--amplitude")
+        KneadSignal::new(self.amplitude, StrainMeasure::Natural).map_err(CompareError::Amplitude)
     }
 
     /// The grid time step h.
     pub fn h(&self) -> Result<f64> {
         let sig = self.signal()?;
-        let spp = steps_per_period(sig.period(), self.dt, DEFAULT_EVERY)
-            .map_err(|e| anyhow!("--dt: {e}"))?;
+        let spp =
+            steps_per_period(sig.period(), self.dt, DEFAULT_EVERY).map_err(CompareError::Dt)?;
         Ok(sig.period() / spp as f64)
     }
 
@@ -132,8 +130,8 @@ pub fn run_segment(
 ) -> Result<(Vec<SegmentStep>, f64)> {
     let sig = seg.signal()?;
     let h = seg.h()?;
-    let drive = BoxDrive::new(world, h).context("the initial state has no box")?;
-    let extent = world.box_extent().context("the initial state has no box")?;
+    let drive = BoxDrive::new(world, h).ok_or(CompareError::StateNoBox)?;
+    let extent = world.box_extent().ok_or(CompareError::StateNoBox)?;
     let (n0, _eps0) = start_step(extent.1 - extent.0, extent.3 - extent.2, &sig, h)?;
     let path = BoxPath::of_box(extent, sig);
     let l0 = path.l0;
@@ -144,11 +142,9 @@ pub fn run_segment(
     let end = i64::try_from(seg.skip as u128 + seg.steps as u128)
         .ok()
         .and_then(|len| n0.checked_add(len))
-        .with_context(|| {
-            format!(
-                "--skip {} + --steps {}: too many steps",
-                seg.skip, seg.steps
-            )
+        .ok_or(CompareError::TooManySteps {
+            skip: seg.skip,
+            steps: seg.steps,
         })?;
     let mut out = Vec::with_capacity(seg.steps as usize);
     let mut wall = 0.0;
@@ -166,7 +162,7 @@ pub fn run_segment(
         world.time = t1;
         if measured {
             wall += start.elapsed().as_secs_f64();
-            let s = box_stress(world).context("box")?;
+            let s = box_stress(world).ok_or(CompareError::BoxStress)?;
             out.push(SegmentStep {
                 t: t1,
                 sigma_x: s.sigma_x / fc,

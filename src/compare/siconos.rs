@@ -15,9 +15,9 @@
 //! re-run with tolerances `tol·2^k` (k = 6, 5, …, −20) and the largest tolerance whose
 //! `siconos_error ≤ e_S` is kept: its median time `t_K` gives the speed-up `t_S / t_K`.
 
+use super::error::{CompareError, Result};
 use super::record::Recorded;
 use super::{Row, solve_one};
-use anyhow::{Context, Result, bail};
 use ccp_solvers::io::{Storage, siconos_dimension, write_siconos_file};
 use ccp_solvers::nsgs::{NsgsSettings, Order};
 use ccp_solvers::{SolverSpec, residuals};
@@ -112,32 +112,40 @@ pub fn run(
         ])
         .arg(&sol)
         .output()
-        .with_context(|| format!("cannot run {}", s.python.display()))?;
+        .map_err(|source| CompareError::Run {
+            program: s.python.clone(),
+            source,
+        })?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        bail!(
-            "siconos_solve.py {} failed: {}",
-            file.display(),
-            err.lines().last().unwrap_or("").trim()
-        );
+        return Err(CompareError::SiconosFailed {
+            file: file.to_path_buf(),
+            reason: err.lines().last().unwrap_or("").trim().to_string(),
+        });
     }
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text
         .lines()
         .nth(1)
-        .with_context(|| format!("siconos_solve.py {}: no data line", file.display()))?;
+        .ok_or_else(|| CompareError::SiconosNoData {
+            file: file.to_path_buf(),
+        })?;
     // solver,tolerance,iterations,error,time_s,info,solver_residual,nc,storage
     let f: Vec<&str> = line.split(',').collect();
     if f.len() < 9 {
-        bail!(
-            "siconos_solve.py {}: unexpected line '{line}'",
-            file.display()
-        );
+        return Err(CompareError::SiconosLine {
+            file: file.to_path_buf(),
+            line: line.to_string(),
+        });
     }
     let num = |k: usize| {
         f[k].trim()
             .parse::<f64>()
-            .with_context(|| format!("siconos_solve.py: field {k} '{}' is not a number", f[k]))
+            .map_err(|source| CompareError::SiconosField {
+                index: k,
+                value: f[k].to_string(),
+                source,
+            })
     };
     let r = read_solution(&sol, d, nc)?;
     std::fs::remove_file(&sol).ok();
@@ -153,8 +161,10 @@ pub fn run(
 
 /// Read `contact,row,r,u` (d rows per contact) into kneader's `[r_n, r_t, r_r]` layout.
 fn read_solution(path: &Path, d: usize, nc: usize) -> Result<Vec<[f64; 3]>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(|source| CompareError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut r = vec![[0.0; 3]; nc];
     let mut seen = 0;
     for line in text.lines().skip(1).filter(|l| !l.is_empty()) {
@@ -164,16 +174,27 @@ fn read_solution(path: &Path, d: usize, nc: usize) -> Result<Vec<[f64; 3]>> {
             f.get(1).and_then(|s| s.parse::<usize>().ok()),
             f.get(2).and_then(|s| s.parse::<f64>().ok()),
         ) else {
-            bail!("{}: bad line '{line}'", path.display());
+            return Err(CompareError::SolutionLine {
+                path: path.to_path_buf(),
+                line: line.to_string(),
+            });
         };
         if a >= nc || k >= d {
-            bail!("{}: contact {a} row {k} out of range", path.display());
+            return Err(CompareError::SolutionRange {
+                path: path.to_path_buf(),
+                contact: a,
+                row: k,
+            });
         }
         r[a][k] = x;
         seen += 1;
     }
     if seen != d * nc {
-        bail!("{}: {seen} rows, expected {}", path.display(), d * nc);
+        return Err(CompareError::SolutionRows {
+            path: path.to_path_buf(),
+            seen,
+            expected: d * nc,
+        });
     }
     Ok(r)
 }

@@ -3,14 +3,16 @@
 //! `clarabel-relaxed-dual`); `--variants all` expands each plain name into the variants its
 //! registry entry lists.
 
-use anyhow::{Result, bail};
+use super::error::{CompareError, Result};
 use ccp_solvers::{SolverSpec, registry};
 
 /// Parse a variant name into a validated spec with tolerance `tol`.
 pub fn parse_variant(name: &str, tol: f64) -> Result<SolverSpec> {
     let spec = name.parse::<SolverSpec>()?.with_tol(tol);
-    spec.validate()
-        .map_err(|e| anyhow::anyhow!("solver variant '{}': {e}", name.trim()))?;
+    spec.validate().map_err(|reason| CompareError::Variant {
+        name: name.trim().to_string(),
+        reason,
+    })?;
     Ok(spec)
 }
 
@@ -31,7 +33,7 @@ pub fn expand(list: &str, all: bool) -> Result<Vec<String>> {
         }
     }
     if out.is_empty() {
-        bail!("--solvers: empty list");
+        return Err(CompareError::EmptyList);
     }
     Ok(out)
 }

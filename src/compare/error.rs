@@ -1,0 +1,337 @@
+//! What can go wrong comparing solvers: reading and writing recorded problems and warm starts,
+//! naming solver variants, kneading a segment, calling Siconos, plotting.
+//!
+//! Every message is the one the binary prints (the cause chain joined with ": ", `src/main.rs`):
+//! a variant that adds context wraps the underlying error as its source; errors passed through
+//! unchanged are `transparent`.
+
+use crate::engine::world::StepError;
+use crate::knead::SignalError;
+use crate::knead::run::KneadError;
+use crate::knead::state::StateError;
+use crate::limits::LimitError;
+use crate::output::OutputError;
+use ccp_solvers::io::IoError;
+use ccp_solvers::{SettingsError, SolveError, UnknownSolver};
+use std::io;
+use std::num::ParseFloatError;
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// An error of [`crate::compare`].
+#[derive(Debug, Error)]
+pub enum CompareError {
+    // ---- recording and loading problems ([`super::record`]) ----
+    /// `--every 0`.
+    #[error("--every must be at least 1 step")]
+    Every,
+    /// A problem file could not be read or written (the solver crate's reader / writer).
+    #[error(transparent)]
+    Problem(#[from] IoError),
+    /// An output file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A file could not be read.
+    #[error("cannot read {}", .path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: io::Error,
+    },
+    /// A directory could not be listed.
+    #[error("cannot list {}", .path.display())]
+    List {
+        /// The directory.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: io::Error,
+    },
+    /// A warm-start sidecar does not start with its header.
+    #[error("{}: header is not 'contact,r_n,r_t,r_r'", .path.display())]
+    WarmHeader {
+        /// The sidecar.
+        path: PathBuf,
+    },
+    /// A warm-start line without 4 fields.
+    #[error("{}: line {line}: expected 4 fields, found {found}", .path.display())]
+    WarmFields {
+        /// The sidecar.
+        path: PathBuf,
+        /// Line number (1-based).
+        line: usize,
+        /// Fields found.
+        found: usize,
+    },
+    /// A warm-start line whose contact index is not the next one.
+    #[error("{}: line {line}: contact index '{index}' out of order (expected {expected})", .path.display())]
+    WarmOrder {
+        /// The sidecar.
+        path: PathBuf,
+        /// Line number (1-based).
+        line: usize,
+        /// The index field as written.
+        index: String,
+        /// The index expected.
+        expected: usize,
+    },
+    /// A warm-start impulse that is not a finite number.
+    #[error("{}: line {line}: '{value}' is not a finite number", .path.display())]
+    WarmNumber {
+        /// The sidecar.
+        path: PathBuf,
+        /// Line number (1-based).
+        line: usize,
+        /// The field as written.
+        value: String,
+    },
+    /// A warm-start sidecar with another number of contacts than its problem.
+    #[error("{}: {found} contacts, but the problem has {expected}", .path.display())]
+    WarmCount {
+        /// The sidecar.
+        path: PathBuf,
+        /// Contacts in the sidecar.
+        found: usize,
+        /// Contacts in the problem.
+        expected: usize,
+    },
+    /// `--problems` is not a directory.
+    #[error("--problems {}: not a directory", .path.display())]
+    NotADirectory {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// An `index.csv` without its header.
+    #[error("{}: first line is not a header starting with 'file,'", .path.display())]
+    IndexHeader {
+        /// The index file.
+        path: PathBuf,
+    },
+    /// A problem directory with no problem in it.
+    #[error("--problems {}: no problem files (index.csv, *.ccp or *.dat)", .path.display())]
+    NoProblems {
+        /// The directory.
+        path: PathBuf,
+    },
+
+    // ---- solver variants ([`super::variants`]) ----
+    /// A solver name that is not in the registry.
+    #[error(transparent)]
+    UnknownSolver(#[from] UnknownSolver),
+    /// A variant with an invalid setting (the reason is part of the message, as before).
+    #[error("solver variant '{name}': {reason}")]
+    Variant {
+        /// The variant name (trimmed).
+        name: String,
+        /// The invalid setting.
+        reason: SettingsError,
+    },
+    /// `--solvers` names nothing.
+    #[error("--solvers: empty list")]
+    EmptyList,
+    /// A solver could not be built from its settings.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// In `--solvers`.
+    #[error("--solvers")]
+    Solvers(#[source] Box<CompareError>),
+
+    // ---- the kneading study ([`super::kneading`]) ----
+    /// `--reference` without a `:`.
+    #[error("--reference: '{given}' is not VARIANT:TOL (e.g. clarabel:1e-9)")]
+    ReferenceFormat {
+        /// The value given.
+        given: String,
+    },
+    /// `--reference` with a bad tolerance.
+    #[error("--reference: tolerance '{given}' is not a positive number")]
+    ReferenceTol {
+        /// The tolerance as given.
+        given: String,
+    },
+    /// In `--reference`.
+    #[error("--reference")]
+    Reference(#[source] Box<CompareError>),
+    /// The prepared state of `--kneading` could not be read.
+    #[error("--kneading {}", .path.display())]
+    KneadingState {
+        /// The state directory.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: StateError,
+    },
+    /// The prepared state of `--init` could not be read.
+    #[error("--init {}", .path.display())]
+    InitState {
+        /// The state directory.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: StateError,
+    },
+    /// `--wall-stiffness` makes the physics invalid.
+    #[error("--wall-stiffness: {0}")]
+    WallStiffness(String),
+    /// A world without a box (volume fraction undefined).
+    #[error("the world has no box")]
+    WorldNoBox,
+
+    // ---- the kneading segment ([`super::segment`]) ----
+    /// No amplitude given and none in the paper for this volume fraction.
+    #[error(
+        "no paper amplitude for volume fraction {nu:.4} (paper: 0.42 -> 0.36, 0.63 -> 0.16); give --amplitude"
+    )]
+    NoAmplitude {
+        /// The state's volume fraction.
+        nu: f64,
+    },
+    /// `--ic` makes the physics invalid.
+    #[error("--ic: {0}")]
+    Ic(String),
+    /// `--steps 0`.
+    #[error("--steps must be at least 1")]
+    Steps,
+    /// A size limit.
+    #[error(transparent)]
+    Limit(#[from] LimitError),
+    /// An invalid amplitude.
+    #[error("--amplitude")]
+    Amplitude(#[source] SignalError),
+    /// A time step off the kneading grid.
+    #[error("--dt: {0}")]
+    Dt(String),
+    /// The state to knead has no box.
+    #[error("the initial state has no box")]
+    StateNoBox,
+    /// The box does not fit the kneading signal.
+    #[error(transparent)]
+    Knead(#[from] KneadError),
+    /// `--skip` + `--steps` overflows the step counter.
+    #[error("--skip {skip} + --steps {steps}: too many steps")]
+    TooManySteps {
+        /// `--skip`.
+        skip: u64,
+        /// `--steps`.
+        steps: u64,
+    },
+    /// A step failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// No box stress (the world lost its box).
+    #[error("box")]
+    BoxStress,
+
+    // ---- scaling ([`super::scaling`]) ----
+    /// Lines of a child's scaling rows that do not parse.
+    #[error("scaling rows")]
+    ScalingRows(#[source] csv::Error),
+    /// A solve failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+
+    // ---- Siconos ([`super::siconos`]) ----
+    /// A program could not be started.
+    #[error("cannot run {}", .program.display())]
+    Run {
+        /// The program.
+        program: PathBuf,
+        /// The reason.
+        #[source]
+        source: io::Error,
+    },
+    /// `siconos_solve.py` exited with an error (its last stderr line).
+    #[error("siconos_solve.py {} failed: {reason}", .file.display())]
+    SiconosFailed {
+        /// The problem file.
+        file: PathBuf,
+        /// The last line of its stderr.
+        reason: String,
+    },
+    /// `siconos_solve.py` printed no data line.
+    #[error("siconos_solve.py {}: no data line", .file.display())]
+    SiconosNoData {
+        /// The problem file.
+        file: PathBuf,
+    },
+    /// `siconos_solve.py` printed a data line with too few fields.
+    #[error("siconos_solve.py {}: unexpected line '{line}'", .file.display())]
+    SiconosLine {
+        /// The problem file.
+        file: PathBuf,
+        /// The line.
+        line: String,
+    },
+    /// A field of `siconos_solve.py`'s data line is not a number.
+    #[error("siconos_solve.py: field {index} '{value}' is not a number")]
+    SiconosField {
+        /// Field index (0-based).
+        index: usize,
+        /// The field as printed.
+        value: String,
+        /// The reason.
+        #[source]
+        source: ParseFloatError,
+    },
+    /// A line of a Siconos solution file that does not parse.
+    #[error("{}: bad line '{line}'", .path.display())]
+    SolutionLine {
+        /// The solution file.
+        path: PathBuf,
+        /// The line.
+        line: String,
+    },
+    /// A Siconos solution row outside the problem.
+    #[error("{}: contact {contact} row {row} out of range", .path.display())]
+    SolutionRange {
+        /// The solution file.
+        path: PathBuf,
+        /// Contact index.
+        contact: usize,
+        /// Row index.
+        row: usize,
+    },
+    /// A Siconos solution with another number of rows than the problem.
+    #[error("{}: {seen} rows, expected {expected}", .path.display())]
+    SolutionRows {
+        /// The solution file.
+        path: PathBuf,
+        /// Rows read.
+        seen: usize,
+        /// Rows expected.
+        expected: usize,
+    },
+
+    // ---- plots ([`super::plot`]) ----
+    /// A work–precision plot without a point to draw.
+    #[error("work-precision plot {}: no finite points", .stem.display())]
+    NoPoints {
+        /// The file stem.
+        stem: PathBuf,
+    },
+    /// A figure could not be drawn (the plotting backend's message).
+    #[error("{}: {message}", .path.display())]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// The backend's message.
+        message: String,
+    },
+}
+
+/// Result of [`crate::compare`].
+pub type Result<T, E = CompareError> = std::result::Result<T, E>;
+
+/// `e` and its causes, joined with ": " (as the binary prints an error).
+pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut c = e.source();
+    while let Some(x) = c {
+        s.push_str(": ");
+        s.push_str(&x.to_string());
+        c = x.source();
+    }
+    s
+}
