@@ -14,9 +14,11 @@
 use crate::engine::world::World;
 use crate::frame::Frame;
 use crate::knead::SampleRow;
+use crate::output::OutputError;
 use crate::plot::PlotError;
 use crate::plot::movie::{MovieCurves, MovieRecorder, write_apng};
 use crate::vtk::{VtkError, VtkSeries};
+use std::io;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -35,15 +37,35 @@ pub enum ViewError {
     /// A bad request.
     #[error("{0}")]
     Settings(String),
+    /// A VTK frame during the run (the message includes the VTK error, which is therefore not
+    /// repeated as a source).
+    #[error("VTK output: {0}")]
+    Frame(VtkError),
+    /// The directory of a saved state could not be created (the message is the operating
+    /// system's reason alone).
+    #[error("{err}")]
+    CreateDir {
+        /// The directory.
+        path: PathBuf,
+        /// The reason.
+        err: io::Error,
+    },
+    /// A saved state needs a box.
+    #[error("a saved state needs a box")]
+    NoBox,
+    /// Writing `state.csv`, `box.csv` or `contacts.csv` failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
 }
 
 /// Save a state with its forces and picture into `dir` (created): `state.csv`, `box.csv`,
 /// `contacts.csv`, `snapshot.{svg,png}`.
-pub fn save_state(dir: &Path, frame: &Frame, title: &str) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let bbox = frame
-        .bbox()
-        .ok_or_else(|| anyhow::anyhow!("a saved state needs a box"))?;
+pub fn save_state(dir: &Path, frame: &Frame, title: &str) -> Result<(), ViewError> {
+    std::fs::create_dir_all(dir).map_err(|err| ViewError::CreateDir {
+        path: dir.to_path_buf(),
+        err,
+    })?;
+    let bbox = frame.bbox().ok_or(ViewError::NoBox)?;
     crate::knead::State {
         discs: frame.discs.clone(),
         bbox,
@@ -107,9 +129,9 @@ impl RunViews {
     }
 
     /// After step `n` (the observer of [`crate::knead::knead_observed`]).
-    pub fn after_step(&mut self, w: &World, n: i64) -> Result<(), String> {
+    pub fn after_step(&mut self, w: &World, n: i64) -> Result<(), ViewError> {
         if let Some(v) = &mut self.vtk {
-            v.after_step(w, n).map_err(|e| format!("VTK output: {e}"))?;
+            v.after_step(w, n).map_err(ViewError::Frame)?;
         }
         if let Some(m) = &mut self.movie {
             m.after_step(w, n);

@@ -9,14 +9,164 @@
 //! and `hardcases.toml` of the whole suite. The merged files equal those of the suite run in
 //! one piece except for the wall times (`time_s`), which are measurements of each run.
 
-use super::report;
+use super::report::{self, ReportError};
 use super::runner::{CaseResult, case_solver};
-use super::{Size, load_dir};
-use crate::output::{AtomicDir, write_atomic};
-use anyhow::{Context, Result, bail};
-use ccp_solvers::SolverSpec;
+use super::{CaseError, Size, load_dir};
+use crate::output::{AtomicDir, OutputError, write_atomic};
+use ccp_solvers::{SolverSpec, UnknownSolver};
 use serde::{Deserialize, Serialize};
+use std::io;
 use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// What is wrong with a part's record or with a merge of parts.
+#[derive(Debug, Error)]
+pub enum PartsError {
+    /// The record names a size that does not exist.
+    #[error("unknown size '{0}'")]
+    UnknownSize(String),
+    /// The record names a solver that does not exist (the message includes the solver's
+    /// error, which is therefore not repeated as a source).
+    #[error("solver: {0}")]
+    Solver(UnknownSolver),
+    /// The record could not be serialized.
+    #[error("hardcases.toml: cannot serialize the results")]
+    Serialize(#[source] toml::ser::Error),
+    /// The record could not be read.
+    #[error("{}: cannot read", .path.display())]
+    Read {
+        /// `hardcases.toml`.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: io::Error,
+    },
+    /// The record could not be parsed.
+    #[error("{}: not a hard-case record", .path.display())]
+    Parse {
+        /// `hardcases.toml`.
+        path: PathBuf,
+        /// The parser's reason.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// [`merge`] was given no folder.
+    #[error("no hard-case folder given")]
+    NoParts,
+    /// Two parts are of different suites.
+    #[error(
+        "{} and {} are different suites (size, solvers, cases or budget differ)",
+        .first.display(),
+        .other.display()
+    )]
+    DifferentSuites {
+        /// The first folder.
+        first: PathBuf,
+        /// The folder whose suite differs.
+        other: PathBuf,
+    },
+    /// A part's range does not fit its suite.
+    #[error(
+        "{}: runs {start}..{end} with {results} results do not fit a suite of {runs} runs",
+        .dir.display()
+    )]
+    BadRange {
+        /// The folder.
+        dir: PathBuf,
+        /// First run of the part.
+        start: usize,
+        /// One past its last run.
+        end: usize,
+        /// Its number of results.
+        results: usize,
+        /// Runs of the suite.
+        runs: usize,
+    },
+    /// Runs `start..end` are in no part.
+    #[error(
+        "runs {start}..{end} of the suite are in none of the folders; compute them with --runs"
+    )]
+    Missing {
+        /// First missing run.
+        start: usize,
+        /// One past the last missing run.
+        end: usize,
+    },
+    /// A part overlaps runs already merged.
+    #[error(
+        "{}: runs {start}..{end} overlap runs merged from another folder",
+        .dir.display()
+    )]
+    Overlap {
+        /// The folder.
+        dir: PathBuf,
+        /// First overlapping run.
+        start: usize,
+        /// One past the last overlapping run.
+        end: usize,
+    },
+    /// The cases folder now gives a different number of runs.
+    #[error(
+        "{}: the cases now give {now} runs, the parts were computed for {runs}",
+        .cases.display()
+    )]
+    CasesChanged {
+        /// The cases folder.
+        cases: PathBuf,
+        /// Runs the cases give now.
+        now: usize,
+        /// Runs of the suite.
+        runs: usize,
+    },
+    /// Run `index` of the parts is not the same case and solver as the cases give now.
+    #[error(
+        "run {} is {} with {} in the parts, {} with {} in {}",
+        .0.index,
+        .0.case,
+        .0.solver,
+        .0.case_now,
+        .0.solver_now,
+        .0.cases.display()
+    )]
+    RunChanged(Box<RunChange>),
+    /// The cases could not be loaded.
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    /// `hardcases.csv` could not be written.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// `hardcases.md` could not be written.
+    #[error("cannot write hardcases.md")]
+    Markdown {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: io::Error,
+    },
+    /// Writing the output folder or `hardcases.toml` failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+type Result<T> = std::result::Result<T, PartsError>;
+
+/// A run of the parts that is not the run the cases give now ([`PartsError::RunChanged`]).
+#[derive(Debug)]
+pub struct RunChange {
+    /// The run.
+    pub index: usize,
+    /// Its case in the parts.
+    pub case: String,
+    /// Its solver in the parts.
+    pub solver: String,
+    /// Its case now.
+    pub case_now: String,
+    /// Its solver now.
+    pub solver_now: String,
+    /// The cases folder.
+    pub cases: PathBuf,
+}
 
 /// File name of a part's record.
 pub const FILE: &str = "hardcases.toml";
@@ -61,7 +211,7 @@ impl Suite {
         match self.size.as_str() {
             "small" => Ok(Size::Small),
             "full" => Ok(Size::Full),
-            s => bail!("unknown size '{s}'"),
+            s => Err(PartsError::UnknownSize(s.to_string())),
         }
     }
 
@@ -69,7 +219,7 @@ impl Suite {
     pub fn kinds(&self) -> Result<Vec<SolverSpec>> {
         self.solvers
             .iter()
-            .map(|s| s.parse().map_err(|e| anyhow::anyhow!("solver: {e}")))
+            .map(|s| s.parse().map_err(PartsError::Solver))
             .collect()
     }
 }
@@ -81,7 +231,7 @@ pub fn is_part(dir: &Path) -> bool {
 
 /// Write `dir/hardcases.toml`.
 pub fn write(dir: &Path, part: &Part) -> Result<()> {
-    let text = toml::to_string(part).context("hardcases.toml: cannot serialize the results")?;
+    let text = toml::to_string(part).map_err(PartsError::Serialize)?;
     write_atomic(&dir.join(FILE), text.as_bytes())?;
     Ok(())
 }
@@ -89,8 +239,11 @@ pub fn write(dir: &Path, part: &Part) -> Result<()> {
 /// Read `dir/hardcases.toml`.
 pub fn read(dir: &Path) -> Result<Part> {
     let p = dir.join(FILE);
-    let s = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-    toml::from_str(&s).with_context(|| format!("{}: not a hard-case record", p.display()))
+    let s = match std::fs::read_to_string(&p) {
+        Ok(s) => s,
+        Err(source) => return Err(PartsError::Read { path: p, source }),
+    };
+    toml::from_str(&s).map_err(|source| PartsError::Parse { path: p, source })
 }
 
 /// Merge parts of one suite into `out` (replaced): the whole suite's `hardcases.csv`,
@@ -101,26 +254,24 @@ pub fn merge(sources: &[PathBuf], out: &Path) -> Result<String> {
         parts.push((s, read(s)?));
     }
     let Some((first, p0)) = parts.first() else {
-        bail!("no hard-case folder given");
+        return Err(PartsError::NoParts);
     };
     let suite = p0.suite.clone();
     for (s, p) in &parts {
         if p.suite != suite {
-            bail!(
-                "{} and {} are different suites (size, solvers, cases or budget differ)",
-                first.display(),
-                s.display()
-            );
+            return Err(PartsError::DifferentSuites {
+                first: first.to_path_buf(),
+                other: s.to_path_buf(),
+            });
         }
         if p.start > p.end || p.end > suite.runs || p.results.len() != p.end - p.start {
-            bail!(
-                "{}: runs {}..{} with {} results do not fit a suite of {} runs",
-                s.display(),
-                p.start,
-                p.end,
-                p.results.len(),
-                suite.runs
-            );
+            return Err(PartsError::BadRange {
+                dir: s.to_path_buf(),
+                start: p.start,
+                end: p.end,
+                results: p.results.len(),
+                runs: suite.runs,
+            });
         }
     }
     parts.sort_by_key(|(_, p)| p.start);
@@ -128,59 +279,56 @@ pub fn merge(sources: &[PathBuf], out: &Path) -> Result<String> {
     let mut results = Vec::with_capacity(suite.runs);
     for (s, p) in &parts {
         if p.start > next {
-            bail!(
-                "runs {next}..{} of the suite are in none of the folders; compute them with --runs",
-                p.start
-            );
+            return Err(PartsError::Missing {
+                start: next,
+                end: p.start,
+            });
         }
         if p.start < next {
-            bail!(
-                "{}: runs {}..{} overlap runs merged from another folder",
-                s.display(),
-                p.start,
-                next.min(p.end)
-            );
+            return Err(PartsError::Overlap {
+                dir: s.to_path_buf(),
+                start: p.start,
+                end: next.min(p.end),
+            });
         }
         results.extend(p.results.iter().cloned());
         next = p.end;
     }
     if next < suite.runs {
-        bail!(
-            "runs {next}..{} of the suite are in none of the folders; compute them with --runs",
-            suite.runs
-        );
+        return Err(PartsError::Missing {
+            start: next,
+            end: suite.runs,
+        });
     }
     // The cases, for the report's descriptions; they must still give the same run list.
     let kinds = suite.kinds()?;
     let cases = load_dir(&suite.cases, suite.size()?, &suite.only)?;
     if cases.len() * kinds.len() != suite.runs {
-        bail!(
-            "{}: the cases now give {} runs, the parts were computed for {}",
-            suite.cases.display(),
-            cases.len() * kinds.len(),
-            suite.runs
-        );
+        return Err(PartsError::CasesChanged {
+            cases: suite.cases.clone(),
+            now: cases.len() * kinds.len(),
+            runs: suite.runs,
+        });
     }
     for (i, r) in results.iter().enumerate() {
         let (c, k) = (&cases[i / kinds.len()], &kinds[i % kinds.len()]);
         let label = case_solver(c, k).label();
         if r.case != c.name || r.solver != label {
-            bail!(
-                "run {i} is {} with {} in the parts, {} with {label} in {}",
-                r.case,
-                r.solver,
-                c.name,
-                suite.cases.display()
-            );
+            return Err(PartsError::RunChanged(Box::new(RunChange {
+                index: i,
+                case: r.case.clone(),
+                solver: r.solver.clone(),
+                case_now: c.name.clone(),
+                solver_now: label,
+                cases: suite.cases.clone(),
+            })));
         }
     }
     let dir = AtomicDir::create(out)?;
     report::write_csv(&dir.file("hardcases.csv"), &results)?;
-    std::fs::write(
-        dir.file("hardcases.md"),
-        report::markdown(&results, &cases, &suite.header),
-    )
-    .context("cannot write hardcases.md")?;
+    let md = dir.file("hardcases.md");
+    std::fs::write(&md, report::markdown(&results, &cases, &suite.header))
+        .map_err(|source| PartsError::Markdown { path: md, source })?;
     let passed = results.iter().filter(|r| r.passed).count();
     let total = results.len();
     write(

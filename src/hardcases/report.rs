@@ -6,9 +6,29 @@
 
 use super::case::CaseInstance;
 use super::runner::{CaseResult, CheckResult};
-use anyhow::{Context, Result};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// `hardcases.csv` could not be written.
+#[derive(Debug, Error)]
+pub enum ReportError {
+    /// The file could not be created.
+    #[error("cannot create {}", .path.display())]
+    Create {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: csv::Error,
+    },
+    /// A row could not be written (the CSV writer's message names the reason).
+    #[error(transparent)]
+    Write(#[from] csv::Error),
+    /// The file could not be flushed (the operating system's reason).
+    #[error(transparent)]
+    Flush(#[from] std::io::Error),
+}
 
 /// CSV header.
 pub const CSV_COLUMNS: [&str; 25] = [
@@ -127,9 +147,11 @@ pub fn csv_row(r: &CaseResult) -> Vec<String> {
 }
 
 /// Write `hardcases.csv`.
-pub fn write_csv(path: &Path, results: &[CaseResult]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path)
-        .with_context(|| format!("cannot create {}", path.display()))?;
+pub fn write_csv(path: &Path, results: &[CaseResult]) -> Result<(), ReportError> {
+    let mut w = csv::Writer::from_path(path).map_err(|source| ReportError::Create {
+        path: path.to_path_buf(),
+        source,
+    })?;
     w.write_record(CSV_COLUMNS)?;
     for r in results {
         w.write_record(csv_row(r))?;

@@ -63,9 +63,9 @@ pub enum KneadError {
     /// A step failed.
     #[error("{0}")]
     Step(#[from] StepError),
-    /// The step observer (VTK output, movie frames) failed.
-    #[error("{0}")]
-    Observer(String),
+    /// The step observer (VTK output, movie frames) failed; its error, unchanged.
+    #[error(transparent)]
+    Observer(Box<dyn std::error::Error + Send + Sync>),
 }
 
 /// Settings of one kneading run.
@@ -282,17 +282,23 @@ pub fn knead(
     settings: &KneadSettings,
     progress: impl FnMut(u64),
 ) -> Result<KneadOutput, KneadError> {
-    knead_observed(world, settings, progress, |_, _| Ok(()))
+    knead_observed(world, settings, progress, |_, _| {
+        Ok::<(), std::convert::Infallible>(())
+    })
 }
 
 /// [`knead`], calling `observe(world, n)` after every step with the world at `t = n h` (step
-/// indices on the run's grid: `n0 + 1 ..= P S`); an observer error stops the run.
-pub fn knead_observed(
+/// indices on the run's grid: `n0 + 1 ..= P S`); an observer error stops the run
+/// ([`KneadError::Observer`]).
+pub fn knead_observed<E>(
     world: &mut World,
     settings: &KneadSettings,
     mut progress: impl FnMut(u64),
-    mut observe: impl FnMut(&World, i64) -> Result<(), String>,
-) -> Result<KneadOutput, KneadError> {
+    mut observe: impl FnMut(&World, i64) -> Result<(), E>,
+) -> Result<KneadOutput, KneadError>
+where
+    E: std::error::Error + Send + Sync + 'static,
+{
     settings.validate()?;
     let start = Instant::now();
     let h = settings.dt();
@@ -331,7 +337,7 @@ pub fn knead_observed(
         world.time = t1;
         out.counts.add(&rep);
         acc.add(world, &rep, Some(area0));
-        observe(world, n + 1).map_err(KneadError::Observer)?;
+        observe(world, n + 1).map_err(|e| KneadError::Observer(Box::new(e)))?;
         if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
             let tc = 0.5 * (block_start + n + 1) as f64 * h;
             let (lxe, lye) = (target[1] - target[0], target[3] - target[2]);
