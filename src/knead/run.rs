@@ -55,13 +55,15 @@ pub enum KneadError {
     #[error("{0}")]
     Settings(String),
     /// Bad solver settings.
-    #[error("solver: {0}")]
+    // The wrapped error is the source; the binary prints the chain joined with ": ", so the
+    // message must not repeat it.
+    #[error("solver")]
     Solver(#[from] SettingsError),
     /// The prepared sample is not a valid world.
-    #[error("prepared sample: {0}")]
+    #[error("prepared sample")]
     World(#[from] WorldError),
     /// A step failed.
-    #[error("{0}")]
+    #[error(transparent)]
     Step(#[from] StepError),
     /// The step observer (VTK output, movie frames) failed; its error, unchanged.
     #[error(transparent)]
