@@ -233,7 +233,7 @@ fn config_property(dir: &Path, bytes: &[u8]) -> Result<(), String> {
     let path = d.join("experiment.toml");
     std::fs::write(&path, bytes).unwrap();
     match Config::read(&d) {
-        Err(e) => mutate::one_line_naming(&message(&e), &path.display().to_string()),
+        Err(e) => mutate::one_line_naming(&message(&e.into()), &path.display().to_string()),
         Ok(c) => {
             c.validate()
                 .map_err(|e| format!("accepted an invalid configuration: {e:#}"))?;

@@ -25,7 +25,7 @@ pub fn run(a: Args) -> Result<()> {
         return Ok(());
     }
     if crate::experiment::limit::is_study(&a.dirs[0]) {
-        return crate::experiment::limit::aggregate(&a.dirs, &out);
+        return Ok(crate::experiment::limit::aggregate(&a.dirs, &out)?);
     }
     let cfg = crate::experiment::aggregate(&a.dirs, &out)?;
     let list = cfg.run_list();

@@ -41,10 +41,10 @@
 //! R and N, and says so.
 
 use super::batch::{self, BatchOptions, Jobs, Outcome};
+use super::error::{ExperimentError, Result, chain};
 use super::{Config, RunRecord, RunSpec, analysis, compute_run, open_dir, run_done};
 use crate::output::write_atomic;
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
-use anyhow::{Result, bail};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -229,7 +229,7 @@ pub fn is_study(dir: &Path) -> bool {
 /// report. All must be the same study; every run must be present in one of them.
 pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<()> {
     let Some(first) = sources.first() else {
-        bail!("no limit study given");
+        return Err(ExperimentError::NoLimitStudy);
     };
     let base = Config::read(&first.join("default"))?;
     let mut dirs: Vec<PathBuf> = study_runs(&base, Path::new(""))
@@ -248,12 +248,11 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<()> {
         .map(|(_, d, s)| format!("{}/{}", d.display(), s.id()))
         .collect();
     if !missing.is_empty() {
-        bail!(
-            "{} of {} runs of the study still missing after merging (first: {}); compute them with --runs",
-            missing.len(),
-            all.len(),
-            missing[0]
-        );
+        return Err(ExperimentError::StudyMissing {
+            missing: missing.len(),
+            total: all.len(),
+            first: missing[0].clone(),
+        });
     }
     report(out, &base, &variants(&base))
 }
@@ -300,14 +299,14 @@ pub fn run(
         unit_name: "steps",
     };
     let out = batch::run(&jobs, opts, |(c, d, s), p| {
-        compute_run(c, s, d, &|k| p.advance(k))
+        // The whole cause chain, as the binary prints it.
+        compute_run(c, s, d, &|k| p.advance(k)).map_err(|e| chain(&e))
     })?;
     if !out.failed.is_empty() {
-        bail!(
-            "{} run(s) failed (rerun to retry): {}",
-            out.failed.len(),
-            out.failures()
-        );
+        return Err(ExperimentError::RunsFailed {
+            count: out.failed.len(),
+            failures: out.failures(),
+        });
     }
     if out.missing > 0 {
         eprintln!(

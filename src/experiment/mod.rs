@@ -23,6 +23,7 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod error;
 pub mod limit;
 
 use crate::frame::Frame;
@@ -36,9 +37,10 @@ use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
 use crate::prepare::dla::{DlaParams, grow};
 use crate::prepare::{Radii, Sample};
 use crate::views::{RunViews, ViewRequest, save_state};
-use anyhow::{Context, Result, bail};
 use batch::{BatchOptions, Jobs, Outcome};
 use ccp_solvers::SolverSpec;
+pub use error::ExperimentError;
+use error::Result;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -239,19 +241,21 @@ impl Config {
     /// Check the configuration (one-line errors naming the field).
     pub fn validate(&self) -> Result<()> {
         if self.n < 2 {
-            bail!("n = {} discs: need at least 2", self.n);
+            return Err(ExperimentError::TooFewDiscs { n: self.n });
         }
         if self.nus.is_empty() {
-            bail!("no volume fraction given");
+            return Err(ExperimentError::NoVolumeFraction);
         }
         for &nu in &self.nus {
             if !(nu > 0.0 && nu < 0.9) {
-                bail!("volume fraction {nu} must be in (0, 0.9)");
+                return Err(ExperimentError::VolumeFraction { nu });
             }
             self.amplitude(nu)?;
         }
         if !(self.radius_spread >= 0.0 && self.radius_spread < 0.5) {
-            bail!("radius spread {} must be in [0, 0.5)", self.radius_spread);
+            return Err(ExperimentError::RadiusSpread {
+                spread: self.radius_spread,
+            });
         }
         crate::limits::check_discs("n (discs per sample)", self.n)?;
         crate::limits::check_items::<RunSpec>(
@@ -259,29 +263,27 @@ impl Config {
             self.runs as u128 * (Prep::ALL.len() * self.nus.len()) as u128,
         )?;
         if self.runs == 0 || self.periods < 2 {
-            bail!(
-                "need runs >= 1 and periods >= 2 (the first period is the transient), got runs = {}, periods = {}",
-                self.runs,
-                self.periods
-            );
+            return Err(ExperimentError::RunsPeriods {
+                runs: self.runs,
+                periods: self.periods,
+            });
         }
         self.solver_spec()?;
         self.cohesion_rule()?;
-        self.physics().validate().map_err(|e| anyhow::anyhow!(e))?;
+        self.physics()
+            .validate()
+            .map_err(ExperimentError::Physics)?;
         for &nu in &self.nus {
             steps_per_period(self.signal(nu)?.period(), self.dt, self.every)
-                .map_err(|e| anyhow::anyhow!(e))?;
-            self.knead_settings(nu)?
-                .validate()
-                .map_err(|e| anyhow::anyhow!(e))?;
+                .map_err(ExperimentError::StepsPerPeriod)?;
+            self.knead_settings(nu)?.validate()?;
         }
         Ok(())
     }
 
     /// The paper's amplitude for ν (0.36 at 0.42, 0.16 at 0.63); others are refused.
     pub fn amplitude(&self, nu: f64) -> Result<f64> {
-        crate::knead::paper_amplitude_near(nu)
-            .ok_or_else(|| anyhow::anyhow!("no kneading amplitude for volume fraction {nu} (the paper's are 0.36 at 0.42, 0.16 at 0.63)"))
+        crate::knead::paper_amplitude_near(nu).ok_or(ExperimentError::NoAmplitude { nu })
     }
 
     /// The signal for ν.
@@ -299,7 +301,7 @@ impl Config {
         if let SolverSpec::Nsgs(s) = &mut c {
             s.focus = self.focus;
         }
-        c.validate().map_err(|e| anyhow::anyhow!("solver: {e}"))?;
+        c.validate().map_err(ExperimentError::Solver)?;
         Ok(c)
     }
 
@@ -307,7 +309,7 @@ impl Config {
     pub fn cohesion_rule(&self) -> Result<crate::engine::cohesion::CohesionRule> {
         self.cohesion_rule
             .parse()
-            .map_err(|e| anyhow::anyhow!("cohesion_rule: {e}"))
+            .map_err(ExperimentError::CohesionRule)
     }
 
     /// Physics (paper material at rate number `ic`, the configured cohesion rule).
@@ -327,7 +329,7 @@ impl Config {
             signal,
             periods: self.periods,
             steps_per_period: steps_per_period(signal.period(), self.dt, self.every)
-                .map_err(|e| anyhow::anyhow!(e))?,
+                .map_err(ExperimentError::StepsPerPeriod)?,
             every: self.every,
             solver: self.solver_spec()?,
             physics: self.physics(),
@@ -398,17 +400,18 @@ impl Config {
     /// Read `dir/experiment.toml`.
     pub fn read(dir: &Path) -> Result<Config> {
         let p = dir.join("experiment.toml");
-        let s =
-            std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-        let c: Config = toml::from_str(&s).map_err(|e| {
-            anyhow::anyhow!(
-                "{}: not an experiment configuration: {}",
-                p.display(),
-                crate::scene::toml_error_line(&s, &e)
-            )
+        let s = std::fs::read_to_string(&p).map_err(|source| ExperimentError::Read {
+            path: p.clone(),
+            source,
         })?;
-        c.validate()
-            .with_context(|| format!("{}: invalid experiment configuration", p.display()))?;
+        let c: Config = toml::from_str(&s).map_err(|e| ExperimentError::ConfigParse {
+            path: p.clone(),
+            reason: crate::scene::toml_error_line(&s, &e),
+        })?;
+        c.validate().map_err(|e| ExperimentError::InvalidConfig {
+            path: p.clone(),
+            source: Box::new(e),
+        })?;
         Ok(c)
     }
 }
@@ -554,8 +557,10 @@ pub fn compute_run_with(
         settings.periods,
         settings.steps_per_period,
     )?;
-    let sample =
-        raw_sample(cfg, spec).with_context(|| format!("run {}: preparation", spec.id()))?;
+    let sample = raw_sample(cfg, spec).map_err(|e| ExperimentError::Preparation {
+        id: spec.id(),
+        source: Box::new(e),
+    })?;
     let compaction = CompactionSettings {
         mode: match spec.prep {
             Prep::Ballistic => Compaction::Uniaxial,
@@ -577,7 +582,10 @@ pub fn compute_run_with(
         progress(s - last);
         last = s;
     })
-    .with_context(|| format!("run {}: compaction", spec.id()))?;
+    .map_err(|source| ExperimentError::Compaction {
+        id: spec.id(),
+        source,
+    })?;
     let compacted = Frame::of_world(&world);
     let prepare_s = t0.elapsed().as_secs_f64();
     let mut last = 0u64;
@@ -590,7 +598,10 @@ pub fn compute_run_with(
         },
         |w, n| views.after_step(w, n),
     )
-    .with_context(|| format!("run {}: kneading", spec.id()))?;
+    .map_err(|source| ExperimentError::Kneading {
+        id: spec.id(),
+        source,
+    })?;
     views
         .finish(
             &world,
@@ -599,7 +610,10 @@ pub fn compute_run_with(
             settings.signal.period(),
             &format!("{}, nu = {}", spec.prep.label(), spec.nu),
         )
-        .with_context(|| format!("run {}", spec.id()))?;
+        .map_err(|source| ExperimentError::RunViews {
+            id: spec.id(),
+            source,
+        })?;
 
     write_atomic(
         &run_dir.file("compaction.csv"),
@@ -702,7 +716,8 @@ pub fn compute_runs_with(
         unit_name: "steps",
     };
     Ok(batch::run(&jobs, opts, |spec, p| {
-        compute_run_with(cfg, spec, dir, &|k| p.advance(k), views)
+        // The whole cause chain, as the binary prints it.
+        compute_run_with(cfg, spec, dir, &|k| p.advance(k), views).map_err(|e| error::chain(&e))
     })?)
 }
 
@@ -713,8 +728,9 @@ pub fn run_done(dir: &Path, spec: &RunSpec) -> bool {
 
 /// Parse `a..b` (half-open) or `k` into a range of run indices, checked against `total`.
 pub fn parse_runs(s: &str, total: usize) -> Result<std::ops::Range<usize>> {
-    let bad = || {
-        anyhow::anyhow!("--runs '{s}': expected a..b (half-open) or k, with indices below {total}")
+    let bad = || ExperimentError::Runs {
+        given: s.to_string(),
+        total,
     };
     let r = match s.split_once("..") {
         Some((a, b)) => {
@@ -740,14 +756,16 @@ pub fn open_dir(cfg: &Config, dir: &Path) -> Result<()> {
         let old = Config::read(dir)?;
         let d = old.differences(cfg);
         if !d.is_empty() {
-            bail!(
-                "{} holds an experiment with other settings ({}); use another --out",
-                dir.display(),
-                d.join("; ")
-            );
+            return Err(ExperimentError::OtherSettings {
+                dir: dir.to_path_buf(),
+                differences: d.join("; "),
+            });
         }
     } else {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|source| ExperimentError::CreateDir {
+            path: dir.to_path_buf(),
+            source,
+        })?;
         write_atomic(&p, cfg.to_toml().as_bytes())?;
     }
     Ok(())
@@ -758,19 +776,18 @@ pub fn open_dir(cfg: &Config, dir: &Path) -> Result<()> {
 /// `series.csv` and `compaction.csv`. Returns the configuration.
 pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
     if sources.is_empty() {
-        bail!("no experiment directory given");
+        return Err(ExperimentError::NoExperiment);
     }
     let cfg = Config::read(&sources[0])?;
     for s in &sources[1..] {
         let c = Config::read(s)?;
         let d = cfg.differences(&c);
         if !d.is_empty() {
-            bail!(
-                "{} and {} are different experiments ({})",
-                sources[0].display(),
-                s.display(),
-                d.join("; ")
-            );
+            return Err(ExperimentError::DifferentExperiments {
+                first: sources[0].clone(),
+                other: s.clone(),
+                differences: d.join("; "),
+            });
         }
     }
     open_dir(&cfg, out)?;
@@ -789,12 +806,12 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
                 for f in ["series.csv", "compaction.csv"] {
                     let (a, b) = (std::fs::read(src.join(f))?, std::fs::read(dst.join(f))?);
                     if a != b {
-                        bail!(
-                            "run {} differs between {} and {} ({f})",
-                            spec.id(),
-                            s.display(),
-                            out.display()
-                        );
+                        return Err(ExperimentError::RunDiffers {
+                            id: spec.id(),
+                            source_dir: s.clone(),
+                            out: out.to_path_buf(),
+                            file: f,
+                        });
                     }
                 }
                 continue;
@@ -809,8 +826,11 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
 
 fn copy_tree(src: &Path, dst: &Path) -> Result<()> {
     let mut entries: Vec<_> = std::fs::read_dir(src)
-        .with_context(|| format!("cannot read {}", src.display()))?
-        .collect::<Result<_, _>>()?;
+        .map_err(|source| ExperimentError::ReadDir {
+            path: src.to_path_buf(),
+            source,
+        })?
+        .collect::<std::result::Result<_, _>>()?;
     entries.sort_by_key(|e| e.file_name());
     for e in entries {
         let to = dst.join(e.file_name());
@@ -818,8 +838,10 @@ fn copy_tree(src: &Path, dst: &Path) -> Result<()> {
             std::fs::create_dir_all(&to)?;
             copy_tree(&e.path(), &to)?;
         } else {
-            std::fs::copy(e.path(), &to)
-                .with_context(|| format!("cannot copy {}", e.path().display()))?;
+            std::fs::copy(e.path(), &to).map_err(|source| ExperimentError::Copy {
+                path: e.path(),
+                source,
+            })?;
         }
     }
     Ok(())

@@ -17,9 +17,9 @@ use super::fmt_nu;
 use super::group::{Group, QUANTITIES, RunData};
 use super::stats::mean_se;
 use crate::experiment::Config;
+use crate::experiment::error::Result;
 use crate::knead::observe::SampleRow;
 use crate::output::write_atomic;
-use anyhow::Result;
 use std::fmt::Write as _;
 use std::path::Path;
 

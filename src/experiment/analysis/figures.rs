@@ -7,9 +7,9 @@
 use super::curves::{compaction_curve, time_ensemble};
 use super::fmt_nu;
 use super::group::Group;
+use crate::experiment::error::{ExperimentError, Result};
 use crate::experiment::{Config, Prep};
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
-use anyhow::{Context, Result};
 use std::path::Path;
 
 /// Write every figure of the experiment in `dir` to `fig_dir`.
@@ -59,8 +59,10 @@ pub(super) fn write_figures(
                         .join(name)
                         .join(format!("snapshot.{ext}"));
                     let dst = fig_dir.join(format!("{fig}_{}_nu{}.{ext}", g.prep, fmt_nu(nu)));
-                    std::fs::copy(&src, &dst)
-                        .with_context(|| format!("cannot copy {}", src.display()))?;
+                    std::fs::copy(&src, &dst).map_err(|source| ExperimentError::Copy {
+                        path: src.clone(),
+                        source,
+                    })?;
                 }
             }
             // The movie of run 0, when it was asked for (`--movie`).
@@ -70,8 +72,10 @@ pub(super) fn write_figures(
                 .join(crate::views::MOVIE_NAME);
             if movie.is_file() {
                 let dst = fig_dir.join(format!("movie_{}_nu{}.png", g.prep, fmt_nu(nu)));
-                std::fs::copy(&movie, &dst)
-                    .with_context(|| format!("cannot copy {}", movie.display()))?;
+                std::fs::copy(&movie, &dst).map_err(|source| ExperimentError::Copy {
+                    path: movie.clone(),
+                    source,
+                })?;
             }
         }
     }

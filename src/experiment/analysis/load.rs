@@ -14,9 +14,9 @@
 //! - **Smoothing window** `w = max(1, round(0.05 M))`, made odd by adding 1 if even.
 
 use super::group::{Group, RunData};
+use crate::experiment::error::{ExperimentError, Result};
 use crate::experiment::{Config, Prep, RunRecord, RunSpec, run_done};
 use crate::knead::observe::{SampleRow, parse_series};
-use anyhow::{Context, Result, bail};
 use std::path::Path;
 
 /// Load every run of the configuration from `dir` (all must be finished).
@@ -28,13 +28,12 @@ pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
         .map(|s| s.id())
         .collect();
     if !missing.is_empty() {
-        bail!(
-            "{} of {} runs missing in {} (first: {})",
-            missing.len(),
-            specs.len(),
-            dir.display(),
-            missing[0]
-        );
+        return Err(ExperimentError::RunsMissing {
+            missing: missing.len(),
+            total: specs.len(),
+            dir: dir.to_path_buf(),
+            first: missing[0].clone(),
+        });
     }
     let mut groups = Vec::new();
     for &nu in &cfg.nus {
@@ -50,11 +49,10 @@ pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
             }
             let (n0, j0) = (runs[0].rows.len(), runs[0].j0);
             if let Some(r) = runs.iter().find(|r| r.rows.len() != n0 || r.j0 != j0) {
-                bail!(
-                    "run {} has a different time grid than run {}",
-                    r.record.id,
-                    runs[0].record.id
-                );
+                return Err(ExperimentError::TimeGrid {
+                    run: r.record.id.clone(),
+                    first: runs[0].record.id.clone(),
+                });
             }
             let window = {
                 let w = (0.05 * m as f64).round().max(1.0) as usize;
@@ -78,18 +76,27 @@ fn load_run(dir: &Path, spec: &RunSpec, block: f64) -> Result<RunData> {
     let d = dir.join("runs").join(spec.id());
     let read = |f: &str| -> Result<Vec<SampleRow>> {
         let p = d.join(f);
-        let s =
-            std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-        parse_series(&s).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+        let s = std::fs::read_to_string(&p).map_err(|source| ExperimentError::Read {
+            path: p.clone(),
+            source,
+        })?;
+        parse_series(&s).map_err(|reason| ExperimentError::Series { path: p, reason })
     };
-    let rt = std::fs::read_to_string(d.join("run.toml"))
-        .with_context(|| format!("{}/run.toml: cannot read", d.display()))?;
-    let record: RunRecord =
-        toml::from_str(&rt).with_context(|| format!("{}/run.toml: malformed", d.display()))?;
+    let rt_path = d.join("run.toml");
+    let rt = std::fs::read_to_string(&rt_path).map_err(|source| ExperimentError::Read {
+        path: rt_path.clone(),
+        source,
+    })?;
+    let record: RunRecord = toml::from_str(&rt).map_err(|source| ExperimentError::RunRecord {
+        path: rt_path.clone(),
+        source,
+    })?;
     let rows = read("series.csv")?;
     let compaction = read("compaction.csv")?;
     if rows.is_empty() {
-        bail!("{}/series.csv has no rows", d.display());
+        return Err(ExperimentError::NoRows {
+            path: d.join("series.csv"),
+        });
     }
     let r0 = &rows[0];
     // Block index from the end of the first block.

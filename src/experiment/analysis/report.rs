@@ -17,9 +17,9 @@ use super::figures::write_figures;
 use super::group::Group;
 use super::load::load;
 use super::verdict::{Verdict, all_verdicts, verdict_a, verdict_b, verdict_c, verdict_d};
+use crate::experiment::error::Result;
 use crate::experiment::{Config, Prep};
 use crate::output::write_atomic;
-use anyhow::Result;
 use std::fmt::Write as _;
 use std::path::Path;
 
