@@ -324,14 +324,4 @@ pub enum CompareError {
 /// Result of [`crate::compare`].
 pub type Result<T, E = CompareError> = std::result::Result<T, E>;
 
-/// `e` and its causes, joined with ": " (as the binary prints an error).
-pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut s = e.to_string();
-    let mut c = e.source();
-    while let Some(x) = c {
-        s.push_str(": ");
-        s.push_str(&x.to_string());
-        c = x.source();
-    }
-    s
-}
+pub use crate::errors::chain;
