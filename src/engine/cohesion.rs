@@ -222,10 +222,6 @@ struct Row {
     lo: Option<(f64, f64, bool)>,
     /// See `lo`.
     hi: Option<(f64, f64, bool)>,
-    /// The contact stayed closed with almost no attraction ([`EXIT_FLOOR`]): the rest of the
-    /// packing holds it, so it cannot leave in this step and the exit branch is not offered
-    /// again ([`local_root`]).
-    exit_refuted: bool,
 }
 
 /// How the rule applies to a cohesive contact within one step's fixed point.
@@ -306,20 +302,12 @@ fn exit_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> Option<f64> {
 
 /// The shift the local model `u(c) = a0 − w c` selects (`a0`: the contact's end velocity with
 /// no normal impulse of its own, open and without attraction): the exit root if the contact
-/// leaves the range with it ([`exit_root`]) and no solve has refuted that, otherwise the largest
-/// root of `c = T(u(c))` in `[0, full]` (continuation from the full shift; `full` itself when it
-/// satisfies the rule). The flag says whether the exit root was taken.
-fn local_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> (f64, bool) {
-    if !row.exit_refuted
-        && let Some(c) = exit_root(rule, row, h, a0)
-    {
-        return (c, true);
+/// leaves the range with it ([`exit_root`]), otherwise the largest root of `c = T(u(c))` in
+/// `[0, full]` (continuation from the full shift; `full` itself when it satisfies the rule).
+fn local_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> f64 {
+    if let Some(c) = exit_root(rule, row, h, a0) {
+        return c;
     }
-    (largest_root(rule, row, h, a0), false)
-}
-
-/// The largest root of `c = T(a0 − w c)` in `[0, full]` (see [`local_root`]).
-fn largest_root(rule: CohesionRule, row: &Row, h: f64, a0: f64) -> f64 {
     let f = |c: f64| c - target(rule, row, h, a0 - row.w * c);
     let full = row.full;
     if !(f(full) > 0.0) {
@@ -363,6 +351,25 @@ const EXIT_FLOOR: f64 = 1e-3;
 /// from NSGS's on the same step.
 fn is_open(rt: f64, wnn: f64, un: f64) -> bool {
     !(rt > 0.0) || rt * wnn < un
+}
+
+/// The next shift of a contact whose root is bracketed by `[lo_c, hi_c]` (`f` at the current
+/// shift `c_k`): `c_k` if it is the root, the local model's root `model` if it lies inside the
+/// bracket, else regula falsi between two ends with finite `f` (the row's `lo`, `hi`), else the
+/// midpoint.
+fn next_in_bracket(row: &Row, f: f64, c_k: f64, model: f64, lo_c: f64, hi_c: f64) -> f64 {
+    if f == 0.0 {
+        c_k
+    } else if model > lo_c && model < hi_c {
+        model
+    } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
+        && lo.0 < hi.0
+        && hi.1.is_finite()
+    {
+        lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)
+    } else {
+        0.5 * (lo_c + hi_c)
+    }
 }
 
 /// Physical normal velocities `u_n − b_n` at the end of the step for every contact, from the
@@ -462,7 +469,6 @@ pub(crate) fn settle(
                 mode: Mode::Held,
                 lo: None,
                 hi: None,
-                exit_refuted: false,
             });
             let row = rows.last_mut().expect("pushed");
             if row.escapes_by_inertia(data.h) {
@@ -516,34 +522,20 @@ pub(crate) fn settle(
             // The exit branch is the rule's choice for a pair that escapes by inertia, and the
             // bracket below looks for its root whatever the neighbours do meanwhile. Only a
             // contact that stays closed with (almost) no attraction at all is held by the packing
-            // itself: its exit is refuted and it keeps the full shift (a closed contact's rule
-            // value). Refuting at the first closed solve at an exit root (tried first) made the
+            // itself: its exit is refuted, and it keeps the full shift (a closed contact's rule
+            // value; closed at that shift, it is closed at every larger one) for the rest of the
+            // step. Refuting at the first closed solve at an exit root (tried first) made the
             // choice depend on the iteration's path: on the first kneading step the converged
             // solves refuted a wall contact while its neighbours' shifts were still moving, the
             // loose ones did not, and both ended at self-consistent but different answers.
             if row.mode == Mode::Inertial && !open && c_k <= EXIT_FLOOR * row.full {
-                row.exit_refuted = true;
+                row.mode = Mode::Held;
+                row.lo = None;
+                row.hi = None;
             }
             let a0 = u_k - row.w * (rt - c_k);
             let c_new = match row.mode {
                 Mode::Held => row.full,
-                // An inertial pair that is closed at the full shift has no rule value yet.
-                // The exit hypothesis refuted by a solve at an exit root: closed there, the
-                // packing holds the contact at every larger shift too, and a closed contact's
-                // rule value is the full shift (force barrier); open but short of d, it is a
-                // pair that cannot leave in this step (the `Opening` continuation).
-                Mode::Inertial if row.exit_refuted => {
-                    row.lo = None;
-                    row.hi = None;
-                    if open {
-                        row.mode = Mode::Opening;
-                        let (c, _) = local_root(rule, row, h, a0);
-                        c
-                    } else {
-                        row.mode = Mode::Held;
-                        row.full
-                    }
-                }
                 // A pair escaping by inertia: the root of f(c) = c − T(u(c)) on the open branch.
                 // f(0) = −T ≤ 0, and f > 0 just below the shift at which the contact closes
                 // (T → 0 there: it moves no distance), so a closed solve is an upper end of the
@@ -568,19 +560,7 @@ pub(crate) fn settle(
                     }
                     let hi_c = row.hi.map_or(row.full, |x| x.0);
                     let lo_c = row.lo.map_or(0.0, |l| l.0).min(hi_c);
-                    let (model, _) = local_root(rule, row, h, a0);
-                    if f == 0.0 {
-                        c_k
-                    } else if model > lo_c && model < hi_c {
-                        model
-                    } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
-                        && lo.0 < hi.0
-                        && hi.1.is_finite()
-                    {
-                        lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)
-                    } else {
-                        0.5 * (lo_c + hi_c)
-                    }
+                    next_in_bracket(row, f, c_k, local_root(rule, row, h, a0), lo_c, hi_c)
                 }
                 Mode::Opening => {
                     // The rule's value at the actual solution (full while closed) brackets the
@@ -621,18 +601,7 @@ pub(crate) fn settle(
                     // A lower end above the upper one comes from a closed solve (the jump of
                     // the rule's value on closing), not from the open branch: dropped.
                     let lo_c = if lo_c < hi_c { lo_c } else { 0.0 };
-                    let (model, _) = local_root(rule, row, h, a0);
-                    if f == 0.0 {
-                        c_k
-                    } else if model > lo_c && model < hi_c {
-                        model
-                    } else if let (Some(lo), Some(hi)) = (row.lo, row.hi)
-                        && lo.0 < hi.0
-                    {
-                        lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)
-                    } else {
-                        0.5 * (lo_c + hi_c)
-                    }
+                    next_in_bracket(row, f, c_k, local_root(rule, row, h, a0), lo_c, hi_c)
                 }
             };
             let scale = c_new.max(c_k).max(1e-9 * row.full);
@@ -700,7 +669,6 @@ mod tests {
             mode: Mode::Inertial,
             lo: None,
             hi: None,
-            exit_refuted: false,
         }
     }
 
@@ -716,28 +684,13 @@ mod tests {
     }
 
     #[test]
-    fn a_refuted_exit_is_not_offered_again() {
-        // A pair the local model lets leave within the step (as in the first test).
-        let (h, fc, d, m) = (1.0, 1.0, 0.1, 1.0);
-        let mut r = row(1.0, 0.0, d, fc * h, 1.0 / m);
-        let (c, exit) = local_root(CohesionRule::Energy, &r, h, 1.0);
-        assert!(exit && c < fc * h);
-        // Once a solve at that shift kept it in range, the continuation root is taken.
-        r.exit_refuted = true;
-        let (c2, exit2) = local_root(CohesionRule::Energy, &r, h, 1.0);
-        assert!(!exit2);
-        assert_eq!(c2, largest_root(CohesionRule::Energy, &r, h, 1.0));
-    }
-
-    #[test]
     fn energy_rule_pays_f_c_times_the_distance_in_range() {
         // A pair separating at u0 = 1 crossing the whole range in one step: the shift makes the
         // work c·ū equal to F_c (d − g).
         let (h, fc, d, m) = (1.0, 1.0, 0.1, 1.0);
         let r = row(1.0, 0.0, d, fc * h, 1.0 / m);
         // With c = 0 the pair would move at u = 1.
-        let (c, exit) = local_root(CohesionRule::Energy, &r, h, 1.0);
-        assert!(exit);
+        let c = local_root(CohesionRule::Energy, &r, h, 1.0);
         let u = 1.0 - c / m;
         let work = c * 0.5 * (1.0 + u);
         assert!((work - fc * d).abs() < 1e-12 * fc * d, "work {work}");
