@@ -15,6 +15,8 @@ use kneader::engine::material::Material;
 use kneader::engine::particles::DiscSpec;
 use kneader::engine::walls::Wall;
 use kneader::engine::world::World;
+use kneader::knead::physics::STRUT_INDENT;
+use kneader::knead::strut::{self, StrutWindow};
 
 const N_DISCS: usize = 10;
 const V: f64 = 0.5;
@@ -166,5 +168,90 @@ fn compliant_walls_keep_the_rigid_answer_where_there_is_one() {
             let gap = w.discs.y[k] - w.discs.y[k - 1] - 2.0;
             assert!(gap.abs() < 1e-12, "k_w {k_w}: gap {gap} under disc {k}");
         }
+    }
+}
+
+/// Strut steps counted by the rule of `kneader::knead::strut` (the wall force averaged over
+/// the window of `STRUT_WINDOW`) and by the first, single-step rule, over `steps` steps of `w`.
+fn count_struts(
+    mut w: World,
+    solver: &mut dyn Solver,
+    steps: usize,
+    threshold: f64,
+) -> (usize, usize, f64) {
+    let mut window = StrutWindow::new(threshold, strut::window_steps(w.dt));
+    let (mut windowed, mut single, mut max_force) = (0, 0, 0.0f64);
+    for _ in 0..steps {
+        let rep = w.step(solver).expect("the step is taken");
+        assert_eq!(rep.info.status, Status::Converged);
+        let f = strut::max_wall_force(&w);
+        max_force = max_force.max(f);
+        single += (f > threshold) as usize;
+        windowed += window.push(f) as usize;
+    }
+    (windowed, single, max_force)
+}
+
+/// An impact is not a strut at any time step, a strut is one at every time step
+/// (`notes/decisions/0003-strut-steps.md`, "An h-independent rule"). With the kneading's scales
+/// (F_c = π/I_c² at I_c = 1e-3, k_w = 1e6 F_c, d = 1e-4, so the threshold is 10 F_c and the
+/// membrane's period 2π√(m/k_w) ≈ 6e-6 is far below h) a touching disc (m = π) hits a
+/// non-cohesive wall at v = 1000 and stops (restitution 0): the wall takes the impulse m v
+/// within one step, a force m v/h = 2.5 F_c at h = 4e-4 and 25 F_c at h = 4e-5. The single-step
+/// rule counts it at the smaller step only; the windowed rule at neither (m v/τ_s = 0.25 F_c).
+/// The strut of ten discs counts at every step after the first window, for both time steps.
+#[test]
+fn the_strut_rule_does_not_depend_on_the_time_step() {
+    let fc = std::f64::consts::PI / 1e-6;
+    let k_w = 1e6 * fc;
+    let threshold = STRUT_INDENT * k_w * 1e-4;
+    let m = std::f64::consts::PI;
+    let v = 1000.0;
+    let duration = 1e-2;
+    for h in [4e-4, 4e-5] {
+        let mut w = World::new(h);
+        w.wall_stiffness = k_w;
+        w.add_wall(Wall::new([0.0, 0.0], [1.0, 0.0]));
+        let mut d = DiscSpec::at(1.0, 0.0, 1.0);
+        d.vx = -v;
+        w.add_disc(d);
+        w.validate().unwrap();
+        let steps = (duration / h).round() as usize;
+        let (windowed, single, fmax) = count_struts(w, nsgs(1e-10).as_mut(), steps, threshold);
+        println!(
+            "impact, h = {h:e}: largest wall force {:.4} F_c (m v/h = {:.4} F_c), single-step rule {single}, windowed {windowed}",
+            fmax / fc,
+            m * v / h / fc
+        );
+        assert!(
+            (fmax - m * v / h).abs() < 1e-3 * fmax,
+            "the impulse m v is taken within one step: {fmax}"
+        );
+        assert_eq!(
+            single,
+            usize::from(h < 1e-4),
+            "the single-step rule counts the impact at the smaller step only"
+        );
+        assert_eq!(windowed, 0, "h = {h}: an impact is not a strut");
+    }
+    // The strut scene's own scales (F_c = 1, k_w = 1e6 F_c: threshold 10, force k_w V h n).
+    let k_w = 1e6 * FC;
+    let threshold = STRUT_INDENT * k_w * 1e-4;
+    for h in [H, H / 10.0] {
+        let mut w = strut(k_w);
+        w.dt = h;
+        let steps = 2 * strut::window_steps(h);
+        let (windowed, single, fmax) = count_struts(w, nsgs(1e-6).as_mut(), steps, threshold);
+        println!(
+            "strut, h = {h:e}: largest wall force {fmax:.4}, single-step rule {single}, windowed {windowed}"
+        );
+        assert_eq!(
+            single, steps,
+            "h = {h}: every step of the strut is above the threshold"
+        );
+        assert!(
+            windowed >= steps - strut::window_steps(h),
+            "h = {h}: every step after the first window counts"
+        );
     }
 }

@@ -22,6 +22,7 @@ pub mod physics;
 pub mod run;
 pub mod signal;
 pub mod state;
+pub mod strut;
 
 /// Default NSGS tolerance of kneading runs (max-norm exact residual; tolerance study and plateau
 /// study in `notes/kneading.md` §2).

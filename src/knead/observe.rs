@@ -17,13 +17,15 @@
 //! - The contact law's numerics: shift updates of the cohesion fixed point per step
 //!   ([`crate::engine::cohesion`]) and steps where it did not converge; the largest disc–disc overlap
 //!   and the largest wall-contact force (in F_c; the wall's membrane indentation is that force
-//!   over k_w); the number of **strut steps** (a wall-contact force above
-//!   [`crate::knead::physics::KneadPhysics::strut_force`]).
+//!   over k_w); the number of **strut steps** (the largest wall-contact force, averaged over a
+//!   fixed time window, above [`crate::knead::physics::KneadPhysics::strut_force`]:
+//!   [`crate::knead::strut`]).
 
 use crate::engine::contacts::Partner;
 use crate::engine::observables::{box_stress, coordination, love_weber_stress};
 use crate::engine::world::StepReport;
 use crate::engine::world::World;
+use crate::knead::strut::{StrutWindow, max_wall_force};
 use ccp_solvers::{N, Status};
 
 /// Fabric tensor of force-carrying disc–disc contacts.
@@ -315,9 +317,9 @@ fn severity(s: Status) -> u8 {
 /// Accumulates per-step observables into block means.
 #[derive(Clone, Debug, Default)]
 pub struct Accumulator {
-    /// Wall-contact force above which a step counts as a strut step (force; kept by `take`;
+    /// The strut rule's window of wall forces (kept by `take`: the window runs across blocks;
     /// build with [`Accumulator::new`]).
-    pub strut_force: f64,
+    struts_window: StrutWindow,
     coh_updates: f64,
     coh_unconv: u64,
     disc_overlap: f64,
@@ -344,10 +346,11 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
-    /// An empty accumulator counting strut steps above `strut_force` (force).
-    pub fn new(strut_force: f64) -> Self {
+    /// An empty accumulator counting strut steps: the wall force averaged over `window` steps
+    /// above `strut_force` (force; [`crate::knead::strut`]).
+    pub fn new(strut_force: f64, window: usize) -> Self {
         Accumulator {
-            strut_force,
+            struts_window: StrutWindow::new(strut_force, window),
             ..Default::default()
         }
     }
@@ -393,16 +396,12 @@ impl Accumulator {
         if !rep.cohesion.converged {
             self.coh_unconv += 1;
         }
-        let mut wf = 0.0f64;
-        for c in &w.contacts {
-            if c.is_wall() {
-                wf = wf.max(c.physical_impulse()[N] / w.dt);
-            } else {
-                self.disc_overlap = self.disc_overlap.max(-c.gap);
-            }
+        for c in w.contacts.iter().filter(|c| !c.is_wall()) {
+            self.disc_overlap = self.disc_overlap.max(-c.gap);
         }
+        let wf = max_wall_force(w);
         self.wall_force = self.wall_force.max(wf);
-        if wf > self.strut_force {
+        if self.struts_window.push(wf) {
             self.struts += 1;
         }
     }
@@ -464,7 +463,10 @@ impl Accumulator {
             wall_force_max: self.wall_force / fc,
             strut_steps: self.struts,
         };
-        *self = Accumulator::new(self.strut_force);
+        *self = Accumulator {
+            struts_window: std::mem::take(&mut self.struts_window),
+            ..Default::default()
+        };
         row
     }
 }

@@ -62,8 +62,9 @@ pub const DEFAULT_WALL_STIFFNESS: f64 = 1e6;
 
 /// A step is a **strut step** when a wall contact is indented by more than this fraction of the
 /// cohesive range d, i.e. carries a force above `STRUT_INDENT · k_w d` (10 F_c at the default
-/// stiffness): the step's answer is then set by the membrane's compliance, not by the rigid
-/// discs (`notes/decisions/0003-strut-steps.md`).
+/// stiffness), averaged over a fixed time window ([`crate::knead::strut`]): the step's answer is
+/// then set by the membrane's compliance, not by the rigid discs
+/// (`notes/decisions/0003-strut-steps.md`).
 pub const STRUT_INDENT: f64 = 0.1;
 
 impl Default for KneadPhysics {

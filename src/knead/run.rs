@@ -24,6 +24,7 @@ use super::observe::{Accumulator, SampleRow};
 use super::physics::KneadPhysics;
 use super::signal::KneadSignal;
 use super::state::State;
+use super::strut;
 use crate::engine::world::{StepError, World, WorldError};
 use crate::prepare::Sample;
 use ccp_solvers::{SettingsError, Solver, SolverSpec};
@@ -320,7 +321,7 @@ where
     let mut solver = build_solver(&settings.solver, settings.guard, h)?;
     let n_end = settings.periods as i64 * s;
     let k = settings.every as i64;
-    let mut acc = Accumulator::new(settings.physics.strut_force());
+    let mut acc = Accumulator::new(settings.physics.strut_force(), strut::window_steps(h));
     let mut out = KneadOutput {
         rows: Vec::with_capacity(((n_end - n0) / k + 1) as usize),
         snapshots: Vec::new(),
@@ -503,7 +504,7 @@ pub fn compact(
     let mut s = build_solver(solver, Some(GuardSettings::default()), h)?;
     let fc = physics.cohesion();
     physics.configure(world);
-    let mut acc = Accumulator::new(physics.strut_force());
+    let mut acc = Accumulator::new(physics.strut_force(), strut::window_steps(h));
     let mut out = CompactionOutput {
         rows: Vec::new(),
         duration,

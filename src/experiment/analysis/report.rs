@@ -163,8 +163,10 @@ fn write_struts(
     );
     let _ = writeln!(
         md,
-        "A strut step is a step where a wall contact carries more than {} F_c, i.e. its membrane indentation (wall stiffness {:e} F_c/r) exceeds a tenth of the cohesive range: its stress is set by the wall compliance, not by the rigid discs (notes/decisions/0003-strut-steps.md). Rule: the samples (blocks of {} steps) containing one are removed from the statistics below.
+        "A strut step is a step where the largest wall-contact force, averaged over the last {} time units ({} steps), is above {} F_c, i.e. a membrane indentation (wall stiffness {:e} F_c/r) above a tenth of the cohesive range that persists: its stress is set by the wall compliance, not by the rigid discs; an impact's one-step force spike does not count (notes/decisions/0003-strut-steps.md). Rule: the samples (blocks of {} steps) containing one are removed from the statistics below.
 ",
+        crate::knead::strut::STRUT_WINDOW,
+        crate::knead::strut::window_steps(cfg.dt),
         if cfg.wall_stiffness > 0.0 {
             format!(
                 "{:.3}",
