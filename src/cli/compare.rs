@@ -55,6 +55,10 @@ pub struct Args {
     /// Kneading steps before the scaling measurement (their median step time is reported).
     #[arg(long, default_value_t = 20)]
     pub scaling_skip: u64,
+    /// --scaling: solver variants with their tolerances, VARIANT:TOL comma separated (e.g.
+    /// newton:1e-10,nsgs-f3:1e-4).
+    #[arg(long, default_value = crate::compare::scaling::DEFAULT_SOLVERS)]
+    pub scaling_solvers: String,
     /// Internal: measure one state and print CSV lines (used by --scaling).
     #[arg(long, hide = true)]
     pub scaling_one: Option<PathBuf>,
@@ -110,19 +114,13 @@ pub fn parse_tols(s: &str) -> Result<Vec<f64>> {
     Ok(v)
 }
 
-/// Solvers and tolerances of the scaling study (a fixed accuracy per family).
-pub const SCALING_SOLVERS: [(&str, f64); 4] = [
-    ("nsgs", 1e-4),
-    ("nsgs-cold", 1e-4),
-    ("clarabel", 1e-6),
-    ("clarabel-relaxed", 1e-6),
-];
-
 /// `--scaling`: one child process per state (one after the other: they are timed), then the
 /// fitted exponents.
 fn run_scaling(a: &Args, list: &str) -> Result<()> {
-    use crate::compare::scaling::{COLUMNS, ScalingRow, loglog_slope};
+    use crate::compare::scaling::{COLUMNS, ScalingRow, loglog_slope, parse_solvers};
     let out = a.out.clone().context("--out is required")?;
+    // Checked here, before any child runs, so a bad list is one error and not one per state.
+    let solvers = parse_solvers(&a.scaling_solvers)?;
     let exe = std::env::current_exe().context("cannot find the kneader executable")?;
     let states: Vec<&str> = list
         .split(',')
@@ -152,6 +150,8 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
                 d,
                 "--scaling-skip",
                 &a.scaling_skip.to_string(),
+                "--scaling-solvers",
+                &a.scaling_solvers,
             ])
             .output()
             .context("cannot run the child process")?;
@@ -189,9 +189,17 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
         "| NSGS time per sweep | {:.3} |",
         slope(&firsts, |r| r.sweep_s)
     );
-    for (s, _) in SCALING_SOLVERS {
-        let g: Vec<&ScalingRow> = rows.iter().filter(|r| r.solver == s).collect();
-        let _ = writeln!(md, "| {s} solve | {:.3} |", slope(&g, |r| r.time_s));
+    for (s, tol) in &solvers {
+        let label = crate::compare::variants::parse_variant(s, *tol)?.label();
+        let g: Vec<&ScalingRow> = rows
+            .iter()
+            .filter(|r| r.solver == label && r.tol == *tol)
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {s} solve at {tol:e} | {:.3} |",
+            slope(&g, |r| r.time_s)
+        );
     }
     let _ = writeln!(
         md,
@@ -217,7 +225,8 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
 /// Run `kneader compare`.
 pub fn run(a: Args) -> Result<()> {
     if let Some(d) = &a.scaling_one {
-        let rows = crate::compare::scaling::measure(d, a.scaling_skip, &SCALING_SOLVERS)?;
+        let solvers = crate::compare::scaling::parse_solvers(&a.scaling_solvers)?;
+        let rows = crate::compare::scaling::measure(d, a.scaling_skip, &solvers)?;
         for r in rows {
             println!("{}", r.line());
         }

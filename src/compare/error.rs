@@ -139,21 +139,28 @@ pub enum CompareError {
     Solvers(#[source] Box<CompareError>),
 
     // ---- the kneading study ([`super::kneading`]) ----
-    /// `--reference` without a `:`.
-    #[error("--reference: '{given}' is not VARIANT:TOL (e.g. clarabel:1e-9)")]
+    /// A `VARIANT:TOL` option (`--reference`, `--scaling-solvers`) without a `:`.
+    #[error("{option}: '{given}' is not VARIANT:TOL (e.g. clarabel:1e-9)")]
     ReferenceFormat {
+        /// The option.
+        option: &'static str,
         /// The value given.
         given: String,
     },
-    /// `--reference` with a bad tolerance.
-    #[error("--reference: tolerance '{given}' is not a positive number")]
+    /// A `VARIANT:TOL` option with a bad tolerance.
+    #[error("{option}: tolerance '{given}' is not a positive number")]
     ReferenceTol {
+        /// The option.
+        option: &'static str,
         /// The tolerance as given.
         given: String,
     },
-    /// In `--reference`.
-    #[error("--reference")]
-    Reference(#[source] Box<CompareError>),
+    /// In a `VARIANT:TOL` option: the variant.
+    #[error("{0}")]
+    Reference(&'static str, #[source] Box<CompareError>),
+    /// `--scaling-solvers` is empty.
+    #[error("--scaling-solvers: empty list")]
+    ScalingSolversEmpty,
     /// The prepared state of `--kneading` could not be read.
     #[error("--kneading {}", .path.display())]
     KneadingState {

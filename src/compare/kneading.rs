@@ -162,10 +162,16 @@ pub fn run_one(state: &State, seg: &Segment, name: &str, tol: f64) -> Result<Run
     })
 }
 
-/// Parse `VARIANT:TOL` (e.g. `clarabel:1e-9`).
+/// Parse `--reference VARIANT:TOL` (e.g. `clarabel:1e-9`).
 pub fn parse_reference(s: &str) -> Result<(String, f64)> {
+    parse_variant_tol("--reference", s)
+}
+
+/// Parse `VARIANT:TOL` given to `option` (errors name the option).
+pub fn parse_variant_tol(option: &'static str, s: &str) -> Result<(String, f64)> {
     let Some((v, t)) = s.rsplit_once(':') else {
         return Err(CompareError::ReferenceFormat {
+            option,
             given: s.to_string(),
         });
     };
@@ -175,9 +181,10 @@ pub fn parse_reference(s: &str) -> Result<(String, f64)> {
         .ok()
         .filter(|x: &f64| x.is_finite() && *x > 0.0)
         .ok_or_else(|| CompareError::ReferenceTol {
+            option,
             given: t.to_string(),
         })?;
-    parse_variant(v, tol).map_err(|e| CompareError::Reference(Box::new(e)))?;
+    parse_variant(v, tol).map_err(|e| CompareError::Reference(option, Box::new(e)))?;
     Ok((v.trim().to_string(), tol))
 }
 

@@ -4,8 +4,9 @@
 //! tolerance, timing each step (`step_s`: median wall time of a whole step — detection,
 //! assembly, solve, integration); then record the next step's problem with its warm start and
 //! time on it, each once (a point is one solve, since large solves are long):
-//! NSGS 100 fixed sweeps (`sweep_s` = time/100), NSGS warm and cold to 1e-4, Clarabel exact and
-//! relaxed to 1e-6 (primal form, qdldl). Peak RSS (`VmHWM` of /proc/self/status) is only
+//! NSGS 100 fixed sweeps (`sweep_s` = time/100), then each solver of the list at its tolerance
+//! ([`DEFAULT_SOLVERS`]: NSGS warm and cold to 1e-4, Clarabel exact and relaxed to 1e-6;
+//! `kneader compare --scaling-solvers newton:1e-10,nsgs-f3:1e-4` for others). Peak RSS (`VmHWM` of /proc/self/status) is only
 //! meaningful per process, so `kneader compare --scaling` runs each N in a child process.
 //!
 //! The exponent is the least-squares slope of log(time) against log(N).
@@ -22,6 +23,24 @@ use std::time::Instant;
 
 /// Columns of one scaling line.
 pub const COLUMNS: &str = "discs,contacts,rows,step_s,sweep_s,solver,tol,status,iterations,residual_exact,time_s,peak_rss_mb";
+
+/// Solvers and tolerances of the scaling study unless `--scaling-solvers` says otherwise (a
+/// fixed accuracy per family).
+pub const DEFAULT_SOLVERS: &str = "nsgs:1e-4,nsgs-cold:1e-4,clarabel:1e-6,clarabel-relaxed:1e-6";
+
+/// Parse the scaling study's solver list `VARIANT:TOL,...` (each variant checked).
+pub fn parse_solvers(s: &str) -> Result<Vec<(String, f64)>> {
+    let v = s
+        .split(',')
+        .map(str::trim)
+        .filter(|x| !x.is_empty())
+        .map(|x| super::kneading::parse_variant_tol("--scaling-solvers", x))
+        .collect::<Result<Vec<_>>>()?;
+    if v.is_empty() {
+        return Err(CompareError::ScalingSolversEmpty);
+    }
+    Ok(v)
+}
 
 /// Peak resident set size of this process in MB (`VmHWM`), NaN where unavailable.
 pub fn peak_rss_mb() -> f64 {
@@ -97,7 +116,7 @@ impl ScalingRow {
 }
 
 /// Measure one state: one row per solver.
-pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<ScalingRow>> {
+pub fn measure(init: &Path, skip: u64, solvers: &[(String, f64)]) -> Result<Vec<ScalingRow>> {
     let state = State::read(init).map_err(|source| CompareError::InitState {
         path: init.to_path_buf(),
         source,
@@ -121,7 +140,8 @@ pub fn measure(init: &Path, skip: u64, solvers: &[(&str, f64)]) -> Result<Vec<Sc
     s.solve(&p, &mut r)?;
     let sweep_s = t0.elapsed().as_secs_f64() / 100.0;
     let mut out = Vec::new();
-    for &(name, tol) in solvers {
+    for (name, tol) in solvers {
+        let (name, tol) = (name.as_str(), *tol);
         let cfg = parse_variant(name, tol)?;
         let mut solver = cfg.build()?;
         r.copy_from_slice(&warm);
