@@ -262,8 +262,9 @@ pub enum ExperimentError {
     Series {
         /// The file.
         path: PathBuf,
-        /// The reason.
-        reason: String,
+        /// The reason (part of the message, not a source, so the message reads the same printed
+        /// alone or with its causes).
+        reason: crate::knead::observe::SeriesError,
     },
     /// A `run.toml` that does not parse.
     #[error("{}: malformed", .path.display())]

@@ -25,6 +25,7 @@ use crate::engine::observables::{box_stress, coordination, love_weber_stress};
 use crate::engine::world::StepReport;
 use crate::engine::world::World;
 use ccp_solvers::{N, Status};
+use serde::{Deserialize, Serialize};
 
 /// Fabric tensor of force-carrying disc–disc contacts.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -104,201 +105,185 @@ pub const COLUMNS: [&str; 33] = [
 ];
 
 /// Columns of `series.csv` before the contact-law columns existed (still read; the missing
-/// columns read as 0).
+/// columns read as 0, the fields' `serde(default)`).
 const COLUMNS_V1: usize = 28;
 
 /// One sample: block means (see the module docs). Stresses `sigma_*`, `lw_*` are reduced
 /// (σ·r/F_c); `*_raw` are force per length.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// A row of `series.csv` by column name ([`COLUMNS`]; a test checks the serde names against it).
+/// Floats are written with `Display` (`display_f64`), not the csv crate's own float format
+/// (ryu: `1.0`, `1e-10`), so that the files stay byte-identical to those written before.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SampleRow {
     /// Block-centre time (units 1/|ε̇|).
+    #[serde(serialize_with = "display_f64")]
     pub t: f64,
     /// t / T.
+    #[serde(rename = "t_over_T", serialize_with = "display_f64")]
     pub t_over_t: f64,
     /// Natural strain ε_x = ln(L_x/L_0) at `t`.
+    #[serde(serialize_with = "display_f64")]
     pub eps_x: f64,
     /// Box width at the block end.
+    #[serde(serialize_with = "display_f64")]
     pub lx: f64,
     /// Box height at the block end.
+    #[serde(serialize_with = "display_f64")]
     pub ly: f64,
     /// Largest `|L_x L_y − L_0²| / L_0²` over the block (constant-volume check).
+    #[serde(serialize_with = "display_f64")]
     pub area_rel_err: f64,
     /// σ_x r / F_c.
+    #[serde(serialize_with = "display_f64")]
     pub sigma_x: f64,
     /// σ_y r / F_c.
+    #[serde(serialize_with = "display_f64")]
     pub sigma_y: f64,
     /// Love–Weber σ_xx r / F_c.
+    #[serde(serialize_with = "display_f64")]
     pub lw_xx: f64,
     /// Love–Weber σ_yy r / F_c.
+    #[serde(serialize_with = "display_f64")]
     pub lw_yy: f64,
     /// Love–Weber σ_xy r / F_c.
+    #[serde(serialize_with = "display_f64")]
     pub lw_xy: f64,
     /// Love–Weber σ_yx r / F_c.
+    #[serde(serialize_with = "display_f64")]
     pub lw_yx: f64,
     /// σ_x (force/length).
+    #[serde(serialize_with = "display_f64")]
     pub sigma_x_raw: f64,
     /// σ_y (force/length).
+    #[serde(serialize_with = "display_f64")]
     pub sigma_y_raw: f64,
     /// Coordination number.
+    #[serde(serialize_with = "display_f64")]
     pub z: f64,
     /// Force-carrying wall contacts per disc.
+    #[serde(serialize_with = "display_f64")]
     pub z_wall: f64,
     /// Fabric anisotropy a.
+    #[serde(serialize_with = "display_f64")]
     pub fabric: f64,
     /// 2(φ_xx − φ_yy).
+    #[serde(serialize_with = "display_f64")]
     pub fabric_dev: f64,
     /// φ_xy.
+    #[serde(serialize_with = "display_f64")]
     pub fabric_xy: f64,
     /// Mean solver iterations per step.
+    #[serde(serialize_with = "display_f64")]
     pub iterations: f64,
     /// Largest iteration count of the block.
+    #[serde(serialize_with = "display_f64")]
     pub iterations_max: f64,
     /// Largest exact-law max-norm residual of the block (`Residuals::exact_max`).
+    #[serde(serialize_with = "display_f64")]
     pub residual: f64,
     /// Worst status of the block.
     pub status: String,
     /// Steps of the block whose solve did not converge.
     pub nonconverged: u64,
     /// Mean number of contacts in the CCP.
+    #[serde(serialize_with = "display_f64")]
     pub contacts: f64,
     /// Largest overlap at the start of a step (length).
+    #[serde(serialize_with = "display_f64")]
     pub max_penetration: f64,
     /// Mean kinetic energy.
+    #[serde(serialize_with = "display_f64")]
     pub kinetic: f64,
     /// Steps in the block.
     pub steps: u64,
     /// Mean cohesion shift updates (extra solves) per step.
+    #[serde(default, serialize_with = "display_f64")]
     pub cohesion_updates: f64,
     /// Steps of the block whose cohesion fixed point did not converge.
+    #[serde(default)]
     pub cohesion_unconverged: u64,
     /// Largest disc–disc overlap at the start of a step (length).
+    #[serde(default, serialize_with = "display_f64")]
     pub disc_overlap: f64,
     /// Largest wall-contact normal force of the block (units F_c).
+    #[serde(default, serialize_with = "display_f64")]
     pub wall_force_max: f64,
     /// Strut steps of the block (a wall-contact force above the strut force).
+    #[serde(default)]
     pub strut_steps: u64,
 }
 
-impl SampleRow {
-    /// The CSV record (shortest round-trip formatting).
-    pub fn record(&self) -> Vec<String> {
-        let f = |x: f64| format!("{x}");
-        vec![
-            f(self.t),
-            f(self.t_over_t),
-            f(self.eps_x),
-            f(self.lx),
-            f(self.ly),
-            f(self.area_rel_err),
-            f(self.sigma_x),
-            f(self.sigma_y),
-            f(self.lw_xx),
-            f(self.lw_yy),
-            f(self.lw_xy),
-            f(self.lw_yx),
-            f(self.sigma_x_raw),
-            f(self.sigma_y_raw),
-            f(self.z),
-            f(self.z_wall),
-            f(self.fabric),
-            f(self.fabric_dev),
-            f(self.fabric_xy),
-            f(self.iterations),
-            f(self.iterations_max),
-            f(self.residual),
-            self.status.clone(),
-            self.nonconverged.to_string(),
-            f(self.contacts),
-            f(self.max_penetration),
-            f(self.kinetic),
-            self.steps.to_string(),
-            f(self.cohesion_updates),
-            self.cohesion_unconverged.to_string(),
-            f(self.disc_overlap),
-            f(self.wall_force_max),
-            self.strut_steps.to_string(),
-        ]
-    }
-
-    /// Parse a record written by [`SampleRow::record`] (`None` on a malformed record).
-    pub fn from_record(r: &csv::StringRecord) -> Option<SampleRow> {
-        if r.len() != COLUMNS.len() && r.len() != COLUMNS_V1 {
-            return None;
-        }
-        let g = |k: usize| r.get(k)?.parse::<f64>().ok();
-        let v2 = r.len() == COLUMNS.len();
-        let gf = |k: usize| if v2 { g(k) } else { Some(0.0) };
-        let gu = |k: usize| {
-            if v2 {
-                r.get(k)?.parse::<u64>().ok()
-            } else {
-                Some(0)
-            }
-        };
-        Some(SampleRow {
-            t: g(0)?,
-            t_over_t: g(1)?,
-            eps_x: g(2)?,
-            lx: g(3)?,
-            ly: g(4)?,
-            area_rel_err: g(5)?,
-            sigma_x: g(6)?,
-            sigma_y: g(7)?,
-            lw_xx: g(8)?,
-            lw_yy: g(9)?,
-            lw_xy: g(10)?,
-            lw_yx: g(11)?,
-            sigma_x_raw: g(12)?,
-            sigma_y_raw: g(13)?,
-            z: g(14)?,
-            z_wall: g(15)?,
-            fabric: g(16)?,
-            fabric_dev: g(17)?,
-            fabric_xy: g(18)?,
-            iterations: g(19)?,
-            iterations_max: g(20)?,
-            residual: g(21)?,
-            status: r.get(22)?.to_string(),
-            nonconverged: r.get(23)?.parse().ok()?,
-            contacts: g(24)?,
-            max_penetration: g(25)?,
-            kinetic: g(26)?,
-            steps: r.get(27)?.parse().ok()?,
-            cohesion_updates: gf(28)?,
-            cohesion_unconverged: gu(29)?,
-            disc_overlap: gf(30)?,
-            wall_force_max: gf(31)?,
-            strut_steps: gu(32)?,
-        })
-    }
+/// Write `x` as `format!("{x}")` (shortest round trip, no exponent), the format of the files.
+fn display_f64<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(x)
 }
 
-/// CSV text of a series.
+/// CSV text of a series (the header is written even without rows).
 pub fn series_csv(rows: &[SampleRow]) -> String {
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
     w.write_record(COLUMNS).expect("in-memory CSV");
     for r in rows {
-        w.write_record(r.record()).expect("in-memory CSV");
+        w.serialize(r).expect("in-memory CSV");
     }
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("CSV is UTF-8")
 }
 
-/// Parse `series.csv` text; the error names the row.
-pub fn parse_series(text: &str) -> Result<Vec<SampleRow>, String> {
+/// Why `series.csv` text does not parse (one line, naming the row where there is one).
+#[derive(Debug, thiserror::Error)]
+pub enum SeriesError {
+    /// The header line cannot be read.
+    #[error("bad header: {0}")]
+    Header(csv::Error),
+    /// The header is neither [`COLUMNS`] nor the older variant.
+    #[error("header differs from the series.csv columns of this version")]
+    Columns,
+    /// A row cannot be read as CSV (e.g. a different number of fields).
+    #[error("row {row}: {error}")]
+    Row {
+        /// 1-based data row.
+        row: usize,
+        /// The csv crate's error.
+        error: csv::Error,
+    },
+    /// A field that does not parse as its column's type.
+    #[error("row {row}: malformed: {error}")]
+    Malformed {
+        /// 1-based data row.
+        row: usize,
+        /// Which field and why.
+        error: csv::DeserializeError,
+    },
+}
+
+/// Parse `series.csv` text (by column name; the older header variant reads its missing
+/// columns as 0).
+pub fn parse_series(text: &str) -> Result<Vec<SampleRow>, SeriesError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(text.as_bytes());
-    let h = rdr.headers().map_err(|e| format!("bad header: {e}"))?;
+    let h = rdr.headers().map_err(SeriesError::Header)?;
     let h: Vec<&str> = h.iter().collect();
     if h != COLUMNS && h[..] != COLUMNS[..COLUMNS_V1] {
-        return Err("header differs from the series.csv columns of this version".into());
+        return Err(SeriesError::Columns);
     }
-    let mut out = Vec::new();
-    for (k, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| format!("row {}: {e}", k + 1))?;
-        out.push(SampleRow::from_record(&rec).ok_or_else(|| format!("row {}: malformed", k + 1))?);
-    }
-    Ok(out)
+    rdr.deserialize()
+        .enumerate()
+        .map(|(k, rec)| {
+            rec.map_err(|error| {
+                let row = k + 1;
+                match error.kind() {
+                    csv::ErrorKind::Deserialize { err, .. } => SeriesError::Malformed {
+                        row,
+                        error: err.clone(),
+                    },
+                    _ => SeriesError::Row { row, error },
+                }
+            })
+        })
+        .collect()
 }
 
 /// Ranking of statuses for "worst of the block" (converged is best).
@@ -466,5 +451,120 @@ impl Accumulator {
         };
         *self = Accumulator::new(self.strut_force);
         row
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row whose fields are all different, with floats that `Display` and ryu write
+    /// differently (`0`, `1e-10`, `3`).
+    fn row() -> SampleRow {
+        SampleRow {
+            t: 0.0,
+            t_over_t: 1e-10,
+            eps_x: -0.25,
+            lx: 3.0,
+            ly: 1.0 / 3.0,
+            area_rel_err: 1e-17,
+            sigma_x: 2.5,
+            sigma_y: -1.5,
+            lw_xx: 4.0,
+            lw_yy: 5.0,
+            lw_xy: 6.0,
+            lw_yx: 7.0,
+            sigma_x_raw: 8.0,
+            sigma_y_raw: 9.0,
+            z: 3.25,
+            z_wall: 0.125,
+            fabric: 0.5,
+            fabric_dev: -0.0625,
+            fabric_xy: 1e20,
+            iterations: 12.5,
+            iterations_max: 40.0,
+            residual: 1.25e-9,
+            status: "max_iterations".into(),
+            nonconverged: 2,
+            contacts: 17.0,
+            max_penetration: 1e-6,
+            kinetic: 0.75,
+            steps: 10,
+            cohesion_updates: 1.5,
+            cohesion_unconverged: 1,
+            disc_overlap: 2e-7,
+            wall_force_max: 11.0,
+            strut_steps: 3,
+        }
+    }
+
+    #[test]
+    fn the_serde_names_are_the_columns() {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(row()).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(text.lines().next().unwrap(), COLUMNS.join(","));
+    }
+
+    #[test]
+    fn floats_are_written_with_display() {
+        let text = series_csv(&[row()]);
+        let fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(
+            &fields[..6],
+            [
+                "0",
+                "0.0000000001",
+                "-0.25",
+                "3",
+                "0.3333333333333333",
+                "0.00000000000000001"
+            ]
+        );
+        assert_eq!(fields[18], "100000000000000000000");
+        assert_eq!(fields[22], "max_iterations");
+    }
+
+    #[test]
+    fn a_series_reads_back_as_written() {
+        let rows = vec![row(), SampleRow { t: 1.0, ..row() }];
+        assert_eq!(parse_series(&series_csv(&rows)).unwrap(), rows);
+        assert_eq!(parse_series(&series_csv(&[])).unwrap(), []);
+    }
+
+    #[test]
+    fn the_older_header_reads_the_missing_columns_as_zero() {
+        let full = series_csv(&[row()]);
+        let v1: String = full
+            .lines()
+            .map(|l| l.split(',').take(COLUMNS_V1).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        let r = parse_series(&v1).unwrap();
+        let want = SampleRow {
+            cohesion_updates: 0.0,
+            cohesion_unconverged: 0,
+            disc_overlap: 0.0,
+            wall_force_max: 0.0,
+            strut_steps: 0,
+            ..row()
+        };
+        assert_eq!(r, [want]);
+    }
+
+    #[test]
+    fn bad_input_is_refused_with_the_row() {
+        let full = series_csv(&[row(), row()]);
+        let other = full.replacen("t_over_T", "t_over_t", 1);
+        assert!(matches!(parse_series(&other), Err(SeriesError::Columns)));
+        let bad = full.replacen("max_iterations,2,", "max_iterations,two,", 2);
+        let bad = bad.replacen("max_iterations,two,", "max_iterations,2,", 1);
+        let e = parse_series(&bad).unwrap_err();
+        assert!(
+            e.to_string().starts_with("row 2: malformed: field 23:"),
+            "{e}"
+        );
+        let short = full + "1,2\n";
+        let e = parse_series(&short).unwrap_err();
+        assert!(matches!(e, SeriesError::Row { row: 3, .. }), "{e}");
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Per run, `runs/<id>/run.toml` (the [`RunRecord`]), `series.csv` (the kneading samples) and
 //! `compaction.csv` (the compaction samples) are read; the CSV files are parsed by
-//! [`parse_series`] (positional, version-checked columns). The runs of one (ν, preparation) must
+//! [`parse_series`] (by column name, version-checked header). The runs of one (ν, preparation) must
 //! share the time grid (same number of samples, same first block).
 //!
 //! - **Block index of the first sample.** The first row of `series.csv` may be a partial block;
