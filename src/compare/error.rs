@@ -14,7 +14,6 @@ use crate::output::OutputError;
 use ccp_solvers::io::IoError;
 use ccp_solvers::{SettingsError, SolveError, UnknownSolver};
 use std::io;
-use std::num::ParseFloatError;
 use std::path::PathBuf;
 use thiserror::Error;
 
@@ -256,24 +255,17 @@ pub enum CompareError {
         /// The problem file.
         file: PathBuf,
     },
-    /// `siconos_solve.py` printed a data line with too few fields.
+    /// `siconos_solve.py` printed a data line that does not read (a column missing or not a
+    /// number).
     #[error("siconos_solve.py {}: unexpected line '{line}'", .file.display())]
     SiconosLine {
         /// The problem file.
         file: PathBuf,
         /// The line.
         line: String,
-    },
-    /// A field of `siconos_solve.py`'s data line is not a number.
-    #[error("siconos_solve.py: field {index} '{value}' is not a number")]
-    SiconosField {
-        /// Field index (0-based).
-        index: usize,
-        /// The field as printed.
-        value: String,
-        /// The reason.
+        /// Which column and why.
         #[source]
-        source: ParseFloatError,
+        source: csv::Error,
     },
     /// A line of a Siconos solution file that does not parse.
     #[error("{}: bad line '{line}'", .path.display())]
@@ -282,6 +274,9 @@ pub enum CompareError {
         path: PathBuf,
         /// The line.
         line: String,
+        /// Which column and why.
+        #[source]
+        source: csv::Error,
     },
     /// A Siconos solution row outside the problem.
     #[error("{}: contact {contact} row {row} out of range", .path.display())]

@@ -21,6 +21,8 @@ use super::{Row, solve_one};
 use ccp_solvers::io::{Storage, siconos_dimension, write_siconos_file};
 use ccp_solvers::nsgs::{NsgsSettings, Order};
 use ccp_solvers::{SolverSpec, residuals};
+use serde::Deserialize;
+use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -124,38 +126,73 @@ pub fn run(
         });
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text
-        .lines()
-        .nth(1)
+    // Only the first data line counts, as the script prints one.
+    let line: SolveLine = csv_rows(&text)
+        .next()
         .ok_or_else(|| CompareError::SiconosNoData {
             file: file.to_path_buf(),
-        })?;
-    // solver,tolerance,iterations,error,time_s,info,solver_residual,nc,storage
-    let f: Vec<&str> = line.split(',').collect();
-    if f.len() < 9 {
-        return Err(CompareError::SiconosLine {
+        })?
+        .map_err(|BadLine { line, source }| CompareError::SiconosLine {
             file: file.to_path_buf(),
-            line: line.to_string(),
-        });
-    }
-    let num = |k: usize| {
-        f[k].trim()
-            .parse::<f64>()
-            .map_err(|source| CompareError::SiconosField {
-                index: k,
-                value: f[k].to_string(),
-                source,
-            })
-    };
+            line,
+            source,
+        })?;
     let r = read_solution(&sol, d, nc)?;
     std::fs::remove_file(&sol).ok();
     Ok(SiconosRun {
         solver: solver.into(),
-        iterations: num(2)? as usize,
-        error: num(3)?,
-        time_s: num(4)?,
-        info: num(5)? as i64,
+        iterations: line.iterations,
+        error: line.error,
+        time_s: line.time_s,
+        info: line.info,
         r,
+    })
+}
+
+/// The data line `siconos_solve.py` prints under its `--header`
+/// (`solver,tolerance,iterations,error,time_s,info,solver_residual,nc,storage`), by column
+/// name; the columns not named here are not used.
+#[derive(Deserialize)]
+struct SolveLine {
+    iterations: usize,
+    error: f64,
+    time_s: f64,
+    info: i64,
+}
+
+/// A line of its `--solution` file, `contact,row,r,u` (`u` is not used).
+#[derive(Deserialize)]
+struct SolutionLine {
+    contact: usize,
+    row: usize,
+    r: f64,
+}
+
+/// A line of the child's CSV that does not read: the line as printed, and why.
+struct BadLine {
+    line: String,
+    source: csv::Error,
+}
+
+/// The data lines of CSV `text` (header first) as `T`, by column name. Flexible, so that a
+/// short line reaches serde and is reported with its text rather than as a length mismatch.
+fn csv_rows<T: DeserializeOwned>(text: &str) -> impl Iterator<Item = Result<T, BadLine>> + '_ {
+    let mut rdr = csv::ReaderBuilder::new()
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    // `text` is UTF-8 and the reader flexible: reading the header cannot fail, an empty
+    // text has an empty one (and no rows).
+    let headers = rdr.headers().cloned().unwrap_or_default();
+    rdr.into_records().map(move |rec| {
+        let rec = rec.map_err(|source| BadLine {
+            line: String::new(),
+            source,
+        })?;
+        rec.deserialize(Some(&headers)).map_err(|source| BadLine {
+            line: rec.iter().collect::<Vec<_>>().join(","),
+            source,
+        })
     })
 }
 
@@ -167,26 +204,20 @@ fn read_solution(path: &Path, d: usize, nc: usize) -> Result<Vec<[f64; 3]>> {
     })?;
     let mut r = vec![[0.0; 3]; nc];
     let mut seen = 0;
-    for line in text.lines().skip(1).filter(|l| !l.is_empty()) {
-        let f: Vec<&str> = line.split(',').collect();
-        let (Some(a), Some(k), Some(x)) = (
-            f.first().and_then(|s| s.parse::<usize>().ok()),
-            f.get(1).and_then(|s| s.parse::<usize>().ok()),
-            f.get(2).and_then(|s| s.parse::<f64>().ok()),
-        ) else {
-            return Err(CompareError::SolutionLine {
-                path: path.to_path_buf(),
-                line: line.to_string(),
-            });
-        };
-        if a >= nc || k >= d {
+    for line in csv_rows::<SolutionLine>(&text) {
+        let l = line.map_err(|BadLine { line, source }| CompareError::SolutionLine {
+            path: path.to_path_buf(),
+            line,
+            source,
+        })?;
+        if l.contact >= nc || l.row >= d {
             return Err(CompareError::SolutionRange {
                 path: path.to_path_buf(),
-                contact: a,
-                row: k,
+                contact: l.contact,
+                row: l.row,
             });
         }
-        r[a][k] = x;
+        r[l.contact][l.row] = l.r;
         seen += 1;
     }
     if seen != d * nc {
@@ -279,4 +310,35 @@ pub fn matched_nsgs(
 /// Dimension a problem is exported with.
 pub fn dimension(rec: &Recorded) -> usize {
     siconos_dimension(&rec.ccp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_script_line_is_read_by_column_name() {
+        let text = "solver,tolerance,iterations,error,time_s,info,solver_residual,nc,storage\n\
+                    F2D_NSGS,1e-06,17,3.5e-07,1.25e-03,0,3.5e-07,4,dense\n";
+        let l: SolveLine = csv_rows(text).next().unwrap().ok().unwrap();
+        assert_eq!(
+            (l.iterations, l.error, l.time_s, l.info),
+            (17, 3.5e-7, 1.25e-3, 0)
+        );
+        // Another column order reads the same.
+        let text = "info,time_s,error,iterations\n1,2.5,0.5,9\n";
+        let l: SolveLine = csv_rows(text).next().unwrap().ok().unwrap();
+        assert_eq!((l.iterations, l.error, l.time_s, l.info), (9, 0.5, 2.5, 1));
+    }
+
+    #[test]
+    fn a_bad_line_is_reported_with_its_text() {
+        let bad = |text: &str| match csv_rows::<SolutionLine>(text).nth(1).unwrap() {
+            Ok(_) => panic!("{text:?} read"),
+            Err(b) => b.line,
+        };
+        assert_eq!(bad("contact,row,r,u\n0,0,1.5,0\n0,1,x,0\n"), "0,1,x,0");
+        assert_eq!(bad("contact,row,r,u\n0,0,1.5,0\n0,1\n"), "0,1");
+        assert!(csv_rows::<SolveLine>("").next().is_none());
+    }
 }
