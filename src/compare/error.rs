@@ -173,7 +173,7 @@ pub enum CompareError {
     },
     /// `--wall-stiffness` makes the physics invalid.
     #[error("--wall-stiffness: {0}")]
-    WallStiffness(String),
+    WallStiffness(crate::knead::physics::PhysicsError),
     /// A world without a box (volume fraction undefined).
     #[error("the world has no box")]
     WorldNoBox,
@@ -189,7 +189,7 @@ pub enum CompareError {
     },
     /// `--ic` makes the physics invalid.
     #[error("--ic: {0}")]
-    Ic(String),
+    Ic(crate::knead::physics::PhysicsError),
     /// `--steps 0`.
     #[error("--steps must be at least 1")]
     Steps,
@@ -201,7 +201,7 @@ pub enum CompareError {
     Amplitude(#[source] SignalError),
     /// A time step off the kneading grid.
     #[error("--dt: {0}")]
-    Dt(String),
+    Dt(crate::knead::run::StepsPerPeriodError),
     /// The state to knead has no box.
     #[error("the initial state has no box")]
     StateNoBox,
@@ -311,8 +311,8 @@ pub enum CompareError {
     Plot {
         /// The figure file.
         path: PathBuf,
-        /// The backend's message.
-        message: String,
+        /// The backend's message (part of the message, not a source).
+        message: crate::plot::DrawError,
     },
 }
 

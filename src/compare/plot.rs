@@ -7,6 +7,7 @@
 
 use super::error::CompareError;
 use super::{Row, median, quantile};
+use crate::plot::DrawError;
 use crate::plot::stress::PALETTE;
 use plotters::prelude::*;
 use std::path::Path;
@@ -85,12 +86,11 @@ fn draw<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     cs: &[WpCurve],
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: &dyn std::fmt::Display| e.to_string();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
     for c in cs {
         for p in &c.points {
@@ -107,16 +107,14 @@ where
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(|x| e(&x))?;
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|v| format!("{v:.0e}"))
         .y_label_formatter(&|v| format!("{v:.0e}"))
-        .draw()
-        .map_err(|x| e(&x))?;
+        .draw()?;
     for (k, c) in cs.iter().enumerate() {
         let col = colour(k);
         let style = ShapeStyle {
@@ -128,25 +126,18 @@ where
             .draw_series(LineSeries::new(
                 c.points.iter().map(|p| (p[0], p[3])),
                 style,
-            ))
-            .map_err(|x| e(&x))?
+            ))?
             .label(c.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        chart
-            .draw_series(c.points.iter().map(|p| Circle::new((p[0], p[3]), 3, style)))
-            .map_err(|x| e(&x))?;
+        chart.draw_series(c.points.iter().map(|p| Circle::new((p[0], p[3]), 3, style)))?;
         let thin = ShapeStyle {
             color: col.mix(0.6),
             filled: false,
             stroke_width: 1,
         };
         for p in &c.points {
-            chart
-                .draw_series(LineSeries::new(vec![(p[0], p[4]), (p[0], p[5])], thin))
-                .map_err(|x| e(&x))?;
-            chart
-                .draw_series(LineSeries::new(vec![(p[1], p[3]), (p[2], p[3])], thin))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(LineSeries::new(vec![(p[0], p[4]), (p[0], p[5])], thin))?;
+            chart.draw_series(LineSeries::new(vec![(p[1], p[3]), (p[2], p[3])], thin))?;
         }
     }
     chart
@@ -155,9 +146,8 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))
+        .draw()?;
+    Ok(root.present()?)
 }
 
 /// Write `stem.svg` and `stem.png`.

@@ -44,23 +44,43 @@ pub struct Siconos {
 }
 
 impl Siconos {
-    /// `Err(reason)` when the interpreter, the script or the `siconos.numerics` module is missing.
-    pub fn check(&self) -> Result<(), String> {
+    /// `Err(why)` when the interpreter, the script or the `siconos.numerics` module is missing.
+    pub fn check(&self) -> Result<(), Unavailable> {
         if !self.script.is_file() {
-            return Err(format!("{} not found", self.script.display()));
+            return Err(Unavailable::NoScript(self.script.clone()));
         }
         match Command::new(&self.python)
             .args(["-c", "import siconos.numerics"])
             .output()
         {
-            Err(e) => Err(format!("cannot run {}: {e}", self.python.display())),
-            Ok(o) if !o.status.success() => Err(format!(
-                "{} cannot import siconos.numerics (install python3-siconos)",
-                self.python.display()
-            )),
+            Err(error) => Err(Unavailable::Python {
+                python: self.python.clone(),
+                error,
+            }),
+            Ok(o) if !o.status.success() => Err(Unavailable::NoModule(self.python.clone())),
             Ok(_) => Ok(()),
         }
     }
+}
+
+/// Why Siconos cannot be called (`compare --siconos` then skips it, printing this line, so the
+/// cause is part of the message).
+#[derive(Debug, thiserror::Error)]
+pub enum Unavailable {
+    /// The script is not there.
+    #[error("{} not found", .0.display())]
+    NoScript(PathBuf),
+    /// The interpreter cannot be started.
+    #[error("cannot run {}: {error}", .python.display())]
+    Python {
+        /// The interpreter.
+        python: PathBuf,
+        /// Why (part of the message, so not a `source`).
+        error: std::io::Error,
+    },
+    /// `import siconos.numerics` fails.
+    #[error("{} cannot import siconos.numerics (install python3-siconos)", .0.display())]
+    NoModule(PathBuf),
 }
 
 /// Result of one Siconos run.

@@ -60,10 +60,10 @@ pub enum ExperimentError {
     },
     /// Invalid physics (the reason).
     #[error("{0}")]
-    Physics(String),
+    Physics(crate::knead::physics::PhysicsError),
     /// A time step off the kneading grid (the reason).
     #[error("{0}")]
-    StepsPerPeriod(String),
+    StepsPerPeriod(crate::knead::run::StepsPerPeriodError),
     /// Invalid kneading settings, or a kneading step that failed.
     #[error(transparent)]
     Knead(#[from] KneadError),

@@ -13,6 +13,7 @@
 //!   hanging cohesive chain, DLA arm (with its statically determinate load limit),
 //!   overlapping lattice;
 //! - [`runner`]: building the world, stepping, sampling and judging checks, statistics;
+//!   [`setup`]: why a run cannot start or a check has no target;
 //! - [`report`]: `hardcases.csv` and `hardcases.md`;
 //! - [`parts`]: `hardcases.toml`, the results of a suite or of part of it (`--runs a..b`), and
 //!   the merge of parts into the whole suite's report (`kneader aggregate`).
@@ -26,6 +27,7 @@ pub mod generators;
 pub mod parts;
 pub mod report;
 pub mod runner;
+pub mod setup;
 
 pub use case::{CaseError, CaseInstance, Size, load_case};
 pub use runner::{CaseResult, run_case};

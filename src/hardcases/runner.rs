@@ -20,8 +20,9 @@
 //! created. Exceptions that are physics, not error: cohesion does work `≤ F_c d` per closing
 //! contact, and the gap term pushes initial overlaps apart (overlap recovery).
 
-use super::case::{CaseError, CaseInstance, CheckSpec, Op, Quantity, Select, Target};
+use super::case::{CaseInstance, CheckSpec, Op, Quantity, Select, Target};
 use super::generators::{Marks, generate};
+use super::setup::SetupError;
 use crate::engine::contacts::Partner;
 use crate::engine::observables::box_stress;
 use crate::engine::particles::DiscSpec;
@@ -157,10 +158,10 @@ impl CaseResult {
 
 /// Build the world of a case: scene keys, then the generator, then the offset; validated
 /// (overlaps allowed when the case or its generator says so).
-pub fn build_world(case: &CaseInstance) -> Result<(World, Marks), String> {
+pub fn build_world(case: &CaseInstance) -> Result<(World, Marks), SetupError> {
     let mut file: SceneFile = case.scene.clone();
     let discs = std::mem::take(&mut file.discs);
-    let scene = Scene::from_file(&file).map_err(|e| format!("scene: {e}"))?;
+    let scene = Scene::from_file(&file).map_err(SetupError::Scene)?;
     let mut w = scene.world;
     for d in &discs {
         w.add_disc(DiscSpec {
@@ -179,7 +180,7 @@ pub fn build_world(case: &CaseInstance) -> Result<(World, Marks), String> {
     }
     let (mut marks, mut overlaps) = (Marks::default(), case.allow_overlaps);
     if let Some(g) = &case.generator {
-        let (m, o) = generate(g, &mut w).map_err(|e| e.to_string())?;
+        let (m, o) = generate(g, &mut w).map_err(SetupError::Generator)?;
         marks = m;
         overlaps |= o;
     }
@@ -197,10 +198,10 @@ pub fn build_world(case: &CaseInstance) -> Result<(World, Marks), String> {
     match w.validate() {
         Ok(()) => {}
         Err(WorldError::DiscOverlap { .. } | WorldError::WallOverlap { .. }) if overlaps => {}
-        Err(e) => return Err(e.to_string()),
+        Err(e) => return Err(SetupError::World(e)),
     }
     if w.discs.is_empty() {
-        return Err("the case has no discs".into());
+        return Err(SetupError::NoDiscs);
     }
     Ok((w, marks))
 }
@@ -220,18 +221,26 @@ fn select(
     sel: &Select,
     marks: &std::collections::BTreeMap<String, Vec<usize>>,
     n: usize,
-    what: &str,
-) -> Result<Vec<usize>, String> {
+    what: &'static str,
+) -> Result<Vec<usize>, SetupError> {
     let v = match sel {
         Select::Mark(s) if s == "all" => (0..n).collect(),
         Select::Mark(s) => marks.get(s).cloned().ok_or_else(|| {
             let known: Vec<&str> = marks.keys().map(|k| k.as_str()).collect();
-            format!("no {what} mark '{s}' (marks: all, {})", known.join(", "))
+            SetupError::NoMark {
+                what,
+                name: s.clone(),
+                known: known.join(", "),
+            }
         })?,
         Select::Indices(v) => v.clone(),
     };
     if let Some(&bad) = v.iter().find(|&&k| k >= n) {
-        return Err(format!("{what} {bad} does not exist ({n} {what}s)"));
+        return Err(SetupError::NoSuch {
+            what,
+            index: bad,
+            n,
+        });
     }
     Ok(v)
 }
@@ -291,7 +300,7 @@ fn contact_force_on(w: &World, k: usize) -> [f64; 2] {
 /// the bound is then the natural yardstick, not a theorem.) Requirements, checked: no gravity or
 /// loads, discs at rest, no overlap with a wall, and the expansion must not run into a wall
 /// within the step.
-fn push_out_bound(w: &World) -> Result<f64, String> {
+fn push_out_bound(w: &World) -> Result<f64, SetupError> {
     let d = &w.discs;
     let free: Vec<usize> = (0..d.len()).filter(|&i| !d.fixed[i]).collect();
     if w.gravity != [0.0, 0.0]
@@ -299,13 +308,19 @@ fn push_out_bound(w: &World) -> Result<f64, String> {
             .iter()
             .any(|&i| d.fx[i] != 0.0 || d.fy[i] != 0.0 || d.torque[i] != 0.0)
     {
-        return Err("kinetic_energy_over_bound needs no gravity and no loads".into());
+        return Err(SetupError::Needs {
+            quantity: Quantity::KineticEnergyOverBound.as_str(),
+            what: "no gravity and no loads",
+        });
     }
     if free
         .iter()
         .any(|&i| d.vx[i] != 0.0 || d.vy[i] != 0.0 || d.omega[i] != 0.0)
     {
-        return Err("kinetic_energy_over_bound needs discs at rest".into());
+        return Err(SetupError::Needs {
+            quantity: Quantity::KineticEnergyOverBound.as_str(),
+            what: "discs at rest",
+        });
     }
     let mut pairs = Vec::new();
     crate::engine::grid::CellGrid::new().candidate_pairs(&d.x, &d.y, &d.r, 0.0, &mut pairs);
@@ -330,9 +345,7 @@ fn push_out_bound(w: &World) -> Result<f64, String> {
             let approach =
                 -((d.x[i] - xc[0]) * wall.normal[0] + (d.y[i] - xc[1]) * wall.normal[1]) * s;
             if gap < 0.0 || approach > gap {
-                return Err(format!(
-                    "kinetic_energy_over_bound: disc {i} overlaps wall {k} or the clearing expansion runs into it"
-                ));
+                return Err(SetupError::ExpansionHitsWall { disc: i, wall: k });
             }
         }
     }
@@ -347,26 +360,32 @@ fn push_out_bound(w: &World) -> Result<f64, String> {
 }
 
 impl Probe {
-    fn new(spec: &CheckSpec, w: &World, marks: &Marks) -> Result<Probe, String> {
+    fn new(spec: &CheckSpec, w: &World, marks: &Marks) -> Result<Probe, SetupError> {
         let discs = select(&spec.discs, &marks.discs, w.discs.len(), "disc")?;
         let walls = select(&spec.walls, &marks.walls, w.walls.len(), "wall")?;
         let q = spec.quantity;
-        let one = |v: &Vec<usize>, what: &str| {
+        let one = |v: &Vec<usize>, what: &'static str| {
             if v.len() == 1 {
                 Ok(())
             } else {
-                Err(format!(
-                    "{} needs exactly one {what}, the selection has {}",
-                    q.as_str(),
-                    v.len()
-                ))
+                Err(SetupError::NotOne {
+                    quantity: q.as_str(),
+                    what,
+                    n: v.len(),
+                })
             }
+        };
+        let needs = |what: &'static str| {
+            Err(SetupError::Needs {
+                quantity: q.as_str(),
+                what,
+            })
         };
         let mut scale = 1.0;
         match q {
             Quantity::WallForce | Quantity::SupportForce => {
                 if gravity_dir(w).is_none() {
-                    return Err(format!("{} needs gravity", q.as_str()));
+                    return needs("gravity");
                 }
                 if q == Quantity::SupportForce {
                     one(&discs, "disc")?;
@@ -376,7 +395,7 @@ impl Probe {
                 let f = external_force(w);
                 scale = f[0].hypot(f[1]);
                 if scale == 0.0 {
-                    return Err("wall_force_balance needs a non-zero external force".into());
+                    return needs("a non-zero external force");
                 }
             }
             Quantity::Acceleration => {
@@ -385,22 +404,22 @@ impl Probe {
             }
             Quantity::GapOverRange => {
                 if discs.len() != 2 {
-                    return Err("gap_over_range needs exactly two discs".into());
+                    return needs("exactly two discs");
                 }
                 scale = w.material.cohesion_range;
                 if scale <= 0.0 {
-                    return Err("gap_over_range needs material.cohesion_range > 0".into());
+                    return needs("material.cohesion_range > 0");
                 }
             }
             Quantity::KineticEnergyOverBound => {
                 scale = push_out_bound(w)?;
                 if scale <= 0.0 {
-                    return Err("kinetic_energy_over_bound needs initial overlaps".into());
+                    return needs("initial overlaps");
                 }
             }
             Quantity::StressOverCohesion => {
                 if w.box_walls.is_none() || w.material.cohesion <= 0.0 {
-                    return Err("stress_over_cohesion needs a box and material.cohesion > 0".into());
+                    return needs("a box and material.cohesion > 0");
                 }
                 scale = w.material.cohesion;
             }
@@ -507,7 +526,11 @@ impl Probe {
 }
 
 /// The analytic target of a quantity on world `w` (initial state), or why there is none.
-fn analytic(p: &Probe, w: &World, metrics: &mut BTreeMap<String, String>) -> Result<f64, String> {
+fn analytic(
+    p: &Probe,
+    w: &World,
+    metrics: &mut BTreeMap<String, String>,
+) -> Result<f64, SetupError> {
     let d = &w.discs;
     match p.spec.quantity {
         Quantity::WallForce => {
@@ -527,7 +550,7 @@ fn analytic(p: &Probe, w: &World, metrics: &mut BTreeMap<String, String>) -> Res
             let gv = w.gravity;
             let gn = -(gv[0] * n[0] + gv[1] * n[1]);
             if gn <= 0.0 {
-                return Err("acceleration: gravity does not press the disc on the wall".into());
+                return Err(SetupError::NotPressed);
             }
             let gt = [gv[0] + gn * n[0], gv[1] + gn * n[1]];
             let gtn = gt[0].hypot(gt[1]);
@@ -549,7 +572,7 @@ fn analytic(p: &Probe, w: &World, metrics: &mut BTreeMap<String, String>) -> Res
                 0.0
             })
         }
-        q => Err(format!("{} has no analytic target", q.as_str())),
+        q => Err(SetupError::NoAnalytic(q.as_str())),
     }
 }
 
@@ -577,7 +600,7 @@ fn simulate(
     case: &CaseInstance,
     solver: &SolverSpec,
     budget: Option<f64>,
-) -> Result<Finished, String> {
+) -> Result<Finished, SetupError> {
     let (world0, marks) = build_world(case)?;
     let mut probes = case
         .checks
@@ -586,7 +609,7 @@ fn simulate(
         .collect::<Result<Vec<_>, _>>()?;
     let mut solver = case_solver(case, solver)
         .build()
-        .map_err(|e| format!("solver: {e}"))?;
+        .map_err(SetupError::Solver)?;
     let mut w = world0.clone();
     let steps = case.scene.time.steps;
     let budget = match (budget, case.time_budget_s) {
@@ -776,7 +799,7 @@ pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -
     }
     let completed = fin.failure.is_none();
     // Reference runs, one per distinct override table.
-    let mut refs: BTreeMap<String, Result<Finished, String>> = BTreeMap::new();
+    let mut refs: BTreeMap<String, Result<Finished, SetupError>> = BTreeMap::new();
     let mut checks = Vec::new();
     for p in &fin.probes {
         let spec = &p.spec;
@@ -789,12 +812,10 @@ pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -
             let over = spec.reference.clone().unwrap_or_default();
             let key = over.to_string();
             let entry = refs.entry(key).or_insert_with(|| {
-                let r = case
-                    .reference(&over)
-                    .map_err(|e: CaseError| e.to_string())?;
+                let r = case.reference(&over).map_err(SetupError::Reference)?;
                 let f = simulate(&r, solver, budget)?;
                 match &f.failure {
-                    Some(e) => Err(format!("reference run failed: {e}")),
+                    Some(e) => Err(SetupError::ReferenceFailed(e.clone())),
                     None => Ok(f),
                 }
             });
@@ -807,7 +828,7 @@ pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -
                     );
                     reference = Some(f)
                 }
-                Err(e) => note = e.clone(),
+                Err(e) => note = e.to_string(),
             }
         }
         if spec.quantity == Quantity::DeviationFromReference {
@@ -837,7 +858,7 @@ pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -
             Target::Analytic => match analytic(p, &fin.world0, &mut metrics) {
                 Ok(t) => t,
                 Err(e) => {
-                    note = e;
+                    note = e.to_string();
                     f64::NAN
                 }
             },

@@ -129,12 +129,9 @@ impl KneadPhysics {
     }
 
     /// Check the parameters (bad input → message naming the parameter).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), PhysicsError> {
         if !(self.ic.is_finite() && self.ic > 0.0) {
-            return Err(format!(
-                "rate number I_c = {} must be finite and > 0",
-                self.ic
-            ));
+            return Err(PhysicsError::RateNumber(self.ic));
         }
         for (k, v) in [
             ("mu", self.mu),
@@ -143,11 +140,30 @@ impl KneadPhysics {
             ("wall stiffness", self.wall_stiffness),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{k} = {v} must be finite and >= 0"));
+                return Err(PhysicsError::Negative { name: k, value: v });
             }
         }
         Ok(())
     }
+}
+
+/// A physics parameter out of its range (the message names it).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PhysicsError {
+    /// I_c not finite or not positive.
+    #[error("rate number I_c = {0} must be finite and > 0")]
+    RateNumber(f64),
+    /// A parameter that must be finite and ≥ 0 (μ, μ_R, cohesion range, wall stiffness).
+    #[error("{name} = {value} must be finite and >= 0")]
+    Negative {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A requested F_c that is not finite or not positive.
+    #[error("cohesion F_c = {0} must be finite and > 0 (units rho r^4 eps_dot^2)")]
+    Cohesion(f64),
 }
 
 /// F_c = π / I_c².
@@ -198,11 +214,9 @@ impl CohesionMapping {
 
 /// Map a requested cohesion F_c (paper units) to the simulated rate number (see the module
 /// docs). Errors on a non-finite or non-positive F_c.
-pub fn map_cohesion(fc: f64) -> Result<CohesionMapping, String> {
+pub fn map_cohesion(fc: f64) -> Result<CohesionMapping, PhysicsError> {
     if !(fc.is_finite() && fc > 0.0) {
-        return Err(format!(
-            "cohesion F_c = {fc} must be finite and > 0 (units rho r^4 eps_dot^2)"
-        ));
+        return Err(PhysicsError::Cohesion(fc));
     }
     let ic = ic_of_cohesion(fc);
     let clamped = ic < IC_FLOOR;

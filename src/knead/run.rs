@@ -21,7 +21,7 @@
 use super::drive::{BoxDrive, StepCounts};
 use super::guard::Guarded;
 use super::observe::{Accumulator, SampleRow};
-use super::physics::KneadPhysics;
+use super::physics::{KneadPhysics, PhysicsError};
 use super::signal::KneadSignal;
 use super::state::State;
 use crate::engine::world::{StepError, World, WorldError};
@@ -54,6 +54,9 @@ pub enum KneadError {
     /// Bad settings.
     #[error("{0}")]
     Settings(String),
+    /// Bad physics parameters.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
     /// Bad solver settings.
     // The wrapped error is the source; the binary prints the chain joined with ": ", so the
     // message must not repeat it.
@@ -129,23 +132,33 @@ pub fn build_solver(
     }
 }
 
+/// A time step or sampling interval that gives no kneading grid.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum StepsPerPeriodError {
+    /// dt not finite or not positive.
+    #[error("time step dt = {0} must be finite and > 0 (units 1/|eps_dot|)")]
+    Dt(f64),
+    /// `every` = 0.
+    #[error("sampling interval --every must be at least 1 step")]
+    Every,
+    /// A dt so small that a period has more than 10⁹ steps.
+    #[error("time step dt = {0} gives more than 1e9 steps per period")]
+    TooMany(f64),
+}
+
 /// Steps per period for a requested time step: the smallest multiple of `4·every` with
 /// `T/S ≤ dt`.
-pub fn steps_per_period(period: f64, dt: f64, every: usize) -> Result<usize, String> {
+pub fn steps_per_period(period: f64, dt: f64, every: usize) -> Result<usize, StepsPerPeriodError> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(format!(
-            "time step dt = {dt} must be finite and > 0 (units 1/|eps_dot|)"
-        ));
+        return Err(StepsPerPeriodError::Dt(dt));
     }
     if every == 0 {
-        return Err("sampling interval --every must be at least 1 step".into());
+        return Err(StepsPerPeriodError::Every);
     }
     let q = 4 * every;
     let s = (period / dt / q as f64).ceil().max(1.0);
     if s > 1e9 {
-        return Err(format!(
-            "time step dt = {dt} gives more than 1e9 steps per period"
-        ));
+        return Err(StepsPerPeriodError::TooMany(dt));
     }
     Ok(s as usize * q)
 }
@@ -179,7 +192,7 @@ impl KneadSettings {
             rows,
         )
         .map_err(|e| KneadError::Settings(e.to_string()))?;
-        self.physics.validate().map_err(KneadError::Settings)?;
+        self.physics.validate()?;
         self.solver.validate()?;
         if let Some(g) = self.guard {
             // The tightest level's tolerance tol/10^levels must still be a positive number.

@@ -22,6 +22,27 @@ pub enum PlotError {
     Io(String, String),
 }
 
+/// A plotters drawing error, kept as its message: plotters' error type is generic over the
+/// backend (one figure is drawn on both SVG and bitmap backends), and the writers report it in
+/// [`PlotError::Io`] with the file's name. The `From` impls let the drawing code use `?`.
+#[derive(Debug, Error)]
+#[error("{0}")]
+pub struct DrawError(String);
+
+impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
+    for DrawError
+{
+    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
+        DrawError(e.to_string())
+    }
+}
+
+impl From<PlotError> for DrawError {
+    fn from(e: PlotError) -> Self {
+        DrawError(e.to_string())
+    }
+}
+
 /// Viridis colour map (piecewise-linear through 9 samples of matplotlib's table), t in [0, 1]
 /// (clamped).
 pub fn colormap(t: f64) -> (u8, u8, u8) {

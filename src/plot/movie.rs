@@ -16,9 +16,9 @@
 //! APNG support show the first frame), looped forever, with one 256-colour palette (NeuQuant,
 //! `color_quant`) for all frames, written to a temporary name and renamed.
 
-use super::PlotError;
 use super::network::Network;
 use super::snapshot::{SnapshotOptions, decorate, raster};
+use super::{DrawError, PlotError};
 use crate::engine::world::World;
 use crate::frame::Frame;
 use crate::prepare::{DiscInit, Rect};
@@ -183,10 +183,11 @@ pub fn write_apng(
         let (mut buf, l, _) = raster(&discs_of(f), &f.bbox().expect("box"), &opts, Some((w, h)))?;
         {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            decorate(&root, &l, &opts).map_err(&err)?;
+            decorate(&root, &l, &opts).map_err(|e| err(e.to_string()))?;
             let inset = root.clone().shrink((pw as i32, 10), (INSET_W - 10, h - 20));
             let now = f.time / period;
-            draw_inset(&inset, curves, now, (t0, t1), eps_range, sig_range).map_err(&err)?;
+            draw_inset(&inset, curves, now, (t0, t1), eps_range, sig_range)
+                .map_err(|e| err(e.to_string()))?;
             root.present().map_err(|e| err(e.to_string()))?;
         }
         Ok(buf)
@@ -245,8 +246,7 @@ fn draw_inset<DB: DrawingBackend>(
     (t0, t1): (f64, f64),
     eps: (f64, f64),
     sig: (f64, f64),
-) -> Result<(), String> {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+) -> Result<(), DrawError> {
     let parts = area.split_evenly((2, 1));
     let upto = |y: &[f64]| -> Vec<(f64, f64)> {
         c.t_over_t
@@ -284,8 +284,7 @@ fn draw_inset<DB: DrawingBackend>(
             .margin(8)
             .x_label_area_size(34)
             .y_label_area_size(58)
-            .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(e)?;
+            .build_cartesian_2d(t0..t1, y0..y1)?;
         chart
             .configure_mesh()
             .x_desc("t / T")
@@ -295,42 +294,33 @@ fn draw_inset<DB: DrawingBackend>(
             .axis_desc_style(("sans-serif", 13))
             .x_labels(6)
             .y_labels(5)
-            .draw()
-            .map_err(e)?;
+            .draw()?;
         for (label, y, col) in series {
             // The whole period faint, the part so far bold.
-            chart
-                .draw_series(LineSeries::new(all(y), col.mix(0.18).stroke_width(1)))
-                .map_err(e)?;
+            chart.draw_series(LineSeries::new(all(y), col.mix(0.18).stroke_width(1)))?;
             let so_far = upto(y);
             let last = so_far.last().copied();
             chart
-                .draw_series(LineSeries::new(so_far, col.stroke_width(2)))
-                .map_err(e)?
+                .draw_series(LineSeries::new(so_far, col.stroke_width(2)))?
                 .label(label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
                 });
             if let Some(p) = last {
-                chart
-                    .draw_series(std::iter::once(Circle::new(p, 3, col.filled())))
-                    .map_err(e)?;
+                chart.draw_series(std::iter::once(Circle::new(p, 3, col.filled())))?;
             }
         }
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(now, y0), (now, y1)],
-                BLACK.mix(0.4).stroke_width(1),
-            )))
-            .map_err(e)?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(now, y0), (now, y1)],
+            BLACK.mix(0.4).stroke_width(1),
+        )))?;
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.3))
             .label_font(("sans-serif", 12))
             .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(e)?;
+            .draw()?;
     }
     Ok(())
 }

@@ -14,7 +14,7 @@
 //!   and encode the PNG.
 
 use super::network::{self, Canvas, LEGEND_W, Network, Widths};
-use super::{PlotError, colormap};
+use super::{DrawError, PlotError, colormap};
 use crate::prepare::{DiscInit, Rect};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -472,22 +472,20 @@ pub(crate) fn decorate<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     l: &Layout,
     opts: &SnapshotOptions,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let (bx0, by0, bx1, by1) = l.box_px();
     let frame = [
         (bx0.round() as i32, by0.round() as i32),
         (bx1.round() as i32, by1.round() as i32),
     ];
-    root.draw(&Rectangle::new(frame, BLACK.stroke_width(2)))
-        .map_err(|e| e.to_string())?;
+    root.draw(&Rectangle::new(frame, BLACK.stroke_width(2)))?;
     let font = |size: f64| ("sans-serif", size).into_font().color(&BLACK);
     if !opts.title.is_empty() {
         root.draw(&Text::new(
             opts.title.clone(),
             (l.ox as i32, (l.oy - l.title_h + 4.0) as i32),
             font(16.0),
-        ))
-        .map_err(|e| e.to_string())?;
+        ))?;
     }
     let mut right = l.right_x();
     if let Some((lo, hi)) = l.bar {
@@ -497,32 +495,26 @@ pub(crate) fn decorate<DB: DrawingBackend>(
         root.draw(&Rectangle::new(
             [(bx - 22, by), (bx - 4, by + bh)],
             BLACK.stroke_width(1),
-        ))
-        .map_err(|e| e.to_string())?;
-        root.draw(&Text::new(fmt_value(hi), (bx, by), font(12.0)))
-            .map_err(|e| e.to_string())?;
-        root.draw(&Text::new(fmt_value(lo), (bx, by + bh - 12), font(12.0)))
-            .map_err(|e| e.to_string())?;
+        ))?;
+        root.draw(&Text::new(fmt_value(hi), (bx, by), font(12.0)))?;
+        root.draw(&Text::new(fmt_value(lo), (bx, by + bh - 12), font(12.0)))?;
         root.draw(&Text::new(
             opts.value_label.clone(),
             (bx, by + bh / 2),
             font(12.0),
-        ))
-        .map_err(|e| e.to_string())?;
+        ))?;
         right += 110.0;
     }
     if let (Some(net), Some(wd)) = (&opts.network, &l.widths) {
         let (head, entries) = network::legend(net, wd);
-        root.draw(&Text::new(head, (right as i32, l.oy as i32), font(13.0)))
-            .map_err(|e| e.to_string())?;
+        root.draw(&Text::new(head, (right as i32, l.oy as i32), font(13.0)))?;
         for (k, e) in entries.iter().enumerate() {
             let y = l.oy + 36.0 + 26.0 * k as f64;
             root.draw(&Text::new(
                 e.label.clone(),
                 ((right + 44.0) as i32, (y - 7.0) as i32),
                 font(12.0),
-            ))
-            .map_err(|e| e.to_string())?;
+            ))?;
         }
     }
     Ok(())
@@ -542,7 +534,7 @@ pub fn write_png(
         .blit_bitmap((0, 0), (w, h), &buf)
         .map_err(|e| err(e.to_string()))?;
     let root = backend.into_drawing_area();
-    decorate(&root, &l, opts).map_err(err)?;
+    decorate(&root, &l, opts).map_err(|e| err(e.to_string()))?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }

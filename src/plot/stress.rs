@@ -5,7 +5,7 @@
 //! marker lines (e.g. t = 0, the start of constant-volume kneading). [`write_figure`] writes the
 //! same figure as SVG and PNG (plotters, sans-serif font).
 
-use super::PlotError;
+use super::{DrawError, PlotError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -99,15 +99,14 @@ fn range_of(panel: &Panel) -> Result<(Span, Span), PlotError> {
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
-) -> Result<(), String> {
-    let ((x0, x1), (y0, y1)) = range_of(panel).map_err(|e| e.to_string())?;
+) -> Result<(), DrawError> {
+    let ((x0, x1), (y0, y1)) = range_of(panel)?;
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
@@ -115,17 +114,14 @@ fn draw_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 15))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for &v in &panel.vlines {
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(v, y0), (v, y1)],
-                4,
-                4,
-                BLACK.mix(0.5).stroke_width(1),
-            ))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(DashedLineSeries::new(
+            vec![(v, y0), (v, y1)],
+            4,
+            4,
+            BLACK.mix(0.5).stroke_width(1),
+        ))?;
     }
     for c in &panel.curves {
         let col = RGBColor(c.color.0, c.color.1, c.color.2);
@@ -137,9 +133,7 @@ fn draw_panel<DB: DrawingBackend>(
             for k in (0..c.x.len()).rev() {
                 poly.push((c.x[k], c.y[k] - b[k]));
             }
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18).filled())))
-                .map_err(|e| e.to_string())?;
+            chart.draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18).filled())))?;
         }
         let pts: Vec<(f64, f64)> =
             c.x.iter()
@@ -149,13 +143,9 @@ fn draw_panel<DB: DrawingBackend>(
                 .collect();
         let style = col.stroke_width(2);
         let series = if c.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 7, 5, style))
-                .map_err(|e| e.to_string())?
+            chart.draw_series(DashedLineSeries::new(pts, 7, 5, style))?
         } else {
-            chart
-                .draw_series(LineSeries::new(pts, style))
-                .map_err(|e| e.to_string())?
+            chart.draw_series(LineSeries::new(pts, style))?
         };
         if !c.label.is_empty() {
             // Two segments, contiguous for a solid line, with a gap for a dashed one.
@@ -174,8 +164,7 @@ fn draw_panel<DB: DrawingBackend>(
             .border_style(BLACK.mix(0.4))
             .label_font(("sans-serif", 13))
             .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
     Ok(())
 }
@@ -183,13 +172,13 @@ fn draw_panel<DB: DrawingBackend>(
 fn draw_all<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     panels: &[Panel],
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+) -> Result<(), DrawError> {
+    root.fill(&WHITE)?;
     let areas = root.split_evenly((1, panels.len()));
     for (a, p) in areas.iter().zip(panels) {
         draw_panel(a, p)?;
     }
-    root.present().map_err(|e| e.to_string())
+    Ok(root.present()?)
 }
 
 /// Write `stem.svg` and `stem.png` with the panels side by side (each `panel_px` wide).
@@ -205,8 +194,8 @@ pub fn write_figure(stem: &Path, panels: &[Panel], panel_px: (u32, u32)) -> Resu
     let svg = std::path::PathBuf::from(format!("{}.svg", stem.display()));
     let png = std::path::PathBuf::from(format!("{}.png", stem.display()));
     draw_all(SVGBackend::new(&svg, size).into_drawing_area(), panels)
-        .map_err(|e| PlotError::Io(svg.display().to_string(), e))?;
+        .map_err(|e| PlotError::Io(svg.display().to_string(), e.to_string()))?;
     draw_all(BitMapBackend::new(&png, size).into_drawing_area(), panels)
-        .map_err(|e| PlotError::Io(png.display().to_string(), e))?;
+        .map_err(|e| PlotError::Io(png.display().to_string(), e.to_string()))?;
     Ok(())
 }
