@@ -170,6 +170,38 @@ pub struct Ccp {
 }
 
 impl Ccp {
+    /// The start the iterative solvers (NSGS, Newton) share, after validating settings and
+    /// problem: `r` must have one impulse per contact; a warm start must be finite and is masked
+    /// to each contact's active rows, otherwise `r` starts at zero.
+    pub(crate) fn start_impulses(
+        &self,
+        r: &mut [[f64; 3]],
+        warm_start: bool,
+    ) -> Result<(), crate::SolveError> {
+        if r.len() != self.len() {
+            return Err(crate::SolveError::ImpulseLength {
+                expected: self.len(),
+                found: r.len(),
+            });
+        }
+        if !warm_start {
+            r.fill([0.0; 3]);
+            return Ok(());
+        }
+        if let Some(a) = r.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
+            return Err(ProblemError::NonFinite {
+                what: "warm-start impulse",
+                contact: a,
+            }
+            .into());
+        }
+        for (x, l) in r.iter_mut().zip(&self.laws) {
+            let m = l.rows.mask();
+            *x = [x[0] * m[0], x[1] * m[1], x[2] * m[2]];
+        }
+        Ok(())
+    }
+
     /// Number of contacts.
     pub fn len(&self) -> usize {
         self.laws.len()

@@ -27,10 +27,11 @@
 //!    (`NewtonSettings { tol, max_iter, .. }`) with `Default` and
 //!    `validate(&self) -> Result<(), SettingsError>`, and the solver (`Newton`) implementing
 //!    [`crate::Solver`] (`name`, `solve`, `tol`, `set_tol`).
-//! 2. Implement [`SolverSettings`] for the settings type (next to it): `name` (the registry
-//!    name, e.g. `"newton"`), `tol`/`set_tol`, `set_max_iter`, `validate`, `build`
-//!    (`Box::new(Newton::new(self.clone()))`), and `apply_modifier`/`modifiers` for its variant
-//!    names (`Err` for every modifier, and no modifiers, if it has none).
+//! 2. Implement [`SolverSettings`] for the settings type (next to it): `settings_basics!(Newton)`
+//!    writes `tol`/`set_tol`, `validate` and `build` (`Box::new(Newton::new(self.clone()))`);
+//!    by hand are `name` (the registry name, e.g. `"newton"`), `set_max_iter`, and
+//!    `apply_modifier`/`modifiers` for its variant names (`Err(unknown_modifier(..))` for every
+//!    modifier, and no modifiers, if it has none).
 //! 3. Register it here: a variant `SolverSpec::Newton(NewtonSettings)`, its two arms in
 //!    [`SolverSpec::settings`] and [`SolverSpec::settings_mut`] (the compiler points at them),
 //!    and one [`Entry`] in [`SOLVERS`]. Nothing else: scenes, the CLI, `compare`, hard cases
@@ -46,6 +47,35 @@ use std::str::FromStr;
 
 /// Seed of the random NSGS order of the `random` modifier (fixed: runs are reproducible).
 pub const RANDOM_ORDER_SEED: u64 = 1;
+
+/// The [`SolverSettings`] methods every settings type writes alike, for use inside its
+/// `impl SolverSettings` block: `tol`/`set_tol` on its field `tol`, `validate` by the type's
+/// own (inherent) `validate`, and `build` by `$solver::new(self.clone())`. (Without an inherent
+/// `validate` the call would be the trait method itself: rustc's `unconditional_recursion`
+/// lint catches that.)
+macro_rules! settings_basics {
+    ($solver:ty) => {
+        fn tol(&self) -> f64 {
+            self.tol
+        }
+        fn set_tol(&mut self, tol: f64) {
+            self.tol = tol;
+        }
+        fn validate(&self) -> Result<(), $crate::SettingsError> {
+            Self::validate(self)
+        }
+        fn build(&self) -> Box<dyn $crate::Solver + Send> {
+            Box::new(<$solver>::new(self.clone()))
+        }
+    };
+}
+pub(crate) use settings_basics;
+
+/// The `Err` of [`SolverSettings::apply_modifier`] for a modifier `solver` does not know,
+/// naming the ones it does (`choices`).
+pub fn unknown_modifier(modifier: &str, solver: &str, choices: &str) -> String {
+    format!("unknown modifier '{modifier}' for {solver} (choose from: {choices})")
+}
 
 /// What the registry needs from a solver's settings type.
 pub trait SolverSettings {
@@ -299,7 +329,7 @@ impl FromStr for SolverSpec {
 /// variant with the two arms, its entry), used only through the registry by `registry_claim`.
 #[cfg(test)]
 mod stub {
-    use crate::registry::SolverSettings;
+    use crate::registry::{SolverSettings, unknown_modifier};
     use crate::{Ccp, SettingsError, SolveError, SolveInfo, Solver, Status};
 
     /// Settings: a tolerance, an iteration cap and one modifier (`loud`).
@@ -320,8 +350,27 @@ mod stub {
         }
     }
 
+    impl StubSettings {
+        fn validate(&self) -> Result<(), SettingsError> {
+            if !(self.tol > 0.0) {
+                return Err(SettingsError::OutOfRange {
+                    name: "tol",
+                    value: self.tol.to_string(),
+                    why: "must be > 0",
+                });
+            }
+            Ok(())
+        }
+    }
+
     /// Returns zero impulses and reports one iteration.
     pub struct Stub(pub StubSettings);
+
+    impl Stub {
+        fn new(s: StubSettings) -> Self {
+            Stub(s)
+        }
+    }
 
     impl Solver for Stub {
         fn name(&self) -> String {
@@ -350,39 +399,17 @@ mod stub {
     }
 
     impl SolverSettings for StubSettings {
+        crate::registry::settings_basics!(Stub);
         fn name(&self) -> &'static str {
             "stub"
-        }
-        fn tol(&self) -> f64 {
-            self.tol
-        }
-        fn set_tol(&mut self, tol: f64) {
-            self.tol = tol;
         }
         fn set_max_iter(&mut self, max_iter: usize) {
             self.max_iter = max_iter;
         }
-        fn validate(&self) -> Result<(), SettingsError> {
-            if !(self.tol > 0.0) {
-                return Err(SettingsError::OutOfRange {
-                    name: "tol",
-                    value: self.tol.to_string(),
-                    why: "must be > 0",
-                });
-            }
-            Ok(())
-        }
-        fn build(&self) -> Box<dyn Solver + Send> {
-            Box::new(Stub(self.clone()))
-        }
         fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
             match m {
                 "loud" => self.loud = true,
-                _ => {
-                    return Err(format!(
-                        "unknown modifier '{m}' for stub (choose from: loud)"
-                    ));
-                }
+                _ => return Err(unknown_modifier(m, "stub", "loud")),
             }
             Ok(())
         }

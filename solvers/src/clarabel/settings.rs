@@ -1,7 +1,7 @@
 //! Settings of the Clarabel solvers.
 
-use crate::registry::SolverSettings;
-use crate::{SettingsError, Solver};
+use crate::SettingsError;
+use crate::registry::{SolverSettings, settings_basics, unknown_modifier};
 use std::str::FromStr;
 
 /// Which convex QP is handed to Clarabel (see the [module docs](super)).
@@ -202,20 +202,9 @@ impl SolverSettings for ClarabelSettings {
             "clarabel-relaxed"
         }
     }
-    fn tol(&self) -> f64 {
-        self.tol
-    }
-    fn set_tol(&mut self, tol: f64) {
-        self.tol = tol;
-    }
+    settings_basics!(super::Clarabel);
     fn set_max_iter(&mut self, max_iter: usize) {
         self.max_iter = max_iter.min(u32::MAX as usize) as u32;
-    }
-    fn validate(&self) -> Result<(), SettingsError> {
-        ClarabelSettings::validate(self)
-    }
-    fn build(&self) -> Box<dyn Solver + Send> {
-        Box::new(super::Clarabel::new(self.clone()))
     }
     fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
         match m {
@@ -225,9 +214,10 @@ impl SolverSettings for ClarabelSettings {
             "faer" => self.linear_solver = LinearSolver::Faer,
             "qdldl" => self.linear_solver = LinearSolver::Qdldl,
             _ => {
-                return Err(format!(
-                    "unknown modifier '{m}' for {} (choose from: primal, dual, auto, faer, qdldl)",
-                    self.name()
+                return Err(unknown_modifier(
+                    m,
+                    self.name(),
+                    "primal, dual, auto, faer, qdldl",
                 ));
             }
         }

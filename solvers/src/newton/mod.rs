@@ -71,8 +71,9 @@ pub mod kkt;
 
 use std::time::Instant;
 
-use crate::error::{ProblemError, SettingsError};
+use crate::error::SettingsError;
 use crate::problem::{Ccp, R, T};
+use crate::registry::{SolverSettings, settings_basics, unknown_modifier};
 use crate::residual::residuals;
 use crate::status::Status;
 use crate::{SolveError, SolveInfo, Solver};
@@ -335,33 +336,18 @@ enum PolishOutcome {
     Failed,
 }
 
-impl crate::registry::SolverSettings for NewtonSettings {
+impl SolverSettings for NewtonSettings {
+    settings_basics!(Newton);
     fn name(&self) -> &'static str {
         "newton"
-    }
-    fn tol(&self) -> f64 {
-        self.tol
-    }
-    fn set_tol(&mut self, tol: f64) {
-        self.tol = tol;
     }
     fn set_max_iter(&mut self, max_iter: usize) {
         self.max_iter = max_iter;
     }
-    fn validate(&self) -> Result<(), SettingsError> {
-        NewtonSettings::validate(self)
-    }
-    fn build(&self) -> Box<dyn Solver + Send> {
-        Box::new(Newton::new(self.clone()))
-    }
     fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
         match m {
             "cold" => self.warm_start = false,
-            _ => {
-                return Err(format!(
-                    "unknown modifier '{m}' for newton (choose from: cold)"
-                ));
-            }
+            _ => return Err(unknown_modifier(m, "newton", "cold")),
         }
         Ok(())
     }
@@ -393,27 +379,7 @@ impl Solver for Newton {
         s.validate()?;
         p.validate()?;
         let nc = p.len();
-        if r.len() != nc {
-            return Err(SolveError::ImpulseLength {
-                expected: nc,
-                found: r.len(),
-            });
-        }
-        if s.warm_start {
-            if let Some(a) = r.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
-                return Err(ProblemError::NonFinite {
-                    what: "warm-start impulse",
-                    contact: a,
-                }
-                .into());
-            }
-        } else {
-            r.fill([0.0; 3]);
-        }
-        for (x, l) in r.iter_mut().zip(&p.laws) {
-            let m = l.rows.mask();
-            *x = [x[0] * m[0], x[1] * m[1], x[2] * m[2]];
-        }
+        p.start_impulses(r, s.warm_start)?;
         let mut info = SolveInfo {
             status: Status::MaxIterations,
             iterations: 0,

@@ -51,9 +51,9 @@ pub use local::solve_local;
 
 use std::time::Instant;
 
-use crate::error::{ProblemError, SettingsError};
+use crate::error::SettingsError;
 use crate::problem::Operator;
-use crate::registry::{RANDOM_ORDER_SEED, SolverSettings};
+use crate::registry::{RANDOM_ORDER_SEED, SolverSettings, settings_basics, unknown_modifier};
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
 use sweep::{SplitMix64, Workspace};
@@ -138,23 +138,12 @@ impl NsgsSettings {
 }
 
 impl SolverSettings for NsgsSettings {
+    settings_basics!(Nsgs);
     fn name(&self) -> &'static str {
         "nsgs"
     }
-    fn tol(&self) -> f64 {
-        self.tol
-    }
-    fn set_tol(&mut self, tol: f64) {
-        self.tol = tol;
-    }
     fn set_max_iter(&mut self, max_iter: usize) {
         self.max_iter = max_iter;
-    }
-    fn validate(&self) -> Result<(), SettingsError> {
-        NsgsSettings::validate(self)
-    }
-    fn build(&self) -> Box<dyn Solver + Send> {
-        Box::new(Nsgs::new(self.clone()))
     }
     fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
         match m {
@@ -176,8 +165,10 @@ impl SolverSettings for NsgsSettings {
                     .map_err(|_| format!("relaxation '{w}' is not wNUMBER"))?
             }
             _ => {
-                return Err(format!(
-                    "unknown modifier '{m}' for nsgs (choose from: cold, sym, random, fCOUNT, wNUMBER)"
+                return Err(unknown_modifier(
+                    m,
+                    "nsgs",
+                    "cold, sym, random, fCOUNT, wNUMBER",
                 ));
             }
         }
@@ -240,28 +231,8 @@ impl Solver for Nsgs {
         self.settings.validate()?;
         p.validate()?;
         let nc = p.len();
-        if r.len() != nc {
-            return Err(SolveError::ImpulseLength {
-                expected: nc,
-                found: r.len(),
-            });
-        }
         let s = self.settings.clone();
-        if s.warm_start {
-            if let Some(a) = r.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
-                return Err(ProblemError::NonFinite {
-                    what: "warm-start impulse",
-                    contact: a,
-                }
-                .into());
-            }
-            for (x, l) in r.iter_mut().zip(&p.laws) {
-                let m = l.rows.mask();
-                *x = [x[0] * m[0], x[1] * m[1], x[2] * m[2]];
-            }
-        } else {
-            r.fill([0.0; 3]);
-        }
+        p.start_impulses(r, s.warm_start)?;
 
         let ws = &mut self.ws;
         match &p.op {
