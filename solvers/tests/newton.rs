@@ -2,33 +2,14 @@
 //! sliding, rolling, leaving), on random packings against NSGS, on a straight strut (no
 //! solution), and its statuses, determinism and bad settings.
 
+mod common;
+
 use ccp_solvers::newton::{Newton, NewtonSettings};
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
 use ccp_solvers::{Ccp, ContactLaw, JacobianOp, Operator, Solver, Status, residuals};
+use common::disc_on_floor;
 use std::f64::consts::PI;
-
-/// Disc of radius 1, density 1 (m = π, I = π/2) on a kinematic floor (body 0); contact normal
-/// n = (0, 1) from the floor to the disc, t = (−1, 0), so `u_t = −v_x − ω`.
-fn disc_on_floor(v_free: [f64; 3], law: ContactLaw) -> Ccp {
-    let (m, i, rad) = (PI, PI / 2.0, 1.0);
-    let (n, t) = ([0.0, 1.0], [-1.0, 0.0]);
-    let jac = [
-        [-n[0], -n[1], 0.0, n[0], n[1], 0.0],
-        [-t[0], -t[1], 0.0, t[0], t[1], -rad],
-        [0.0, 0.0, -1.0, 0.0, 0.0, 1.0],
-    ];
-    Ccp {
-        laws: vec![law],
-        op: Operator::Jacobian(JacobianOp {
-            inv_mass: vec![0.0, 0.0, 0.0, 1.0 / m, 1.0 / m, 1.0 / i],
-            v_free: vec![0.0, 0.0, 0.0, v_free[0], v_free[1], v_free[2]],
-            bodies: vec![[0, 1]],
-            jac: vec![jac],
-            b: vec![[0.0; 3]],
-        }),
-    }
-}
 
 fn tight() -> NewtonSettings {
     NewtonSettings {
@@ -80,7 +61,7 @@ fn disc_on_a_floor_has_the_analytic_impulses() {
         ),
     ];
     for (name, v, law, want) in cases {
-        let p = disc_on_floor(v, law);
+        let p = disc_on_floor(v, law, 0.0);
         let mut r = vec![[0.0; 3]; 1];
         let info = solve(tight(), &p, &mut r);
         assert!(info.status.is_converged(), "{name}: {info:?}");
@@ -152,12 +133,9 @@ fn random_packings_converge_and_agree_with_nsgs() {
     }
 }
 
-/// A row of `k` frictionless discs between two walls that approach each other: the rigid
-/// step has no solution (the walls' relative motion cannot be absorbed). Newton must say so
-/// (`Infeasible`, naming the strut's contacts) and return finite impulses.
-#[test]
-fn a_straight_strut_is_reported_infeasible() {
-    let k = 10;
+/// A row of `k` frictionless discs (m = π, I = π/2) between two kinematic walls that approach
+/// each other at relative speed 0.02; the discs fall slowly (v_y = −0.001).
+fn straight_strut(k: usize) -> Ccp {
     let bodies = k + 2; // 0: left wall, 1..=k discs, k+1: right wall
     let (m, i) = (PI, PI / 2.0);
     let mut inv_mass = Vec::new();
@@ -174,7 +152,7 @@ fn a_straight_strut_is_reported_infeasible() {
     // Contact b between body b and b+1, normal (1, 0) from b to b+1.
     let jac = [[-1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [0.0; 6], [0.0; 6]];
     let nc = bodies - 1;
-    let p = Ccp {
+    Ccp {
         laws: vec![ContactLaw::new(0.0, 0.0, 0.0); nc],
         op: Operator::Jacobian(JacobianOp {
             inv_mass,
@@ -183,7 +161,16 @@ fn a_straight_strut_is_reported_infeasible() {
             jac: vec![jac; nc],
             b: vec![[0.0; 3]; nc],
         }),
-    };
+    }
+}
+
+/// A row of `k` frictionless discs between two walls that approach each other: the rigid
+/// step has no solution (the walls' relative motion cannot be absorbed). Newton must say so
+/// (`Infeasible`, naming the strut's contacts) and return finite impulses.
+#[test]
+fn a_straight_strut_is_reported_infeasible() {
+    let p = straight_strut(10);
+    let nc = p.len();
     p.validate().unwrap();
     for p in [p.clone(), p.to_delassus()] {
         let mut r = vec![[0.0; 3]; nc];
@@ -232,7 +219,7 @@ fn a_factorisation_budget_too_small_is_reported_not_hidden() {
 
 #[test]
 fn bad_settings_are_refused_with_the_field_named() {
-    let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0));
+    let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0), 0.0);
     let bad: [(&str, NewtonSettings); 7] = [
         (
             "tol",
@@ -301,32 +288,8 @@ fn bad_settings_are_refused_with_the_field_named() {
 #[test]
 #[ignore]
 fn strut_survey() {
-    let k = 10;
-    let bodies = k + 2;
-    let (m, i) = (PI, PI / 2.0);
-    let mut inv_mass = Vec::new();
-    let mut v_free = Vec::new();
-    for b in 0..bodies {
-        if b == 0 || b == bodies - 1 {
-            inv_mass.extend([0.0; 3]);
-            v_free.extend([if b == 0 { 0.01 } else { -0.01 }, 0.0, 0.0]);
-        } else {
-            inv_mass.extend([1.0 / m, 1.0 / m, 1.0 / i]);
-            v_free.extend([0.0, -0.001, 0.0]);
-        }
-    }
-    let jac = [[-1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [0.0; 6], [0.0; 6]];
-    let nc = bodies - 1;
-    let p = Ccp {
-        laws: vec![ContactLaw::new(0.0, 0.0, 0.0); nc],
-        op: Operator::Jacobian(JacobianOp {
-            inv_mass,
-            v_free,
-            bodies: (0..nc as u32).map(|b| [b, b + 1]).collect(),
-            jac: vec![jac; nc],
-            b: vec![[0.0; 3]; nc],
-        }),
-    };
+    let p = straight_strut(10);
+    let nc = p.len();
     let solvers: Vec<Box<dyn Solver>> = vec![
         Box::new(Newton::default()),
         Box::new(Nsgs::new(NsgsSettings {
