@@ -13,14 +13,45 @@ use ccp_solvers::io::read_problem_file;
 use ccp_solvers::{DOF, Operator};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Par, Side};
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// Median wall time of 7 calls of `f` (what it returns is dropped after the clock stops).
+fn median_time<R>(mut f: impl FnMut() -> R) -> f64 {
+    let mut v: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = Instant::now();
+            let out = f();
+            let dt = t.elapsed().as_secs_f64();
+            drop(out);
+            dt
+        })
+        .collect();
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
+}
+
+/// The mass diagonal of the movable dofs (`dof_of[d]` their index, `usize::MAX` if fixed).
+fn mass_triplets(inv_mass: &[f64], dof_of: &[usize]) -> Vec<Triplet<usize, usize, f64>> {
+    (0..inv_mass.len())
+        .filter(|&d| dof_of[d] != usize::MAX)
+        .map(|d| Triplet::new(dof_of[d], dof_of[d], 1.0 / inv_mass[d]))
+        .collect()
+}
+
+/// AMD symbolic Cholesky of an upper triangle, and its time.
+fn symbolic(m: &SparseColMat<usize, f64>) -> (SymbolicCholesky<usize>, f64) {
+    let t = Instant::now();
+    let sym = factorize_symbolic_cholesky(
+        m.symbolic(),
+        Side::Upper,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams::default(),
+    )
+    .unwrap();
+    (sym, t.elapsed().as_secs_f64())
 }
 
 fn main() {
@@ -30,8 +61,6 @@ fn main() {
         panic!("Jacobian form needed")
     };
     let nc = p.len();
-    let r = vec![[1.0, 0.0, 0.0]; nc];
-    let u = p.velocities(&r);
     let rho: Vec<[f64; 3]> = (0..nc)
         .map(|a| {
             let w = p.diagonal_block(a);
@@ -43,7 +72,6 @@ fn main() {
         })
         .collect();
     let comp: Vec<[f64; 3]> = rho.iter().map(|x| x.map(|v| 1e-3 / v)).collect();
-    let _ = u;
 
     // Movable dofs.
     let mut dof_of = vec![usize::MAX; j.inv_mass.len()];
@@ -64,12 +92,7 @@ fn main() {
     }
     let nr = rows.len();
     // 2. SQD KKT, upper triangle.
-    let mut trip = Vec::new();
-    for d in 0..j.inv_mass.len() {
-        if dof_of[d] != usize::MAX {
-            trip.push(Triplet::new(dof_of[d], dof_of[d], 1.0 / j.inv_mass[d]));
-        }
-    }
+    let mut trip = mass_triplets(&j.inv_mass, &dof_of);
     for (i, &(a, k)) in rows.iter().enumerate() {
         let [bi, bj] = j.bodies[a];
         for (s, b) in [bi, bj].into_iter().enumerate() {
@@ -85,15 +108,7 @@ fn main() {
     let n = nm + nr;
     let trip_sqd = trip.clone();
     let kkt = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).unwrap();
-    let t = Instant::now();
-    let sym = factorize_symbolic_cholesky(
-        kkt.symbolic(),
-        Side::Upper,
-        SymmetricOrdering::Amd,
-        CholeskySymbolicParams::default(),
-    )
-    .unwrap();
-    let t_sym = t.elapsed().as_secs_f64();
+    let (sym, t_sym) = symbolic(&kkt);
     let mut lv = vec![0.0; sym.len_val()];
     let mut signs = vec![1i8; n];
     for s in signs.iter_mut().skip(nm) {
@@ -104,32 +119,26 @@ fn main() {
         sym.solve_in_place_scratch::<f64>(1, Par::Seq),
     ]);
     let mut mem = MemBuffer::new(req);
-    let times: Vec<f64> = (0..7)
-        .map(|_| {
-            let t = Instant::now();
-            sym.factorize_numeric_ldlt(
-                &mut lv,
-                kkt.as_ref(),
-                Side::Upper,
-                faer::linalg::cholesky::ldlt::factor::LdltRegularization {
-                    dynamic_regularization_signs: Some(&signs),
-                    dynamic_regularization_delta: 1e-14,
-                    dynamic_regularization_epsilon: 1e-30,
-                },
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .unwrap();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
+    let t_num = median_time(|| {
+        sym.factorize_numeric_ldlt(
+            &mut lv,
+            kkt.as_ref(),
+            Side::Upper,
+            faer::linalg::cholesky::ldlt::factor::LdltRegularization {
+                dynamic_regularization_signs: Some(&signs),
+                dynamic_regularization_delta: 1e-14,
+                dynamic_regularization_epsilon: 1e-30,
+            },
+            Par::Seq,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .unwrap();
+    });
     println!(
-        "LDLt sqd kkt n={n} nnz={} L={} symbolic {:.2e} s numeric median {:.2e} s",
+        "LDLt sqd kkt n={n} nnz={} L={} symbolic {t_sym:.2e} s numeric median {t_num:.2e} s",
         kkt.compute_nnz(),
         sym.len_val(),
-        t_sym,
-        median(times)
     );
 
     // 2b. faer's LU of the same matrix (full storage): what an unsymmetric Newton matrix of
@@ -142,26 +151,11 @@ fn main() {
         }
     }
     let kf = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &full).unwrap();
-    let times: Vec<f64> = (0..7)
-        .map(|_| {
-            let t = Instant::now();
-            let lu = kf.sp_lu().unwrap();
-            let _ = &lu;
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    println!(
-        "LU (symbolic+numeric) of the same matrix: median {:.2e} s",
-        median(times)
-    );
+    let t_lu = median_time(|| kf.sp_lu().unwrap());
+    println!("LU (symbolic+numeric) of the same matrix: median {t_lu:.2e} s");
 
     // 3. Body space M + Hᵀ C⁻¹ H (upper triangle via triplets; duplicates summed).
-    let mut trip = Vec::new();
-    for d in 0..j.inv_mass.len() {
-        if dof_of[d] != usize::MAX {
-            trip.push(Triplet::new(dof_of[d], dof_of[d], 1.0 / j.inv_mass[d]));
-        }
-    }
+    let mut trip = mass_triplets(&j.inv_mass, &dof_of);
     for &(a, k) in &rows {
         let [bi, bj] = j.bodies[a];
         let ents: Vec<(usize, f64)> = [bi, bj]
@@ -180,39 +174,25 @@ fn main() {
         }
     }
     let kb = SparseColMat::<usize, f64>::try_new_from_triplets(nm, nm, &trip).unwrap();
-    let t = Instant::now();
-    let sym = factorize_symbolic_cholesky(
-        kb.symbolic(),
-        Side::Upper,
-        SymmetricOrdering::Amd,
-        CholeskySymbolicParams::default(),
-    )
-    .unwrap();
-    let t_sym = t.elapsed().as_secs_f64();
+    let (sym, t_sym) = symbolic(&kb);
     let mut lv = vec![0.0; sym.len_val()];
     let req = sym.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
     let mut mem = MemBuffer::new(req);
-    let times: Vec<f64> = (0..7)
-        .map(|_| {
-            let t = Instant::now();
-            sym.factorize_numeric_llt(
-                &mut lv,
-                kb.as_ref(),
-                Side::Upper,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .unwrap();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
+    let t_num = median_time(|| {
+        sym.factorize_numeric_llt(
+            &mut lv,
+            kb.as_ref(),
+            Side::Upper,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .unwrap();
+    });
     println!(
-        "LLt body n={nm} nnz={} L={} symbolic {:.2e} s numeric median {:.2e} s",
+        "LLt body n={nm} nnz={} L={} symbolic {t_sym:.2e} s numeric median {t_num:.2e} s",
         kb.compute_nnz(),
         sym.len_val(),
-        t_sym,
-        median(times)
     );
 }
