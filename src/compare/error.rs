@@ -14,7 +14,6 @@ use crate::output::OutputError;
 use ccp_solvers::io::IoError;
 use ccp_solvers::{SettingsError, SolveError, UnknownSolver};
 use std::io;
-use std::num::ParseFloatError;
 use std::path::PathBuf;
 use thiserror::Error;
 
@@ -181,7 +180,7 @@ pub enum CompareError {
     },
     /// `--wall-stiffness` makes the physics invalid.
     #[error("--wall-stiffness: {0}")]
-    WallStiffness(String),
+    WallStiffness(crate::knead::physics::PhysicsError),
     /// A world without a box (volume fraction undefined).
     #[error("the world has no box")]
     WorldNoBox,
@@ -197,7 +196,7 @@ pub enum CompareError {
     },
     /// `--ic` makes the physics invalid.
     #[error("--ic: {0}")]
-    Ic(String),
+    Ic(crate::knead::physics::PhysicsError),
     /// `--steps 0`.
     #[error("--steps must be at least 1")]
     Steps,
@@ -209,7 +208,7 @@ pub enum CompareError {
     Amplitude(#[source] SignalError),
     /// A time step off the kneading grid.
     #[error("--dt: {0}")]
-    Dt(String),
+    Dt(crate::knead::run::StepsPerPeriodError),
     /// The state to knead has no box.
     #[error("the initial state has no box")]
     StateNoBox,
@@ -263,24 +262,17 @@ pub enum CompareError {
         /// The problem file.
         file: PathBuf,
     },
-    /// `siconos_solve.py` printed a data line with too few fields.
+    /// `siconos_solve.py` printed a data line that does not read (a column missing or not a
+    /// number).
     #[error("siconos_solve.py {}: unexpected line '{line}'", .file.display())]
     SiconosLine {
         /// The problem file.
         file: PathBuf,
         /// The line.
         line: String,
-    },
-    /// A field of `siconos_solve.py`'s data line is not a number.
-    #[error("siconos_solve.py: field {index} '{value}' is not a number")]
-    SiconosField {
-        /// Field index (0-based).
-        index: usize,
-        /// The field as printed.
-        value: String,
-        /// The reason.
+        /// Which column and why.
         #[source]
-        source: ParseFloatError,
+        source: csv::Error,
     },
     /// A line of a Siconos solution file that does not parse.
     #[error("{}: bad line '{line}'", .path.display())]
@@ -289,6 +281,9 @@ pub enum CompareError {
         path: PathBuf,
         /// The line.
         line: String,
+        /// Which column and why.
+        #[source]
+        source: csv::Error,
     },
     /// A Siconos solution row outside the problem.
     #[error("{}: contact {contact} row {row} out of range", .path.display())]
@@ -323,8 +318,8 @@ pub enum CompareError {
     Plot {
         /// The figure file.
         path: PathBuf,
-        /// The backend's message.
-        message: String,
+        /// The backend's message (part of the message, not a source).
+        message: crate::plot::DrawError,
     },
 }
 

@@ -60,10 +60,10 @@ pub enum ExperimentError {
     },
     /// Invalid physics (the reason).
     #[error("{0}")]
-    Physics(String),
+    Physics(crate::knead::physics::PhysicsError),
     /// A time step off the kneading grid (the reason).
     #[error("{0}")]
-    StepsPerPeriod(String),
+    StepsPerPeriod(crate::knead::run::StepsPerPeriodError),
     /// Invalid kneading settings, or a kneading step that failed.
     #[error(transparent)]
     Knead(#[from] KneadError),
@@ -262,8 +262,9 @@ pub enum ExperimentError {
     Series {
         /// The file.
         path: PathBuf,
-        /// The reason.
-        reason: String,
+        /// The reason (part of the message, not a source, so the message reads the same printed
+        /// alone or with its causes).
+        reason: crate::knead::observe::SeriesError,
     },
     /// A `run.toml` that does not parse.
     #[error("{}: malformed", .path.display())]
