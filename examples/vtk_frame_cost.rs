@@ -2,7 +2,7 @@
 //! and for comparison the encoding with vtkio's zlib at level 1:
 //! `cargo run --release --example vtk_frame_cost -- STATE_DIR [R]` (notes/paraview.md).
 
-use kneader::frame::Frame;
+use kneader::knead::frame::Frame;
 use kneader::vtk::{contacts_vtk, discs_vtk, encode, walls_vtk, write_frame};
 use std::time::Instant;
 

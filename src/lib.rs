@@ -14,7 +14,6 @@ pub mod compare;
 pub mod engine;
 pub mod errors;
 pub mod experiment;
-pub mod frame;
 pub mod hardcases;
 pub mod knead;
 pub mod limits;

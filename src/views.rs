@@ -1,7 +1,7 @@
 //! # What a run writes for people to look at
 //!
 //! - [`save_state`]: a state saved after contact-dynamics steps — `state.csv`, `box.csv`,
-//!   `contacts.csv` (the forces of its last step, [`crate::frame`]) and the force-chain picture
+//!   `contacts.csv` (the forces of its last step, [`crate::knead::frame`]) and the force-chain picture
 //!   `snapshot.{svg,png}` ([`crate::plot::network`]);
 //! - [`RunViews`]: the per-step outputs of one kneading run, asked for on the command line:
 //!   VTK frames every K steps into `vtk/` with `vtk/packing.pvd` ([`crate::vtk`]) and the movie
@@ -12,8 +12,8 @@
 //! interrupted run leaves only a `.partial` directory, which no command reads or resumes from.
 
 use crate::engine::world::World;
-use crate::frame::Frame;
 use crate::knead::SampleRow;
+use crate::knead::frame::Frame;
 use crate::output::OutputError;
 use crate::plot::PlotError;
 use crate::plot::movie::{MovieCurves, MovieRecorder, write_apng};
@@ -72,7 +72,7 @@ pub fn save_state(dir: &Path, frame: &Frame, title: &str) -> Result<(), ViewErro
     }
     .write(dir)?;
     frame.write_contacts(dir)?;
-    crate::plot::network::write_force_chains(&dir.join("snapshot"), frame, title, 700)?;
+    crate::plot::snapshot::write_force_chains(&dir.join("snapshot"), frame, title, 700)?;
     Ok(())
 }
 

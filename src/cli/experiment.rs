@@ -4,7 +4,7 @@
 //!
 //! Rerunning the same command resumes (finished runs are skipped); `--runs a..b` computes a
 //! subset of the run list, to be merged with `kneader aggregate`; `--slurm DIR` writes a Slurm
-//! job array doing both ([`super::slurm`]).
+//! job array doing both ([`super::slurm`], called by the dispatcher for `--slurm DIR`).
 
 use crate::experiment::batch::BatchOptions;
 use crate::experiment::{Config, Preset, analysis, compute_runs_with, limit};
@@ -91,7 +91,7 @@ pub struct Args {
     pub quiet: bool,
     /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
     #[command(flatten)]
-    pub slurm: super::slurm::SlurmArgs,
+    pub slurm: super::slurm_args::SlurmArgs,
 }
 
 /// The configuration of the arguments: the preset with the overrides given. The limit study
@@ -192,15 +192,9 @@ fn view_request(a: &Args, cfg: &Config) -> ViewRequest {
 }
 
 /// Run `kneader experiment`.
+///
+/// With `--slurm DIR` the dispatcher calls [`super::slurm::experiment`] instead.
 pub fn run(a: Args) -> Result<()> {
-    if let Some(dir) = &a.slurm.slurm {
-        if a.views.vtk_every.is_some() || a.views.movie {
-            bail!(
-                "--vtk-every and --movie are not passed on to Slurm tasks; compute those runs without --slurm (e.g. --runs 0..2)"
-            );
-        }
-        return super::slurm::experiment(&a, dir);
-    }
     a.slurm.refuse_without_slurm()?;
     let cfg = config(&a)?;
     if a.views.vtk_every == Some(0) {

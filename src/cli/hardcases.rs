@@ -51,7 +51,7 @@ pub struct Args {
     pub quiet: bool,
     /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
     #[command(flatten)]
-    pub slurm: super::slurm::SlurmArgs,
+    pub slurm: super::slurm_args::SlurmArgs,
 }
 
 /// The solvers of `--solvers`, without repetitions.
@@ -69,11 +69,8 @@ pub fn kinds(args: &Args) -> Result<Vec<SolverSpec>> {
     Ok(kinds)
 }
 
-/// Run the suite.
+/// Run the suite (with `--slurm DIR` the dispatcher calls [`super::slurm::hardcases`] instead).
 pub fn run(args: Args) -> Result<()> {
-    if let Some(dir) = &args.slurm.slurm {
-        return super::slurm::hardcases(&args, dir);
-    }
     args.slurm.refuse_without_slurm()?;
     let kinds = kinds(&args)?;
     if let Some(b) = args.time_budget

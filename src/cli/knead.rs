@@ -9,7 +9,7 @@
 //! `vtk/` (VTK frames and `packing.pvd`), with `--movie` `movie.png` ([`crate::views`]).
 
 use crate::experiment::batch::progress_bar;
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use crate::knead::physics::{CohesionMapping, IC_PLATEAU_MAX, cohesion_of_ic, map_cohesion};
 use crate::knead::{
     DEFAULT_DT, DEFAULT_EVERY, DEFAULT_IC, DEFAULT_TOL, KneadPhysics, KneadSettings, KneadSignal,

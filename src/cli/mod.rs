@@ -11,6 +11,7 @@ pub mod prepare;
 pub mod record;
 pub mod run;
 pub mod slurm;
+pub mod slurm_args;
 pub mod solve;
 pub mod view_opts;
 pub mod vtk;
@@ -57,9 +58,15 @@ pub fn main() -> anyhow::Result<()> {
         Command::Solve(a) => solve::run(a),
         Command::Prepare(a) => prepare::run(a),
         Command::Knead(a) => knead::run(a),
-        Command::Experiment(a) => experiment::run(a),
+        Command::Experiment(a) => match a.slurm.slurm.clone() {
+            Some(dir) => slurm::experiment(&a, &dir),
+            None => experiment::run(a),
+        },
         Command::Aggregate(a) => aggregate::run(a),
-        Command::Hardcases(a) => hardcases::run(a),
+        Command::Hardcases(a) => match a.slurm.slurm.clone() {
+            Some(dir) => slurm::hardcases(&a, &dir),
+            None => hardcases::run(a),
+        },
         Command::Record(a) => record::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Vtk(a) => vtk::run(a),

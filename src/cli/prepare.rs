@@ -7,7 +7,7 @@
 //! Output directory (written atomically: it appears complete or not at all):
 //! - `state.csv` (`id,x,y,theta,vx,vy,omega,r`) and `box.csv` (`xmin,xmax,ymin,ymax`): the
 //!   compacted sample, the input of `kneader knead`; `contacts.csv`: the contacts and forces of
-//!   its last compaction step ([`crate::frame`]);
+//!   its last compaction step ([`crate::knead::frame`]);
 //! - `initial/state.csv`, `initial/box.csv`: the raw sample before compaction;
 //! - `compaction.csv`: one row per block of `--every` steps (block means), columns
 //!   [`COMPACTION_COLUMNS`]; `t` runs from −t_c to 0 (0 = end of compaction), stresses are
@@ -19,13 +19,14 @@
 
 use crate::cli::knead::SimOpts;
 use crate::experiment::batch::progress_bar;
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use crate::knead::{
     Compacted, Compaction, CompactionSettings, SampleRow, State, compact_sample,
     paper_amplitude_near,
 };
 use crate::output::{AtomicDir, write_atomic};
-use crate::plot::network::{Network, write_force_chains};
+use crate::plot::network::Network;
+use crate::plot::snapshot::write_force_chains;
 use crate::plot::snapshot::{SnapshotOptions, write_png, write_svg};
 use crate::plot::stress::{Curve, PALETTE, Panel, write_figure};
 use crate::prepare::ballistic::{self, BallisticParams, DepositWidth};

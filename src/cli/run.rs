@@ -9,7 +9,7 @@
 //!   `max_penetration` the largest overlap at the start of the step; `sigma_x, sigma_y` the box
 //!   wall stresses, compressive positive, empty without a `[box]`; times in seconds);
 //! - `final.csv`: one row per disc — `id,x,y,theta,vx,vy,omega,r`; `contacts.csv`: the contacts
-//!   of the last step with their forces and states ([`crate::frame`]);
+//!   of the last step with their forces and states ([`crate::knead::frame`]);
 //! - `summary.md`: what was run and the worst residual / non-converged steps;
 //! - `scene.toml`: a copy of the input;
 //! - with `--vtk-every K`: `vtk/` with the VTK frames of every K-th step and the last one, and
@@ -161,7 +161,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     fin.flush()?;
     drop(fin);
-    crate::frame::Frame::of_world(&world).write_contacts(dir.path())?;
+    crate::knead::frame::Frame::of_world(&world).write_contacts(dir.path())?;
 
     let summary = format!(
         "# kneader run\n\n- scene: `{name}`\n- discs: {}, walls: {}\n- steps: {} of dt = {} (t = {})\n- solver: {} (tol {})\n- steps not converged: {not_converged}\n- worst exact residual: {worst:e}\n- most iterations in a step: {max_iters}\n- final kinetic energy: {:e}\n",

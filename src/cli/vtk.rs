@@ -6,7 +6,7 @@
 //! A state without `contacts.csv` gives a contacts file with no cells: a state alone carries no
 //! forces.
 
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use crate::output::AtomicDir;
 use crate::vtk::VtkSeries;
 use anyhow::{Context, Result};

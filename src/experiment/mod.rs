@@ -26,7 +26,7 @@ pub mod batch;
 pub mod error;
 pub mod limit;
 
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use crate::knead::physics::KneadPhysics;
 use crate::knead::{
     Compacted, Compaction, CompactionSettings, KneadSettings, KneadSignal, StrainMeasure,

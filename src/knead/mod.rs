@@ -16,6 +16,7 @@
 //! Stresses are reported reduced, `σ·r/F_c` (compressive positive).
 
 pub mod drive;
+pub mod frame;
 pub mod guard;
 pub mod observe;
 pub mod physics;

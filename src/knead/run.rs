@@ -219,7 +219,7 @@ pub struct KneadOutput {
     /// States at t = k·T (k, state).
     pub snapshots: Vec<(usize, State)>,
     /// The same instants with the contacts and forces of their last step (k, frame).
-    pub snapshot_frames: Vec<(usize, crate::frame::Frame)>,
+    pub snapshot_frames: Vec<(usize, crate::knead::frame::Frame)>,
     /// Start time t_0.
     pub t_start: f64,
     /// Initial strain ε_0.
@@ -368,7 +368,7 @@ where
                 out.snapshots
                     .push((kp, State::of_world(world).expect("box")));
                 out.snapshot_frames
-                    .push((kp, crate::frame::Frame::of_world(world)));
+                    .push((kp, crate::knead::frame::Frame::of_world(world)));
             }
         }
     }

@@ -20,7 +20,7 @@ use super::network::Network;
 use super::snapshot::{SnapshotOptions, decorate, raster};
 use super::{DrawError, PlotError};
 use crate::engine::world::World;
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use crate::prepare::{DiscInit, Rect};
 use plotters::prelude::*;
 use std::path::Path;

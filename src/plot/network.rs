@@ -17,7 +17,7 @@
 //! Lines are rasterised here with anti-aliased coverage (distance of the pixel centre to the
 //! segment, clamped to one pixel, round caps) into the same RGB buffer as the discs.
 
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use crate::prepare::DiscInit;
 use std::fmt::Write as _;
 
@@ -387,30 +387,4 @@ pub fn legend(net: &Network, widths: &Widths) -> (String, Vec<LegendEntry>) {
         });
     }
     ("normal force, width ~ |f_n|".into(), v)
-}
-
-/// Write `stem.svg` and `stem.png`: the frame's discs in its box with its force network (the
-/// snapshot pictures of kneading runs and preparations).
-pub fn write_force_chains(
-    stem: &std::path::Path,
-    f: &Frame,
-    title: &str,
-    size_px: u32,
-) -> Result<(), super::PlotError> {
-    use super::snapshot::{SnapshotOptions, write_png, write_svg};
-    let bbox = f.bbox().ok_or_else(|| {
-        super::PlotError::Input("force-chain picture of a world without a box".into())
-    })?;
-    let discs: Vec<DiscInit> = f
-        .discs
-        .iter()
-        .map(|d| DiscInit {
-            x: d.x,
-            y: d.y,
-            r: d.r,
-        })
-        .collect();
-    let opts = SnapshotOptions::force_chains(title.to_string(), size_px, Network::of_frame(f));
-    write_svg(&stem.with_extension("svg"), &discs, &bbox, &opts)?;
-    write_png(&stem.with_extension("png"), &discs, &bbox, &opts)
 }

@@ -15,6 +15,7 @@
 
 use super::network::{self, Canvas, LEGEND_W, Network, Widths};
 use super::{DrawError, PlotError, colormap};
+use crate::knead::frame::Frame;
 use crate::prepare::{DiscInit, Rect};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -537,4 +538,29 @@ pub fn write_png(
     decorate(&root, &l, opts).map_err(|e| err(e.to_string()))?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
+}
+
+/// Write `stem.svg` and `stem.png`: the frame's discs in its box with its force network (the
+/// snapshot pictures of kneading runs and preparations).
+pub fn write_force_chains(
+    stem: &std::path::Path,
+    f: &Frame,
+    title: &str,
+    size_px: u32,
+) -> Result<(), PlotError> {
+    let bbox = f
+        .bbox()
+        .ok_or_else(|| PlotError::Input("force-chain picture of a world without a box".into()))?;
+    let discs: Vec<DiscInit> = f
+        .discs
+        .iter()
+        .map(|d| DiscInit {
+            x: d.x,
+            y: d.y,
+            r: d.r,
+        })
+        .collect();
+    let opts = SnapshotOptions::force_chains(title.to_string(), size_px, Network::of_frame(f));
+    write_svg(&stem.with_extension("svg"), &discs, &bbox, &opts)?;
+    write_png(&stem.with_extension("png"), &discs, &bbox, &opts)
 }

@@ -10,14 +10,14 @@
 //!   `id` (Int64), `radius`, `velocity` (3 components, z = 0), `angular_velocity` (about z),
 //!   `angle`, `coordination` (Int32, force-carrying disc–disc contacts), and with a box
 //!   `stress_contribution` (9-component tensor, z row and column 0: `s_p / A` of
-//!   [`crate::frame`], in units of F_c / r when the material is cohesive, so that the sum over
+//!   [`crate::knead::frame`], in units of F_c / r when the material is cohesive, so that the sum over
 //!   the discs is the reduced Love–Weber stress `lw_*` of `series.csv`) and
 //!   `stress_contribution_raw` (force per length);
 //! - `contacts_K.vtp`: one line cell per contact of the step, from the centre of disc i to the
 //!   centre of its partner disc or to the contact point on the wall; **two points per contact**
 //!   (not shared), so that point data can carry the contact's own values. Cell data:
 //!   `normal_force`, `tangential_force` (units of F_c), `rolling_torque` (units of F_c r),
-//!   the same with `_raw` (raw units), `state` (Int32 code of [`crate::frame::ContactState`]:
+//!   the same with `_raw` (raw units), `state` (Int32 code of [`crate::knead::frame::ContactState`]:
 //!   0 open, 1 stick, 2 slide, 3 roll, 4 cohesive-tension), `gap`, `normal` (3 components),
 //!   `disc_i` and `partner` (Int64; the partner is the disc index, or −1 − w for wall w). Point
 //!   data: `normal_force`, `abs_normal_force` and their `_raw` forms repeated on both ends (the
@@ -35,7 +35,7 @@ pub mod series;
 pub use series::{PVD_NAME, VtkSeries};
 
 use crate::engine::contacts::Partner;
-use crate::frame::{Frame, FrameWalls};
+use crate::knead::frame::{Frame, FrameWalls};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 use vtkio::model::{

@@ -10,7 +10,7 @@
 
 use super::{VtkError, write_file, write_frame};
 use crate::engine::world::World;
-use crate::frame::Frame;
+use crate::knead::frame::Frame;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
