@@ -45,7 +45,7 @@ impl Size {
 #[derive(Debug, Error)]
 pub enum CaseError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         /// The file.
         file: String,
