@@ -314,7 +314,8 @@ const GMRES_TOL: f64 = 1e-10;
 const POLISH_GMRES: usize = 8;
 
 /// Iterates larger than `BOUNDED` times the problem's impulse scale are not returned on an
-/// infeasible step (the certificate is tested from `infeasible::GROWTH` = 1e7 on).
+/// infeasible step (the certificate is tested from `infeasible::GROWTH` = 1e7 on), nor, beyond
+/// `BOUNDED` times the larger of that scale and the warm start, on a step that did not converge.
 const BOUNDED: f64 = 1e4;
 
 /// Re-centrings of a blocked interior-point step before the solver reports a stall.
@@ -842,6 +843,39 @@ impl Solver for Newton {
                 x.g[f] += alpha * dg[f];
             }
             u = w.velocities(&x);
+        }
+        // A step that did not converge hands its best iterate to the time stepper. Chosen by the
+        // shared residual, which is relative to the impulses, that iterate can be a diverging
+        // one (measured on the full hard cases: floor forces of 1e15 instead of 3.8e3, discs
+        // thrown 1e6 r). So an iterate beyond `BOUNDED` times the larger of the problem's impulse
+        // scale and the warm start is replaced by the best bounded iterate, or by the start.
+        if matches!(info.status, Status::MaxIterations | Status::Stalled) {
+            let inf = |v: &[[f64; 3]]| v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            let limit = BOUNDED * scale.max(inf(&r_start));
+            let size = inf(r);
+            if !(size <= limit) {
+                let which = match &bounded {
+                    Some((m, rb)) => {
+                        r.copy_from_slice(rb);
+                        info.solver_residual = *m;
+                        "the best bounded iterate"
+                    }
+                    None => {
+                        r.copy_from_slice(&r_start);
+                        info.solver_residual = res0.exact.max(res0.exact_max);
+                        "the start"
+                    }
+                };
+                let note = format!(
+                    "best iterate unbounded ({:.1e} x the bound {BOUNDED:.0e} x the impulse scale): returned {which}",
+                    size / limit * BOUNDED
+                );
+                info.detail = if info.detail.is_empty() {
+                    note
+                } else {
+                    format!("{}; {note}", info.detail)
+                };
+            }
         }
         info.inner_iterations = w.factorizations;
         let (nnz, nl) = w.kkt.nnz();
