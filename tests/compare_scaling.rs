@@ -76,6 +76,11 @@ fn scaling_study_runs_the_solvers_it_is_given() {
         };
         assert_eq!((solver, tol), expect, "{csv}");
         let residual: f64 = r[9].parse().unwrap();
+        // Newton's inner iterations are its factorisations: at least one per iteration.
+        let (its, inner): (usize, usize) = (r[8].parse().unwrap(), r[12].parse().unwrap());
+        if solver == "newton" {
+            assert!(inner >= its.max(1), "{csv}");
+        }
         // A converged row must meet its tolerance by the shared residual; any other status is
         // reported as it is (not asserted away).
         if status == "converged" {

@@ -22,7 +22,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Columns of one scaling line.
-pub const COLUMNS: &str = "discs,contacts,rows,step_s,sweep_s,solver,tol,status,iterations,residual_exact,time_s,peak_rss_mb";
+pub const COLUMNS: &str = "discs,contacts,rows,step_s,sweep_s,solver,tol,status,iterations,residual_exact,time_s,peak_rss_mb,inner_iterations";
 
 /// Solvers and tolerances of the scaling study unless `--scaling-solvers` says otherwise (a
 /// fixed accuracy per family).
@@ -82,13 +82,15 @@ pub struct ScalingRow {
     pub time_s: f64,
     /// Peak RSS of the measuring process so far (MB).
     pub peak_rss_mb: f64,
+    /// The solver's inner iterations (`SolveInfo::inner_iterations`; Newton: factorisations).
+    pub inner_iterations: usize,
 }
 
 impl ScalingRow {
     /// The CSV line (no newline): times and residuals in `{:e}`, the RSS to 0.1 MB.
     pub fn line(&self) -> String {
         format!(
-            "{},{},{},{:e},{:e},{},{:e},{},{},{:e},{:e},{:.1}",
+            "{},{},{},{:e},{:e},{},{:e},{},{},{:e},{:e},{:.1},{}",
             self.discs,
             self.contacts,
             self.rows,
@@ -100,7 +102,8 @@ impl ScalingRow {
             self.iterations,
             self.residual_exact,
             self.time_s,
-            self.peak_rss_mb
+            self.peak_rss_mb,
+            self.inner_iterations
         )
     }
 
@@ -146,9 +149,9 @@ pub fn measure(init: &Path, skip: u64, solvers: &[(String, f64)]) -> Result<Vec<
         let mut solver = cfg.build()?;
         r.copy_from_slice(&warm);
         let t0 = Instant::now();
-        let (status, its) = match solver.solve(&p, &mut r) {
-            Ok(i) => (i.status.to_string(), i.iterations),
-            Err(e) => (format!("error: {e}").replace(',', ";"), 0),
+        let (status, its, inner) = match solver.solve(&p, &mut r) {
+            Ok(i) => (i.status.to_string(), i.iterations, i.inner_iterations),
+            Err(e) => (format!("error: {e}").replace(',', ";"), 0, 0),
         };
         let t = t0.elapsed().as_secs_f64();
         let res = residuals(&p, &r);
@@ -165,6 +168,7 @@ pub fn measure(init: &Path, skip: u64, solvers: &[(String, f64)]) -> Result<Vec<
             residual_exact: res.exact,
             time_s: t,
             peak_rss_mb: peak_rss_mb(),
+            inner_iterations: inner,
         });
     }
     Ok(out)
@@ -219,6 +223,7 @@ mod tests {
             residual_exact: 9.5e-5,
             time_s: 2.5e-4,
             peak_rss_mb: 41.2,
+            inner_iterations: 7,
         };
         let text = format!("{}\n{}\n", r.line(), r.line());
         let back = ScalingRow::parse(&text).unwrap();
