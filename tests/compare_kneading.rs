@@ -1,20 +1,10 @@
 //! `kneader compare --kneading` on a tiny prepared state: one CSV row per solver x tolerance,
 //! the documented columns, the reference row at zero stress error and the others not.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn kneader(args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
-        .args(args)
-        .output()
-        .expect("run kneader");
-    assert!(
-        o.status.success(),
-        "kneader {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+use common::{kneader_err, kneader_ok as kneader};
+use std::path::Path;
 
 #[test]
 fn kneading_speed_against_error_table() {
@@ -139,21 +129,18 @@ fn kneading_speed_against_error_table() {
         md.contains("walls: rigid; cohesion rule: start-of-step"),
         "{md}"
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
-        .args([
-            "compare",
-            "--kneading",
-            &s(&prep),
-            "--wall-stiffness",
-            "-1",
-            "--out",
-            &s(&tmp.join("bad")),
-        ])
-        .output()
-        .unwrap();
-    let e = String::from_utf8_lossy(&o.stderr);
+    let bad = s(&tmp.join("bad"));
+    let e = kneader_err(&[
+        "compare",
+        "--kneading",
+        &s(&prep),
+        "--wall-stiffness",
+        "-1",
+        "--out",
+        &bad,
+    ]);
     assert!(
-        !o.status.success() && e.contains("--wall-stiffness") && e.lines().count() == 1,
+        e.contains("--wall-stiffness") && e.lines().count() == 1,
         "{e}"
     );
     assert!(out.join("kneading_error_vs_time.svg").exists());

@@ -2,24 +2,10 @@
 //! state and solver, Newton among them, and the fitted exponents per solver; a bad list is one
 //! error line before any child runs.
 
+mod common;
+
+use common::{kneader, kneader_ok as ok};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn kneader(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kneader"))
-        .args(args)
-        .output()
-        .expect("run kneader")
-}
-
-fn ok(args: &[&str]) {
-    let o = kneader(args);
-    assert!(
-        o.status.success(),
-        "kneader {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
 
 #[test]
 fn scaling_study_runs_the_solvers_it_is_given() {

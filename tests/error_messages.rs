@@ -1,16 +1,9 @@
 //! Errors name what was wrong on one line and give their cause once (a thiserror message that
 //! also printed its `source` showed the cause twice under the CLI's error chain).
 
-use std::process::Command;
+mod common;
 
-fn stderr_of(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
-        .args(args)
-        .output()
-        .expect("run kneader");
-    assert!(!o.status.success(), "kneader {args:?} should fail");
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::kneader_err as stderr_of;
 
 #[test]
 fn a_missing_file_is_one_line_with_its_cause_once() {

@@ -4,32 +4,32 @@
 //! 1.2e7 r and 2.9e6 r (floor force 2.6e15 against 3.8e3). Both still fail their checks (that is
 //! notes/newton.md's subject), but the largest penetration stays below 0.1 r.
 
-use std::process::Command;
+mod common;
+
+use common::kneader_ok;
 
 #[test]
 fn unconverged_newton_steps_do_not_throw_discs() {
     let root = env!("CARGO_MANIFEST_DIR");
     let out = std::env::temp_dir().join(format!("kneader_newton_bounded_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
-        .args([
-            "hardcases",
-            "--cases",
-            &format!("{root}/hardcases"),
-            "--size",
-            "full",
-        ])
-        .args([
-            "--only",
-            "far_pile,mass_ratio",
-            "--solvers",
-            "newton",
-            "--quiet",
-        ])
-        .args(["--time-budget", "120", "--out", out.to_str().unwrap()])
-        .output()
-        .expect("run kneader");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases = format!("{root}/hardcases");
+    kneader_ok(&[
+        "hardcases",
+        "--cases",
+        &cases,
+        "--size",
+        "full",
+        "--only",
+        "far_pile,mass_ratio",
+        "--solvers",
+        "newton",
+        "--quiet",
+        "--time-budget",
+        "120",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let csv = std::fs::read_to_string(out.join("hardcases.csv")).unwrap();
     let mut rdr = csv::Reader::from_reader(csv.as_bytes());
     let h = rdr.headers().unwrap().clone();

@@ -66,10 +66,15 @@ pub fn impulse_scale(p: &Ccp) -> f64 {
     (qn / wmax).max(f64::MIN_POSITIVE)
 }
 
+/// Largest absolute component of impulses (or velocities) `v`.
+pub fn max_abs(v: &[[f64; 3]]) -> f64 {
+    v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
 /// Test the Newton iterate `rn` (from `r`) for divergence along a certificate.
 pub fn check(p: &Ccp, r: &[[f64; 3]], rn: &[[f64; 3]]) -> Option<Certificate> {
     let q = p.q();
-    let inf = |v: &[[f64; 3]]| v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let inf = max_abs;
     let wmax = (0..p.len())
         .map(|a| p.diagonal_block(a)[N][N])
         .fold(0.0f64, f64::max);
@@ -120,7 +125,7 @@ pub fn test(p: &Ccp, q: &[[f64; 3]], y: Vec<f64>) -> Option<Certificate> {
     }
     let null_ratio = ratio;
     let y1: f64 = yv.iter().map(|x| x[N]).sum();
-    let qinf = q.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let qinf = max_abs(q);
     let work: f64 = yv.iter().zip(q).map(|(y, q)| y[N] * q[N]).sum();
     let work_ratio = work / (qinf * y1).max(f64::MIN_POSITIVE);
     // The work must dominate what the rest `W y` could explain: a near-self-stress whose

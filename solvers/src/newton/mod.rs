@@ -569,7 +569,7 @@ impl Solver for Newton {
                 r.copy_from_slice(&rk);
                 info.solver_residual = measure;
             }
-            let size = rk.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            let size = infeasible::max_abs(&rk);
             if size <= BOUNDED * scale && bounded.as_ref().is_none_or(|b| measure < b.0) {
                 bounded = Some((measure, rk.clone()));
             }
@@ -850,9 +850,8 @@ impl Solver for Newton {
         // thrown 1e6 r). So an iterate beyond `BOUNDED` times the larger of the problem's impulse
         // scale and the warm start is replaced by the best bounded iterate, or by the start.
         if matches!(info.status, Status::MaxIterations | Status::Stalled) {
-            let inf = |v: &[[f64; 3]]| v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-            let limit = BOUNDED * scale.max(inf(&r_start));
-            let size = inf(r);
+            let limit = BOUNDED * scale.max(infeasible::max_abs(&r_start));
+            let size = infeasible::max_abs(r);
             if !(size <= limit) {
                 let which = match &bounded {
                     Some((m, rb)) => {
