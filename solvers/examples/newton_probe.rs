@@ -6,7 +6,9 @@
 //! cargo run --release -p ccp-solvers --example newton_probe -- REC/step_*.ccp
 //! ```
 //!
-//! A `step_N.warm.csv` beside each problem is used as the warm start when present. Malformed
+//! A `step_N.warm.csv` beside each problem is used as the warm start when present. Environment:
+//! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `NO_DELASSUS`
+//! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
 
 use ccp_solvers::io::read_problem_file;
@@ -34,6 +36,22 @@ fn warm(path: &str, n: usize) -> Vec<[f64; 3]> {
 fn main() {
     let files: Vec<String> = std::env::args().skip(1).collect();
     let verbose = std::env::var("VERBOSE").is_ok();
+    let mut newton = NewtonSettings::default();
+    if let Ok(m) = std::env::var("MI") {
+        newton.max_iter = m.parse().expect("MI: a count");
+    }
+    if let Ok(m) = std::env::var("EXACT_FROM") {
+        newton.exact_from = m.parse().expect("EXACT_FROM: a number");
+    }
+    if let Ok(m) = std::env::var("GMRES") {
+        newton.gmres_iterations = m.parse().expect("GMRES: a count");
+    }
+    if let Ok(m) = std::env::var("POLISH_AFTER") {
+        newton.polish_after = m.parse().expect("POLISH_AFTER: a number");
+    }
+    if let Ok(m) = std::env::var("SLIP_TOL") {
+        newton.slip_tol = m.parse().expect("SLIP_TOL: a number");
+    }
     for f in &files {
         let (p, _, _) = read_problem_file(f, None).expect("problem");
         let mut r0 = warm(f, p.len());
@@ -73,15 +91,15 @@ fn main() {
                     ..Default::default()
                 })),
             ),
-            (
-                "newton@1e-10".into(),
-                Box::new(Newton::new(NewtonSettings::default())),
-            ),
+            ("newton@1e-10".into(), Box::new(Newton::new(newton.clone()))),
             (
                 "newton-delassus@1e-10".into(),
-                Box::new(DelassusOf(Newton::new(NewtonSettings::default()))),
+                Box::new(DelassusOf(Newton::new(newton.clone()))),
             ),
         ];
+        if std::env::var("NO_DELASSUS").is_ok() {
+            solvers.pop();
+        }
         for (name, s) in solvers.iter_mut() {
             let mut r = r0.clone();
             let info = s.solve(&p, &mut r).expect("solve");

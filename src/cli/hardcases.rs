@@ -8,6 +8,7 @@
 //! every solver, cases outer); `kneader aggregate` merges parts ([`crate::hardcases::parts`]);
 //! `--slurm DIR` writes a job array doing both.
 
+use crate::compare::record::Recorder;
 use crate::experiment::batch::{self, BatchOptions, Jobs};
 use crate::hardcases::{self, CaseResult, Size, parts, report};
 use crate::output::AtomicDir;
@@ -49,6 +50,11 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write the problem of every step a solver does not converge (its first solve, with the
+    /// engine's warm start) into DIR/CASE__SOLVER/ (step_N.ccp, step_N.warm.csv, index.csv),
+    /// to be re-solved with `kneader compare --problems DIR/CASE__SOLVER`.
+    #[arg(long, value_name = "DIR")]
+    pub record_unconverged: Option<PathBuf>,
     /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
     #[command(flatten)]
     pub slurm: super::slurm_args::SlurmArgs,
@@ -67,6 +73,38 @@ pub fn kinds(args: &Args) -> Result<Vec<SolverSpec>> {
         bail!("--solvers: no solver given");
     }
     Ok(kinds)
+}
+
+/// Run `i` of the run list like [`hardcases::run_one`], recording its unconverged steps into
+/// `root/CASE__SOLVER/` (`--record-unconverged`).
+fn run_recording(
+    root: &std::path::Path,
+    cases: &[hardcases::case::CaseInstance],
+    kinds: &[SolverSpec],
+    budget: Option<f64>,
+    i: usize,
+) -> Result<CaseResult> {
+    let (case, solver) = (&cases[i / kinds.len()], &kinds[i % kinds.len()]);
+    let label = hardcases::runner::case_solver(case, solver).label();
+    let safe = |s: &str| -> String {
+        s.chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect()
+    };
+    let dir = root.join(format!("{}__{}", safe(&case.name), safe(&label)));
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("--record-unconverged: cannot create {}", dir.display()))?;
+    let source = format!("kneader hardcases: case {} with {label}", case.name);
+    let mut rec = Recorder::new(&dir, 1, &source)?;
+    let r = hardcases::run_case_recording(case, solver, budget, Some(&mut rec));
+    rec.finish()?;
+    Ok(r)
 }
 
 /// Run the suite (with `--slurm DIR` the dispatcher calls [`super::slurm::hardcases`] instead).
@@ -132,7 +170,10 @@ pub fn run(args: Args) -> Result<()> {
         quiet: args.quiet,
     };
     let outcome = batch::run(&jobs, &opts, |&i, p| -> Result<CaseResult> {
-        let r = hardcases::run_one(&cases, &kinds, args.time_budget, i);
+        let r = match &args.record_unconverged {
+            None => hardcases::run_one(&cases, &kinds, args.time_budget, i),
+            Some(root) => run_recording(root, &cases, &kinds, args.time_budget, i)?,
+        };
         let verdict = if r.passed { "pass" } else { "FAIL" };
         if !args.quiet {
             p.println(&format!(

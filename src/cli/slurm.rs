@@ -197,6 +197,11 @@ pub fn hardcases(a: &super::hardcases::Args, dir: &Path) -> Result<()> {
             "--runs and --slurm: the job array computes the whole run list, split by --runs-per-task"
         );
     }
+    if a.record_unconverged.is_some() {
+        bail!(
+            "--record-unconverged and --slurm: record on one machine (it is a diagnosis of a few runs)"
+        );
+    }
     let kinds = super::hardcases::kinds(a)?;
     if let Some(b) = a.time_budget
         && !(b.is_finite() && b > 0.0)

@@ -70,37 +70,41 @@ impl Recorder {
     /// multiple of `every` and it has at least one contact. Returns the recorded problem and
     /// its warm start (for checks), or `None`.
     pub fn before_step(&mut self, world: &World) -> Result<Option<(Ccp, Vec<[f64; 3]>)>> {
-        let n = world.steps_done + 1;
-        if !n.is_multiple_of(self.every) {
+        if !(world.steps_done + 1).is_multiple_of(self.every) {
             return Ok(None);
         }
-        let (ccp, contacts) = world.next_problem();
-        if ccp.is_empty() {
-            return Ok(None);
+        match capture(world) {
+            Some(c) => self.write(c).map(Some),
+            None => Ok(None),
         }
-        let warm: Vec<[f64; 3]> = contacts.iter().map(|c| c.impulse).collect();
+    }
+
+    /// Write a captured problem (whatever `every` says): `step_NNNNNNNN.ccp` and its warm
+    /// start. Returns the problem and the warm start.
+    pub fn write(&mut self, c: Captured) -> Result<(Ccp, Vec<[f64; 3]>)> {
+        let n = c.step;
         let stem = format!("step_{n:08}");
         let file = format!("{stem}.ccp");
         let warm_file = format!("{stem}.warm.csv");
         let meta = Meta {
             step: Some(n),
-            t: Some(world.time),
-            dt: Some(world.dt),
+            t: Some(c.t),
+            dt: Some(c.dt),
             source: Some(self.source.clone()),
             extra: vec![("warm_start".into(), warm_file.clone())],
         };
-        write_native_file(self.dir.join(&file), &ccp, &meta)?;
-        write_warm(&self.dir.join(&warm_file), &warm)?;
+        write_native_file(self.dir.join(&file), &c.ccp, &meta)?;
+        write_warm(&self.dir.join(&warm_file), &c.warm)?;
         self.rows.push(IndexRow {
             file,
             step: n,
-            t: world.time,
-            dt: world.dt,
-            contacts: ccp.len(),
-            rows: ccp.row_count(),
+            t: c.t,
+            dt: c.dt,
+            contacts: c.ccp.len(),
+            rows: c.ccp.row_count(),
             warm_file,
         });
-        Ok(Some((ccp, warm)))
+        Ok((c.ccp, c.warm))
     }
 
     /// Problems recorded so far.
@@ -121,6 +125,36 @@ impl Recorder {
         crate::output::write_atomic(&self.dir.join("index.csv"), s.as_bytes())?;
         Ok(self.rows)
     }
+}
+
+/// The problem the coming step of a world will solve first, with its warm start.
+#[derive(Clone, Debug)]
+pub struct Captured {
+    /// Index of that step (1-based).
+    pub step: u64,
+    /// Time at its start.
+    pub t: f64,
+    /// Time step.
+    pub dt: f64,
+    /// The problem.
+    pub ccp: Ccp,
+    /// The impulses the engine hands the solver as its start, per contact.
+    pub warm: Vec<[f64; 3]>,
+}
+
+/// Capture the coming step's problem ([`World::next_problem`]); `None` without contacts.
+pub fn capture(world: &World) -> Option<Captured> {
+    let (ccp, contacts) = world.next_problem();
+    if ccp.is_empty() {
+        return None;
+    }
+    Some(Captured {
+        step: world.steps_done + 1,
+        t: world.time,
+        dt: world.dt,
+        ccp,
+        warm: contacts.iter().map(|c| c.impulse).collect(),
+    })
 }
 
 /// Write a warm-start sidecar `contact,r_n,r_t,r_r`.

@@ -30,7 +30,7 @@ pub mod runner;
 pub mod setup;
 
 pub use case::{CaseError, CaseInstance, Size, load_case};
-pub use runner::{CaseResult, run_case};
+pub use runner::{CaseResult, run_case, run_case_recording};
 
 use ccp_solvers::SolverSpec;
 use std::path::Path;

@@ -23,6 +23,7 @@
 use super::case::{CaseInstance, CheckSpec, Op, Quantity, Select, Target};
 use super::generators::{Marks, generate};
 use super::setup::SetupError;
+use crate::compare::record::{Recorder, capture};
 use crate::engine::contacts::Partner;
 use crate::engine::observables::box_stress;
 use crate::engine::particles::DiscSpec;
@@ -600,6 +601,7 @@ fn simulate(
     case: &CaseInstance,
     solver: &SolverSpec,
     budget: Option<f64>,
+    mut record: Option<&mut Recorder>,
 ) -> Result<Finished, SetupError> {
     let (world0, marks) = build_world(case)?;
     let mut probes = case
@@ -656,6 +658,8 @@ fn simulate(
     let start = Instant::now();
     let mut failure = None;
     for k in 1..=steps {
+        // The step's first problem, kept until the step says whether it converged.
+        let captured = record.as_ref().and_then(|_| capture(&w));
         let res =
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| w.step(solver.as_mut())));
         let rep = match res {
@@ -690,6 +694,13 @@ fn simulate(
             .position(|&s| s == rep.info.status)
             .unwrap_or(2);
         st.status_counts[si] += 1;
+        if let (Some(rec), Some(c)) = (record.as_deref_mut(), captured)
+            && !rep.info.status.is_converged()
+            && let Err(e) = rec.write(c)
+        {
+            failure = Some(format!("step {k}: cannot record its problem: {e}"));
+            break;
+        }
         if !rep.info.status.is_converged() && st.first_unconverged.is_none() {
             let at = rep
                 .info
@@ -778,9 +789,21 @@ fn fmt_metric(x: f64) -> String {
 /// Run `case` with `solver` (wall-time budget `budget` seconds per run, also applied to
 /// each reference run) and judge its checks. Never panics on solver trouble.
 pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -> CaseResult {
+    run_case_recording(case, solver, budget, None)
+}
+
+/// [`run_case`], writing the first problem of every step the solver does not converge (with
+/// its warm start) through `record` (the main run only, not the reference runs), for
+/// `kneader compare --problems`.
+pub fn run_case_recording(
+    case: &CaseInstance,
+    solver: &SolverSpec,
+    budget: Option<f64>,
+    record: Option<&mut Recorder>,
+) -> CaseResult {
     let label = case_solver(case, solver).label();
     let mut metrics = BTreeMap::new();
-    let fin = match simulate(case, solver, budget) {
+    let fin = match simulate(case, solver, budget, record) {
         Ok(f) => f,
         Err(e) => {
             return CaseResult {
@@ -813,7 +836,7 @@ pub fn run_case(case: &CaseInstance, solver: &SolverSpec, budget: Option<f64>) -
             let key = over.to_string();
             let entry = refs.entry(key).or_insert_with(|| {
                 let r = case.reference(&over).map_err(SetupError::Reference)?;
-                let f = simulate(&r, solver, budget)?;
+                let f = simulate(&r, solver, budget, None)?;
                 match &f.failure {
                     Some(e) => Err(SetupError::ReferenceFailed(e.clone())),
                     None => Ok(f),

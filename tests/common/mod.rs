@@ -28,3 +28,12 @@ pub fn kneader_err(args: &[&str]) -> String {
     assert!(!o.status.success(), "kneader {args:?} should fail");
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// A fresh scratch directory `NAME-PID` under cargo's target tmpdir (emptied if it exists).
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
