@@ -387,6 +387,7 @@ mod stub {
                 time_s: 0.0,
                 failed_contact: None,
                 tightened_to: None,
+                fallback: false,
                 detail: format!("stub at tol {:e}", self.0.tol),
             })
         }

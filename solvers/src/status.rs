@@ -61,6 +61,9 @@ pub struct SolveInfo {
     /// Set by a solver that continued the solve at a tighter tolerance than it was given
     /// (kneader's overlap guard): the tightest tolerance it used. `None` for plain solvers.
     pub tightened_to: Option<f64>,
+    /// Set by a solver wrapper whose impulses come from its fallback solver (kneader's overlap
+    /// guard, `--guard-fallback`). `false` for plain solvers.
+    pub fallback: bool,
     /// Free-form detail (backend name, failure cause), for people: code reads the fields.
     pub detail: String,
 }

@@ -44,6 +44,7 @@ fn a_lying_solver_is_caught() {
                 time_s: 0.0,
                 failed_contact: None,
                 tightened_to: None,
+                fallback: false,
                 detail: String::new(),
             })
         }

@@ -68,6 +68,10 @@ pub struct Args {
     /// Override: ten-fold tolerance tightenings of the guard (count; 0 = no guard).
     #[arg(long)]
     pub guard_levels: Option<usize>,
+    /// Fallback solver of the overlap guard, VARIANT:TOL (e.g. newton:1e-6): a step still over
+    /// the overlap budget at the tightest level is solved once more with it (default: none).
+    #[arg(long, value_name = "VARIANT:TOL")]
+    pub guard_fallback: Option<String>,
     /// Override: base seed.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -109,6 +113,7 @@ pub fn config(a: &Args) -> Result<Config> {
             ("--radius-spread", a.radius_spread.is_some()),
             ("--overlap-budget", a.overlap_budget.is_some()),
             ("--guard-levels", a.guard_levels.is_some()),
+            ("--guard-fallback", a.guard_fallback.is_some()),
             ("--vtk-every", a.views.vtk_every.is_some()),
             ("--movie", a.views.movie),
         ];
@@ -168,6 +173,9 @@ pub fn config(a: &Args) -> Result<Config> {
     }
     if let Some(l) = a.guard_levels {
         c.guard_levels = l;
+    }
+    if let Some(f) = &a.guard_fallback {
+        c.guard_fallback = f.trim().to_string();
     }
     if let Some(s) = a.seed {
         c.seed = s;

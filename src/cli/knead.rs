@@ -80,6 +80,10 @@ pub struct SimOpts {
     /// Ten-fold tolerance tightenings the overlap guard may use per step (count; 0 = no guard).
     #[arg(long, default_value_t = crate::knead::guard::DEFAULT_LEVELS)]
     pub guard_levels: usize,
+    /// Fallback solver of the overlap guard, VARIANT:TOL (e.g. newton:1e-6): a step still over
+    /// the overlap budget at the tightest level is solved once more with it (default: none).
+    #[arg(long, value_name = "VARIANT:TOL")]
+    pub guard_fallback: Option<String>,
     /// What the amplitude means: natural (ln L/L0) or engineering (L/L0 - 1 of the longer side).
     #[arg(long, default_value = "natural")]
     pub strain: StrainMeasure,
@@ -116,11 +120,21 @@ impl SimOpts {
     }
 
     /// The overlap guard (`None` with `--guard-levels 0`).
-    pub fn guard(&self) -> Option<crate::knead::GuardSettings> {
-        (self.guard_levels > 0).then_some(crate::knead::GuardSettings {
-            budget: self.overlap_budget,
-            levels: self.guard_levels,
-        })
+    pub fn guard(&self) -> Result<Option<crate::knead::GuardSettings>> {
+        let fallback = match &self.guard_fallback {
+            Some(f) => Some(crate::knead::guard::parse_fallback(f)?),
+            None => None,
+        };
+        if self.guard_levels == 0 && fallback.is_some() {
+            bail!("--guard-fallback needs the guard: --guard-levels must be at least 1");
+        }
+        Ok(
+            (self.guard_levels > 0).then_some(crate::knead::GuardSettings {
+                budget: self.overlap_budget,
+                levels: self.guard_levels,
+                fallback,
+            }),
+        )
     }
 
     /// The solver spec: `--solver` at `--tol`, with `--max-iter`, and for NSGS
@@ -224,7 +238,7 @@ pub fn run(a: Args) -> Result<()> {
         solver,
         physics,
         snapshot_periods: vec![1],
-        guard: a.sim.guard(),
+        guard: a.sim.guard()?,
     };
     settings.validate()?;
     let rate = a.sim.report_physics(&physics, &mapping);
@@ -334,6 +348,13 @@ pub fn run(a: Args) -> Result<()> {
         out.counts.nonconverged,
         out.counts.tightened
     );
+    if let Some(f) = &a.sim.guard_fallback {
+        let _ = writeln!(
+            md,
+            "- overlap guard fallback {f}: its solution kept on {} steps",
+            out.counts.fallback
+        );
+    }
     let area_err = out.rows.iter().map(|r| r.area_rel_err).fold(0.0, f64::max);
     let _ = writeln!(
         md,

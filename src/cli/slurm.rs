@@ -120,6 +120,9 @@ fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String>
         v.push(k.into());
         v.push(val);
     }
+    if !c.guard_fallback.is_empty() {
+        v.extend(["--guard-fallback".into(), c.guard_fallback.clone()]);
+    }
     v.extend(["--threads".into(), threads.to_string(), "--quiet".into()]);
     v
 }

@@ -23,6 +23,12 @@ use thiserror::Error;
 /// An error of [`crate::experiment`].
 #[derive(Debug, Error)]
 pub enum ExperimentError {
+    /// A bad `guard_fallback` (`--guard-fallback`).
+    #[error(transparent)]
+    Fallback(crate::knead::guard::FallbackError),
+    /// A fallback without the guard.
+    #[error("--guard-fallback needs the guard: --guard-levels must be at least 1")]
+    FallbackWithoutGuard,
     // ---- the configuration ([`super::Config`]) ----
     /// Fewer than 2 discs.
     #[error("n = {n} discs: need at least 2")]

@@ -189,6 +189,14 @@ pub struct Config {
     /// before the field existed).
     #[serde(default)]
     pub wall_stiffness: f64,
+    /// Fallback solver of the overlap guard, `VARIANT:TOL` (`crate::knead::guard`); empty for
+    /// none (and absent from the file then, as in experiments written before the field existed).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub guard_fallback: String,
+}
+
+fn is_zero(x: &u64) -> bool {
+    *x == 0
 }
 
 /// The cohesion rule of experiments written before the field existed.
@@ -223,6 +231,7 @@ impl Config {
                 .as_str()
                 .into(),
             wall_stiffness: crate::knead::physics::DEFAULT_WALL_STIFFNESS,
+            guard_fallback: String::new(),
         };
         match preset {
             Preset::Tiny => Config {
@@ -269,6 +278,7 @@ impl Config {
             });
         }
         self.solver_spec()?;
+        self.guard_fallback()?;
         self.cohesion_rule()?;
         self.physics()
             .validate()
@@ -305,6 +315,19 @@ impl Config {
         Ok(c)
     }
 
+    /// The guard's fallback solver (`None` without one).
+    pub fn guard_fallback(&self) -> Result<Option<SolverSpec>> {
+        if self.guard_fallback.is_empty() {
+            return Ok(None);
+        }
+        if self.guard_levels == 0 {
+            return Err(ExperimentError::FallbackWithoutGuard);
+        }
+        crate::knead::guard::parse_fallback(&self.guard_fallback)
+            .map(Some)
+            .map_err(ExperimentError::Fallback)
+    }
+
     /// The cohesion rule.
     pub fn cohesion_rule(&self) -> Result<crate::engine::cohesion::CohesionRule> {
         self.cohesion_rule
@@ -337,6 +360,7 @@ impl Config {
             guard: (self.guard_levels > 0).then_some(crate::knead::GuardSettings {
                 budget: self.overlap_budget,
                 levels: self.guard_levels,
+                fallback: self.guard_fallback()?,
             }),
         })
     }
@@ -475,6 +499,9 @@ pub struct RunRecord {
     pub iterations: u64,
     /// Steps whose solve did not converge.
     pub nonconverged: u64,
+    /// Steps whose impulses came from the guard's fallback solver (absent when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub guard_fallback_steps: u64,
     /// Wall time of preparation + compaction (s).
     pub prepare_s: f64,
     /// Wall time of kneading (s).
@@ -657,6 +684,7 @@ pub fn compute_run_with(
         knead_steps: out.counts.steps,
         iterations: comp.counts.iterations + out.counts.iterations,
         nonconverged: comp.counts.nonconverged + out.counts.nonconverged,
+        guard_fallback_steps: comp.counts.fallback + out.counts.fallback,
         prepare_s,
         knead_s: out.wall_s,
     };

@@ -74,6 +74,8 @@ pub struct StepCounts {
     pub nonconverged: u64,
     /// Steps where the overlap guard had to tighten the tolerance.
     pub tightened: u64,
+    /// Steps whose impulses came from the guard's fallback solver.
+    pub fallback: u64,
     /// Wall time in the solver (s).
     pub solve_s: f64,
 }
@@ -89,6 +91,9 @@ impl StepCounts {
         }
         if rep.info.tightened_to.is_some() {
             self.tightened += 1;
+        }
+        if rep.info.fallback {
+            self.fallback += 1;
         }
     }
 }

@@ -20,8 +20,53 @@
 //! tighter solves run into their iteration cap with impulses that keep growing, and returning
 //! that last iterate put stress spikes of σ r/F_c ≈ 40 into the period averages of the plateau
 //! study (`notes/kneading.md` §2).
+//!
+//! With a **fallback** solver (`--guard-fallback VARIANT:TOL`, e.g. `newton:1e-6`) a step still
+//! over budget at the tightest level is solved once more by the fallback, warm-started from the
+//! least-overlap level; its solution replaces that level's if its overlap is smaller. The status
+//! is then the fallback's if its overlap is within the budget, `stalled` otherwise, and
+//! `SolveInfo::fallback` is set (counted per run). This is for solvers that stall where
+//! another converges: NSGS at 1e-4 on the long straight chains of monodisperse discs, which
+//! Newton solves (`notes/kneading.md` §3).
 
-use ccp_solvers::{Ccp, SolveError, SolveInfo, Solver, Status, residuals};
+use ccp_solvers::{Ccp, SolveError, SolveInfo, Solver, SolverSpec, Status, residuals};
+
+/// A bad `--guard-fallback VARIANT:TOL`.
+#[derive(Debug, thiserror::Error)]
+pub enum FallbackError {
+    /// Not of the form `VARIANT:TOL`.
+    #[error("--guard-fallback {0}: expected VARIANT:TOL, e.g. newton:1e-6")]
+    Format(String),
+    /// The tolerance is not a positive number.
+    #[error("--guard-fallback {0}: the tolerance must be a positive number")]
+    Tol(String),
+    /// The variant is not a solver.
+    #[error("--guard-fallback {given}: {source}")]
+    Solver {
+        /// What was given.
+        given: String,
+        /// Why the variant is refused.
+        source: ccp_solvers::UnknownSolver,
+    },
+}
+
+/// Parse `VARIANT:TOL` (e.g. `newton:1e-6`) into the fallback solver at that tolerance.
+pub fn parse_fallback(s: &str) -> Result<SolverSpec, FallbackError> {
+    let (v, t) = s
+        .rsplit_once(':')
+        .ok_or_else(|| FallbackError::Format(s.to_string()))?;
+    let tol = t
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .ok_or_else(|| FallbackError::Tol(s.to_string()))?;
+    let spec: SolverSpec = v.trim().parse().map_err(|source| FallbackError::Solver {
+        given: s.to_string(),
+        source,
+    })?;
+    Ok(spec.with_tol(tol))
+}
 
 /// Default overlap budget per step (units of r).
 pub const DEFAULT_OVERLAP_BUDGET: f64 = 1e-3;
@@ -31,6 +76,11 @@ pub const DEFAULT_LEVELS: usize = 2;
 /// The guarded solver.
 pub struct Guarded {
     solver: Box<dyn Solver + Send>,
+    /// Tried once, warm-started from the least-overlap level, when every level is over budget;
+    /// its solution is kept if its overlap is smaller.
+    fallback: Option<Box<dyn Solver + Send>>,
+    /// Steps where the fallback was tried, and where its solution was kept.
+    pub fallback_counts: [u64; 2],
     /// Tolerance of level 0 (level k solves at `tol / 10^k`).
     tol: f64,
     /// Time step h (to turn penetration velocities into overlaps).
@@ -48,10 +98,73 @@ impl Guarded {
         Guarded {
             tol: solver.tol(),
             solver,
+            fallback: None,
+            fallback_counts: [0; 2],
             h,
             budget,
             level_counts: vec![0; levels + 1],
         }
+    }
+}
+
+impl Guarded {
+    /// Add a fallback solver (at its own tolerance), tried when every level is over budget.
+    pub fn with_fallback(mut self, fallback: Box<dyn Solver + Send>) -> Self {
+        self.fallback = Some(fallback);
+        self
+    }
+
+    /// Over budget at every level: try the fallback from `r` (the least-overlap impulses, of
+    /// overlap `overlap`); keep its solution in `r` if its overlap is smaller. Returns whether
+    /// it was kept, with the fallback's status and overlap, after adding its work to `t`.
+    fn try_fallback(
+        &mut self,
+        p: &Ccp,
+        r: &mut [[f64; 3]],
+        overlap: f64,
+        t: &mut SolveInfo,
+    ) -> Result<bool, SolveError> {
+        let Some(f) = self.fallback.as_mut() else {
+            return Ok(false);
+        };
+        self.fallback_counts[0] += 1;
+        let mut rf = r.to_vec();
+        let info = f.solve(p, &mut rf)?;
+        let of = self.h * residuals(p, &rf).max_penetration_velocity;
+        t.iterations += info.iterations;
+        t.inner_iterations += info.inner_iterations;
+        t.time_s += info.time_s;
+        let kept = of < overlap
+            && matches!(
+                info.status,
+                Status::Converged | Status::MaxIterations | Status::Stalled
+            );
+        t.detail = format!(
+            "{}; guard: fallback {} {} with predicted overlap {of:.3e}, {}",
+            t.detail,
+            f.name(),
+            info.status,
+            if kept { "kept" } else { "not kept" }
+        );
+        if kept {
+            self.fallback_counts[1] += 1;
+            r.copy_from_slice(&rf);
+            t.fallback = true;
+            t.solver_residual = info.solver_residual;
+            t.failed_contact = info.failed_contact;
+            t.status = if of <= self.budget {
+                info.status
+            } else {
+                Status::Stalled
+            };
+            if of > self.budget {
+                t.detail = format!(
+                    "{}; guard: predicted overlap {of:.3e} > budget {:e}",
+                    t.detail, self.budget
+                );
+            }
+        }
+        Ok(kept)
     }
 }
 
@@ -118,6 +231,9 @@ impl Solver for Guarded {
                         kept = (o, kb);
                         t.detail = format!("{}; guard: kept the level-{kb} solution", t.detail);
                     }
+                    if self.try_fallback(p, r, kept.0, &mut t)? {
+                        return Ok(t);
+                    }
                     if t.status == Status::Converged || kept.1 != k {
                         t.status = Status::Stalled;
                     }
@@ -175,6 +291,7 @@ mod tests {
                 time_s: 0.0,
                 failed_contact: None,
                 tightened_to: None,
+                fallback: false,
                 detail: String::new(),
             })
         }
@@ -234,6 +351,59 @@ mod tests {
         assert_eq!(*tols.lock().unwrap(), [1e-4, 1e-4 / 10.0, 1e-4 / 100.0]);
         assert_eq!(info.tightened_to, Some(1e-4 / 100.0));
         assert_eq!(g.solver.tol(), 1e-4, "the tolerance is restored");
+    }
+
+    /// The guard of [`guarded`] with a scripted fallback.
+    fn with_fallback(script: Vec<([f64; 3], Status)>, fallback: ([f64; 3], Status)) -> Guarded {
+        let (g, _) = guarded(script);
+        let f = Script {
+            calls: 0,
+            script: vec![fallback],
+            tol: 1e-6,
+            tols: Arc::new(Mutex::new(Vec::new())),
+        };
+        g.with_fallback(Box::new(f))
+    }
+
+    #[test]
+    fn the_fallback_solution_is_kept_when_it_overlaps_less() {
+        let p = one_contact();
+        let over = vec![
+            ([0.99, 0.0, 0.0], Status::Converged),
+            ([0.5, 0.0, 0.0], Status::MaxIterations),
+            ([0.2, 0.0, 0.0], Status::MaxIterations),
+        ];
+        let mut g = with_fallback(over.clone(), ([1.0, 0.0, 0.0], Status::Converged));
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!(r[0][0], 1.0);
+        assert_eq!(info.status, Status::Converged, "{info:?}");
+        assert!(info.fallback);
+        assert_eq!(info.iterations, 4, "three levels and the fallback");
+        assert_eq!(g.fallback_counts, [1, 1]);
+
+        // A fallback that overlaps more is not kept: the least-overlap level, stalled.
+        let mut g = with_fallback(over, ([0.5, 0.0, 0.0], Status::Converged));
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!(r[0][0], 0.99);
+        assert_eq!(info.status, Status::Stalled, "{info:?}");
+        assert!(!info.fallback);
+        assert!(info.detail.contains("not kept"), "{}", info.detail);
+        assert_eq!(g.fallback_counts, [1, 0]);
+    }
+
+    #[test]
+    fn the_fallback_is_not_tried_within_budget() {
+        let p = one_contact();
+        let mut g = with_fallback(
+            vec![([1.0, 0.0, 0.0], Status::Converged)],
+            ([0.0, 0.0, 0.0], Status::Converged),
+        );
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!((r[0][0], info.fallback), (1.0, false));
+        assert_eq!(g.fallback_counts, [0, 0]);
     }
 
     #[test]

@@ -96,12 +96,14 @@ pub struct KneadSettings {
 }
 
 /// Settings of the overlap guard ([`crate::knead::guard`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct GuardSettings {
     /// Overlap budget per step (units of r).
     pub budget: f64,
     /// Ten-fold tightenings allowed.
     pub levels: usize,
+    /// Solver (at its tolerance) tried when every level is over budget.
+    pub fallback: Option<SolverSpec>,
 }
 
 impl Default for GuardSettings {
@@ -109,6 +111,7 @@ impl Default for GuardSettings {
         GuardSettings {
             budget: super::guard::DEFAULT_OVERLAP_BUDGET,
             levels: super::guard::DEFAULT_LEVELS,
+            fallback: None,
         }
     }
 }
@@ -128,7 +131,11 @@ pub fn build_solver(
                     g.budget
                 )));
             }
-            Ok(Box::new(Guarded::new(spec.build()?, g.levels, h, g.budget)))
+            let guarded = Guarded::new(spec.build()?, g.levels, h, g.budget);
+            Ok(Box::new(match &g.fallback {
+                Some(f) => guarded.with_fallback(f.build()?),
+                None => guarded,
+            }))
         }
     }
 }
@@ -195,7 +202,7 @@ impl KneadSettings {
         .map_err(|e| KneadError::Settings(e.to_string()))?;
         self.physics.validate()?;
         self.solver.validate()?;
-        if let Some(g) = self.guard {
+        if let Some(g) = &self.guard {
             // The tightest level's tolerance tol/10^levels must still be a positive number.
             let tightest = self.solver.tol() / 10f64.powi(g.levels.min(400) as i32);
             if !(tightest >= f64::MIN_POSITIVE) {
@@ -331,7 +338,7 @@ where
     world.dt = h;
     world.time = n0 as f64 * h;
     settings.physics.configure(world);
-    let mut solver = build_solver(&settings.solver, settings.guard, h)?;
+    let mut solver = build_solver(&settings.solver, settings.guard.clone(), h)?;
     let n_end = settings.periods as i64 * s;
     let k = settings.every as i64;
     let mut acc = Accumulator::new(settings.physics.strut_force(), strut::window_steps(h));

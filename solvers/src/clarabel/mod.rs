@@ -247,6 +247,7 @@ impl Solver for Clarabel {
             time_s: 0.0,
             failed_contact: None,
             tightened_to: None,
+            fallback: false,
             detail: detail.clone(),
         };
         if p.is_empty() {

@@ -389,6 +389,7 @@ impl Solver for Newton {
             time_s: 0.0,
             failed_contact: None,
             tightened_to: None,
+            fallback: false,
             detail: String::new(),
         };
         if nc == 0 {

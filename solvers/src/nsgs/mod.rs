@@ -257,6 +257,7 @@ impl Solver for Nsgs {
             time_s: 0.0,
             failed_contact: None,
             tightened_to: None,
+            fallback: false,
             detail: String::new(),
         };
         let mut focus_visits = 0u64;

@@ -85,6 +85,7 @@ fn empty_info() -> SolveInfo {
         time_s: 0.0,
         failed_contact: None,
         tightened_to: None,
+        fallback: false,
         detail: "no contacts".into(),
     }
 }

@@ -142,9 +142,27 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
     }
     let _ = writeln!(
         md,
-        "- solver {} tol {:e} (max-norm exact-law residual), seed {}\n",
+        "- solver {} tol {:e} (max-norm exact-law residual), seed {}",
         cfg.solver, cfg.tol, cfg.seed
     );
+    if !cfg.guard_fallback.is_empty() {
+        let kept: u64 = groups
+            .iter()
+            .flat_map(|g| &g.runs)
+            .map(|r| r.record.guard_fallback_steps)
+            .sum();
+        let steps: u64 = groups
+            .iter()
+            .flat_map(|g| &g.runs)
+            .map(|r| r.record.compaction_steps + r.record.knead_steps)
+            .sum();
+        let _ = writeln!(
+            md,
+            "- overlap guard fallback {}: its solution kept on {kept} of {steps} steps (steps still over the overlap budget at tol/10^{})",
+            cfg.guard_fallback, cfg.guard_levels
+        );
+    }
+    let _ = writeln!(md);
 }
 
 /// The strut-step section: counts per preparation, and the verdicts without the samples that
