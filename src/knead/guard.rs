@@ -21,11 +21,12 @@
 //! that last iterate put stress spikes of σ r/F_c ≈ 40 into the period averages of the plateau
 //! study (`notes/kneading.md` §2).
 //!
-//! With a **fallback** solver (`--guard-fallback VARIANT:TOL`, e.g. `newton:1e-6`) a step still
-//! over budget at the tightest level is solved once more by the fallback, warm-started from the
-//! least-overlap level; its solution replaces that level's if its overlap is smaller. The status
-//! is then the fallback's if its overlap is within the budget, `stalled` otherwise, and
-//! `SolveInfo::fallback` is set (counted per run). This is for solvers that stall where
+//! With a **fallback** solver (`--guard-fallback VARIANT:TOL`, e.g. `newton:1e-6`) a step that
+//! ends over budget at the tightest level, or within budget but not converged, is solved once
+//! more by the fallback, warm-started from the returned impulses. Over budget its solution is
+//! kept if it overlaps less (status the fallback's if within budget, `stalled` otherwise); within
+//! budget only if it converged and stays within budget. A kept solution sets
+//! `SolveInfo::fallback` (counted per run). This is for solvers that stall where
 //! another converges: NSGS at 1e-4 on the long straight chains of monodisperse discs, which
 //! Newton solves (`notes/kneading.md` §3).
 
@@ -134,11 +135,17 @@ impl Guarded {
         t.iterations += info.iterations;
         t.inner_iterations += info.inner_iterations;
         t.time_s += info.time_s;
-        let kept = of < overlap
-            && matches!(
-                info.status,
-                Status::Converged | Status::MaxIterations | Status::Stalled
-            );
+        // Over budget: any usable solution that overlaps less. Within budget (the step did
+        // not converge): only a converged solution within budget.
+        let kept = if overlap > self.budget {
+            of < overlap
+                && matches!(
+                    info.status,
+                    Status::Converged | Status::MaxIterations | Status::Stalled
+                )
+        } else {
+            info.status == Status::Converged && of <= self.budget
+        };
         t.detail = format!(
             "{}; guard: fallback {} {} with predicted overlap {of:.3e}, {}",
             t.detail,
@@ -217,6 +224,11 @@ impl Solver for Guarded {
                 if k > 0 {
                     t.tightened_to = Some(tol);
                     t.detail = format!("{}; guard: tightened to tol {tol:e}", t.detail);
+                }
+                if ok && usable && info.status != Status::Converged {
+                    // Within budget but not converged (NSGS at its sweep cap on a long stiff
+                    // chain: the onset of a strut, measured in notes/kneading.md §3).
+                    self.try_fallback(p, r, overlap, &mut t)?;
                 }
                 if !ok && usable {
                     // Over budget at every level. A tighter solve that runs into its
@@ -394,7 +406,34 @@ mod tests {
     }
 
     #[test]
-    fn the_fallback_is_not_tried_within_budget() {
+    fn an_unconverged_step_within_budget_takes_a_converged_fallback() {
+        let p = one_contact();
+        let mut g = with_fallback(
+            vec![([1.0, 0.0, 0.0], Status::MaxIterations)],
+            ([1.0005, 0.0, 0.0], Status::Converged),
+        );
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!(
+            (r[0][0], info.status, info.fallback),
+            (1.0005, Status::Converged, true)
+        );
+        // An unconverged fallback is not kept: the step's own solution and status stay.
+        let mut g = with_fallback(
+            vec![([1.0, 0.0, 0.0], Status::MaxIterations)],
+            ([1.0005, 0.0, 0.0], Status::MaxIterations),
+        );
+        let mut r = vec![[0.0; 3]];
+        let info = g.solve(&p, &mut r).unwrap();
+        assert_eq!(
+            (r[0][0], info.status, info.fallback),
+            (1.0, Status::MaxIterations, false)
+        );
+        assert_eq!(g.fallback_counts, [1, 0]);
+    }
+
+    #[test]
+    fn the_fallback_is_not_tried_on_a_converged_step_within_budget() {
         let p = one_contact();
         let mut g = with_fallback(
             vec![([1.0, 0.0, 0.0], Status::Converged)],

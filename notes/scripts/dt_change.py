@@ -1,0 +1,67 @@
+#!/usr/bin/env python3
+"""The change of the period averages S and D between two experiments that differ in dt only.
+
+Usage: python3 notes/scripts/dt_change.py COARSE_DIR FINE_DIR [MORE_FINE_DIRS...]
+
+Runs are matched by id (`ballistic-nu0.63-r004`, ...) over COARSE_DIR/runs and the FINE dirs
+(several fine dirs hold parts of one experiment, e.g. computed with `--runs`); only runs present
+in both are used, so the two means are over the same seeds and preparations. Per run, S and D are
+the means over the samples with t/T >= 1, without the samples that contain a strut step (the
+rule of `summary.md`; see sample_stats.py, whose definitions this uses). Prints, for S and D: the
+coarse and fine means with their standard errors over runs, the change fine - coarse with its
+standard error (independent runs: the SEs added in quadrature), the change in % of the coarse
+mean, the change in units of its SE, and the verdict of issue 14's criterion (|change| < 2 SE
+and < 5 %). Also the paired change (mean and SE of the per-run differences), for reference: the
+same seed at two dt gives the same preparation only up to the compaction, so the pairing removes
+part of the preparation's variance.
+"""
+import csv
+import os
+import statistics as st
+import sys
+
+
+def run_means(series):
+    s, d = [], []
+    for r in csv.DictReader(open(series)):
+        t = float(r["t_over_T"])
+        if t < 1.0 or int(r.get("strut_steps", "0") or 0) > 0:
+            continue
+        sx, sy = float(r["sigma_x"]), float(r["sigma_y"])
+        s.append(0.5 * (sx + sy))
+        d.append((1.0 if t % 1.0 < 0.5 else -1.0) * 0.5 * (sx - sy))
+    return st.mean(s), st.mean(d)
+
+
+def finished(dirs):
+    out = {}
+    for base in dirs:
+        root = os.path.join(base, "runs")
+        for rid in sorted(os.listdir(root)):
+            if os.path.isfile(os.path.join(root, rid, "run.toml")):
+                out[rid] = run_means(os.path.join(root, rid, "series.csv"))
+    return out
+
+
+def se(v):
+    return st.stdev(v) / len(v) ** 0.5
+
+
+coarse = finished([sys.argv[1]])
+fine = finished(sys.argv[2:])
+ids = sorted(set(coarse) & set(fine))
+n_b = sum(i.startswith("ballistic") for i in ids)
+print(f"{len(ids)} runs in both ({n_b} ballistic, {len(ids) - n_b} dla)")
+for k, name in enumerate(["S", "D"]):
+    a = [coarse[i][k] for i in ids]
+    b = [fine[i][k] for i in ids]
+    ma, mb = st.mean(a), st.mean(b)
+    ch, sch = mb - ma, (se(a) ** 2 + se(b) ** 2) ** 0.5
+    diffs = [y - x for x, y in zip(a, b)]
+    ok = abs(ch) < 2 * sch and abs(ch) < 0.05 * abs(ma)
+    print(
+        f"{name}: coarse {ma:.5f} +- {se(a):.5f}, fine {mb:.5f} +- {se(b):.5f}; "
+        f"change {ch:+.5f} +- {sch:.5f} = {100 * ch / ma:+.1f} % +- {100 * sch / ma:.1f} % "
+        f"({ch / sch:+.2f} SE) -> {'within' if ok else 'NOT within'} 2 SE and 5 %; "
+        f"paired {st.mean(diffs):+.5f} +- {se(diffs):.5f}"
+    )
