@@ -26,7 +26,10 @@
 //! more by the fallback, warm-started from the returned impulses. Over budget its solution is
 //! kept if it overlaps less (status the fallback's if within budget, `stalled` otherwise); within
 //! budget only if it converged and stays within budget. A kept solution sets
-//! `SolveInfo::fallback` (counted per run). This is for solvers that stall where
+//! `SolveInfo::fallback` (counted per run). The fallback's tolerance must be tight: its
+//! criterion is the same relative residual, so on a strut step `newton:1e-6` finds the impulses
+//! the guard hands it already converged and returns them at once with a predicted overlap of
+//! 3e-3 r; `newton:1e-10` does not (`notes/kneading.md` §3). This is for solvers that stall where
 //! another converges: NSGS at 1e-4 on the long straight chains of monodisperse discs, which
 //! Newton solves (`notes/kneading.md` §3).
 
