@@ -217,6 +217,46 @@ fn a_factorisation_budget_too_small_is_reported_not_hidden() {
     assert!((info.solver_residual - res.exact.max(res.exact_max)).abs() <= 1e-12 * res.exact);
 }
 
+/// A solve that does not converge never hands back impulses worse than it was given: warm
+/// started from NSGS's solution at 1e-6 with a budget of one factorisation (its first interior
+/// iterate is far worse than the start), it returns the start. Measured on a recorded hard-case
+/// step before the fix (`mass_ratio` step 3): a warm start at 1.0e-10 came back at 4.5e-2.
+#[test]
+fn an_unconverged_solve_returns_nothing_worse_than_its_start() {
+    for seed in 1..=3 {
+        let p = random_ccp(seed, RandomCcpOptions::packing(8, 8));
+        let mut r = vec![[0.0; 3]; p.len()];
+        Nsgs::new(NsgsSettings {
+            tol: 1e-6,
+            max_iter: 200_000,
+            ..Default::default()
+        })
+        .solve(&p, &mut r)
+        .unwrap();
+        let start = residuals(&p, &r);
+        let m0 = start.exact.max(start.exact_max);
+        let info = solve(
+            NewtonSettings {
+                max_iter: 1,
+                ..Default::default()
+            },
+            &p,
+            &mut r,
+        );
+        let res = residuals(&p, &r);
+        let m = res.exact.max(res.exact_max);
+        assert!(!info.status.is_converged(), "seed {seed}: {info:?}");
+        assert!(
+            m <= m0,
+            "seed {seed}: returned {m:e}, started at {m0:e} ({info:?})"
+        );
+        assert_eq!(
+            info.solver_residual, m,
+            "seed {seed}: the reported residual is the returned one"
+        );
+    }
+}
+
 #[test]
 fn bad_settings_are_refused_with_the_field_named() {
     let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0), 0.0);

@@ -491,7 +491,12 @@ impl Solver for Newton {
             w.kkt.velocities_of(&x.lambda, &mut x.v);
         }
         let mut u = w.velocities(&x);
-        let mut best = f64::INFINITY;
+        // The start is a candidate too: `r` holds it, and an iterate replaces it only when its
+        // residual is smaller (the interior point's first iterates, pushed into the interior,
+        // are often far worse than a good warm start: measured 1.0e-10 -> 4.5e-2 on a stalled
+        // hard-case step).
+        let mut best = res0.exact.max(res0.exact_max);
+        info.solver_residual = best;
         let mut polishes = 0;
         let done = false;
         let mut c = vec![0.0; nf];
