@@ -105,8 +105,11 @@ fn main() {
             let info = s.solve(&p, &mut r).expect("solve");
             let res = residuals(&p, &r);
             let sum_rn: f64 = r.iter().map(|x| x[0]).sum();
+            let size = |v: &[[f64; 3]]| v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            let (r0s, rs) = (size(&r0), size(&r));
+            let r0res = residuals(&p, &r0);
             println!(
-                "{f} {name:18} nc={} {:10} it={:5} inner={:5} exact={:.2e} max={:.2e} sum_rn={sum_rn:.6e} t={:.4}s {}",
+                "{f} {name:18} nc={} {:10} it={:5} inner={:5} exact={:.2e} max={:.2e} sum_rn={sum_rn:.6e} t={:.4}s start={:.2e} max|r|={rs:.2e} start max|r|={r0s:.2e} pen_vel={:.2e} {}",
                 p.len(),
                 info.status.as_str(),
                 info.iterations,
@@ -114,6 +117,8 @@ fn main() {
                 res.exact,
                 res.exact_max,
                 info.time_s,
+                r0res.exact.max(r0res.exact_max),
+                res.max_penetration_velocity,
                 if verbose { info.detail.as_str() } else { "" }
             );
         }

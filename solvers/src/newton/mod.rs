@@ -559,6 +559,8 @@ impl Solver for Newton {
         let r_start = r.to_vec();
         let zeros = vec![[0.0; 3]; nc];
         let mut recenters = 0;
+        // The bound on a candidate's impulses (see after the loop).
+        let limit = BOUNDED * scale.max(infeasible::max_abs(&r_start));
         let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
         let mut gmres_total = 0usize;
 
@@ -570,13 +572,16 @@ impl Solver for Newton {
             let rk = w.impulses(&x.lambda);
             let res = residuals(p, &rk);
             let measure = res.exact.max(res.exact_max);
-            if measure < best {
+            // An iterate beyond the bound is no candidate, however small its residual (which is
+            // relative to the impulses): measured on the hard case mass_ratio, an iterate with
+            // impulses 1e9 times the warm start's passed tol 1e-10 and threw the bed apart.
+            let sane = infeasible::max_abs(&rk) <= limit;
+            if sane && measure < best {
                 best = measure;
                 r.copy_from_slice(&rk);
                 info.solver_residual = measure;
             }
-            let size = infeasible::max_abs(&rk);
-            if size <= BOUNDED * scale && bounded.as_ref().is_none_or(|b| measure < b.0) {
+            if sane && bounded.as_ref().is_none_or(|b| measure < b.0) {
                 bounded = Some((measure, rk.clone()));
             }
             // The certificate first: on a problem without solution the iterate diverges along
@@ -600,7 +605,7 @@ impl Solver for Newton {
                 }
                 break;
             }
-            if measure <= s.tol {
+            if sane && measure <= s.tol {
                 info.status = Status::Converged;
                 break;
             }
@@ -616,7 +621,7 @@ impl Solver for Newton {
             {
                 last_polish = measure;
                 polishes += 1;
-                match polish(&mut w, &s, &x, &u, &mut best, r, &mut info) {
+                match polish(&mut w, &s, &x, &u, limit, &mut best, r, &mut info) {
                     Ok(PolishOutcome::Converged(rr)) => {
                         r.copy_from_slice(&rr);
                         info.status = Status::Converged;
@@ -856,7 +861,6 @@ impl Solver for Newton {
         // thrown 1e6 r). So an iterate beyond `BOUNDED` times the larger of the problem's impulse
         // scale and the warm start is replaced by the best bounded iterate, or by the start.
         if matches!(info.status, Status::MaxIterations | Status::Stalled) {
-            let limit = BOUNDED * scale.max(infeasible::max_abs(&r_start));
             let size = infeasible::max_abs(r);
             if !(size <= limit) {
                 let which = match &bounded {
@@ -924,6 +928,7 @@ fn polish(
     s: &NewtonSettings,
     x0: &Point,
     u0: &[[f64; 3]],
+    limit: f64,
     best: &mut f64,
     r: &mut [[f64; 3]],
     info: &mut SolveInfo,
@@ -1096,12 +1101,13 @@ fn polish(
         theta = best_th;
         let res = residuals(w.p, &rr);
         let measure = res.exact.max(res.exact_max);
-        if measure < *best {
+        let sane = infeasible::max_abs(&rr) <= limit;
+        if sane && measure < *best {
             *best = measure;
             r.copy_from_slice(&rr);
             info.solver_residual = measure;
         }
-        if measure <= s.tol {
+        if sane && measure <= s.tol {
             return Ok(PolishOutcome::Converged(rr));
         }
     }
