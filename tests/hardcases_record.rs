@@ -47,6 +47,22 @@ tol = 1.0
     d
 }
 
+/// `kneader hardcases` on `cases` with NSGS, recording into `rec`, report into `out`.
+fn run_suite(cases: &Path, rec: &Path, out: &Path) {
+    kneader_ok(&[
+        "hardcases",
+        "--cases",
+        cases.to_str().unwrap(),
+        "--solvers",
+        "nsgs",
+        "--quiet",
+        "--record-unconverged",
+        rec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+}
+
 fn csv_field(csv: &str, column: &str) -> String {
     let mut r = csv::Reader::from_reader(csv.as_bytes());
     let at = r
@@ -63,18 +79,7 @@ fn unconverged_steps_are_recorded_and_reproduce() {
     let tmp = scratch("hardcases-record-unconverged");
     let cases = case_dir(&tmp, 1);
     let (rec, out) = (tmp.join("rec"), tmp.join("hc"));
-    kneader_ok(&[
-        "hardcases",
-        "--cases",
-        cases.to_str().unwrap(),
-        "--solvers",
-        "nsgs",
-        "--quiet",
-        "--record-unconverged",
-        rec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    run_suite(&cases, &rec, &out);
     let csv = std::fs::read_to_string(out.join("hardcases.csv")).unwrap();
     let unconverged: usize = csv_field(&csv, "max_iter").parse().unwrap();
     assert_eq!(unconverged, 8, "every step is cut at one sweep: {csv}");
@@ -112,18 +117,7 @@ fn converged_runs_record_nothing_and_slurm_refuses() {
     let tmp = scratch("hardcases-record-converged");
     let cases = case_dir(&tmp, 100000);
     let (rec, out) = (tmp.join("rec"), tmp.join("hc"));
-    kneader_ok(&[
-        "hardcases",
-        "--cases",
-        cases.to_str().unwrap(),
-        "--solvers",
-        "nsgs",
-        "--quiet",
-        "--record-unconverged",
-        rec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    run_suite(&cases, &rec, &out);
     let index = std::fs::read_to_string(rec.join("column__nsgs/index.csv")).unwrap();
     assert_eq!(index.lines().count(), 1, "{index}");
     let err = kneader_err(&[
