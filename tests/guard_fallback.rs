@@ -6,6 +6,20 @@
 mod common;
 use common::{kneader_err, kneader_ok, scratch};
 
+/// `kneader experiment --preset tiny` with the guard on (one level) and `fallback`, then `rest`.
+fn tiny_with(fallback: &str, rest: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = ["experiment", "--preset", "tiny", "--guard-levels", "1"]
+        .map(String::from)
+        .to_vec();
+    v.extend(["--guard-fallback".into(), fallback.into()]);
+    v.extend(rest.iter().map(|a| a.to_string()));
+    v
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 #[test]
 fn bad_fallbacks_are_refused_with_one_line() {
     let d = scratch("guard-fallback-bad");
@@ -16,17 +30,10 @@ fn bad_fallbacks_are_refused_with_one_line() {
         ("newton:x", "positive number"),
         ("bogus:1e-6", "--guard-fallback bogus:1e-6"),
     ] {
-        let err = kneader_err(&[
-            "experiment",
-            "--preset",
-            "tiny",
-            "--guard-levels",
-            "1",
-            "--guard-fallback",
+        let err = kneader_err(&strs(&tiny_with(
             fallback,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+            &["--out", out.to_str().unwrap()],
+        )));
         assert!(err.contains(expect), "{fallback}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
     }
@@ -60,20 +67,10 @@ fn the_fallback_is_recorded_reported_and_forwarded() {
     ]);
     let toml = std::fs::read_to_string(plain.join("experiment.toml")).unwrap();
     assert!(!toml.contains("guard_fallback"), "{toml}");
-    kneader_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--guard-levels",
-        "1",
-        "--guard-fallback",
+    kneader_ok(&strs(&tiny_with(
         "newton:1e-6",
-        "--threads",
-        "1",
-        "--quiet",
-        "--out",
-        with.to_str().unwrap(),
-    ]);
+        &["--threads", "1", "--quiet", "--out", with.to_str().unwrap()],
+    )));
     let toml = std::fs::read_to_string(with.join("experiment.toml")).unwrap();
     assert!(toml.contains("guard_fallback = \"newton:1e-6\""), "{toml}");
     let summary = std::fs::read_to_string(with.join("summary.md")).unwrap();
@@ -82,33 +79,23 @@ fn the_fallback_is_recorded_reported_and_forwarded() {
         "{summary}"
     );
     // Resuming with another fallback names the field.
-    let err = kneader_err(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--guard-levels",
-        "1",
-        "--guard-fallback",
+    let err = kneader_err(&strs(&tiny_with(
         "clarabel:1e-8",
-        "--out",
-        with.to_str().unwrap(),
-    ]);
+        &["--out", with.to_str().unwrap()],
+    )));
     assert!(err.contains("guard_fallback"), "{err}");
     // A Slurm job set passes it on to every task.
     let jobs = d.join("jobs");
-    kneader_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--guard-levels",
-        "1",
-        "--guard-fallback",
+    let slurm_out = d.join("slurm_out");
+    kneader_ok(&strs(&tiny_with(
         "newton:1e-6",
-        "--slurm",
-        jobs.to_str().unwrap(),
-        "--out",
-        d.join("slurm_out").to_str().unwrap(),
-    ]);
+        &[
+            "--slurm",
+            jobs.to_str().unwrap(),
+            "--out",
+            slurm_out.to_str().unwrap(),
+        ],
+    )));
     let job = std::fs::read_to_string(jobs.join("job.sh")).unwrap();
     assert!(job.contains("--guard-fallback newton:1e-6"), "{job}");
 }

@@ -68,8 +68,9 @@ pub struct Args {
     /// Override: ten-fold tolerance tightenings of the guard (count; 0 = no guard).
     #[arg(long)]
     pub guard_levels: Option<usize>,
-    /// Fallback solver of the overlap guard, VARIANT:TOL (e.g. newton:1e-6): a step still over
-    /// the overlap budget at the tightest level is solved once more with it (default: none).
+    /// Fallback solver of the overlap guard, VARIANT:TOL (e.g. newton:1e-10; keep it tight): a
+    /// step still over the overlap budget at the tightest level, or not converged, is solved
+    /// once more with it (default: none; src/knead/guard.rs).
     #[arg(long, value_name = "VARIANT:TOL")]
     pub guard_fallback: Option<String>,
     /// Override: base seed.

@@ -80,8 +80,9 @@ pub struct SimOpts {
     /// Ten-fold tolerance tightenings the overlap guard may use per step (count; 0 = no guard).
     #[arg(long, default_value_t = crate::knead::guard::DEFAULT_LEVELS)]
     pub guard_levels: usize,
-    /// Fallback solver of the overlap guard, VARIANT:TOL (e.g. newton:1e-6): a step still over
-    /// the overlap budget at the tightest level is solved once more with it (default: none).
+    /// Fallback solver of the overlap guard, VARIANT:TOL (e.g. newton:1e-10; keep it tight): a
+    /// step still over the overlap budget at the tightest level, or not converged, is solved
+    /// once more with it (default: none; src/knead/guard.rs).
     #[arg(long, value_name = "VARIANT:TOL")]
     pub guard_fallback: Option<String>,
     /// What the amplitude means: natural (ln L/L0) or engineering (L/L0 - 1 of the longer side).

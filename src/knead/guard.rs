@@ -21,7 +21,7 @@
 //! that last iterate put stress spikes of σ r/F_c ≈ 40 into the period averages of the plateau
 //! study (`notes/kneading.md` §2).
 //!
-//! With a **fallback** solver (`--guard-fallback VARIANT:TOL`, e.g. `newton:1e-6`) a step that
+//! With a **fallback** solver (`--guard-fallback VARIANT:TOL`, e.g. `newton:1e-10`) a step that
 //! ends over budget at the tightest level, or within budget but not converged, is solved once
 //! more by the fallback, warm-started from the returned impulses. Over budget its solution is
 //! kept if it overlaps less (status the fallback's if within budget, `stalled` otherwise); within
@@ -29,9 +29,9 @@
 //! `SolveInfo::fallback` (counted per run). The fallback's tolerance must be tight: its
 //! criterion is the same relative residual, so on a strut step `newton:1e-6` finds the impulses
 //! the guard hands it already converged and returns them at once with a predicted overlap of
-//! 3e-3 r; `newton:1e-10` does not (`notes/kneading.md` §3). This is for solvers that stall where
-//! another converges: NSGS at 1e-4 on the long straight chains of monodisperse discs, which
-//! Newton solves (`notes/kneading.md` §3).
+//! 3e-3 r; `newton:1e-10` does not. Measured on monodisperse discs, where NSGS at 1e-4 stalls
+//! on straight cohesive floor rows: it removes the overlaps of one of three failing runs, not of
+//! the other two (`notes/kneading.md` §3).
 
 use ccp_solvers::{Ccp, SolveError, SolveInfo, Solver, SolverSpec, Status, residuals};
 
@@ -39,7 +39,7 @@ use ccp_solvers::{Ccp, SolveError, SolveInfo, Solver, SolverSpec, Status, residu
 #[derive(Debug, thiserror::Error)]
 pub enum FallbackError {
     /// Not of the form `VARIANT:TOL`.
-    #[error("--guard-fallback {0}: expected VARIANT:TOL, e.g. newton:1e-6")]
+    #[error("--guard-fallback {0}: expected VARIANT:TOL, e.g. newton:1e-10")]
     Format(String),
     /// The tolerance is not a positive number.
     #[error("--guard-fallback {0}: the tolerance must be a positive number")]
@@ -54,7 +54,7 @@ pub enum FallbackError {
     },
 }
 
-/// Parse `VARIANT:TOL` (e.g. `newton:1e-6`) into the fallback solver at that tolerance.
+/// Parse `VARIANT:TOL` (e.g. `newton:1e-10`) into the fallback solver at that tolerance.
 pub fn parse_fallback(s: &str) -> Result<SolverSpec, FallbackError> {
     let (v, t) = s
         .rsplit_once(':')
@@ -80,8 +80,7 @@ pub const DEFAULT_LEVELS: usize = 2;
 /// The guarded solver.
 pub struct Guarded {
     solver: Box<dyn Solver + Send>,
-    /// Tried once, warm-started from the least-overlap level, when every level is over budget;
-    /// its solution is kept if its overlap is smaller.
+    /// Tried once on a step that ends over budget or unconverged (module docs).
     fallback: Option<Box<dyn Solver + Send>>,
     /// Steps where the fallback was tried, and where its solution was kept.
     pub fallback_counts: [u64; 2],
@@ -111,16 +110,25 @@ impl Guarded {
     }
 }
 
+/// A status whose impulses can be handed on (not infeasible, not a numerical failure).
+fn usable(status: Status) -> bool {
+    matches!(
+        status,
+        Status::Converged | Status::MaxIterations | Status::Stalled
+    )
+}
+
 impl Guarded {
-    /// Add a fallback solver (at its own tolerance), tried when every level is over budget.
+    /// Add a fallback solver (at its own tolerance), tried on a step that ends over budget or
+    /// unconverged.
     pub fn with_fallback(mut self, fallback: Box<dyn Solver + Send>) -> Self {
         self.fallback = Some(fallback);
         self
     }
 
-    /// Over budget at every level: try the fallback from `r` (the least-overlap impulses, of
-    /// overlap `overlap`); keep its solution in `r` if its overlap is smaller. Returns whether
-    /// it was kept, with the fallback's status and overlap, after adding its work to `t`.
+    /// Try the fallback from `r` (the impulses the guard would return, of predicted overlap
+    /// `overlap`); keep its solution in `r` by the rule of the module docs. Adds its work to `t`
+    /// and returns whether it was kept.
     fn try_fallback(
         &mut self,
         p: &Ccp,
@@ -141,11 +149,7 @@ impl Guarded {
         // Over budget: any usable solution that overlaps less. Within budget (the step did
         // not converge): only a converged solution within budget.
         let kept = if overlap > self.budget {
-            of < overlap
-                && matches!(
-                    info.status,
-                    Status::Converged | Status::MaxIterations | Status::Stalled
-                )
+            of < overlap && usable(info.status)
         } else {
             info.status == Status::Converged && of <= self.budget
         };
@@ -218,10 +222,7 @@ impl Solver for Guarded {
                 }
             };
             let ok = overlap <= self.budget;
-            let usable = matches!(
-                info.status,
-                Status::Converged | Status::MaxIterations | Status::Stalled
-            );
+            let usable = usable(info.status);
             if ok || k + 1 == n || !usable {
                 self.level_counts[k] += 1;
                 if k > 0 {

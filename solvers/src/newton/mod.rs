@@ -313,9 +313,12 @@ const GMRES_TOL: f64 = 1e-10;
 /// GMRES iterations per active-set Newton step.
 const POLISH_GMRES: usize = 8;
 
-/// Iterates larger than `BOUNDED` times the problem's impulse scale are not returned on an
-/// infeasible step (the certificate is tested from `infeasible::GROWTH` = 1e7 on), nor, beyond
-/// `BOUNDED` times the larger of that scale and the warm start, on a step that did not converge.
+/// An iterate whose impulses exceed `BOUNDED` times the larger of the problem's impulse scale and
+/// the warm start is no candidate: it is never returned and cannot converge, however small its
+/// residual (which is relative to the impulses). Measured on the full hard cases before: floor
+/// forces of 1e15 instead of 3.8e3, discs thrown 1e6 r, and a "converged" iterate 1e9 times the
+/// warm start that threw `mass_ratio`'s bed apart. (The certificate of an infeasible step is
+/// tested from `infeasible::GROWTH` = 1e7 on.)
 const BOUNDED: f64 = 1e4;
 
 /// Re-centrings of a blocked interior-point step before the solver reports a stall.
@@ -555,12 +558,12 @@ impl Solver for Newton {
         // slip term that is wrong on a few rows can point out of the interior at once.
         let mut exact_allowed = true;
         let scale = infeasible::impulse_scale(p);
-        let mut bounded: Option<(f64, Vec<[f64; 3]>)> = None;
-        let r_start = r.to_vec();
         let zeros = vec![[0.0; 3]; nc];
         let mut recenters = 0;
-        // The bound on a candidate's impulses (see after the loop).
-        let limit = BOUNDED * scale.max(infeasible::max_abs(&r_start));
+        // The bound on a candidate's impulses ([`BOUNDED`]). `r` only ever holds the start or
+        // a candidate within it, so whatever status the solve ends with, it hands no diverging
+        // iterate to the time stepper.
+        let limit = BOUNDED * scale.max(infeasible::max_abs(r));
         let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
         let mut gmres_total = 0usize;
 
@@ -581,9 +584,6 @@ impl Solver for Newton {
                 r.copy_from_slice(&rk);
                 info.solver_residual = measure;
             }
-            if sane && bounded.as_ref().is_none_or(|b| measure < b.0) {
-                bounded = Some((measure, rk.clone()));
-            }
             // The certificate first: on a problem without solution the iterate diverges along
             // it, and the shared residual, relative to the impulses, can fall below tol while
             // the contacts still penetrate (measured on a straight strut: residual 1e-11 at
@@ -591,18 +591,8 @@ impl Solver for Newton {
             if let Some(cert) = infeasible::check(p, &zeros, &rk) {
                 info.status = Status::Infeasible;
                 info.detail = cert.describe();
-                // The diverged iterate is no answer to hand to a time stepper: return the best
-                // iterate that stayed bounded (or the start).
-                match &bounded {
-                    Some((m, rb)) => {
-                        r.copy_from_slice(rb);
-                        info.solver_residual = *m;
-                    }
-                    None => {
-                        r.copy_from_slice(&r_start);
-                        info.solver_residual = res0.exact.max(res0.exact_max);
-                    }
-                }
+                // The diverged iterate is no answer to hand to a time stepper: `r` holds the
+                // best bounded candidate (or the start).
                 break;
             }
             if sane && measure <= s.tol {
@@ -621,6 +611,8 @@ impl Solver for Newton {
             {
                 last_polish = measure;
                 polishes += 1;
+                // The best candidate so far, should the polish's answer be refuted.
+                let before = (best, r.to_vec());
                 match polish(&mut w, &s, &x, &u, limit, &mut best, r, &mut info) {
                     Ok(PolishOutcome::Converged(rr)) => {
                         r.copy_from_slice(&rr);
@@ -628,11 +620,8 @@ impl Solver for Newton {
                         if let Some(cert) = infeasible::check(p, &zeros, r) {
                             info.status = Status::Infeasible;
                             info.detail = cert.describe();
-                            let (m, rb) = bounded
-                                .clone()
-                                .unwrap_or((res0.exact.max(res0.exact_max), r_start.clone()));
-                            r.copy_from_slice(&rb);
-                            info.solver_residual = m;
+                            r.copy_from_slice(&before.1);
+                            info.solver_residual = before.0;
                         }
                         break 'outer;
                     }
@@ -854,37 +843,6 @@ impl Solver for Newton {
                 x.g[f] += alpha * dg[f];
             }
             u = w.velocities(&x);
-        }
-        // A step that did not converge hands its best iterate to the time stepper. Chosen by the
-        // shared residual, which is relative to the impulses, that iterate can be a diverging
-        // one (measured on the full hard cases: floor forces of 1e15 instead of 3.8e3, discs
-        // thrown 1e6 r). So an iterate beyond `BOUNDED` times the larger of the problem's impulse
-        // scale and the warm start is replaced by the best bounded iterate, or by the start.
-        if matches!(info.status, Status::MaxIterations | Status::Stalled) {
-            let size = infeasible::max_abs(r);
-            if !(size <= limit) {
-                let which = match &bounded {
-                    Some((m, rb)) => {
-                        r.copy_from_slice(rb);
-                        info.solver_residual = *m;
-                        "the best bounded iterate"
-                    }
-                    None => {
-                        r.copy_from_slice(&r_start);
-                        info.solver_residual = res0.exact.max(res0.exact_max);
-                        "the start"
-                    }
-                };
-                let note = format!(
-                    "best iterate unbounded ({:.1e} x the bound {BOUNDED:.0e} x the impulse scale): returned {which}",
-                    size / limit * BOUNDED
-                );
-                info.detail = if info.detail.is_empty() {
-                    note
-                } else {
-                    format!("{}; {note}", info.detail)
-                };
-            }
         }
         info.inner_iterations = w.factorizations;
         let (nnz, nl) = w.kkt.nnz();
