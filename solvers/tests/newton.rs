@@ -390,3 +390,43 @@ fn packing_survey() {
         }
     }
 }
+
+/// The Delassus form carries the exact-shift Jacobian too (`S W R dλ`, with the symmetrised
+/// preconditioner `R'ᵀ W R'`): on torture problems where the exact shift decides, both forms
+/// converge in a similar number of factorisations. Without the slip term in the face form these
+/// six stop at the default budget of 100 (measured before the change: `max_iter` on all six,
+/// where the Jacobian form needs 17–26).
+#[test]
+fn the_delassus_form_has_the_exact_shift_jacobian() {
+    use ccp_solvers::torture::{Class, generate};
+    let cases = [
+        (Class::Sliding, 6),
+        (Class::Sliding, 20),
+        (Class::Sliding, 37),
+        (Class::Rolling, 33),
+        (Class::Mixed, 22),
+        (Class::Hyperstatic, 28),
+    ];
+    for (class, seed) in cases {
+        let body = generate(class, seed).ccp;
+        let face = body.to_delassus();
+        let s = NewtonSettings {
+            warm_start: false,
+            ..Default::default()
+        };
+        let mut rb = vec![[0.0; 3]; body.len()];
+        let mut rf = vec![[0.0; 3]; face.len()];
+        let ib = solve(s.clone(), &body, &mut rb);
+        let i_f = solve(s, &face, &mut rf);
+        assert!(ib.status.is_converged(), "{class:?} {seed} body: {ib:?}");
+        assert!(i_f.status.is_converged(), "{class:?} {seed} face: {i_f:?}");
+        assert!(
+            i_f.inner_iterations <= 2 * ib.inner_iterations + 10,
+            "{class:?} {seed}: face {} factorisations, body {}",
+            i_f.inner_iterations,
+            ib.inner_iterations
+        );
+        let res = residuals(&face, &rf);
+        assert!(res.exact.max(res.exact_max) <= 1e-10, "{res:?}");
+    }
+}

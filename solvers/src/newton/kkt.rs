@@ -74,6 +74,11 @@ enum Form {
         p_values: Vec<f64>,
         /// Per stored entry: its two faces `(row, col)`.
         entry_faces: Vec<(u32, u32)>,
+        /// The masked blocks `W_αβ` (β ≥ α) that the entries come from.
+        blocks: Vec<[[f64; 3]; 3]>,
+        /// Per contribution to an entry: `(position, block, f, g)`, `f` a face of the block's
+        /// row contact, `g` of its column contact.
+        terms: Vec<(usize, u32, u32, u32)>,
     },
 }
 
@@ -221,7 +226,8 @@ impl Kkt {
             }
             Operator::Delassus(d) => {
                 let mut fdiag_id = vec![0; nf];
-                let mut ids: Vec<(usize, u32, u32, f64)> = Vec::new();
+                let mut ids: Vec<(usize, u32, u32, u32, f64)> = Vec::new();
+                let mut blocks: Vec<[[f64; 3]; 3]> = Vec::new();
                 for a in 0..nc {
                     let ma = p.laws[a].rows.mask();
                     for kb in d.row_ptr[a]..d.row_ptr[a + 1] {
@@ -231,6 +237,14 @@ impl Kkt {
                         }
                         let mb = p.laws[b].rows.mask();
                         let w = &d.blocks[kb];
+                        let mut wm = [[0.0; 3]; 3];
+                        for k in 0..3 {
+                            for l in 0..3 {
+                                wm[k][l] = ma[k] * w[k][l] * mb[l];
+                            }
+                        }
+                        let bi = blocks.len() as u32;
+                        blocks.push(wm);
                         for f in face_ptr[a]..face_ptr[a + 1] {
                             let rf = rays[a].rays[f - face_ptr[a]];
                             for g in face_ptr[b]..face_ptr[b + 1] {
@@ -238,14 +252,9 @@ impl Kkt {
                                     continue;
                                 }
                                 let rg = rays[b].rays[g - face_ptr[b]];
-                                let mut v = 0.0;
-                                for k in 0..3 {
-                                    for l in 0..3 {
-                                        v += rf[k] * ma[k] * w[k][l] * mb[l] * rg[l];
-                                    }
-                                }
+                                let v = bilinear(&rf, &wm, &rg);
                                 let id = push(&mut entries, f, g);
-                                ids.push((id, f as u32, g as u32, v));
+                                ids.push((id, bi, f as u32, g as u32, v));
                                 if f == g {
                                     fdiag_id[f] = id;
                                 }
@@ -257,16 +266,20 @@ impl Kkt {
                 let (col_ptr, row_idx, pos) = sort_pattern(n, entries);
                 let mut p_values = vec![0.0; row_idx.len()];
                 let mut entry_faces = vec![(0u32, 0u32); row_idx.len()];
-                for &(id, f, g, v) in &ids {
+                let mut terms = Vec::with_capacity(ids.len());
+                for &(id, bi, f, g, v) in &ids {
                     // W is symmetric: a block stored twice (α,β) and (β,α) is read once (β ≥ α).
                     p_values[pos[id]] += v;
                     entry_faces[pos[id]] = (f.min(g), f.max(g));
+                    terms.push((pos[id], bi, f, g));
                 }
                 let fdiag: Vec<usize> = fdiag_id.iter().map(|&id| pos[id]).collect();
                 let values = vec![0.0; row_idx.len()];
                 let form = Form::Face {
                     p_values,
                     entry_faces,
+                    blocks,
+                    terms,
                 };
                 (form, 0, (col_ptr, row_idx, fdiag, values, n))
             }
@@ -352,9 +365,10 @@ impl Kkt {
     }
 
     /// [`Kkt::factor`] with the couplings of every face of contact α changed from `A_f` to
-    /// `A_f + c_α,t H_t + c_α,r H_r` (`shift`: per contact `[c_t, c_r]`; body form only, ignored
-    /// otherwise): the symmetric part of a Newton matrix whose face rows carry the derivative
-    /// of the De Saxcé shift.
+    /// `A_f + c_α,t H_t + c_α,r H_r` (`shift`: per contact `[c_t, c_r]`), i.e. every ray
+    /// `ρ_f` to `ρ_f + (0, c_t, c_r)`: the symmetrised Newton matrix whose face rows carry the
+    /// derivative of the De Saxcé shift. In the face form `P` becomes `R'ᵀ W R'` with the
+    /// changed rays, on the same pattern (the shift couples no new contacts).
     pub fn factor_shifted(
         &mut self,
         dinv: &[f64],
@@ -385,11 +399,29 @@ impl Kkt {
             Form::Face {
                 p_values,
                 entry_faces,
-                ..
+                blocks,
+                terms,
             } => {
-                for (k, &(f, g)) in entry_faces.iter().enumerate() {
-                    let (f, g) = (f as usize, g as usize);
-                    self.values[k] = if on(f) && on(g) { -p_values[k] } else { 0.0 };
+                if let Some(sh) = shift {
+                    self.values.fill(0.0);
+                    let ray = |f: usize| {
+                        let a = self.contact_of[f];
+                        let mut r = self.rays[a].rays[f - self.face_ptr[a]];
+                        r[1] += sh[a][0] * r[0];
+                        r[2] += sh[a][1] * r[0];
+                        r
+                    };
+                    for &(pos, b, f, g) in terms {
+                        let (f, g) = (f as usize, g as usize);
+                        if on(f) && on(g) {
+                            self.values[pos] -= bilinear(&ray(f), &blocks[b as usize], &ray(g));
+                        }
+                    }
+                } else {
+                    for (k, &(f, g)) in entry_faces.iter().enumerate() {
+                        let (f, g) = (f as usize, g as usize);
+                        self.values[k] = if on(f) && on(g) { -p_values[k] } else { 0.0 };
+                    }
                 }
                 for f in 0..self.nf {
                     self.values[self.fdiag[f]] -= if on(f) { dinv[f] } else { 1.0 };
@@ -594,6 +626,17 @@ impl Kkt {
     pub fn is_body(&self) -> bool {
         matches!(self.form, Form::Body { .. })
     }
+}
+
+/// `xᵀ W y` for a 3×3 block.
+fn bilinear(x: &[f64; 3], w: &[[f64; 3]; 3], y: &[f64; 3]) -> f64 {
+    let mut v = 0.0;
+    for k in 0..3 {
+        for l in 0..3 {
+            v += x[k] * w[k][l] * y[l];
+        }
+    }
+    v
 }
 
 /// Movable dofs of a Jacobian-form problem: index map, masses, free velocities, count.

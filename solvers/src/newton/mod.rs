@@ -693,19 +693,28 @@ impl Solver for Newton {
                 info.detail = e.to_string();
                 break;
             }
-            // The slip term's product S dv (per face) and the Newton solve.
-            let slip_term = |w: &Work, dv: &[f64], out: &mut [f64]| {
-                let mut ud = vec![[0.0; 3]; nc];
-                if w.kkt.is_body() {
+            // The slip term's product (per face): `S dv` in the body form, `S W R dλ` in the
+            // face form (the contact velocities' change from that of the multipliers).
+            let slip_term = |w: &Work, dv: &[f64], dlam: &[f64], out: &mut [f64]| {
+                let ud = if w.kkt.is_body() {
+                    let mut ud = vec![[0.0; 3]; nc];
                     w.kkt.contact_velocities_linear(p, dv, &mut ud);
-                }
+                    ud
+                } else {
+                    let mut ud = p.velocities(&w.impulses(dlam));
+                    for (x, q0) in ud.iter_mut().zip(&q) {
+                        for k in 0..3 {
+                            x[k] -= q0[k];
+                        }
+                    }
+                    ud
+                };
                 for f in 0..nf {
                     let a = w.contact_of[f];
                     out[f] = slipc[a][0] * ud[a][T] + slipc[a][1] * ud[a][R];
                 }
             };
-            let any_slip =
-                exact && w.kkt.is_body() && slipc.iter().any(|c| c[0] != 0.0 || c[1] != 0.0);
+            let any_slip = exact && slipc.iter().any(|c| c[0] != 0.0 || c[1] != 0.0);
             let mut newton_solve =
                 |w: &mut Work, rhs: &mut Vec<f64>| -> Result<(), kkt::LinearError> {
                     if !any_slip {
@@ -729,7 +738,7 @@ impl Solver for Newton {
                             out[d] = rdd[d] - mv0[d];
                         }
                         kk.slack_linear(v, l, &mut lin2);
-                        slip_term(w, v, &mut st);
+                        slip_term(w, v, l, &mut st);
                         for f in 0..nf {
                             out[nm + f] = -lin2[f] - dinv[f] * l[f] - st[f];
                         }
@@ -765,7 +774,7 @@ impl Solver for Newton {
             w.kkt.slack_linear(&dv_aff, &dlam_aff, &mut dg_aff);
             let mut st = vec![0.0; nf];
             if any_slip {
-                slip_term(&w, &dv_aff, &mut st);
+                slip_term(&w, &dv_aff, &dlam_aff, &mut st);
             }
             for f in 0..nf {
                 dg_aff[f] += rp[f] + st[f];
@@ -798,7 +807,7 @@ impl Solver for Newton {
             let (dv, dlam) = rhs.split_at(nm);
             w.kkt.slack_linear(dv, dlam, &mut dg);
             if any_slip {
-                slip_term(&w, dv, &mut st);
+                slip_term(&w, dv, dlam, &mut st);
             } else {
                 st.fill(0.0);
             }
