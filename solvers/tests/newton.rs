@@ -430,3 +430,44 @@ fn the_delassus_form_has_the_exact_shift_jacobian() {
         assert!(res.exact.max(res.exact_max) <= 1e-10, "{res:?}");
     }
 }
+
+/// `newton-face` solves a Jacobian-form problem in its Delassus form: the same contact
+/// velocities as the body-space solve, its status judged on the problem as given, and the
+/// modifier named in the variant label.
+#[test]
+fn the_face_modifier_solves_jacobian_problems_in_the_delassus_form() {
+    use ccp_solvers::registry::SolverSpec;
+    let spec: SolverSpec = "newton-face".parse().expect("a registered variant");
+    assert_eq!(spec.label(), "newton-face");
+    for seed in 1..=4 {
+        let p = random_ccp(seed, RandomCcpOptions::packing(6, 6));
+        let face = NewtonSettings {
+            warm_start: false,
+            face_form: true,
+            ..Default::default()
+        };
+        let body = NewtonSettings {
+            face_form: false,
+            ..face.clone()
+        };
+        let (mut rf, mut rb) = (vec![[0.0; 3]; p.len()], vec![[0.0; 3]; p.len()]);
+        let (i_f, ib) = (solve(face, &p, &mut rf), solve(body, &p, &mut rb));
+        assert!(i_f.status.is_converged(), "seed {seed}: {i_f:?}");
+        assert!(ib.status.is_converged(), "seed {seed}: {ib:?}");
+        assert!(i_f.detail.contains("face n="), "{}", i_f.detail);
+        assert!(ib.detail.contains("body n="), "{}", ib.detail);
+        let res = residuals(&p, &rf);
+        assert!(
+            res.exact.max(res.exact_max) <= 1e-10,
+            "seed {seed}: {res:?}"
+        );
+        let (uf, ub) = (p.velocities(&rf), p.velocities(&rb));
+        let scale = ub.iter().flatten().fold(1e-300f64, |m, x| m.max(x.abs()));
+        for (a, b) in uf.iter().flatten().zip(ub.iter().flatten()) {
+            assert!(
+                (a - b).abs() <= 1e-6 * scale,
+                "seed {seed}: {a} against {b}"
+            );
+        }
+    }
+}

@@ -72,7 +72,7 @@ pub mod kkt;
 use std::time::Instant;
 
 use crate::error::SettingsError;
-use crate::problem::{Ccp, R, T};
+use crate::problem::{Ccp, Operator, R, T};
 use crate::registry::{SolverSettings, settings_basics, unknown_modifier};
 use crate::residual::residuals;
 use crate::status::Status;
@@ -101,6 +101,10 @@ pub struct NewtonSettings {
     pub gmres_iterations: usize,
     /// Start from the impulses passed in (true) or from zero.
     pub warm_start: bool,
+    /// Solve a Jacobian-form problem in its Delassus form (`Ccp::to_delassus`, the face-space
+    /// system) instead of the body-space one (modifier `face`; `notes/newton.md`, "The
+    /// Delassus form's exact shift"). Delassus-form problems are always solved in it.
+    pub face_form: bool,
     /// Try the active-set phase once the interior iterate's residual is below this (and again
     /// whenever it has fallen ten-fold since the last failed attempt).
     pub polish_after: f64,
@@ -118,6 +122,7 @@ impl Default for NewtonSettings {
             slip_tol: 1e-6,
             gmres_iterations: 6,
             warm_start: true,
+            face_form: false,
             polish_after: 1e-5,
             polish_iterations: 30,
         }
@@ -351,16 +356,20 @@ impl SolverSettings for NewtonSettings {
     fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
         match m {
             "cold" => self.warm_start = false,
-            _ => return Err(unknown_modifier(m, "newton", "cold")),
+            "face" => self.face_form = true,
+            _ => return Err(unknown_modifier(m, "newton", "cold, face")),
         }
         Ok(())
     }
     fn modifiers(&self) -> Vec<String> {
-        if self.warm_start {
-            Vec::new()
-        } else {
-            vec!["cold".into()]
+        let mut m = Vec::new();
+        if !self.warm_start {
+            m.push("cold".into());
         }
+        if self.face_form {
+            m.push("face".into());
+        }
+        m
     }
 }
 
@@ -378,6 +387,37 @@ impl Solver for Newton {
     }
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
+        if !(self.settings.face_form && matches!(p.op, Operator::Jacobian(_))) {
+            return self.solve_form(p, r);
+        }
+        let start = Instant::now();
+        self.settings.validate()?;
+        p.validate()?;
+        let d = p.to_delassus();
+        let mut info = self.solve_form(&d, r)?;
+        // The status is judged on the problem as given: W = H M⁻¹ Hᵀ is exact up to
+        // round-off, which must not turn a residual just above tol into a convergence.
+        if info.status.is_converged() {
+            let res = residuals(p, r);
+            let m = res.exact.max(res.exact_max);
+            if m > self.settings.tol {
+                info.status = Status::Stalled;
+                info.detail = format!(
+                    "converged in the Delassus form, but the Jacobian form's residual is {m:.3e}; {}",
+                    info.detail
+                );
+            }
+            info.solver_residual = m;
+        }
+        info.time_s = start.elapsed().as_secs_f64();
+        Ok(info)
+    }
+}
+
+impl Newton {
+    /// One solve in the problem's own form (body space for the Jacobian form, face space for
+    /// the Delassus form).
+    fn solve_form(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         let start = Instant::now();
         let s = self.settings.clone();
         s.validate()?;
