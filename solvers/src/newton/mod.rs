@@ -736,19 +736,7 @@ impl Newton {
             // The slip term's product (per face): `S dv` in the body form, `S W R dλ` in the
             // face form (the contact velocities' change from that of the multipliers).
             let slip_term = |w: &Work, dv: &[f64], dlam: &[f64], out: &mut [f64]| {
-                let ud = if w.kkt.is_body() {
-                    let mut ud = vec![[0.0; 3]; nc];
-                    w.kkt.contact_velocities_linear(p, dv, &mut ud);
-                    ud
-                } else {
-                    let mut ud = p.velocities(&w.impulses(dlam));
-                    for (x, q0) in ud.iter_mut().zip(&q) {
-                        for k in 0..3 {
-                            x[k] -= q0[k];
-                        }
-                    }
-                    ud
-                };
+                let ud = velocity_change(&w.kkt, p, &q, dv, dlam);
                 for f in 0..nf {
                     let a = w.contact_of[f];
                     out[f] = slipc[a][0] * ud[a][T] + slipc[a][1] * ud[a][R];
@@ -917,6 +905,26 @@ impl Newton {
     }
 }
 
+/// The change of the contact velocities caused by a step: `H dv` in the body form, `W R dλ` in
+/// the face form (`q` the face form's constant term, subtracted from `W r + q`). Absent rows 0.
+fn velocity_change(kkt: &Kkt, p: &Ccp, q: &[[f64; 3]], dv: &[f64], dlam: &[f64]) -> Vec<[f64; 3]> {
+    if kkt.is_body() {
+        let mut ud = vec![[0.0; 3]; p.len()];
+        kkt.contact_velocities_linear(p, dv, &mut ud);
+        return ud;
+    }
+    let imp: Vec<[f64; 3]> = (0..p.len())
+        .map(|a| kkt.rays[a].impulse(&dlam[kkt.face_ptr[a]..kkt.face_ptr[a + 1]]))
+        .collect();
+    let mut ud = p.velocities(&imp);
+    for (x, q0) in ud.iter_mut().zip(q) {
+        for k in 0..3 {
+            x[k] -= q0[k];
+        }
+    }
+    ud
+}
+
 /// The merit `½ Σ |Φ_AC|²` of impulses `r` and velocities `u`.
 fn ac_merit(w: &Work, r: &[[f64; 3]], u: &[[f64; 3]]) -> f64 {
     let mut th = 0.0;
@@ -1013,31 +1021,17 @@ fn polish(
         }
         let body = w.kkt.is_body();
         let (kkt, p, contact_of) = (&w.kkt, w.p, &w.contact_of);
-        let mut ulin = vec![[0.0; 3]; nc];
         let mut lin = vec![0.0; nf];
         let mut rd = vec![0.0; nm];
         let dinv = &dinv;
         let apply = |xv: &[f64], out: &mut [f64]| {
             let (v, lam) = xv.split_at(nm);
             kkt.slack_linear(v, lam, &mut lin);
+            let ulin = velocity_change(kkt, p, &q, v, lam);
             if body {
-                kkt.contact_velocities_linear(p, v, &mut ulin);
                 kkt.dual_residual(v, lam, &mut rd);
                 for d in 0..nm {
                     out[d] = rd[d] - mv[d];
-                }
-            } else {
-                let rl: Vec<[f64; 3]> = (0..nc)
-                    .map(|a| {
-                        let (lo, hi) = (kkt.face_ptr[a], kkt.face_ptr[a + 1]);
-                        kkt.rays[a].impulse(&lam[lo..hi])
-                    })
-                    .collect();
-                let ut = p.velocities(&rl);
-                for a in 0..nc {
-                    for k in 0..3 {
-                        ulin[a][k] = ut[a][k] - q[a][k];
-                    }
                 }
             }
             for f in 0..nf {
@@ -1058,16 +1052,7 @@ fn polish(
         // packing gives a long step whose useful part is its beginning).
         let d: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
         let rd_imp = w.impulses(&d[nm..]);
-        let ud = if body {
-            let mut ud = vec![[0.0; 3]; nc];
-            w.kkt.contact_velocities_linear(w.p, &d[..nm], &mut ud);
-            ud
-        } else {
-            let ut = w.p.velocities(&rd_imp);
-            (0..nc)
-                .map(|a| [ut[a][0] - q[a][0], ut[a][1] - q[a][1], ut[a][2] - q[a][2]])
-                .collect()
-        };
+        let ud = velocity_change(&w.kkt, w.p, &q, &d[..nm], &d[nm..]);
         let mut best_t = 0.0;
         let mut best_th = theta;
         let mut rt = rr.clone();
