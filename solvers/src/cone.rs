@@ -13,6 +13,12 @@
 //! whose root is found exactly by walking the (at most two) breakpoints `|b|/μ`, `|c|/μ_R`.
 //! If `a + μ|b| + μ_R|c| ≤ 0` the point lies in the polar cone and projects to the apex.
 //! Absent rows are treated as zero coefficients and projected to zero.
+//!
+//! A contact whose normal impulse is bounded ([`ContactLaw::cap`]) has the truncated set
+//! `C = K ∩ {s ≤ cap}`. `f` is convex, so its minimiser over `[0, cap]` is the root above
+//! clamped to `cap`; the tangential and rolling parts are then clamped at `μ cap`, `μ_R cap`.
+//! At the bound the law lets the normal velocity be negative (`e_n` is in the normal cone of
+//! `C` there), which is how a capped (yielding) contact penetrates.
 
 use crate::problem::{ContactLaw, N, R, T};
 
@@ -54,7 +60,7 @@ pub fn project(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
             break;
         }
     }
-    let s = s.max(0.0);
+    let s = s.max(0.0).min(law.cap);
     let t = if rows.has_t() {
         clamp_abs(b, mu * s)
     } else {
@@ -104,10 +110,11 @@ pub fn natural_map(law: &ContactLaw, r: [f64; 3], u: [f64; 3], exact: bool) -> [
     [r[N] - p[N], (r[T] - p[T]) * m[T], (r[R] - p[R]) * m[R]]
 }
 
-/// Largest violation of the cone by `r`: `max(−r̃_n, |r_t| − μ r̃_n, |m_r| − μ_R r̃_n, 0)`.
+/// Largest violation of the cone by `r`: `max(−r̃_n, |r_t| − μ r̃_n, |m_r| − μ_R r̃_n, 0)`
+/// (and `r̃_n − cap` where the normal impulse is bounded).
 #[inline]
 pub fn cone_violation(law: &ContactLaw, r: [f64; 3]) -> f64 {
-    let mut v = (-r[N]).max(0.0);
+    let mut v = (-r[N]).max(r[N] - law.cap).max(0.0);
     if law.rows.has_t() {
         v = v.max(r[T].abs() - law.mu * r[N]);
     }
@@ -128,6 +135,7 @@ mod tests {
             mu: 0.3,
             mu_r: 0.2,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         }
     }
 
@@ -135,7 +143,7 @@ mod tests {
         // Dense search over s, then clamp: checks the breakpoint walk.
         let mut best = (f64::INFINITY, [0.0; 3]);
         for i in 0..=200_000 {
-            let s = i as f64 * 1e-4;
+            let s = (i as f64 * 1e-4).min(law.cap);
             let t = x[T].clamp(-law.mu * s, law.mu * s);
             let r = x[R].clamp(-law.mu_r * s, law.mu_r * s);
             let d = (s - x[N]).powi(2) + (t - x[T]).powi(2) + (r - x[R]).powi(2);
@@ -167,6 +175,29 @@ mod tests {
     }
 
     #[test]
+    fn projection_onto_the_truncated_cone_matches_brute_force() {
+        let law = ContactLaw { cap: 0.4, ..law3() };
+        for x in [
+            [1.0, 0.1, 0.05],
+            [1.0, 2.0, 0.05],
+            [0.3, 0.05, 0.01],
+            [5.0, -4.0, 3.0],
+            [-0.5, 2.0, 0.1],
+        ] {
+            let p = project(&law, x);
+            let q = brute_force(&law, x);
+            assert!(p[N] <= law.cap);
+            for k in 0..3 {
+                assert!((p[k] - q[k]).abs() < 2e-4, "x={x:?} p={p:?} brute={q:?}");
+            }
+        }
+        // A capped contact pushing in (u_n < 0) at the cap has a zero natural map.
+        let e = natural_map(&law, [0.4, 0.0, 0.0], [-2.0, 0.0, 0.0], true);
+        assert!(e.iter().all(|x| x.abs() < 1e-15), "{e:?}");
+        assert_eq!(cone_violation(&law, [0.5, 0.0, 0.0]), 0.09999999999999998);
+    }
+
+    #[test]
     fn projection_is_idempotent_and_identity_inside() {
         let law = law3();
         let inside = [1.0, 0.2, -0.1];
@@ -187,6 +218,7 @@ mod tests {
             mu: 0.0,
             mu_r: 0.0,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         };
         assert_eq!(project(&law, [2.0, 1.0, 1.0]), [2.0, 0.0, 0.0]);
         assert_eq!(project(&law, [-2.0, 1.0, 1.0]), [0.0, 0.0, 0.0]);
@@ -200,6 +232,7 @@ mod tests {
             mu: 0.5,
             mu_r: 0.0,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         };
         let e = natural_map(&law, [2.0, -1.0, 0.0], [0.0, 3.0, 0.0], true);
         assert!(e.iter().all(|x| x.abs() < 1e-14), "{e:?}");

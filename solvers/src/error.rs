@@ -24,6 +24,14 @@ pub enum ProblemError {
         /// Its value.
         value: f64,
     },
+    /// A normal-impulse bound that is not positive (or NaN).
+    #[error("contact {contact}: normal-impulse cap = {value} must be > 0 (infinite for none)")]
+    BadCap {
+        /// The contact.
+        contact: usize,
+        /// Its value.
+        value: f64,
+    },
     /// A positive coefficient without the row it acts on.
     #[error("contact {contact}: {coefficient} > 0 but the contact has no {row} row")]
     MissingRow {

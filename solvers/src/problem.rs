@@ -103,6 +103,11 @@ pub struct ContactLaw {
     pub mu_r: f64,
     /// Cohesion shift c_α = F_c·h (an impulse, ≥ 0), already included in `q`. Informational.
     pub cohesion: f64,
+    /// Upper bound of the shifted normal impulse `r̃_n` (an impulse, > 0), `f64::INFINITY` for
+    /// none: the cone is truncated to `K ∩ {r̃_n ≤ cap}` and at the bound the normal velocity may
+    /// be negative (a wall contact that yields, `notes/decisions/0004-yielding-walls.md`).
+    /// Newton does not take it (it refuses such problems); NSGS and Clarabel do.
+    pub cap: f64,
 }
 
 impl ContactLaw {
@@ -113,7 +118,14 @@ impl ContactLaw {
             mu,
             mu_r,
             cohesion,
+            cap: f64::INFINITY,
         }
+    }
+
+    /// Is the normal impulse bounded above ([`ContactLaw::cap`])?
+    #[inline]
+    pub fn is_capped(&self) -> bool {
+        self.cap < f64::INFINITY
     }
 }
 
@@ -235,6 +247,12 @@ impl Ccp {
                         value: v,
                     });
                 }
+            }
+            if !(l.cap > 0.0) {
+                return Err(ProblemError::BadCap {
+                    contact: a,
+                    value: l.cap,
+                });
             }
             if !l.rows.has_t() && l.mu > 0.0 {
                 return Err(ProblemError::MissingRow {

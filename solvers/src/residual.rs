@@ -13,7 +13,8 @@
 //! - `exact_max`: max-norm variant `max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)`, the NSGS
 //!   stopping measure (a mean norm would let a few unresolved contacts hide).
 //! - physical errors: the largest penetration velocity `max(0, −u_n)` (u_n includes the gap
-//!   term, so `h·max(0, −u_n)` is the predicted overlap at step end) and the largest cone
+//!   term, so `h·max(0, −u_n)` is the predicted overlap at step end; contacts at their
+//!   normal-impulse cap, which the law lets penetrate, are left out) and the largest cone
 //!   violation of `r̃`.
 //!
 //! Rows are not rescaled: rolling rows carry torques (force × length). In the paper's units
@@ -76,7 +77,10 @@ pub fn residuals(p: &Ccp, r: &[[f64; 3]]) -> Residuals {
         se += e2;
         sr += er[0] * er[0] + er[1] * er[1] + er[2] * er[2];
         emax = emax.max(e2.sqrt());
-        pen = pen.max(-u[a][N]);
+        // A contact at its normal-impulse cap may penetrate (it yields): not an error.
+        if !(law.is_capped() && rm[a][N] >= law.cap) {
+            pen = pen.max(-u[a][N]);
+        }
         viol = viol.max(cone_violation(law, rm[a]));
     }
     let (nr, nu, nq) = (norm2(&rm), norm2(&u), norm2(&q));

@@ -220,6 +220,7 @@ pub fn generate(class: Class, seed: u64) -> Planted {
             mu,
             mu_r,
             cohesion,
+            cap: f64::INFINITY,
         });
         let th = uniform(&mut g, 0.0, std::f64::consts::TAU);
         let (nx, ny) = (th.cos(), th.sin());

@@ -112,18 +112,21 @@ fn delassus_problem() -> Ccp {
             mu: 0.0,
             mu_r: 0.0,
             cohesion: 0.25,
+            cap: f64::INFINITY,
         },
         ContactLaw {
             rows: Rows::NR,
             mu: 0.0,
             mu_r: 0.05,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         },
         ContactLaw {
             rows: Rows::NTR,
             mu: 0.3,
             mu_r: 0.02,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         },
     ];
     let c = [[0.1, -0.2, 0.03], [0.0, 1.0 / 3.0, -0.0], [0.7, 0.0, 1e-17]];

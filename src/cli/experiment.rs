@@ -85,6 +85,11 @@ pub struct Args {
     /// indentation 1e-6 r under F_c); see notes/decisions/0003-strut-steps.md.
     #[arg(long)]
     pub wall_stiffness: Option<f64>,
+    /// Override: yield force of the walls (units F_c; default 0: walls do not yield); bounds the
+    /// struts of monodisperse rows; not with --solver newton. See
+    /// notes/decisions/0004-yielding-walls.md.
+    #[arg(long)]
+    pub wall_yield: Option<f64>,
     /// Worker threads (count); default: all cores (with --slurm: 1, the CPUs of each task).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -120,7 +125,7 @@ pub fn config(a: &Args) -> Result<Config> {
         ];
         if let Some((name, _)) = refused.iter().find(|(_, given)| *given) {
             bail!(
-                "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --cohesion-rule, --wall-stiffness, --runs, --threads"
+                "--preset limit varies dt, tol and I_c itself, so {name} is not accepted; give only --n, --nu, --repetitions, --periods, --seed, --focus, --cohesion-rule, --wall-stiffness, --wall-yield, --runs, --threads"
             );
         }
         if let Some(nu) = &a.nu
@@ -186,6 +191,9 @@ pub fn config(a: &Args) -> Result<Config> {
     }
     if let Some(k) = a.wall_stiffness {
         c.wall_stiffness = k;
+    }
+    if let Some(f) = a.wall_yield {
+        c.wall_yield = f;
     }
     c.validate()?;
     Ok(c)

@@ -97,6 +97,11 @@ pub struct SimOpts {
     /// notes/decisions/0003-strut-steps.md.
     #[arg(long, default_value_t = crate::knead::physics::DEFAULT_WALL_STIFFNESS)]
     pub wall_stiffness: f64,
+    /// Yield force of the walls (units F_c; 0 = walls do not yield): a wall contact carries at
+    /// most this force and the wall gives way plastically beyond it, which bounds the struts of
+    /// monodisperse rows; not with --solver newton. See notes/decisions/0004-yielding-walls.md.
+    #[arg(long, default_value_t = 0.0)]
+    pub wall_yield: f64,
 }
 
 impl SimOpts {
@@ -114,6 +119,7 @@ impl SimOpts {
             ic,
             cohesion_rule: self.cohesion_rule,
             wall_stiffness: self.wall_stiffness,
+            wall_yield: self.wall_yield,
             ..Default::default()
         };
         p.validate().map_err(|e| anyhow::anyhow!("--ic: {e}"))?;

@@ -123,6 +123,9 @@ fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String>
     if !c.guard_fallback.is_empty() {
         v.extend(["--guard-fallback".into(), c.guard_fallback.clone()]);
     }
+    if c.wall_yield > 0.0 {
+        v.extend(["--wall-yield".into(), num(c.wall_yield)]);
+    }
     v.extend(["--threads".into(), threads.to_string(), "--quiet".into()]);
     v
 }

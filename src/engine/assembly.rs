@@ -27,6 +27,14 @@
 //! solver sees an ordinary Jacobian-form CCP (one more body per wall contact); the element is
 //! not integrated (it starts every step at the wall). Without it (`k_w = 0`) walls are rigid.
 //!
+//! **Yielding walls** (`wall_yield = F_y > 0`, `notes/decisions/0004-yielding-walls.md`): the
+//! normal impulse of every disc–wall contact is bounded, `r_n ≤ F_y h` (the law's
+//! [`ContactLaw::cap`] on the shifted impulse is `F_y h + c_α`). At the bound the row may be
+//! violated, `g + h u_n < 0`: the wall gives way, and the stepper keeps that penetration as the
+//! contact's plastic dent ([`Contact::dent`]), from which later gaps are measured. With a
+//! membrane the wall is elastic–perfectly plastic: elastic indentation `F_n/k_w` up to F_y,
+//! plastic flow beyond.
+//!
 //! Free velocity (Moreau–Jean, θ = 1): `v_free = v + h M⁻¹ f_ext − M⁻¹ Σ_α c_α H_{n,α}ᵀ` with
 //! `f_ext` gravity plus the constant loads and `c_α = F_c h` on cohesive contacts; walls and
 //! fixed discs keep their prescribed velocity. The gap term is `b_α = (g_α/h, 0, 0)` so that
@@ -91,7 +99,9 @@ pub fn jacobian_rows(c: &Contact) -> [[f64; 6]; 3] {
 
 /// Fill `ccp` (reusing its storage) with the problem of the step: `v_free0` are the free
 /// velocities without cohesion ([`free_velocities`]), `contacts` the detected contacts,
-/// `wall_stiffness` the membrane stiffness k_w of compliant walls (0: rigid walls; module docs).
+/// `wall_stiffness` the membrane stiffness k_w of compliant walls (0: rigid walls), `wall_yield`
+/// the yield force F_y of the walls (0: none; module docs).
+#[allow(clippy::too_many_arguments)]
 pub fn assemble(
     discs: &Discs,
     walls: &[Wall],
@@ -99,6 +109,7 @@ pub fn assemble(
     v_free0: &[f64],
     h: f64,
     wall_stiffness: f64,
+    wall_yield: f64,
     ccp: &mut Ccp,
 ) {
     let nd = discs.len();
@@ -138,7 +149,10 @@ pub fn assemble(
             op.v_free.extend([vw[0], vw[1], 0.0]);
         }
         let jac = jacobian_rows(c);
-        let law: ContactLaw = c.law;
+        let mut law: ContactLaw = c.law;
+        if wall_yield > 0.0 && c.is_wall() {
+            law.cap = wall_yield * h + law.cohesion;
+        }
         // Cohesion shift: v_free −= M⁻¹ H_nᵀ c (once, so the solvers see an unshifted cone).
         if law.cohesion > 0.0 {
             for k in 0..DOF {
@@ -216,8 +230,10 @@ mod tests {
                 mu: 0.3,
                 mu_r: 0.2,
                 cohesion: 0.0,
+                cap: f64::INFINITY,
             },
             impulse: [0.0; 3],
+            dent: 0.0,
         };
         let jac = jacobian_rows(&c);
         let u = |row: usize| {
@@ -283,6 +299,7 @@ mod tests {
             arm_j: 0.0,
             law: ContactLaw::new(0.0, 0.0, 2.0 * h),
             impulse: [0.0; 3],
+            dent: 0.0,
         };
         let mut v0 = Vec::new();
         free_velocities(&discs, &walls, [0.0, -1.0], h, &mut v0);
@@ -290,7 +307,7 @@ mod tests {
             laws: vec![],
             op: Operator::Jacobian(JacobianOp::default()),
         };
-        assemble(&discs, &walls, &[c], &v0, h, 0.0, &mut ccp);
+        assemble(&discs, &walls, &[c], &v0, h, 0.0, 0.0, &mut ccp);
         ccp.validate().unwrap();
         let m = discs.mass(0);
         let q = ccp.q();

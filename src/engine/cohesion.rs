@@ -407,6 +407,10 @@ fn set_shift(ccp: &mut Ccp, contact: &mut Contact, a: usize, c: f64) {
         op.v_free[bj * DOF + k] -= op.inv_mass[bj * DOF + k] * op.jac[a][N][DOF + k] * dc;
     }
     ccp.laws[a].cohesion = c;
+    // A yielding wall's cap bounds the physical impulse: it moves with the shift.
+    if ccp.laws[a].is_capped() {
+        ccp.laws[a].cap += dc;
+    }
     contact.law.cohesion = c;
 }
 

@@ -56,6 +56,11 @@ pub struct Contact {
     /// Shifted impulses `r̃ = (r̃_n, r_t, m_r)`: the warm start before the solve, the solution
     /// after it (impulses over the step: force × time).
     pub impulse: [f64; 3],
+    /// Plastic indentation of a yielding wall under this contact (length, ≥ 0; 0 for disc–disc
+    /// contacts and walls that do not yield): the wall has given way by `dent` beneath the
+    /// disc, and `gap` is measured from the indented surface
+    /// (`notes/decisions/0004-yielding-walls.md`).
+    pub dent: f64,
 }
 
 impl Contact {
@@ -159,6 +164,7 @@ pub fn detect(
             arm_j: discs.r[ju],
             law: d.material.law(gap, d.h),
             impulse: [0.0; 3],
+            dent: 0.0,
         });
     }
     for i in 0..discs.len() {
@@ -179,11 +185,34 @@ pub fn detect(
                 arm_j: 0.0,
                 law: d.wall_material.law(gap, d.h),
                 impulse: [0.0; 3],
+                dent: 0.0,
             });
         }
     }
     out.sort_unstable_by_key(Contact::key);
+    if prev.iter().any(|c| c.dent > 0.0) {
+        carry_dents(prev, out, d);
+    }
     warm_start(prev, out);
+}
+
+/// Carry the wall dents of `prev` to the contacts of `cur` with the same key (both sorted by
+/// key): the gap is measured from the indented surface, and the wall law (cohesion within
+/// range) is that of the new gap. A dent is forgotten with its contact, i.e. once the disc is
+/// beyond the alert distance of the wall's original surface: the wall heals.
+fn carry_dents(prev: &[Contact], cur: &mut [Contact], d: &Detection<'_>) {
+    let mut k = 0;
+    for c in cur.iter_mut().filter(|c| c.is_wall()) {
+        let key = c.key();
+        while k < prev.len() && prev[k].key() < key {
+            k += 1;
+        }
+        if k < prev.len() && prev[k].key() == key && prev[k].dent > 0.0 {
+            c.dent = prev[k].dent;
+            c.gap += c.dent;
+            c.law = d.wall_material.law(c.gap, d.h);
+        }
+    }
 }
 
 /// Copy impulses of `prev` to the contacts of `cur` with the same key (both sorted by key).
@@ -263,6 +292,7 @@ mod tests {
             arm_j: 1.0,
             law: law(c),
             impulse: imp,
+            dent: 0.0,
         };
         let prev = [mk(0, 1.0, [3.0, 0.5, 0.0]), mk(2, 1.0, [0.5, 0.1, 0.0])];
         let mut cur = [

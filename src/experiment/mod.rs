@@ -189,6 +189,10 @@ pub struct Config {
     /// before the field existed).
     #[serde(default)]
     pub wall_stiffness: f64,
+    /// Yield force of the walls (units F_c; 0 = walls do not yield, and absent from the file
+    /// then, as in experiments written before the field existed).
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub wall_yield: f64,
     /// Fallback solver of the overlap guard, `VARIANT:TOL` (`crate::knead::guard`); empty for
     /// none (and absent from the file then, as in experiments written before the field existed).
     #[serde(default, skip_serializing_if = "String::is_empty")]
@@ -197,6 +201,10 @@ pub struct Config {
 
 fn is_zero(x: &u64) -> bool {
     *x == 0
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// The cohesion rule of experiments written before the field existed.
@@ -231,6 +239,7 @@ impl Config {
                 .as_str()
                 .into(),
             wall_stiffness: crate::knead::physics::DEFAULT_WALL_STIFFNESS,
+            wall_yield: 0.0,
             guard_fallback: String::new(),
         };
         match preset {
@@ -341,6 +350,7 @@ impl Config {
             ic: self.ic,
             cohesion_rule: self.cohesion_rule().unwrap_or_default(),
             wall_stiffness: self.wall_stiffness,
+            wall_yield: self.wall_yield,
             ..Default::default()
         }
     }

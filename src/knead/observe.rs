@@ -70,7 +70,7 @@ pub fn fabric(w: &World) -> Fabric {
 }
 
 /// Column names of `series.csv`, in order.
-pub const COLUMNS: [&str; 33] = [
+pub const COLUMNS: [&str; 34] = [
     "t",
     "t_over_T",
     "eps_x",
@@ -104,11 +104,15 @@ pub const COLUMNS: [&str; 33] = [
     "disc_overlap",
     "wall_force_max",
     "strut_steps",
+    "wall_dent_max",
 ];
 
 /// Columns of `series.csv` before the contact-law columns existed (still read; the missing
 /// columns read as 0, the fields' `serde(default)`).
 const COLUMNS_V1: usize = 28;
+
+/// Columns of `series.csv` before yielding walls existed (still read; `wall_dent_max` reads as 0).
+const COLUMNS_V2: usize = 33;
 
 /// One sample: block means (see the module docs). Stresses `sigma_*`, `lw_*` are reduced
 /// (σ·r/F_c); `*_raw` are force per length.
@@ -214,6 +218,10 @@ pub struct SampleRow {
     /// Strut steps of the block (a wall-contact force above the strut force).
     #[serde(default)]
     pub strut_steps: u64,
+    /// Largest plastic dent of a yielding wall under a disc at the end of a step (length; 0
+    /// when the walls do not yield, `notes/decisions/0004-yielding-walls.md`).
+    #[serde(default, serialize_with = "display_f64")]
+    pub wall_dent_max: f64,
 }
 
 /// Write `x` as `format!("{x}")` (shortest round trip, no exponent), the format of the files.
@@ -268,7 +276,7 @@ pub fn parse_series(text: &str) -> Result<Vec<SampleRow>, SeriesError> {
         .from_reader(text.as_bytes());
     let h = rdr.headers().map_err(SeriesError::Header)?;
     let h: Vec<&str> = h.iter().collect();
-    if h != COLUMNS && h[..] != COLUMNS[..COLUMNS_V1] {
+    if h != COLUMNS && h[..] != COLUMNS[..COLUMNS_V1] && h[..] != COLUMNS[..COLUMNS_V2] {
         return Err(SeriesError::Columns);
     }
     rdr.deserialize()
@@ -309,6 +317,7 @@ pub struct Accumulator {
     coh_unconv: u64,
     disc_overlap: f64,
     wall_force: f64,
+    wall_dent: f64,
     struts: u64,
     n: u64,
     sx: f64,
@@ -381,8 +390,12 @@ impl Accumulator {
         if !rep.cohesion.converged {
             self.coh_unconv += 1;
         }
-        for c in w.contacts.iter().filter(|c| !c.is_wall()) {
-            self.disc_overlap = self.disc_overlap.max(-c.gap);
+        for c in &w.contacts {
+            if c.is_wall() {
+                self.wall_dent = self.wall_dent.max(c.dent);
+            } else {
+                self.disc_overlap = self.disc_overlap.max(-c.gap);
+            }
         }
         let wf = max_wall_force(w);
         self.wall_force = self.wall_force.max(wf);
@@ -447,6 +460,7 @@ impl Accumulator {
             disc_overlap: self.disc_overlap,
             wall_force_max: self.wall_force / fc,
             strut_steps: self.struts,
+            wall_dent_max: self.wall_dent,
         };
         *self = Accumulator {
             struts_window: std::mem::take(&mut self.struts_window),
@@ -497,6 +511,7 @@ mod tests {
             disc_overlap: 2e-7,
             wall_force_max: 11.0,
             strut_steps: 3,
+            wall_dent_max: 2.5e-3,
         }
     }
 
@@ -548,9 +563,23 @@ mod tests {
             disc_overlap: 0.0,
             wall_force_max: 0.0,
             strut_steps: 0,
+            wall_dent_max: 0.0,
             ..row()
         };
         assert_eq!(r, [want]);
+        // Files written before yielding walls existed lack only the dent.
+        let v2: String = full
+            .lines()
+            .map(|l| l.split(',').take(COLUMNS_V2).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        let r = parse_series(&v2).unwrap();
+        assert_eq!(
+            r,
+            [SampleRow {
+                wall_dent_max: 0.0,
+                ..row()
+            }]
+        );
     }
 
     #[test]

@@ -54,6 +54,9 @@ pub struct KneadPhysics {
     /// Membrane stiffness of the walls in units of F_c/r (0 = rigid walls;
     /// [`crate::engine::assembly`], `notes/decisions/0003-strut-steps.md`).
     pub wall_stiffness: f64,
+    /// Yield force of the walls in units of F_c (0 = walls do not yield; [`crate::engine::assembly`],
+    /// `notes/decisions/0004-yielding-walls.md`).
+    pub wall_yield: f64,
 }
 
 /// Default membrane stiffness of the walls (units F_c/r): a wall contact carrying F_c is indented
@@ -76,6 +79,7 @@ impl Default for KneadPhysics {
             range: 1e-4,
             cohesion_rule: CohesionRule::default(),
             wall_stiffness: DEFAULT_WALL_STIFFNESS,
+            wall_yield: 0.0,
         }
     }
 }
@@ -123,10 +127,23 @@ impl KneadPhysics {
     }
 
     /// Set the contact law's numerical parts on a world: the cohesion rule and the walls'
-    /// membrane stiffness.
+    /// membrane stiffness and yield force.
     pub fn configure(&self, world: &mut crate::engine::world::World) {
         world.cohesion.rule = self.cohesion_rule;
         world.wall_stiffness = self.wall_stiffness_abs();
+        world.wall_yield = self.wall_yield * self.cohesion();
+    }
+
+    /// With yielding walls, refuse a solver (`role`: "solver", "guard fallback") that cannot
+    /// take capped contacts, before any step is run.
+    pub fn check_solver(&self, role: &'static str, solver: &str) -> Result<(), PhysicsError> {
+        if self.wall_yield > 0.0 && solver == "newton" {
+            return Err(PhysicsError::YieldSolver {
+                role,
+                solver: solver.into(),
+            });
+        }
+        Ok(())
     }
 
     /// Check the parameters (bad input → message naming the parameter).
@@ -139,6 +156,7 @@ impl KneadPhysics {
             ("mu_roll", self.mu_roll),
             ("cohesion range", self.range),
             ("wall stiffness", self.wall_stiffness),
+            ("wall yield force", self.wall_yield),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(PhysicsError::Negative { name: k, value: v });
@@ -161,6 +179,16 @@ pub enum PhysicsError {
         name: &'static str,
         /// Its value.
         value: f64,
+    },
+    /// Yielding walls with a solver that does not take capped contacts (Newton).
+    #[error(
+        "--wall-yield: the {role} {solver} does not take yielding walls (a capped normal impulse); use nsgs or clarabel"
+    )]
+    YieldSolver {
+        /// Which solver ("solver", "guard fallback").
+        role: &'static str,
+        /// Its name.
+        solver: String,
     },
     /// A requested F_c that is not finite or not positive.
     #[error("cohesion F_c = {0} must be finite and > 0 (units rho r^4 eps_dot^2)")]

@@ -10,6 +10,8 @@
 //!         μ_R x_n − σ x_r ≥ 0, σ = ±1   (rolling faces),
 //! ```
 //!
+//! and `x_n ≤ cap` for a contact with a bounded normal impulse ([`crate::ContactLaw::cap`],
+//! one more row `cap − x_n ≥ 0`; its multiplier lets `u_n` be negative at the bound),
 //! with `s = Σ_α s_α e_n,α` the fixed-point shift (0 for the relaxed problem). Its KKT
 //! conditions are `K ∋ x ⊥ W x + q + s ∈ K*`, the CCP itself. The faces are written as
 //! `NonnegativeConeT` rows `A x + s = 0` (`A = −faces`): in 2D `K_α` is polyhedral, the
@@ -105,12 +107,23 @@ pub(super) fn build(p: &Ccp) -> Result<(Qp, DualMap), BuildError> {
             }
         }
     }
+    let mut b = vec![0.0; m];
+    // Bounded normal impulses: cap − x_n ≥ 0, one more row per capped contact.
+    for (law, idx) in p.laws.iter().zip(&index) {
+        if law.is_capped() {
+            ai.push(b.len());
+            aj.push(idx[N]);
+            av.push(1.0);
+            b.push(law.cap);
+        }
+    }
+    let m = b.len();
     let amat = CscMatrix::new_from_triplets(m, n, ai, aj, av);
     let qp = Qp {
         p: pmat,
         q: q0.clone(),
         a: amat,
-        b: vec![0.0; m],
+        b,
         cones: vec![SupportedConeT::NonnegativeConeT(m)],
     };
     Ok((qp, DualMap { index, q0 }))

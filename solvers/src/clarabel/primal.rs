@@ -16,6 +16,12 @@
 //! Stationarity `M v − M v_free + Aᵀ z = 0` gives `v = v_free + M⁻¹ Hᵀ r̃` with
 //! `r̃_α = Σ_f z_f φ_f`, a non-negative combination of the extreme rays of `K_α` (so `r̃ ∈ K`),
 //! and complementarity `z_f (φ_fᵀ u_α + s_α) = 0` gives `r̃_α · (u_α + s_α e_n) = 0`.
+//!
+//! A contact with a bounded normal impulse (`r̃_n ≤ cap`, [`crate::ContactLaw::cap`]) gets one
+//! more unknown, a penetration allowance `w_α ≥ 0` added to `u_n` in each of its faces and
+//! priced `cap · w_α` in the objective. Stationarity in `w_α` is `cap = Σ_f z_f + κ_α`
+//! (`κ_α ≥ 0` the multiplier of `w_α ≥ 0`), i.e. `r̃_n = Σ_f z_f ≤ cap`, and `w_α > 0` (the
+//! contact penetrates) only where `κ_α = 0`, at the cap: the truncated law.
 
 use ::clarabel::algebra::CscMatrix;
 use ::clarabel::solver::SupportedConeT;
@@ -32,6 +38,8 @@ pub(super) struct PrimalMap {
     phi: Vec<[f64; 3]>,
     /// `b_f` without the shift.
     b0: Vec<f64>,
+    /// Rows `w_α ≥ 0` of the capped contacts' allowances, after the face rows (`b` = 0).
+    allowances: usize,
 }
 
 /// The sign patterns of a contact's faces: (σ_t, σ_r), 0 for an absent row.
@@ -57,14 +65,26 @@ pub(super) fn build(p: &Ccp, j: &JacobianOp) -> (Qp, PrimalMap) {
             q.push(-j.v_free[d] / im);
         }
     }
-    let n = mass.len();
-    let pmat = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), mass);
+    let nv = mass.len();
+    // Penetration allowances of capped contacts: columns after the velocities, linear cost cap.
+    let mut allowance = vec![usize::MAX; p.len()];
+    for (a, law) in p.laws.iter().enumerate() {
+        if law.is_capped() {
+            allowance[a] = q.len();
+            q.push(law.cap);
+        }
+    }
+    let n = q.len();
+    let mut colptr: Vec<usize> = (0..=nv).collect();
+    colptr.resize(n + 1, nv);
+    let pmat = CscMatrix::new(n, n, colptr, (0..nv).collect(), mass);
 
     let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
     let mut map = PrimalMap {
         contact: Vec::new(),
         phi: Vec::new(),
         b0: Vec::new(),
+        allowances: 0,
     };
     for (a, law) in p.laws.iter().enumerate() {
         let mask = law.rows.mask();
@@ -105,18 +125,32 @@ pub(super) fn build(p: &Ccp, j: &JacobianOp) -> (Qp, PrimalMap) {
                     av.push(-g);
                 }
             }
+            if allowance[a] != usize::MAX {
+                ai.push(f);
+                aj.push(allowance[a]);
+                av.push(-1.0);
+            }
             map.contact.push(a as u32);
             map.phi.push(phi);
             map.b0.push(phi[N] * c[N] + phi[T] * c[T] + phi[R] * c[R]);
         }
     }
-    let m = map.contact.len();
+    let mut m = map.contact.len();
+    let mut b = map.b0.clone();
+    for &col in allowance.iter().filter(|&&c| c != usize::MAX) {
+        ai.push(m);
+        aj.push(col);
+        av.push(-1.0);
+        b.push(0.0);
+        m += 1;
+        map.allowances += 1;
+    }
     let amat = CscMatrix::new_from_triplets(m, n, ai, aj, av);
     let qp = Qp {
         p: pmat,
         q,
         a: amat,
-        b: map.b0.clone(),
+        b,
         cones: vec![SupportedConeT::NonnegativeConeT(m)],
     };
     (qp, map)
@@ -129,6 +163,7 @@ impl PrimalMap {
             .iter()
             .zip(&self.contact)
             .map(|(b, &a)| b + shift[a as usize])
+            .chain(std::iter::repeat_n(0.0, self.allowances))
             .collect()
     }
 

@@ -11,6 +11,8 @@
 //! contacts 2                           number of contacts
 //! law 0 NT 3e-1 0e0 0e0                law a ROWS mu mu_r cohesion   (ROWS: N NT NR NTR)
 //! law 1 NTR 3e-1 1e-2 5e-4
+//! law 2 N 0e0 0e0 5e-4 2e-2           optional 5th value: cap, bound of the shifted normal
+//!                                      impulse (a yielding wall contact; none if absent)
 //! operator jacobian                    'jacobian' or 'delassus'
 //! bodies 3                             jacobian form:
 //! body 0 im_x im_y im_θ vf_x vf_y vf_θ   inverse mass and free velocity per dof
@@ -109,12 +111,12 @@ pub fn write_native(mut w: impl Write, p: &Ccp, meta: &Meta) -> Result<(), IoErr
     }
     writeln!(w, "contacts {}", p.len())?;
     for (a, l) in p.laws.iter().enumerate() {
-        writeln!(
-            w,
-            "law {a} {} {}",
-            rows_name(l.rows),
-            join(&[l.mu, l.mu_r, l.cohesion])
-        )?;
+        // The cap only where there is one, so files without caps are as before.
+        let mut values = vec![l.mu, l.mu_r, l.cohesion];
+        if l.is_capped() {
+            values.push(l.cap);
+        }
+        writeln!(w, "law {a} {} {}", rows_name(l.rows), join(&values))?;
     }
     match &p.op {
         Operator::Jacobian(j) => {
@@ -182,6 +184,18 @@ impl<'a> Lines<'a> {
         nvalues: usize,
         layout: &str,
     ) -> Result<(usize, Vec<&'a str>), IoError> {
+        self.record_between(key, index, nvalues, nvalues, layout)
+    }
+
+    /// [`Self::record`] with between `min` and `max` values (trailing optional values).
+    fn record_between(
+        &mut self,
+        key: &str,
+        index: Option<usize>,
+        min: usize,
+        max: usize,
+        layout: &str,
+    ) -> Result<(usize, Vec<&'a str>), IoError> {
         let what = match index {
             Some(i) => format!("'{key} {i} ...' ({layout})"),
             None => format!("'{key} ...' ({layout})"),
@@ -210,11 +224,16 @@ impl<'a> Lines<'a> {
             }
             rest = &rest[1..];
         }
-        if rest.len() != nvalues {
+        if rest.len() < min || rest.len() > max {
+            let n = if min == max {
+                format!("{min}")
+            } else {
+                format!("{min} to {max}")
+            };
             return Err(IoError::syntax(
                 line,
                 format!(
-                    "{key}: expected {nvalues} values ({layout}), found {}",
+                    "{key}: expected {n} values ({layout}), found {}",
                     rest.len()
                 ),
             ));
@@ -329,19 +348,25 @@ pub fn read_native(mut r: impl BufRead) -> Result<(Ccp, Meta), IoError> {
     // Laws.
     let mut laws = Vec::with_capacity(nc.min(1 << 20));
     for a in 0..nc {
-        let (line, v) = lines.record("law", Some(a), 4, "ROWS mu mu_r cohesion")?;
+        let (line, v) =
+            lines.record_between("law", Some(a), 4, 5, "ROWS mu mu_r cohesion [cap]")?;
         let rows = rows_parse(v[0]).ok_or_else(|| {
             IoError::syntax(
                 line,
                 format!("law {a}: rows '{}' is not one of N, NT, NR, NTR", v[0]),
             )
         })?;
-        let [mu, mu_r, cohesion] = floats::<3>(&v[1..], line, &format!("law {a}"))?;
+        let [mu, mu_r, cohesion] = floats::<3>(&v[1..4], line, &format!("law {a}"))?;
+        let cap = match v.get(4) {
+            Some(t) => parse_f64(t, line, &format_args!("law {a} (cap)"))?,
+            None => f64::INFINITY,
+        };
         laws.push(ContactLaw {
             rows,
             mu,
             mu_r,
             cohesion,
+            cap,
         });
     }
 

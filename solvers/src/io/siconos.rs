@@ -114,6 +114,12 @@ fn line_of(xs: impl Iterator<Item = f64>) -> String {
 /// dimension written. The problem is validated first.
 pub fn write_siconos(mut w: impl Write, p: &Ccp, storage: Storage) -> Result<usize, IoError> {
     p.validate()?;
+    if let Some(a) = p.laws.iter().position(|l| l.is_capped()) {
+        return Err(IoError::Unsupported(format!(
+            "contact {a} has a normal-impulse cap (a yielding wall), which Siconos's fc2d/rolling \
+             problems cannot express"
+        )));
+    }
     let d = siconos_dimension(p);
     let nc = p.len();
     let n = d * nc;
@@ -475,6 +481,7 @@ pub fn read_siconos(mut r: impl BufRead) -> Result<(Ccp, SiconosHeader), IoError
             mu,
             mu_r: 0.0,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         });
     }
     if d == 3 {

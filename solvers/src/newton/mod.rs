@@ -387,6 +387,14 @@ impl Solver for Newton {
     }
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
+        if p.laws.iter().any(|l| l.is_capped()) {
+            // The face multipliers would need a bound Σ_f λ_f ≤ cap with its own
+            // complementarity pair in every linear system; not built.
+            return Err(SolveError::Unsupported {
+                solver: "newton".into(),
+                why: "a contact has a normal-impulse cap (a yielding wall); use nsgs or clarabel",
+            });
+        }
         if !(self.settings.face_form && matches!(p.op, Operator::Jacobian(_))) {
             return self.solve_form(p, r);
         }

@@ -26,6 +26,13 @@
 //! (`W_nt ≠ 0` is handled; then the slip columns are not symmetric and a case may be singular,
 //! which only rejects that case).
 //!
+//! A contact whose normal impulse is bounded ([`ContactLaw::cap`]) has nine more cases,
+//! **capped**: `r_n = cap`, `u_n ≤ 0` (it may penetrate), and the same stick/slip modes of the
+//! friction rows, whose stick unknowns solve `u_k = 0` (a system of size #stick ≤ 2); the
+//! contact cases above then also need `r_n ≤ cap`. (With `r_n` fixed, the law's normal
+//! condition reduces to `u_n (r'_n − cap) ≥ 0` for all `r'_n ≤ cap`: the De Saxcé term cancels
+//! against the slip rows' work.)
+//!
 //! If no case is consistent (roundoff right at a stick/slip or open/closed transition, where two
 //! cases each miss their inequality by an ulp), the candidate with the smallest natural-map
 //! residual [`crate::cone::natural_map`] is returned. The last accepted case of each contact is
@@ -51,6 +58,22 @@ const fn code(mt: u8, mr: u8) -> u8 {
     1 + 3 * mt + mr
 }
 
+/// First case code of the capped cases (`r_n = cap`).
+const CAPPED: u8 = 10;
+
+/// Case code of a capped case with modes `mt`, `mr`.
+#[inline]
+const fn cap_code(mt: u8, mr: u8) -> u8 {
+    CAPPED + 3 * mt + mr
+}
+
+/// Modes `(mt, mr)` of a contact or capped case (≠ OPEN).
+#[inline(always)]
+const fn modes(c: u8) -> (u8, u8) {
+    let k = if c >= CAPPED { c - CAPPED } else { c - 1 };
+    (k / 3, k % 3)
+}
+
 /// The precomputed data of one contact's local problem.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct LocalBlock {
@@ -66,6 +89,8 @@ pub(crate) struct LocalBlock {
     pub hr: bool,
     /// `1/(1 + μ² + μ_R²)`, `1/(1 + μ²)`, `1/(1 + μ_R²)`: the projection's regime divisors.
     pub inv_den: [f64; 3],
+    /// Upper bound of the normal impulse (`f64::INFINITY` for none).
+    pub cap: f64,
 }
 
 impl LocalBlock {
@@ -91,6 +116,7 @@ impl LocalBlock {
                 1.0 / (1.0 + mu * mu),
                 1.0 / (1.0 + mr * mr),
             ],
+            cap: law.cap,
         }
     }
 
@@ -99,6 +125,7 @@ impl LocalBlock {
         if !(r[N] > 0.0) {
             return OPEN;
         }
+        let first = if r[N] >= self.cap { CAPPED } else { 1 };
         let mode = |present: bool, rk: f64, muk: f64| {
             if !present || rk.abs() < muk * r[N] {
                 STICK
@@ -108,7 +135,7 @@ impl LocalBlock {
                 MINUS
             }
         };
-        code(mode(self.ht, r[T], self.mu), mode(self.hr, r[R], self.mr))
+        first + 3 * mode(self.ht, r[T], self.mu) + mode(self.hr, r[R], self.mr)
     }
 
     /// `W r + q`.
@@ -128,14 +155,21 @@ impl LocalBlock {
         if c == OPEN {
             return true;
         }
-        let (mt, mr) = ((c - 1) / 3, (c - 1) % 3);
-        (self.ht || mt == STICK) && (self.hr || mr == STICK) && c <= code(MINUS, MINUS)
+        if c > cap_code(MINUS, MINUS) || (c >= CAPPED && self.cap == f64::INFINITY) {
+            return false;
+        }
+        let (mt, mr) = modes(c);
+        (self.ht || mt == STICK) && (self.hr || mr == STICK)
     }
 
-    /// Candidate of contact case `c` (≠ OPEN) from its linear system; `None` if singular.
+    /// Candidate of contact or capped case `c` (≠ OPEN) from its linear system; `None` if
+    /// singular.
     #[inline(always)]
     fn candidate(&self, q: &[f64; 3], c: u8) -> Option<[f64; 3]> {
-        let (mt, mr) = ((c - 1) / 3, (c - 1) % 3);
+        if c >= CAPPED {
+            return self.capped_candidate(q, c);
+        }
+        let (mt, mr) = modes(c);
         let w = &self.w;
         let sign = |m: u8| match m {
             PLUS => 1.0,
@@ -173,14 +207,54 @@ impl LocalBlock {
         Some(r)
     }
 
+    /// Candidate of capped case `c`: `r_n = cap`, slip rows at `∓μ_k cap`, stick rows from
+    /// `u_k = 0`; `None` if singular.
+    #[cold]
+    fn capped_candidate(&self, q: &[f64; 3], c: u8) -> Option<[f64; 3]> {
+        let (mt, mr) = modes(c);
+        let w = &self.w;
+        let sign = |m: u8| match m {
+            PLUS => 1.0,
+            MINUS => -1.0,
+            _ => 0.0,
+        };
+        let cap = self.cap;
+        let base = [cap, -sign(mt) * self.mu * cap, -sign(mr) * self.mr * cap];
+        // Right-hand sides −(q + W base) of the stick rows.
+        let y = |k: usize| -(q[k] + w[k][0] * base[0] + w[k][1] * base[1] + w[k][2] * base[2]);
+        let st = self.ht && mt == STICK;
+        let sr = self.hr && mr == STICK;
+        let r = match (st, sr) {
+            (false, false) => base,
+            (true, false) => {
+                if w[T][T] == 0.0 {
+                    return None;
+                }
+                [cap, y(T) / w[T][T], base[R]]
+            }
+            (false, true) => {
+                if w[R][R] == 0.0 {
+                    return None;
+                }
+                [cap, base[T], y(R) / w[R][R]]
+            }
+            (true, true) => {
+                let (rt, rr) = solve2(w[T][T], w[T][R], w[R][T], w[R][R], y(T), y(R))?;
+                [cap, rt, rr]
+            }
+        };
+        Some(r)
+    }
+
     /// Does `r` satisfy the inequalities of case `c` (≠ OPEN)?
     #[inline(always)]
     fn consistent(&self, q: &[f64; 3], c: u8, r: &[f64; 3]) -> bool {
-        let (mt, mr) = ((c - 1) / 3, (c - 1) % 3);
-        if !(r[N] >= 0.0) {
+        let (mt, mr) = modes(c);
+        let capped = c >= CAPPED;
+        if !(r[N] >= 0.0 && (capped || r[N] <= self.cap)) {
             return false;
         }
-        let needs_u = (self.ht && mt != STICK) || (self.hr && mr != STICK);
+        let needs_u = capped || (self.ht && mt != STICK) || (self.hr && mr != STICK);
         let u = if needs_u {
             self.velocity(r, q)
         } else {
@@ -194,7 +268,9 @@ impl LocalBlock {
                     _ => uk <= 0.0,
                 }
         };
-        row_ok(self.ht, mt, r[T], u[T], self.mu) && row_ok(self.hr, mr, r[R], u[R], self.mr)
+        (!capped || u[N] <= 0.0)
+            && row_ok(self.ht, mt, r[T], u[T], self.mu)
+            && row_ok(self.hr, mr, r[R], u[R], self.mr)
     }
 
     /// Try case `c`: the candidate if it is consistent.
@@ -257,6 +333,7 @@ impl LocalBlock {
             mu: self.mu,
             mu_r: self.mr,
             cohesion: 0.0,
+            cap: self.cap,
         };
         let mut best = (f64::INFINITY, [f64::NAN; 3], OPEN);
         for &c in &CASE_ORDER {
@@ -270,7 +347,7 @@ impl LocalBlock {
             };
             let Some(mut r) = r else { continue };
             // Put the candidate into the cone (it is at most an ulp outside).
-            r[N] = r[N].max(0.0);
+            r[N] = r[N].max(0.0).min(self.cap);
             r[T] = crate::cone::clamp_abs(r[T], self.mu * r[N]);
             r[R] = crate::cone::clamp_abs(r[R], self.mr * r[N]);
             let u = self.velocity(&r, q);
@@ -285,8 +362,9 @@ impl LocalBlock {
     }
 }
 
-/// Order in which cases are tried after the hint: open, full stick, single slips, double slips.
-const CASE_ORDER: [u8; 10] = [
+/// Order in which cases are tried after the hint: open, full stick, single slips, double slips,
+/// then the capped cases in the same order (skipped by `admits` without a cap).
+const CASE_ORDER: [u8; 19] = [
     OPEN,
     code(STICK, STICK),
     code(PLUS, STICK),
@@ -297,6 +375,15 @@ const CASE_ORDER: [u8; 10] = [
     code(PLUS, MINUS),
     code(MINUS, PLUS),
     code(MINUS, MINUS),
+    cap_code(STICK, STICK),
+    cap_code(PLUS, STICK),
+    cap_code(MINUS, STICK),
+    cap_code(STICK, PLUS),
+    cap_code(STICK, MINUS),
+    cap_code(PLUS, PLUS),
+    cap_code(PLUS, MINUS),
+    cap_code(MINUS, PLUS),
+    cap_code(MINUS, MINUS),
 ];
 
 /// Solve `[a b; c d] x = (e, f)` by Cramer's rule; `None` if the determinant is 0 or not finite.
@@ -394,6 +481,7 @@ mod tests {
             mu,
             mu_r,
             cohesion: 0.0,
+            cap: f64::INFINITY,
         }
     }
 
@@ -440,6 +528,41 @@ mod tests {
         }
         // Every case must have been exercised.
         assert!(seen.iter().all(|&k| k > 50), "cases seen: {seen:?}");
+    }
+
+    #[test]
+    fn capped_local_solutions_satisfy_the_truncated_law() {
+        // The same random problems with the normal impulse bounded: every solution lies in
+        // K ∩ {r_n ≤ cap} with a natural map (projection onto the truncated set) ≤ 1e-12, and
+        // every capped case is exercised.
+        let mut rng = SplitMix64(13);
+        let mut seen = [0usize; 19];
+        for it in 0..40_000 {
+            let mut law = random_law(&mut rng);
+            let w = random_block(&mut rng, it % 2 == 0);
+            let mut q = [sym(&mut rng), sym(&mut rng), sym(&mut rng)];
+            q[N] -= 3.0 * rng.unit() * w[0][0];
+            law.cap = 0.05 + 2.0 * rng.unit();
+            let mut hint = OPEN;
+            let r = LocalBlock::new(&law, &w).solve(q, &mut hint);
+            seen[hint as usize] += 1;
+            assert!(r[N] <= law.cap, "cap {} exceeded: {r:?}", law.cap);
+            let e = relative_residual(&law, &w, q, r);
+            assert!(
+                e < 1e-12,
+                "residual {e:e}: law {law:?} w {w:?} q {q:?} r {r:?}"
+            );
+        }
+        assert!(seen.iter().all(|&k| k > 20), "cases seen: {seen:?}");
+        // Without a cap no capped case is ever taken.
+        let law = ContactLaw::new(0.5, 0.2, 0.0);
+        let w = [[1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 2.0]];
+        let mut hint = OPEN;
+        let r = LocalBlock::new(&law, &w).solve([-1e9, 0.0, 0.0], &mut hint);
+        assert!(
+            hint < CAPPED && (r[N] - 1e9).abs() < 1e-3,
+            "{r:?} case {hint}"
+        );
     }
 
     #[test]

@@ -208,7 +208,8 @@ pub(crate) struct SweepResult {
 /// `|e|²` of the exact-law natural map `e = r − Π_K(r − û)` of one contact, specialised from
 /// [`crate::cone::natural_map`] (same projection: the root of the convex piecewise quadratic in
 /// the normal component, found by testing its regimes, with precomputed divisors).
-/// Absent rows have zero coefficient and zero `r`, `u`.
+/// Absent rows have zero coefficient and zero `r`, `u`. A bounded normal impulse clamps the
+/// root at `cap` (the minimiser of the convex quadratic over `[0, cap]`).
 #[inline(always)]
 pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f64 {
     let (mu, mr) = (blk.mu, blk.mr);
@@ -219,7 +220,7 @@ pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f6
     let s = if total <= 0.0 {
         // Polar cone: projects to the apex.
         return r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    } else if ab <= mu * a && ac <= mr * a {
+    } else if ab <= mu * a && ac <= mr * a && a <= blk.cap {
         // Inside the cone: Π(x) = x, e = r − x.
         let (en, et, er) = (r[0] - a, r[1] - b, r[2] - c);
         return en * en + et * et + er * er;
@@ -241,7 +242,7 @@ pub(crate) fn natural_map_sq(blk: &LocalBlock, r: &[f64; 3], u: &[f64; 3]) -> f6
             }
         }
     };
-    let s = s.max(0.0);
+    let s = s.max(0.0).min(blk.cap);
     let pt = crate::cone::clamp_abs(b, mu * s);
     let pr = crate::cone::clamp_abs(c, mr * s);
     let (en, et, er) = (r[0] - s, r[1] - pt, r[2] - pr);
@@ -529,6 +530,7 @@ mod tests {
                 mu: if rows.has_t() { coef(&mut rng) } else { 0.0 },
                 mu_r: if rows.has_r() { coef(&mut rng) } else { 0.0 },
                 cohesion: 0.0,
+                cap: f64::INFINITY,
             };
             let m = rows.mask();
             let mut x = || {

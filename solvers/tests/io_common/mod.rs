@@ -100,6 +100,7 @@ pub fn random_problem(seed: u64, bodies: usize, contacts: usize, mix: Mix, cohes
             mu,
             mu_r,
             cohesion: c,
+            cap: f64::INFINITY,
         });
         let mut h = [[0.0; 6]; 3];
         h[0] = [-nx, -ny, 0.0, nx, ny, 0.0];

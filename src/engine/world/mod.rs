@@ -133,6 +133,10 @@ pub struct World {
     /// Membrane stiffness k_w of compliant walls (force/length; 0 = rigid walls, the default;
     /// [`crate::engine::assembly`]).
     pub wall_stiffness: f64,
+    /// Yield force F_y of the walls (force; 0 = walls do not yield, the default): a wall
+    /// contact carries at most F_y and the wall gives way plastically beyond it
+    /// ([`crate::engine::assembly`], `notes/decisions/0004-yielding-walls.md`).
+    pub wall_yield: f64,
     /// Contacts of the last step with their solved impulses, sorted by [`Contact::key`].
     pub contacts: Vec<Contact>,
     /// Time origin of the current run of equal steps: `(t0, n0, h)`, so that
@@ -170,6 +174,7 @@ impl World {
             detection: DetectionSettings::default(),
             cohesion: CohesionSettings::default(),
             wall_stiffness: 0.0,
+            wall_yield: 0.0,
             contacts: Vec::new(),
             clock: (0.0, 0, dt),
             ccp: Ccp {
@@ -290,6 +295,12 @@ impl World {
             return par(
                 "wall_stiffness",
                 format!("{} must be finite and >= 0", self.wall_stiffness),
+            );
+        }
+        if !(self.wall_yield.is_finite() && self.wall_yield >= 0.0) {
+            return par(
+                "wall_yield",
+                format!("{} must be finite and >= 0", self.wall_yield),
             );
         }
         if let Some(e) = self.cohesion.invalid() {

@@ -76,6 +76,20 @@ pub enum StepError {
     },
 }
 
+/// Plastic flow of yielding walls: a wall contact at its normal-impulse cap (within 1e-6
+/// relative, so that interior-point solutions count) keeps the penetration the law let it
+/// make, `h·max(0, −u_n)` (`u_n` includes the gap term and the membrane's elastic
+/// indentation), as its dent ([`crate::engine::assembly`]).
+fn yield_walls(ccp: &Ccp, contacts: &mut [Contact], r: &[[f64; 3]], h: f64) {
+    let u = ccp.velocities(r);
+    for (a, c) in contacts.iter_mut().enumerate() {
+        let law = &ccp.laws[a];
+        if c.is_wall() && law.is_capped() && r[a][0] >= law.cap * (1.0 - 1e-6) {
+            c.dent += h * (-u[a][0]).max(0.0);
+        }
+    }
+}
+
 fn empty_info() -> SolveInfo {
     SolveInfo {
         status: Status::Converged,
@@ -186,6 +200,9 @@ impl World {
         for (c, r) in s.contacts.iter_mut().zip(&s.r) {
             c.impulse = *r;
         }
+        if self.wall_yield > 0.0 {
+            yield_walls(&self.ccp, &mut s.contacts, &s.r, h);
+        }
         std::mem::swap(&mut self.contacts, &mut s.contacts);
         // Restart the clock when h changed or the time was set from outside.
         let (t0, n0, h0) = self.clock;
@@ -269,6 +286,7 @@ impl World {
             &s.v_free0,
             h,
             self.wall_stiffness,
+            self.wall_yield,
             &mut self.ccp,
         );
         (alert_disc, max_penetration)

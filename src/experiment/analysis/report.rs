@@ -145,6 +145,19 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
         "- solver {} tol {:e} (max-norm exact-law residual), seed {}",
         cfg.solver, cfg.tol, cfg.seed
     );
+    if cfg.wall_yield > 0.0 {
+        let dent = groups
+            .iter()
+            .flat_map(|g| &g.runs)
+            .flat_map(|r| &r.rows)
+            .map(|x| x.wall_dent_max)
+            .fold(0.0, f64::max);
+        let _ = writeln!(
+            md,
+            "- yielding walls: a wall contact carries at most {} F_c, beyond which the wall gives way plastically; largest dent {dent:.3e} r (notes/decisions/0004-yielding-walls.md)",
+            cfg.wall_yield
+        );
+    }
     if !cfg.guard_fallback.is_empty() {
         let kept: u64 = groups
             .iter()
