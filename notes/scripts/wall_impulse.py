@@ -17,4 +17,7 @@ rn={}
 for r in csv.DictReader(open(sol)):
     if r['row']=='0': rn[int(r['contact'])]=float(r['r'])
 w=[rn[c] for c in walls if c in rn]
-print(f"wall contacts {len(w)} max r_n {max(w):.6e} sum r_n {sum(w):.6e}")
+# Yielding walls: the law line's 5th value is the cap of the shifted normal impulse.
+caps={int(p[1]):float(p[6]) for p in (l.split() for l in open(ccp)) if p and p[0]=='law' and len(p)==7}
+at=sum(1 for c in walls if c in caps and c in rn and rn[c]>=caps[c]*(1-1e-6))
+print(f"wall contacts {len(w)} max r_n {max(w):.6e} sum r_n {sum(w):.6e}"+(f" at the cap {at}" if caps else ""))

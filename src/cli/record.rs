@@ -58,6 +58,10 @@ pub struct Args {
     /// variant's, 3 for plain nsgs.
     #[arg(long)]
     pub focus: Option<usize>,
+    /// --init: yield force of the walls (units F_c; 0 = walls do not yield), as in
+    /// `kneader knead --wall-yield`; the recorded problems then carry the wall contacts' caps.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub wall_yield: f64,
     /// Output directory (replaced atomically).
     #[arg(long)]
     pub out: PathBuf,
@@ -88,21 +92,33 @@ pub fn run(a: Args) -> Result<()> {
         let init = a.init.as_ref().expect("clap: --scene or --init");
         let steps = a.steps.context("--init needs --steps N")?;
         let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
-        let seg = Segment::for_state(&state, a.amplitude, a.dt, a.ic, a.skip, steps)?;
+        let mut seg = Segment::for_state(&state, a.amplitude, a.dt, a.ic, a.skip, steps)?;
+        seg.physics.wall_yield = a.wall_yield;
+        seg.physics
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--wall-yield: {e}"))?;
         let cfg = super::knead::nsgs_focus(a.solver.clone().with_tol(a.tol), a.focus);
+        seg.physics
+            .check_solver("solver", cfg.name())
+            .map_err(anyhow::Error::new)?;
         let mut solver = cfg.build().context("--solver/--tol")?;
         let mut world = seg
             .world(&state)
             .with_context(|| format!("--init {}", init.display()))?;
         let source = format!(
-            "knead {} A={} h={:e} I_c={:e} skip={} solver={} tol={:e}",
+            "knead {} A={} h={:e} I_c={:e} skip={} solver={} tol={:e}{}",
             init.display(),
             seg.amplitude,
             seg.h()?,
             seg.physics.ic,
             a.skip,
             cfg.label(),
-            a.tol
+            a.tol,
+            if a.wall_yield > 0.0 {
+                format!(" wall_yield={}", a.wall_yield)
+            } else {
+                String::new()
+            }
         );
         let mut rec = Recorder::new(dir.path(), a.every, &source)?;
         run_segment(&mut world, &seg, solver.as_mut(), |w| {
