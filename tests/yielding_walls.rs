@@ -5,7 +5,7 @@
 //! the answer is defined and bounded: the row does not move, each wall contact is indented
 //! elastically by `V h n` while `k_w V h n ≤ F_y`, then carries exactly F_y while the wall
 //! gives way plastically by `V h` per step (the dent). The same for NSGS and Clarabel at two
-//! tolerances. When the walls turn back, the wall unloads elastically within a step and does
+//! tolerances, and for Newton. When the walls turn back, the wall unloads elastically within a step and does
 //! not push the discs out: the dent is plastic.
 
 mod common;
@@ -30,7 +30,9 @@ const K_W: f64 = 1e6;
 /// zero penetration), where Clarabel's fixed point stalls at 1.4e-6 (measured with 2000).
 const F_Y: f64 = 1750.0;
 
-fn strut(wall_stiffness: f64, wall_yield: f64) -> World {
+/// The strut; `wall_mu` the walls' friction (Newton takes caps on frictionless contacts only,
+/// the kneading walls' law).
+fn strut_with(wall_stiffness: f64, wall_yield: f64, wall_mu: f64) -> World {
     let mut w = World::new(H);
     w.material = Material {
         mu: 0.3,
@@ -39,7 +41,7 @@ fn strut(wall_stiffness: f64, wall_yield: f64) -> World {
         cohesion_range: 1e-4,
     };
     w.wall_material = Material {
-        mu: 0.3,
+        mu: wall_mu,
         mu_roll: 0.0,
         cohesion: FC,
         cohesion_range: 1e-4,
@@ -56,12 +58,25 @@ fn strut(wall_stiffness: f64, wall_yield: f64) -> World {
     w
 }
 
+/// The strut with frictional walls (μ = 0.3).
+fn strut(wall_stiffness: f64, wall_yield: f64) -> World {
+    strut_with(wall_stiffness, wall_yield, 0.3)
+}
+
 fn nsgs(tol: f64) -> Box<dyn Solver> {
     Box::new(Nsgs::new(NsgsSettings {
         tol,
         max_iter: 20_000,
         ..NsgsSettings::default()
     }))
+}
+
+fn newton(tol: f64) -> Box<dyn Solver> {
+    SolverSpec::named("newton")
+        .unwrap()
+        .with_tol(tol)
+        .build()
+        .unwrap()
 }
 
 fn clarabel(tol: f64) -> Box<dyn Solver> {
@@ -100,9 +115,14 @@ fn yielding_walls_bound_the_strut_for_every_solver_and_tolerance() {
         ("nsgs tol 1e-6", nsgs(1e-6)),
         ("nsgs tol 1e-7", nsgs(1e-7)),
         ("clarabel tol 1e-8", clarabel(1e-8)),
+        ("newton tol 1e-10", newton(1e-10)),
     ];
     for (name, mut solver) in solvers {
-        let mut w = strut(K_W, F_Y);
+        let mut w = if name.starts_with("newton") {
+            strut_with(K_W, F_Y, 0.0)
+        } else {
+            strut(K_W, F_Y)
+        };
         for n in 1..=steps {
             let rep = w.step(solver.as_mut()).expect("the step is taken");
             assert_eq!(rep.info.status, Status::Converged, "{name} step {n}");
@@ -147,15 +167,26 @@ fn yielding_walls_bound_the_strut_for_every_solver_and_tolerance() {
 fn rigid_yielding_walls_carry_the_yield_force_from_the_first_step() {
     // Without a membrane the walls are rigid below F_y: the strut step, which has no answer
     // with rigid walls (tests/strut_steps.rs), carries F_y and the wall gives way by V h.
-    let mut w = strut(0.0, F_Y);
-    let mut solver = nsgs(1e-8);
-    for n in 1..=5 {
-        let rep = w.step(solver.as_mut()).unwrap();
-        assert_eq!(rep.info.status, Status::Converged);
-        let force = -w.wall_forces()[0][0];
-        assert!((force - F_Y).abs() < 1e-6 * F_Y, "step {n}: {force}");
-        let d = dent(&w, 0, 0);
-        assert!((d - V * H * n as f64).abs() < 1e-9, "step {n}: dent {d}");
+    // Newton meets an infeasible inner problem first (no contact at its cap yet), and its
+    // outer active set puts the pushed-in wall contacts at their caps.
+    for (name, mut solver) in [("nsgs", nsgs(1e-8)), ("newton", newton(1e-10))] {
+        let mut w = strut_with(0.0, F_Y, 0.0);
+        for n in 1..=5 {
+            let rep = w.step(solver.as_mut()).unwrap();
+            assert_eq!(
+                rep.info.status,
+                Status::Converged,
+                "{name}: {}",
+                rep.info.detail
+            );
+            let force = -w.wall_forces()[0][0];
+            assert!((force - F_Y).abs() < 1e-6 * F_Y, "{name} step {n}: {force}");
+            let d = dent(&w, 0, 0);
+            assert!(
+                (d - V * H * n as f64).abs() < 1e-9,
+                "{name} step {n}: dent {d}"
+            );
+        }
     }
 }
 
@@ -166,32 +197,40 @@ fn the_dent_is_plastic_a_retreating_wall_unloads_and_does_not_push() {
     // then the contact opens, pulling at most F_c (cohesion). The wall never pushes the discs
     // out (no disc moves faster than the walls), as an elastic wall storing the whole
     // indentation would.
-    let mut w = strut(K_W, F_Y);
-    let mut solver = nsgs(1e-8);
-    for _ in 0..10 {
-        w.step(solver.as_mut()).unwrap();
-    }
-    let dent_before = dent(&w, 0, 0);
-    assert!(dent_before > 1e-3, "dent {dent_before}");
-    w.walls[0].velocity = [-V, 0.0];
-    w.walls[1].velocity = [V, 0.0];
-    let mut forces = Vec::new();
-    for _ in 0..20 {
-        w.step(solver.as_mut()).unwrap();
-        forces.push(-w.wall_forces()[0][0]);
-        let vmax = (0..N_DISCS)
-            .map(|k| w.discs.vx[k].abs())
-            .fold(0.0, f64::max);
-        assert!(vmax <= V * (1.0 + 1e-6), "discs pushed out: v = {vmax}");
-    }
-    println!("forces after reversal: {forces:?}");
-    // Elastic unloading: F_y − k_w V h per step, then open (at most the cohesive pull F_c).
-    for (n, f) in forces.iter().enumerate() {
-        let expect = F_Y - K_W * V * H * (n + 1) as f64;
-        if expect > FC {
-            assert!((f - expect).abs() < 1e-3 * F_Y, "step {n}: {f} vs {expect}");
-        } else {
-            assert!(*f <= FC * (1.0 + 1e-9), "step {n}: pushes with {f}");
+    // Newton's outer active set releases the contacts at the cap when they unload.
+    for (name, mut solver, wall_mu) in [("nsgs", nsgs(1e-8), 0.3), ("newton", newton(1e-10), 0.0)] {
+        let mut w = strut_with(K_W, F_Y, wall_mu);
+        for _ in 0..10 {
+            w.step(solver.as_mut()).unwrap();
+        }
+        let dent_before = dent(&w, 0, 0);
+        assert!(dent_before > 1e-3, "dent {dent_before}");
+        w.walls[0].velocity = [-V, 0.0];
+        w.walls[1].velocity = [V, 0.0];
+        let mut forces = Vec::new();
+        for _ in 0..20 {
+            w.step(solver.as_mut()).unwrap();
+            forces.push(-w.wall_forces()[0][0]);
+            let vmax = (0..N_DISCS)
+                .map(|k| w.discs.vx[k].abs())
+                .fold(0.0, f64::max);
+            assert!(
+                vmax <= V * (1.0 + 1e-6),
+                "{name}: discs pushed out: v = {vmax}"
+            );
+        }
+        println!("{name}: forces after reversal: {forces:?}");
+        // Elastic unloading: F_y − k_w V h per step, then open (at most the cohesive pull F_c).
+        for (n, f) in forces.iter().enumerate() {
+            let expect = F_Y - K_W * V * H * (n + 1) as f64;
+            if expect > FC {
+                assert!(
+                    (f - expect).abs() < 1e-3 * F_Y,
+                    "{name} step {n}: {f} vs {expect}"
+                );
+            } else {
+                assert!(*f <= FC * (1.0 + 1e-9), "{name} step {n}: pushes with {f}");
+            }
         }
     }
 }
@@ -199,9 +238,10 @@ fn the_dent_is_plastic_a_retreating_wall_unloads_and_does_not_push() {
 #[test]
 fn a_yielding_step_is_the_same_in_every_form_file_and_solver() {
     // The 8th strut step (in the plastic range) as a problem: NSGS, Clarabel's primal and dual
-    // forms, the Delassus form, and the problem read back from a native file all give the
-    // wall impulses at the cap; Siconos files cannot hold a cap and refuse it by name.
-    let mut w = strut(K_W, F_Y);
+    // forms, Newton (body and face form), the Delassus form, and the problem read back from a
+    // native file all give the wall impulses at the cap; Siconos files cannot hold a cap and
+    // refuse it by name. Frictionless walls, as in kneading (Newton's caps need them).
+    let mut w = strut_with(K_W, F_Y, 0.0);
     let mut solver = nsgs(1e-8);
     for _ in 0..7 {
         w.step(solver.as_mut()).unwrap();
@@ -225,6 +265,8 @@ fn a_yielding_step_is_the_same_in_every_form_file_and_solver() {
         ("nsgs", &p, "nsgs"),
         ("clarabel primal", &p, "clarabel"),
         ("clarabel dual", &p, "clarabel-dual"),
+        ("newton", &p, "newton"),
+        ("newton-face", &p, "newton-face"),
         ("nsgs, Delassus form", &d, "nsgs"),
         ("clarabel, Delassus form", &d, "clarabel"),
     ] {
@@ -242,14 +284,29 @@ fn a_yielding_step_is_the_same_in_every_form_file_and_solver() {
 }
 
 #[test]
-fn newton_refuses_yielding_walls_by_name() {
-    let mut w = strut(K_W, F_Y);
-    let mut newton = SolverSpec::named("newton").unwrap().build().unwrap();
-    let e = w.step(newton.as_mut()).unwrap_err().to_string();
-    assert!(
-        e.contains("normal-impulse cap") && !e.contains('\n'),
-        "unexpected error: {e}"
-    );
+fn newton_refuses_the_caps_it_does_not_take_by_name() {
+    // Caps in the Delassus form, and on a contact with friction rows.
+    let mut w = strut_with(K_W, F_Y, 0.0);
+    let mut s = nsgs(1e-8);
+    for _ in 0..7 {
+        w.step(s.as_mut()).unwrap();
+    }
+    let (p, _) = w.next_problem();
+    let mut newton = newton(1e-10);
+    let mut r = vec![[0.0; 3]; p.len()];
+    let e = newton
+        .solve(&p.to_delassus(), &mut r)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("Delassus form") && !e.contains('\n'), "{e}");
+    let mut q = p.clone();
+    let a = (0..q.len()).find(|&a| q.laws[a].is_capped()).unwrap();
+    q.laws[a] = ccp_solvers::ContactLaw {
+        cap: q.laws[a].cap,
+        ..ccp_solvers::ContactLaw::new(0.3, 0.0, q.laws[a].cohesion)
+    };
+    let e = newton.solve(&q, &mut r).unwrap_err().to_string();
+    assert!(e.contains("friction or rolling rows"), "{e}");
 }
 
 #[test]
@@ -257,25 +314,7 @@ fn the_cli_records_reports_forwards_and_refuses_yielding_walls() {
     let d = scratch("wall-yield-cli");
     let out = d.join("out");
     let o = out.to_str().unwrap();
-    // Refused before anything runs: Newton as solver or as guard fallback, a negative force.
-    for (args, expect) in [
-        (
-            vec!["--solver", "newton"],
-            "--wall-yield: the solver newton does not take yielding walls",
-        ),
-        (
-            vec!["--guard-levels", "1", "--guard-fallback", "newton:1e-8"],
-            "--wall-yield: the guard fallback newton",
-        ),
-    ] {
-        let mut v = vec!["experiment", "--preset", "tiny", "--wall-yield", "50"];
-        v.extend(args);
-        v.extend(["--out", o]);
-        let err = kneader_err(&v);
-        assert!(err.contains(expect), "{err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(!out.exists(), "nothing written for refused input");
-    }
+    // A negative force is refused before anything runs.
     let err = kneader_err(&[
         "experiment",
         "--preset",
@@ -285,6 +324,8 @@ fn the_cli_records_reports_forwards_and_refuses_yielding_walls() {
         o,
     ]);
     assert!(err.contains("wall yield force = -1"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists(), "nothing written for refused input");
     // Recorded only when given, reported in summary.md, part of the settings on resume.
     kneader_ok(&[
         "experiment",

@@ -7,7 +7,8 @@
 # 1. the paper's monodisperse discs, quick preset, ballistic run 4 (a floor-row strut with NSGS),
 #    walls yielding at 30 F_c;
 # 2. steps 1238..1244 of its kneading recorded (NSGS, from the compacted state);
-# 3. steps 1238 and 1244 solved cold by nsgs-f3 (1e-4, 1e-6, 1e-7, 1e-8) and clarabel (1e-8).
+# 3. steps 1238 and 1244 solved cold by nsgs-f3 (1e-4, 1e-6, 1e-7, 1e-8), clarabel (1e-8) and
+#    newton (1e-8, 1e-10).
 set -eu
 OUT=$1
 K=${2:-kneader}
@@ -18,7 +19,7 @@ HERE=$(cd "$(dirname "$0")" && pwd)
     --wall-yield 30 --out "$OUT/rec"
 for s in 1238 1244; do
     f="$OUT/rec/step_0000$s.ccp"
-    for cfg in "nsgs-f3 1e-4" "nsgs-f3 1e-6" "nsgs-f3 1e-7" "nsgs-f3 1e-8" "clarabel 1e-8"; do
+    for cfg in "nsgs-f3 1e-4" "nsgs-f3 1e-6" "nsgs-f3 1e-7" "nsgs-f3 1e-8" "clarabel 1e-8" "newton 1e-8" "newton 1e-10"; do
         set -- $cfg
         st=$("$K" solve --problem "$f" --solver "$1" --tol "$2" --max-iter 100000 --solution "$OUT/sol.csv" | tail -1 | cut -d, -f3,5)
         echo "step $s $1 $2: $st $(python3 "$HERE/wall_impulse.py" "$f" "$OUT/sol.csv")"

@@ -86,7 +86,7 @@ pub struct Args {
     #[arg(long)]
     pub wall_stiffness: Option<f64>,
     /// Override: yield force of the walls (units F_c; default 0: walls do not yield); bounds the
-    /// struts of monodisperse rows; not with --solver newton. See
+    /// struts of monodisperse rows. See
     /// notes/decisions/0004-yielding-walls.md.
     #[arg(long)]
     pub wall_yield: Option<f64>,

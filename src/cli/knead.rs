@@ -99,7 +99,7 @@ pub struct SimOpts {
     pub wall_stiffness: f64,
     /// Yield force of the walls (units F_c; 0 = walls do not yield): a wall contact carries at
     /// most this force and the wall gives way plastically beyond it, which bounds the struts of
-    /// monodisperse rows; not with --solver newton. See notes/decisions/0004-yielding-walls.md.
+    /// monodisperse rows. See notes/decisions/0004-yielding-walls.md.
     #[arg(long, default_value_t = 0.0)]
     pub wall_yield: f64,
 }

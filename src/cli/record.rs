@@ -98,9 +98,6 @@ pub fn run(a: Args) -> Result<()> {
             .validate()
             .map_err(|e| anyhow::anyhow!("--wall-yield: {e}"))?;
         let cfg = super::knead::nsgs_focus(a.solver.clone().with_tol(a.tol), a.focus);
-        seg.physics
-            .check_solver("solver", cfg.name())
-            .map_err(anyhow::Error::new)?;
         let mut solver = cfg.build().context("--solver/--tol")?;
         let mut world = seg
             .world(&state)

@@ -134,18 +134,6 @@ impl KneadPhysics {
         world.wall_yield = self.wall_yield * self.cohesion();
     }
 
-    /// With yielding walls, refuse a solver (`role`: "solver", "guard fallback") that cannot
-    /// take capped contacts, before any step is run.
-    pub fn check_solver(&self, role: &'static str, solver: &str) -> Result<(), PhysicsError> {
-        if self.wall_yield > 0.0 && solver == "newton" {
-            return Err(PhysicsError::YieldSolver {
-                role,
-                solver: solver.into(),
-            });
-        }
-        Ok(())
-    }
-
     /// Check the parameters (bad input → message naming the parameter).
     pub fn validate(&self) -> Result<(), PhysicsError> {
         if !(self.ic.is_finite() && self.ic > 0.0) {
@@ -179,16 +167,6 @@ pub enum PhysicsError {
         name: &'static str,
         /// Its value.
         value: f64,
-    },
-    /// Yielding walls with a solver that does not take capped contacts (Newton).
-    #[error(
-        "--wall-yield: the {role} {solver} does not take yielding walls (a capped normal impulse); use nsgs or clarabel"
-    )]
-    YieldSolver {
-        /// Which solver ("solver", "guard fallback").
-        role: &'static str,
-        /// Its name.
-        solver: String,
     },
     /// A requested F_c that is not finite or not positive.
     #[error("cohesion F_c = {0} must be finite and > 0 (units rho r^4 eps_dot^2)")]

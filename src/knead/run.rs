@@ -202,10 +202,6 @@ impl KneadSettings {
         .map_err(|e| KneadError::Settings(e.to_string()))?;
         self.physics.validate()?;
         self.solver.validate()?;
-        self.physics.check_solver("solver", self.solver.name())?;
-        if let Some(f) = self.guard.as_ref().and_then(|g| g.fallback.as_ref()) {
-            self.physics.check_solver("guard fallback", f.name())?;
-        }
         if let Some(g) = &self.guard {
             // The tightest level's tolerance tol/10^levels must still be a positive number.
             let tightest = self.solver.tol() / 10f64.powi(g.levels.min(400) as i32);

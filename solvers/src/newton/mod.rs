@@ -55,6 +55,12 @@
 //! again (it only changes the right-hand side); a new active set refactorises. The phase stops
 //! as soon as the shared residual is ≤ `tol`; if it stops improving, the interior point resumes.
 //!
+//! # Capped contacts
+//!
+//! A problem with normal-impulse caps (yielding walls) is solved by an outer active set on the
+//! caps around this solver ([`capped`]): contacts at their caps leave the CCP with their known
+//! impulse, the rest is solved as above.
+//!
 //! # Statuses
 //!
 //! [`Status::Converged`] only when the shared residual ([`crate::residuals`]) has both its
@@ -64,6 +70,7 @@
 //! infeasibility ([`infeasible`]), with its contacts in the detail; [`Status::NumericalFailure`]
 //! when a factorisation fails or a value is not finite.
 
+pub mod capped;
 pub mod faces;
 pub mod gmres;
 pub mod infeasible;
@@ -388,13 +395,20 @@ impl Solver for Newton {
 
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         if p.laws.iter().any(|l| l.is_capped()) {
-            // The face multipliers would need a bound Σ_f λ_f ≤ cap with its own
-            // complementarity pair in every linear system; not built.
-            return Err(SolveError::Unsupported {
-                solver: "newton".into(),
-                why: "a contact has a normal-impulse cap (a yielding wall); use nsgs or clarabel",
-            });
+            return capped::solve(self, p, r);
         }
+        self.solve_uncapped(p, r)
+    }
+}
+
+impl Newton {
+    /// A problem without caps: in its own form, or (modifier `face`) a Jacobian-form problem in
+    /// its Delassus form, judged on the problem as given.
+    pub(super) fn solve_uncapped(
+        &mut self,
+        p: &Ccp,
+        r: &mut [[f64; 3]],
+    ) -> Result<SolveInfo, SolveError> {
         if !(self.settings.face_form && matches!(p.op, Operator::Jacobian(_))) {
             return self.solve_form(p, r);
         }
@@ -420,9 +434,7 @@ impl Solver for Newton {
         info.time_s = start.elapsed().as_secs_f64();
         Ok(info)
     }
-}
 
-impl Newton {
     /// One solve in the problem's own form (body space for the Jacobian form, face space for
     /// the Delassus form).
     fn solve_form(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
