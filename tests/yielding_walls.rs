@@ -87,6 +87,17 @@ fn clarabel(tol: f64) -> Box<dyn Solver> {
         .unwrap()
 }
 
+/// The 8th step of the strut with frictionless walls (in the plastic range), as a problem with
+/// its contacts.
+fn plastic_step() -> (ccp_solvers::Ccp, Vec<kneader::engine::contacts::Contact>) {
+    let mut w = strut_with(K_W, F_Y, 0.0);
+    let mut solver = nsgs(1e-8);
+    for _ in 0..7 {
+        w.step(solver.as_mut()).unwrap();
+    }
+    w.next_problem()
+}
+
 /// Dent of the contact of disc `i` with wall `wall` (0 without one).
 fn dent(w: &World, i: u32, wall: u32) -> f64 {
     w.contacts
@@ -241,12 +252,7 @@ fn a_yielding_step_is_the_same_in_every_form_file_and_solver() {
     // forms, Newton (body and face form), the Delassus form, and the problem read back from a
     // native file all give the wall impulses at the cap; Siconos files cannot hold a cap and
     // refuse it by name. Frictionless walls, as in kneading (Newton's caps need them).
-    let mut w = strut_with(K_W, F_Y, 0.0);
-    let mut solver = nsgs(1e-8);
-    for _ in 0..7 {
-        w.step(solver.as_mut()).unwrap();
-    }
-    let (p, contacts) = w.next_problem();
+    let (p, contacts) = plastic_step();
     let walls: Vec<usize> = (0..contacts.len())
         .filter(|&a| contacts[a].is_wall())
         .collect();
@@ -286,12 +292,7 @@ fn a_yielding_step_is_the_same_in_every_form_file_and_solver() {
 #[test]
 fn newton_refuses_the_caps_it_does_not_take_by_name() {
     // Caps in the Delassus form, and on a contact with friction rows.
-    let mut w = strut_with(K_W, F_Y, 0.0);
-    let mut s = nsgs(1e-8);
-    for _ in 0..7 {
-        w.step(s.as_mut()).unwrap();
-    }
-    let (p, _) = w.next_problem();
+    let (p, _) = plastic_step();
     let mut newton = newton(1e-10);
     let mut r = vec![[0.0; 3]; p.len()];
     let e = newton

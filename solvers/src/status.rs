@@ -67,3 +67,20 @@ pub struct SolveInfo {
     /// Free-form detail (backend name, failure cause), for people: code reads the fields.
     pub detail: String,
 }
+
+impl SolveInfo {
+    /// The report a solve starts from: `status`, no iterations, residual NaN, no detail.
+    pub fn new(status: Status) -> SolveInfo {
+        SolveInfo {
+            status,
+            iterations: 0,
+            inner_iterations: 0,
+            solver_residual: f64::NAN,
+            time_s: 0.0,
+            failed_contact: None,
+            tightened_to: None,
+            fallback: false,
+            detail: String::new(),
+        }
+    }
+}

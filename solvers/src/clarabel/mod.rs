@@ -240,15 +240,9 @@ impl Solver for Clarabel {
         let form = self.form_for(p);
         let detail = format!("{}/{}", form.as_str(), self.settings.linear_solver.as_str());
         let mut info = SolveInfo {
-            status: Status::Converged,
-            iterations: 0,
-            inner_iterations: 0,
             solver_residual: 0.0,
-            time_s: 0.0,
-            failed_contact: None,
-            tightened_to: None,
-            fallback: false,
             detail: detail.clone(),
+            ..SolveInfo::new(Status::Converged)
         };
         if p.is_empty() {
             info.time_s = start.elapsed().as_secs_f64();

@@ -64,17 +64,7 @@ pub(super) fn solve(
     let mut at_cap: Vec<bool> = (0..nc)
         .map(|a| p.laws[a].is_capped() && r[a][N] >= cap(a))
         .collect();
-    let mut total = SolveInfo {
-        status: Status::MaxIterations,
-        iterations: 0,
-        inner_iterations: 0,
-        solver_residual: f64::NAN,
-        time_s: 0.0,
-        failed_contact: None,
-        tightened_to: None,
-        fallback: false,
-        detail: String::new(),
-    };
+    let mut total = SolveInfo::new(Status::MaxIterations);
     let mut inner_status = Status::MaxIterations;
     let mut inner_detail = String::new();
     let mut rounds = 0;

@@ -444,17 +444,7 @@ impl Newton {
         p.validate()?;
         let nc = p.len();
         p.start_impulses(r, s.warm_start)?;
-        let mut info = SolveInfo {
-            status: Status::MaxIterations,
-            iterations: 0,
-            inner_iterations: 0,
-            solver_residual: f64::NAN,
-            time_s: 0.0,
-            failed_contact: None,
-            tightened_to: None,
-            fallback: false,
-            detail: String::new(),
-        };
+        let mut info = SolveInfo::new(Status::MaxIterations);
         if nc == 0 {
             info.status = Status::Converged;
             info.solver_residual = 0.0;

@@ -58,6 +58,16 @@ const fn code(mt: u8, mr: u8) -> u8 {
     1 + 3 * mt + mr
 }
 
+/// Sign `s_k` of a slip mode (`+1` for PLUS, `−1` for MINUS, 0 for STICK).
+#[inline(always)]
+const fn sign(m: u8) -> f64 {
+    match m {
+        PLUS => 1.0,
+        MINUS => -1.0,
+        _ => 0.0,
+    }
+}
+
 /// First case code of the capped cases (`r_n = cap`).
 const CAPPED: u8 = 10;
 
@@ -171,11 +181,6 @@ impl LocalBlock {
         }
         let (mt, mr) = modes(c);
         let w = &self.w;
-        let sign = |m: u8| match m {
-            PLUS => 1.0,
-            MINUS => -1.0,
-            _ => 0.0,
-        };
         // Direction of the normal unknown: d = e_n − s_t μ e_t − s_r μ_R e_r.
         let dt = -sign(mt) * self.mu;
         let dr = -sign(mr) * self.mr;
@@ -213,11 +218,6 @@ impl LocalBlock {
     fn capped_candidate(&self, q: &[f64; 3], c: u8) -> Option<[f64; 3]> {
         let (mt, mr) = modes(c);
         let w = &self.w;
-        let sign = |m: u8| match m {
-            PLUS => 1.0,
-            MINUS => -1.0,
-            _ => 0.0,
-        };
         let cap = self.cap;
         let base = [cap, -sign(mt) * self.mu * cap, -sign(mr) * self.mr * cap];
         // Right-hand sides −(q + W base) of the stick rows.

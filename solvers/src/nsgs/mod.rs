@@ -249,17 +249,7 @@ impl Solver for Nsgs {
             _ => 0,
         });
 
-        let mut info = SolveInfo {
-            status: Status::MaxIterations,
-            iterations: 0,
-            inner_iterations: 0,
-            solver_residual: f64::NAN,
-            time_s: 0.0,
-            failed_contact: None,
-            tightened_to: None,
-            fallback: false,
-            detail: String::new(),
-        };
+        let mut info = SolveInfo::new(Status::MaxIterations);
         let mut focus_visits = 0u64;
         if nc == 0 {
             info.status = Status::Converged;

@@ -92,15 +92,9 @@ fn yield_walls(ccp: &Ccp, contacts: &mut [Contact], r: &[[f64; 3]], h: f64) {
 
 fn empty_info() -> SolveInfo {
     SolveInfo {
-        status: Status::Converged,
-        iterations: 0,
-        inner_iterations: 0,
         solver_residual: 0.0,
-        time_s: 0.0,
-        failed_contact: None,
-        tightened_to: None,
-        fallback: false,
         detail: "no contacts".into(),
+        ..SolveInfo::new(Status::Converged)
     }
 }
 
