@@ -349,6 +349,35 @@ fn the_cli_records_reports_forwards_and_refuses_yielding_walls() {
     );
     let err = kneader_err(&["experiment", "--preset", "tiny", "--out", o]);
     assert!(err.contains("wall_yield: 50"), "{err}");
+    // `record --init` records the caps of the wall contacts.
+    let run = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .min()
+        .unwrap();
+    let rec = d.join("rec");
+    kneader_ok(&[
+        "record",
+        "--init",
+        run.join("compacted").to_str().unwrap(),
+        "--steps",
+        "2",
+        "--every",
+        "1",
+        "--wall-yield",
+        "50",
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    let index = std::fs::read_to_string(rec.join("index.csv")).unwrap();
+    assert!(index.contains("wall_yield=50"), "{index}");
+    let first = index.lines().nth(1).unwrap().split(',').next().unwrap();
+    let ccp = std::fs::read_to_string(rec.join(first)).unwrap();
+    let capped = ccp
+        .lines()
+        .filter(|l| l.starts_with("law ") && l.split_whitespace().count() == 7)
+        .count();
+    assert!(capped > 0, "no capped wall contact in {first}");
     // Slurm jobs receive it.
     let jobs = d.join("jobs");
     kneader_ok(&[
