@@ -281,6 +281,15 @@ fn a_yielding_step_is_the_same_in_every_form_file_and_solver() {
         let mut r = vec![[0.0; 3]; problem.len()];
         let info = s.solve(problem, &mut r).unwrap();
         assert_eq!(info.status, Status::Converged, "{name}: {}", info.detail);
+        // The walls yield in this step (u_n < 0 at the cap): that penetration is allowed by
+        // the law, so the shared residual's penetration velocity (what the overlap guard
+        // reads) leaves it out for every solver, interior-point ones included.
+        let res = ccp_solvers::residuals(problem, &r);
+        assert!(
+            res.max_penetration_velocity < 1e-6,
+            "{name}: penetration velocity {}",
+            res.max_penetration_velocity
+        );
         for &a in &walls {
             let f = (r[a][0] - p.laws[a].cohesion) / H;
             println!("{name}: wall contact {a}: force {f:.9e}");

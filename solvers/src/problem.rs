@@ -37,6 +37,9 @@ pub const R: usize = 2;
 /// Degrees of freedom per body (x, y, θ).
 pub const DOF: usize = 3;
 
+/// Relative distance to the cap within which [`ContactLaw::at_cap`] holds.
+pub const AT_CAP: f64 = 1e-6;
+
 /// Which rows a contact carries. The normal row is always present.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Rows {
@@ -126,6 +129,15 @@ impl ContactLaw {
     #[inline]
     pub fn is_capped(&self) -> bool {
         self.cap < f64::INFINITY
+    }
+
+    /// Is the shifted normal impulse `r_n` at this contact's cap, within [`AT_CAP`] relative
+    /// (so that an interior-point solution, which approaches the bound from inside, counts)?
+    /// Always false without a cap. Where the law lets a contact penetrate: the residual's
+    /// penetration velocity leaves it out, and the engine counts its penetration as plastic.
+    #[inline]
+    pub fn at_cap(&self, r_n: f64) -> bool {
+        self.is_capped() && r_n >= self.cap * (1.0 - AT_CAP)
     }
 }
 

@@ -78,7 +78,7 @@ pub fn residuals(p: &Ccp, r: &[[f64; 3]]) -> Residuals {
         sr += er[0] * er[0] + er[1] * er[1] + er[2] * er[2];
         emax = emax.max(e2.sqrt());
         // A contact at its normal-impulse cap may penetrate (it yields): not an error.
-        if !(law.is_capped() && rm[a][N] >= law.cap) {
+        if !law.at_cap(rm[a][N]) {
             pen = pen.max(-u[a][N]);
         }
         viol = viol.max(cone_violation(law, rm[a]));

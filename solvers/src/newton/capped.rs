@@ -23,7 +23,7 @@
 use std::time::Instant;
 
 use super::Newton;
-use crate::problem::{Ccp, DOF, N, Operator, Rows};
+use crate::problem::{Ccp, DOF, JacobianOp, N, Operator, Rows};
 use crate::residual::residuals;
 use crate::status::Status;
 use crate::{SolveError, SolveInfo};
@@ -61,9 +61,7 @@ pub(super) fn solve(
     let nc = p.len();
     let cap = |a: usize| p.laws[a].cap;
     // Start: the contacts whose warm start is at (or beyond) the cap.
-    let mut at_cap: Vec<bool> = (0..nc)
-        .map(|a| p.laws[a].is_capped() && r[a][N] >= cap(a))
-        .collect();
+    let mut at_cap: Vec<bool> = (0..nc).map(|a| p.laws[a].at_cap(r[a][N])).collect();
     let mut total = SolveInfo::new(Status::MaxIterations);
     let mut inner_status = Status::MaxIterations;
     let mut inner_detail = String::new();
@@ -75,18 +73,23 @@ pub(super) fn solve(
         // The reduced problem: the contacts not at their caps, the others' impulses in v_free.
         keep.clear();
         keep.extend((0..nc).filter(|&a| !at_cap[a]));
-        let mut op = j.clone();
+        let mut v_free = j.v_free.clone();
         for a in (0..nc).filter(|&a| at_cap[a]) {
             let [bi, bj] = j.bodies[a];
             let (bi, bj) = (bi as usize, bj as usize);
             for k in 0..DOF {
-                op.v_free[bi * DOF + k] += j.inv_mass[bi * DOF + k] * j.jac[a][N][k] * cap(a);
-                op.v_free[bj * DOF + k] += j.inv_mass[bj * DOF + k] * j.jac[a][N][DOF + k] * cap(a);
+                v_free[bi * DOF + k] += j.inv_mass[bi * DOF + k] * j.jac[a][N][k] * cap(a);
+                v_free[bj * DOF + k] += j.inv_mass[bj * DOF + k] * j.jac[a][N][DOF + k] * cap(a);
             }
         }
-        op.bodies = keep.iter().map(|&a| j.bodies[a]).collect();
-        op.jac = keep.iter().map(|&a| j.jac[a]).collect();
-        op.b = keep.iter().map(|&a| j.b[a]).collect();
+        // Only the contacts' arrays are subset; masses are copied once per round.
+        let op = JacobianOp {
+            inv_mass: j.inv_mass.clone(),
+            v_free,
+            bodies: keep.iter().map(|&a| j.bodies[a]).collect(),
+            jac: keep.iter().map(|&a| j.jac[a]).collect(),
+            b: keep.iter().map(|&a| j.b[a]).collect(),
+        };
         let laws = keep
             .iter()
             .map(|&a| {

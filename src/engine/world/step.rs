@@ -76,15 +76,13 @@ pub enum StepError {
     },
 }
 
-/// Plastic flow of yielding walls: a wall contact at its normal-impulse cap (within 1e-6
-/// relative, so that interior-point solutions count) keeps the penetration the law let it
-/// make, `h·max(0, −u_n)` (`u_n` includes the gap term and the membrane's elastic
+/// Plastic flow of yielding walls: a wall contact at its normal-impulse cap
+/// ([`ccp_solvers::ContactLaw::at_cap`]) keeps the penetration the law let it make, `h·max(0, −u_n)` (`u_n` includes the gap term and the membrane's elastic
 /// indentation), as its dent ([`crate::engine::assembly`]).
 fn yield_walls(ccp: &Ccp, contacts: &mut [Contact], r: &[[f64; 3]], h: f64) {
     let u = ccp.velocities(r);
     for (a, c) in contacts.iter_mut().enumerate() {
-        let law = &ccp.laws[a];
-        if c.is_wall() && law.is_capped() && r[a][0] >= law.cap * (1.0 - 1e-6) {
+        if c.is_wall() && ccp.laws[a].at_cap(r[a][0]) {
             c.dent += h * (-u[a][0]).max(0.0);
         }
     }
