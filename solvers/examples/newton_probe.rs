@@ -7,7 +7,9 @@
 //! ```
 //!
 //! A `step_N.warm.csv` beside each problem is used as the warm start when present. Environment:
-//! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `NO_DELASSUS`
+//! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `TOL=T` (Newton's
+//! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts),
+//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL` (the settings of those names), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
 
@@ -48,6 +50,12 @@ fn main() {
     }
     if let Ok(m) = std::env::var("POLISH_AFTER") {
         newton.polish_after = m.parse().expect("POLISH_AFTER: a number");
+    }
+    if std::env::var("NOFB").is_ok() {
+        newton.fallback = false;
+    }
+    if let Ok(m) = std::env::var("TOL") {
+        newton.tol = m.parse().expect("TOL: a number");
     }
     if let Ok(m) = std::env::var("SLIP_TOL") {
         newton.slip_tol = m.parse().expect("SLIP_TOL: a number");

@@ -260,7 +260,14 @@ fn an_unconverged_solve_returns_nothing_worse_than_its_start() {
 #[test]
 fn bad_settings_are_refused_with_the_field_named() {
     let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0), 0.0);
-    let bad: [(&str, NewtonSettings); 7] = [
+    let bad: [(&str, NewtonSettings); 8] = [
+        (
+            "fallback_above",
+            NewtonSettings {
+                fallback_above: -1.0,
+                ..Default::default()
+            },
+        ),
         (
             "tol",
             NewtonSettings {
@@ -470,4 +477,60 @@ fn the_face_modifier_solves_jacobian_problems_in_the_delassus_form() {
             );
         }
     }
+}
+
+/// The fallback attempts (`NewtonSettings::fallback`, `notes/newton.md` "Fallback attempts"):
+/// on the torture class of badly scaled problems (impulse scales 1e-8 … 1e8) the configured
+/// solve alone converges on few, the attempts after it on most. Every result reports the
+/// residual of the impulses it returns, on the problem as given, and names the attempts tried.
+#[test]
+fn fallback_attempts_converge_where_the_configured_solve_does_not() {
+    use ccp_solvers::torture::{Class, generate};
+    let tol = 1e-8;
+    let (mut with, mut without) = (0, 0);
+    for seed in 0..8 {
+        let p = generate(Class::Scaled, seed).ccp;
+        for fallback in [false, true] {
+            let mut r = vec![[0.0; 3]; p.len()];
+            let s = NewtonSettings {
+                tol,
+                fallback,
+                ..Default::default()
+            };
+            let info = solve(s, &p, &mut r);
+            let res = residuals(&p, &r);
+            let m = res.exact.max(res.exact_max);
+            assert_eq!(info.solver_residual, m, "seed {seed}, fallback {fallback}");
+            if info.status.is_converged() {
+                assert!(m <= tol, "seed {seed}: converged at {m:e}");
+                if fallback {
+                    with += 1;
+                } else {
+                    without += 1;
+                }
+            }
+            if fallback && info.detail.contains("fallbacks [") {
+                assert!(info.inner_iterations > 100, "{info:?}");
+            }
+        }
+    }
+    // Measured: 0 of 8 without, 5 of 8 with (deterministic: the same bits every run).
+    assert!(
+        with >= 5 && with >= without + 4,
+        "converged without fallbacks {without}/8, with {with}/8"
+    );
+}
+
+/// `newton-nofallback` is the configured attempt alone, and says so in its label.
+#[test]
+fn the_nofallback_modifier_switches_the_attempts_off() {
+    use ccp_solvers::registry::SolverSpec;
+    let spec: SolverSpec = "newton-nofallback".parse().expect("a registered variant");
+    assert_eq!(spec.label(), "newton-nofallback");
+    match spec {
+        SolverSpec::Newton(s) => assert!(!s.fallback),
+        other => panic!("not Newton: {other:?}"),
+    }
+    let default: SolverSpec = "newton".parse().expect("newton");
+    assert!(matches!(default, SolverSpec::Newton(s) if s.fallback));
 }

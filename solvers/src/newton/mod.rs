@@ -61,11 +61,21 @@
 //! caps around this solver ([`capped`]): contacts at their caps leave the CCP with their known
 //! impulse, the rest is solved as above.
 //!
+//! # Fallback attempts
+//!
+//! A solve that ends neither converged nor infeasible, above
+//! [`NewtonSettings::fallback_above`], is tried again, from the best impulses so far, in the other form (body space ↔ face space; Jacobian-form problems only), then with
+//! the exact-shift phase off (the lagged shift to the end) in either form, each attempt with
+//! its own budget, until one converges ([`NewtonSettings::fallback`], modifier `nofallback`).
+//! The forms and phases stall on different steps: the exact-shift phase's inexact directions
+//! stall some steps that the lagged phase finishes, and the body-space matrix carries the
+//! membranes' masses, which the face form does not (`notes/newton.md`, "Fallback attempts").
+//!
 //! # Statuses
 //!
 //! [`Status::Converged`] only when the shared residual ([`crate::residuals`]) has both its
 //! `exact` and `exact_max` ≤ `tol`; [`Status::MaxIterations`] when the factorisation budget
-//! [`NewtonSettings::max_iter`] is spent; [`Status::Stalled`] when the interior point can make no
+//! [`NewtonSettings::max_iter`] is spent (in every attempt); [`Status::Stalled`] when the interior point can make no
 //! step; [`Status::Infeasible`] when the multipliers diverge along a certificate of
 //! infeasibility ([`infeasible`]), with its contacts in the detail; [`Status::NumericalFailure`]
 //! when a factorisation fails or a value is not finite.
@@ -93,7 +103,8 @@ pub struct NewtonSettings {
     /// Tolerance on the shared exact-law residual: converged when both `exact` and `exact_max`
     /// are ≤ `tol` (dimensionless).
     pub tol: f64,
-    /// Maximum number of numeric factorisations (interior-point plus active-set iterations).
+    /// Maximum number of numeric factorisations (interior-point plus active-set iterations)
+    /// per attempt; with [`NewtonSettings::fallback`] a solve makes at most four attempts.
     pub max_iter: usize,
     /// Proximal weight ε of the active-set phase, relative to the diagonal of `A M⁻¹ Aᵀ`.
     pub proximal: f64,
@@ -117,6 +128,16 @@ pub struct NewtonSettings {
     pub polish_after: f64,
     /// Active-set iterations per attempt (shift updates included).
     pub polish_iterations: usize,
+    /// When the configured solve neither converges nor proves the problem infeasible, try the
+    /// fallback attempts ([`fallback_attempts`]) before giving up (modifier `nofallback`
+    /// switches it off; `notes/newton.md`, "Fallback attempts").
+    pub fallback: bool,
+    /// The fallback attempts are tried only when the configured solve stops above this
+    /// residual (dimensionless, the shared measure). Measured on 100 recorded kneading steps at
+    /// tol 1e-10: every step the attempts rescued had stopped at ≥ 1.2e-7, every step that
+    /// stopped at ≤ 1.2e-8 stayed there in every attempt (the method's accuracy floor on
+    /// these problems), at twice the cost (`notes/newton.md`, "Fallback attempts").
+    pub fallback_above: f64,
 }
 
 impl Default for NewtonSettings {
@@ -132,6 +153,8 @@ impl Default for NewtonSettings {
             face_form: false,
             polish_after: 1e-5,
             polish_iterations: 30,
+            fallback: true,
+            fallback_above: 1e-7,
         }
     }
 }
@@ -139,7 +162,7 @@ impl Default for NewtonSettings {
 impl NewtonSettings {
     /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < proximal < 1`,
     /// `0 < exact_from ≤ 1`, `0 ≤ slip_tol < 1`, `gmres_iterations ≥ 1`, `0 < polish_after ≤ 1`,
-    /// `polish_iterations ≥ 1`.
+    /// `fallback_above` finite and ≥ 0, `polish_iterations ≥ 1`.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name, value: String, why| Err(SettingsError::OutOfRange { name, value, why });
         if !(self.tol.is_finite() && self.tol > 0.0) {
@@ -175,6 +198,13 @@ impl NewtonSettings {
                 "must be at least 1",
             );
         }
+        if !(self.fallback_above.is_finite() && self.fallback_above >= 0.0) {
+            return bad(
+                "fallback_above",
+                self.fallback_above.to_string(),
+                "must be finite and >= 0",
+            );
+        }
         if self.polish_iterations < 1 {
             return bad(
                 "polish_iterations",
@@ -199,6 +229,44 @@ impl Newton {
         Newton { settings }
     }
 }
+
+/// The attempts tried after a configured solve that ends neither converged nor infeasible, in
+/// order: the other form (a Jacobian-form problem only: body space ↔ face space), then the
+/// configured form and the other form with the exact-shift phase off (the lagged shift to the
+/// end). Measured on 40 recorded kneading steps (N = 200, ν = 0.63, DLA) at tol 1e-10: the
+/// configured solve converges on 35, the attempts bring it to 39 (`notes/newton.md`).
+fn fallback_attempts(s: &NewtonSettings, jacobian: bool) -> Vec<(&'static str, NewtonSettings)> {
+    let lagged = NewtonSettings {
+        exact_from: LAGGED_ONLY,
+        ..s.clone()
+    };
+    let mut out = Vec::new();
+    if jacobian {
+        out.push((
+            "other form",
+            NewtonSettings {
+                face_form: !s.face_form,
+                ..s.clone()
+            },
+        ));
+    }
+    if s.exact_from > LAGGED_ONLY {
+        out.push(("lagged shift", lagged.clone()));
+        if jacobian {
+            out.push((
+                "other form, lagged shift",
+                NewtonSettings {
+                    face_form: !s.face_form,
+                    ..lagged
+                },
+            ));
+        }
+    }
+    out
+}
+
+/// An `exact_from` below any ratio μ/μ₀ an iteration reaches: the exact-shift phase never starts.
+const LAGGED_ONLY: f64 = 1e-300;
 
 /// The iterate of either phase.
 #[derive(Clone)]
@@ -364,7 +432,8 @@ impl SolverSettings for NewtonSettings {
         match m {
             "cold" => self.warm_start = false,
             "face" => self.face_form = true,
-            _ => return Err(unknown_modifier(m, "newton", "cold, face")),
+            "nofallback" => self.fallback = false,
+            _ => return Err(unknown_modifier(m, "newton", "cold, face, nofallback")),
         }
         Ok(())
     }
@@ -375,6 +444,9 @@ impl SolverSettings for NewtonSettings {
         }
         if self.face_form {
             m.push("face".into());
+        }
+        if !self.fallback {
+            m.push("nofallback".into());
         }
         m
     }
@@ -402,13 +474,79 @@ impl Solver for Newton {
 }
 
 impl Newton {
-    /// A problem without caps: in its own form, or (modifier `face`) a Jacobian-form problem in
-    /// its Delassus form, judged on the problem as given.
+    /// A problem without caps: the configured attempt and, unless it converges (or proves the
+    /// problem infeasible), the fallback attempts of [`fallback_attempts`], each from the best
+    /// impulses of the attempts before it and with its own budget of `max_iter`
+    /// factorisations. The result is the best candidate of all attempts.
     pub(super) fn solve_uncapped(
         &mut self,
         p: &Ccp,
         r: &mut [[f64; 3]],
     ) -> Result<SolveInfo, SolveError> {
+        let start = Instant::now();
+        let first = self.solve_attempt(p, r)?;
+        if !self.settings.fallback
+            || first.status.is_converged()
+            || first.status == Status::Infeasible
+        {
+            return Ok(first);
+        }
+        let jacobian = matches!(p.op, Operator::Jacobian(_));
+        let configured = self.settings.clone();
+        let mut best = first;
+        let res = residuals(p, r);
+        best.solver_residual = res.exact.max(res.exact_max);
+        if best.solver_residual <= self.settings.fallback_above {
+            return Ok(best);
+        }
+        let mut best_r = r.to_vec();
+        let (mut iterations, mut factorizations) = (best.iterations, best.inner_iterations);
+        let mut tried = vec![format!(
+            "configured: {} {:.2e}",
+            best.status.as_str(),
+            best.solver_residual
+        )];
+        for (name, settings) in fallback_attempts(&configured, jacobian) {
+            self.settings = settings;
+            let mut rr = best_r.clone();
+            let outcome = self.solve_attempt(p, &mut rr);
+            self.settings = configured.clone();
+            let mut info = outcome?;
+            // Judged on the problem as given: an attempt in the other form measured its own.
+            let res = residuals(p, &rr);
+            info.solver_residual = res.exact.max(res.exact_max);
+            iterations += info.iterations;
+            factorizations += info.inner_iterations;
+            tried.push(format!(
+                "{name}: {} {:.2e}",
+                info.status.as_str(),
+                info.solver_residual
+            ));
+            let better = info.status.is_converged()
+                || info.status == Status::Infeasible
+                || info.solver_residual < best.solver_residual;
+            if better {
+                best = info;
+                best_r = rr;
+            }
+            // An attempt that cannot improve on the impulses it started from ends the chain:
+            // measured, the steps where that happens are at the method's accuracy floor
+            // (1e-10 … 1e-8 on N = 1000 kneading steps), where no later attempt improved either.
+            if !better || best.status.is_converged() || best.status == Status::Infeasible {
+                break;
+            }
+        }
+        r.copy_from_slice(&best_r);
+        best.iterations = iterations;
+        best.inner_iterations = factorizations;
+        best.detail = format!("fallbacks [{}]; {}", tried.join(", "), best.detail);
+        best.time_s = start.elapsed().as_secs_f64();
+        Ok(best)
+    }
+
+    /// One attempt: in the problem's own form, or (modifier `face`) a Jacobian-form problem in
+    /// its Delassus form, judged on the problem as given.
+    fn solve_attempt(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         if !(self.settings.face_form && matches!(p.op, Operator::Jacobian(_))) {
             return self.solve_form(p, r);
         }
