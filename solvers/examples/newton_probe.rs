@@ -8,7 +8,7 @@
 //!
 //! A `step_N.warm.csv` beside each problem is used as the warm start when present. Environment:
 //! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `TOL=T` (Newton's
-//! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts),
+//! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts), `FB_ABOVE=X` (`fallback_above`),
 //! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL` (the settings of those names), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
@@ -19,8 +19,11 @@ use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::{Solver, residuals};
 
 fn warm(path: &str, n: usize) -> Vec<[f64; 3]> {
-    let w = path.replace(".ccp", ".warm.csv");
-    let Ok(text) = std::fs::read_to_string(&w) else {
+    // Only native files have a warm start beside them (a Siconos file has none).
+    let Some(stem) = path.strip_suffix(".ccp") else {
+        return vec![[0.0; 3]; n];
+    };
+    let Ok(text) = std::fs::read_to_string(format!("{stem}.warm.csv")) else {
         return vec![[0.0; 3]; n];
     };
     let r: Vec<[f64; 3]> = text
@@ -50,6 +53,9 @@ fn main() {
     }
     if let Ok(m) = std::env::var("POLISH_AFTER") {
         newton.polish_after = m.parse().expect("POLISH_AFTER: a number");
+    }
+    if let Ok(m) = std::env::var("FB_ABOVE") {
+        newton.fallback_above = m.parse().expect("FB_ABOVE: a number");
     }
     if std::env::var("NOFB").is_ok() {
         newton.fallback = false;

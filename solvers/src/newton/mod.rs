@@ -63,10 +63,12 @@
 //!
 //! # Fallback attempts
 //!
-//! A solve that ends neither converged nor infeasible, above
-//! [`NewtonSettings::fallback_above`], is tried again, from the best impulses so far, in the other form (body space ↔ face space; Jacobian-form problems only), then with
+//! A solve that ends neither converged nor infeasible (and above
+//! [`NewtonSettings::fallback_above`], 0 by default) is tried again from the best impulses so
+//! far: in the other form (body space ↔ face space; Jacobian-form problems only), then with
 //! the exact-shift phase off (the lagged shift to the end) in either form, each attempt with
-//! its own budget, until one converges ([`NewtonSettings::fallback`], modifier `nofallback`).
+//! its own budget, until one converges or one cannot improve on its start
+//! ([`NewtonSettings::fallback`], modifier `nofallback`).
 //! The forms and phases stall on different steps: the exact-shift phase's inexact directions
 //! stall some steps that the lagged phase finishes, and the body-space matrix carries the
 //! membranes' masses, which the face form does not (`notes/newton.md`, "Fallback attempts").
@@ -133,10 +135,11 @@ pub struct NewtonSettings {
     /// switches it off; `notes/newton.md`, "Fallback attempts").
     pub fallback: bool,
     /// The fallback attempts are tried only when the configured solve stops above this
-    /// residual (dimensionless, the shared measure). Measured on 100 recorded kneading steps at
-    /// tol 1e-10: every step the attempts rescued had stopped at ≥ 1.2e-7, every step that
-    /// stopped at ≤ 1.2e-8 stayed there in every attempt (the method's accuracy floor on
-    /// these problems), at twice the cost (`notes/newton.md`, "Fallback attempts").
+    /// residual (dimensionless, the shared measure; default 0: always). Measured
+    /// (`notes/newton.md`, "Fallback attempts"): on N = 1000 kneading steps the solves that stop
+    /// at 3e-10 … 1.2e-8 stay there in every attempt, so 1e-7 halves the cost of a 1e-10
+    /// reference run there; on cold Siconos files the lagged attempt rescues solves that
+    /// stopped at 1.4e-10 … 4.5e-8, so 1e-7 loses 7 of 60. Hence no threshold by default.
     pub fallback_above: f64,
 }
 
@@ -154,7 +157,7 @@ impl Default for NewtonSettings {
             polish_after: 1e-5,
             polish_iterations: 30,
             fallback: true,
-            fallback_above: 1e-7,
+            fallback_above: 0.0,
         }
     }
 }
