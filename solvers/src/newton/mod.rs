@@ -233,18 +233,45 @@ impl Newton {
     }
 }
 
+/// Whether the face form of a Jacobian-form problem stays sparse: its block pattern has
+/// `Σ_b k_b²` blocks (`k_b` the contacts of movable body b), here at most
+/// [`FACE_BLOCKS_PER_CONTACT`] per contact. A movable wall or piston that touches many
+/// contacts makes that block dense, and its LDLᵀ costs minutes where the body-space one costs
+/// milliseconds (measured on the hard case `quasistatic_compression`: 445 s a step with the
+/// face-form attempt, 1.1 s without).
+fn face_form_is_sparse(j: &crate::problem::JacobianOp) -> bool {
+    use crate::problem::DOF;
+    let nb = j.inv_mass.len() / DOF;
+    let mut k = vec![0usize; nb];
+    for pair in &j.bodies {
+        for &b in pair {
+            let b = b as usize;
+            if b < nb && j.inv_mass[b * DOF..b * DOF + DOF].iter().any(|&m| m != 0.0) {
+                k[b] += 1;
+            }
+        }
+    }
+    let blocks: usize = k.iter().map(|&x| x * x).sum();
+    blocks <= FACE_BLOCKS_PER_CONTACT * j.bodies.len().max(1)
+}
+
+/// See [`face_form_is_sparse`]: a disc packing has about 10 blocks per contact (a disc touches
+/// up to 6 contacts, and each contact two bodies).
+const FACE_BLOCKS_PER_CONTACT: usize = 32;
+
 /// The attempts tried after a configured solve that ends neither converged nor infeasible, in
-/// order: the other form (a Jacobian-form problem only: body space ↔ face space), then the
-/// configured form and the other form with the exact-shift phase off (the lagged shift to the
-/// end). Measured on 40 recorded kneading steps (N = 200, ν = 0.63, DLA) at tol 1e-10: the
-/// configured solve converges on 35, the attempts bring it to 39 (`notes/newton.md`).
-fn fallback_attempts(s: &NewtonSettings, jacobian: bool) -> Vec<(&'static str, NewtonSettings)> {
+/// order: the other form (when `other_form`: body space ↔ face space, a Jacobian-form problem
+/// whose face form is sparse), then the configured form and the other form with the
+/// exact-shift phase off (the lagged shift to the end). Measured on 40 recorded kneading steps
+/// (N = 200, ν = 0.63, DLA) at tol 1e-10: the configured solve converges on 35, the attempts
+/// bring it to 39 (`notes/newton.md`).
+fn fallback_attempts(s: &NewtonSettings, other_form: bool) -> Vec<(&'static str, NewtonSettings)> {
     let lagged = NewtonSettings {
         exact_from: LAGGED_ONLY,
         ..s.clone()
     };
     let mut out = Vec::new();
-    if jacobian {
+    if other_form {
         out.push((
             "other form",
             NewtonSettings {
@@ -255,7 +282,7 @@ fn fallback_attempts(s: &NewtonSettings, jacobian: bool) -> Vec<(&'static str, N
     }
     if s.exact_from > LAGGED_ONLY {
         out.push(("lagged shift", lagged.clone()));
-        if jacobian {
+        if other_form {
             out.push((
                 "other form, lagged shift",
                 NewtonSettings {
@@ -494,7 +521,12 @@ impl Newton {
         {
             return Ok(first);
         }
-        let jacobian = matches!(p.op, Operator::Jacobian(_));
+        // The other form is an attempt only where it is cheap: a Jacobian-form problem solved in
+        // body space, whose face form stays sparse (or one solved in face space already).
+        let other_form = match &p.op {
+            Operator::Jacobian(j) => self.settings.face_form || face_form_is_sparse(j),
+            Operator::Delassus(_) => false,
+        };
         let configured = self.settings.clone();
         let mut best = first;
         let res = residuals(p, r);
@@ -509,7 +541,7 @@ impl Newton {
             best.status.as_str(),
             best.solver_residual
         )];
-        for (name, settings) in fallback_attempts(&configured, jacobian) {
+        for (name, settings) in fallback_attempts(&configured, other_form) {
             self.settings = settings;
             let mut rr = best_r.clone();
             let outcome = self.solve_attempt(p, &mut rr);
@@ -1261,6 +1293,34 @@ fn polish(
 mod tests {
     use super::*;
     use crate::testing::{RandomCcpOptions, random_ccp};
+
+    /// 100 contacts: a chain of discs (each touches two) keeps the face form sparse; one
+    /// movable piston under all of them (10⁴ blocks) does not, and a kinematic one does not count.
+    #[test]
+    fn the_face_form_attempt_is_skipped_where_a_body_touches_many_contacts() {
+        let op = |bodies: Vec<[u32; 2]>, nb: usize, piston_moves: bool| {
+            let mut inv_mass = vec![1.0; 3 * nb];
+            if !piston_moves {
+                inv_mass[0..3].fill(0.0);
+            }
+            crate::problem::JacobianOp {
+                inv_mass,
+                bodies,
+                ..Default::default()
+            }
+        };
+        let chain: Vec<[u32; 2]> = (0..100).map(|a| [a + 1, a + 2]).collect();
+        assert!(face_form_is_sparse(&op(chain, 102, true)));
+        let piston: Vec<[u32; 2]> = (0..100).map(|a| [0, a + 1]).collect();
+        assert!(!face_form_is_sparse(&op(piston.clone(), 101, true)));
+        assert!(face_form_is_sparse(&op(piston, 101, false)));
+        // A random packing, as the kneading steps are.
+        let p = random_ccp(3, RandomCcpOptions::packing(8, 8));
+        let Operator::Jacobian(j) = &p.op else {
+            panic!("a Jacobian-form packing")
+        };
+        assert!(face_form_is_sparse(j));
+    }
 
     #[test]
     fn converges_on_a_random_packing() {
