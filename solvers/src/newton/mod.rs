@@ -65,7 +65,8 @@
 //!
 //! A solve that ends neither converged nor infeasible (and above
 //! [`NewtonSettings::fallback_above`], 0 by default) is tried again from the best impulses so
-//! far: in the other form (body space ↔ face space; Jacobian-form problems only), then with
+//! far: in the other form (body space ↔ face space; Jacobian-form problems whose face form
+//! stays sparse, `face_form_is_sparse`), then with
 //! the exact-shift phase off (the lagged shift to the end) in either form, each attempt with
 //! its own budget, until one converges or one cannot improve on its start
 //! ([`NewtonSettings::fallback`], modifier `nofallback`).
@@ -77,7 +78,8 @@
 //!
 //! [`Status::Converged`] only when the shared residual ([`crate::residuals`]) has both its
 //! `exact` and `exact_max` ≤ `tol`; [`Status::MaxIterations`] when the factorisation budget
-//! [`NewtonSettings::max_iter`] is spent (in every attempt); [`Status::Stalled`] when the interior point can make no
+//! [`NewtonSettings::max_iter`] is spent (in every attempt); [`Status::Stalled`] when the
+//! interior point can make no
 //! step; [`Status::Infeasible`] when the multipliers diverge along a certificate of
 //! infeasibility ([`infeasible`]), with its contacts in the detail; [`Status::NumericalFailure`]
 //! when a factorisation fails or a value is not finite.
@@ -131,7 +133,7 @@ pub struct NewtonSettings {
     /// Active-set iterations per attempt (shift updates included).
     pub polish_iterations: usize,
     /// When the configured solve neither converges nor proves the problem infeasible, try the
-    /// fallback attempts ([`fallback_attempts`]) before giving up (modifier `nofallback`
+    /// fallback attempts (`fallback_attempts`) before giving up (modifier `nofallback`
     /// switches it off; `notes/newton.md`, "Fallback attempts").
     pub fallback: bool,
     /// The fallback attempts are tried only when the configured solve stops above this
@@ -255,7 +257,7 @@ fn face_form_is_sparse(j: &crate::problem::JacobianOp) -> bool {
     blocks <= FACE_BLOCKS_PER_CONTACT * j.bodies.len().max(1)
 }
 
-/// See [`face_form_is_sparse`]: a disc packing has about 10 blocks per contact (a disc touches
+/// See `face_form_is_sparse`: a disc packing has about 10 blocks per contact (a disc touches
 /// up to 6 contacts, and each contact two bodies).
 const FACE_BLOCKS_PER_CONTACT: usize = 32;
 
@@ -505,7 +507,7 @@ impl Solver for Newton {
 
 impl Newton {
     /// A problem without caps: the configured attempt and, unless it converges (or proves the
-    /// problem infeasible), the fallback attempts of [`fallback_attempts`], each from the best
+    /// problem infeasible), the fallback attempts of `fallback_attempts`, each from the best
     /// impulses of the attempts before it and with its own budget of `max_iter`
     /// factorisations. The result is the best candidate of all attempts.
     pub(super) fn solve_uncapped(
