@@ -9,7 +9,8 @@
 //! A `step_N.warm.csv` beside each problem is used as the warm start when present. Environment:
 //! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `TOL=T` (Newton's
 //! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts), `FB_ABOVE=X` (`fallback_above`),
-//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL` (the settings of those names), `NO_DELASSUS`
+//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL` (the settings of those names),
+//! `WORST` (print Newton's six contacts with the largest exact-law error), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
 
@@ -62,6 +63,9 @@ fn main() {
     }
     if let Ok(m) = std::env::var("TOL") {
         newton.tol = m.parse().expect("TOL: a number");
+    }
+    if let Ok(m) = std::env::var("PROXIMAL") {
+        newton.proximal = m.parse().expect("PROXIMAL: a number");
     }
     if let Ok(m) = std::env::var("SLIP_TOL") {
         newton.slip_tol = m.parse().expect("SLIP_TOL: a number");
@@ -122,6 +126,23 @@ fn main() {
             let size = |v: &[[f64; 3]]| v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
             let (r0s, rs) = (size(&r0), size(&r));
             let r0res = residuals(&p, &r0);
+            if std::env::var("WORST").is_ok() && name.starts_with("newton") {
+                let u = p.velocities(&r);
+                let mut e: Vec<(f64, usize)> = (0..p.len())
+                    .map(|a| {
+                        let m = ccp_solvers::cone::natural_map(&p.laws[a], r[a], u[a], true);
+                        ((m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt(), a)
+                    })
+                    .collect();
+                e.sort_by(|x, y| y.0.total_cmp(&x.0));
+                for &(v, a) in e.iter().take(6) {
+                    let l = &p.laws[a];
+                    println!(
+                        "  worst a={a} |e|={v:.2e} mu={} mu_r={} coh={:.2e} r={:?} u={:?}",
+                        l.mu, l.mu_r, l.cohesion, r[a], u[a]
+                    );
+                }
+            }
             println!(
                 "{f} {name:18} nc={} {:10} it={:5} inner={:5} exact={:.2e} max={:.2e} sum_rn={sum_rn:.6e} t={:.4}s start={:.2e} max|r|={rs:.2e} start max|r|={r0s:.2e} pen_vel={:.2e} {}",
                 p.len(),
