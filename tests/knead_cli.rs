@@ -173,6 +173,50 @@ fn resume_and_aggregate_equal_the_single_run() {
     );
     same(&a, &e);
 
+    // More repetitions extend an experiment: its finished runs are kept.
+    let f = tmp("extended");
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        f.to_str().unwrap(),
+        "--repetitions",
+        "1",
+        "--quiet",
+    ]);
+    let first = std::fs::read(f.join("runs/dla-nu0.42-r000/run.toml")).unwrap();
+    assert!(!f.join("runs/dla-nu0.42-r001").exists());
+    run_ok(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        f.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        first,
+        std::fs::read(f.join("runs/dla-nu0.42-r000/run.toml")).unwrap(),
+        "finished run recomputed on extension"
+    );
+    same(&a, &f);
+    // Fewer repetitions than the directory holds are another experiment.
+    let msg = run_err(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        f.to_str().unwrap(),
+        "--repetitions",
+        "1",
+        "--quiet",
+    ]);
+    assert!(
+        msg.contains("other settings") && msg.contains("runs"),
+        "{msg}"
+    );
+
     // A different experiment in the same directory is refused.
     let msg = run_err(&[
         "experiment",
@@ -220,7 +264,7 @@ fn resume_and_aggregate_equal_the_single_run() {
     ]);
     assert!(msg.contains("--amplitude") && msg.contains("-1"), "{msg}");
 
-    for p in [a, b, c, d, e, k] {
+    for p in [a, b, c, d, e, f, k] {
         let _ = std::fs::remove_dir_all(p);
     }
 }

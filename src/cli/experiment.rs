@@ -2,7 +2,9 @@
 //! [`crate::experiment`]): both preparations, R runs each, in parallel across runs (rayon), with
 //! a progress bar; then statistics, verdicts, curves, figures and `summary.md`.
 //!
-//! Rerunning the same command resumes (finished runs are skipped); `--runs a..b` computes a
+//! Rerunning the same command resumes (finished runs are skipped), and with a larger
+//! `--repetitions` extends the experiment (its finished runs are runs of the larger one, same
+//! seeds); `--runs a..b` computes a
 //! subset of the run list, to be merged with `kneader aggregate`; `--slurm DIR` writes a Slurm
 //! job array doing both ([`super::slurm`], called by the dispatcher for `--slurm DIR`).
 
@@ -21,7 +23,8 @@ pub struct Args {
     /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
     pub preset: String,
-    /// Output directory (created; an existing one with the same settings is resumed).
+    /// Output directory (created; an existing one with the same settings is resumed, one that
+    /// differs only in fewer repetitions is extended).
     #[arg(long)]
     pub out: PathBuf,
     /// Compute only these runs of the global list: a..b (half-open) or k; merge with `kneader aggregate`.

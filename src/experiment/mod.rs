@@ -786,14 +786,32 @@ pub fn parse_runs(s: &str, total: usize) -> Result<std::ops::Range<usize>> {
     Ok(r)
 }
 
-/// Start or resume an experiment in `dir`: write or check `experiment.toml`.
+/// Start or resume an experiment in `dir`: write or check `experiment.toml`. An experiment
+/// that differs only in having more repetitions (`runs`) extends the one in `dir`: a run's seed
+/// depends on its preparation, ν and index alone ([`Config::run_list`]), so the finished runs
+/// are runs of the larger experiment too and are kept.
 pub fn open_dir(cfg: &Config, dir: &Path) -> Result<()> {
     cfg.validate()?;
     let p = dir.join("experiment.toml");
     if p.exists() {
         let old = Config::read(dir)?;
         let d = old.differences(cfg);
-        if !d.is_empty() {
+        let extends = cfg.runs > old.runs
+            && Config {
+                runs: old.runs,
+                ..cfg.clone()
+            }
+            .differences(&old)
+            .is_empty();
+        if extends {
+            eprintln!(
+                "kneader experiment: {}: extending from {} to {} repetitions (finished runs kept)",
+                dir.display(),
+                old.runs,
+                cfg.runs
+            );
+            write_atomic(&p, cfg.to_toml().as_bytes())?;
+        } else if !d.is_empty() {
             return Err(ExperimentError::OtherSettings {
                 dir: dir.to_path_buf(),
                 differences: d.join("; "),
