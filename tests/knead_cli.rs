@@ -38,6 +38,20 @@ fn run_err(args: &[&str]) -> String {
     last
 }
 
+/// `kneader experiment --preset tiny --out OUT EXTRA... --quiet`.
+fn tiny<'a>(out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "experiment",
+        "--preset",
+        "tiny",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    v.extend_from_slice(extra);
+    v.push("--quiet");
+    v
+}
+
 /// Every deterministic result file of an analysed experiment, by relative path.
 fn results(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v = Vec::new();
@@ -87,14 +101,7 @@ fn same(a: &Path, b: &Path) {
 #[test]
 fn resume_and_aggregate_equal_the_single_run() {
     let a = tmp("single");
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        a.to_str().unwrap(),
-        "--quiet",
-    ]);
+    run_ok(&tiny(&a, &[]));
     for f in [
         "summary.md",
         "figures/fig3_nu0.42.svg",
@@ -112,30 +119,12 @@ fn resume_and_aggregate_equal_the_single_run() {
 
     // Distributed: two subsets, merged.
     let (b, c, d) = (tmp("part-b"), tmp("part-c"), tmp("merged"));
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        b.to_str().unwrap(),
-        "--runs",
-        "0..2",
-        "--quiet",
-    ]);
+    run_ok(&tiny(&b, &["--runs", "0..2"]));
     assert!(
         !b.join("summary.md").exists(),
         "a subset must not be analysed"
     );
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        c.to_str().unwrap(),
-        "--runs",
-        "2..4",
-        "--quiet",
-    ]);
+    run_ok(&tiny(&c, &["--runs", "2..4"]));
     run_ok(&[
         "aggregate",
         b.to_str().unwrap(),
@@ -147,25 +136,9 @@ fn resume_and_aggregate_equal_the_single_run() {
 
     // Interrupted: one run done, then the full command resumes.
     let e = tmp("resumed");
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        e.to_str().unwrap(),
-        "--runs",
-        "1",
-        "--quiet",
-    ]);
+    run_ok(&tiny(&e, &["--runs", "1"]));
     let before = std::fs::read(e.join("runs/ballistic-nu0.42-r001/run.toml")).unwrap();
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        e.to_str().unwrap(),
-        "--quiet",
-    ]);
+    run_ok(&tiny(&e, &[]));
     assert_eq!(
         before,
         std::fs::read(e.join("runs/ballistic-nu0.42-r001/run.toml")).unwrap(),
@@ -175,26 +148,10 @@ fn resume_and_aggregate_equal_the_single_run() {
 
     // More repetitions extend an experiment: its finished runs are kept.
     let f = tmp("extended");
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        f.to_str().unwrap(),
-        "--repetitions",
-        "1",
-        "--quiet",
-    ]);
+    run_ok(&tiny(&f, &["--repetitions", "1"]));
     let first = std::fs::read(f.join("runs/dla-nu0.42-r000/run.toml")).unwrap();
     assert!(!f.join("runs/dla-nu0.42-r001").exists());
-    run_ok(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        f.to_str().unwrap(),
-        "--quiet",
-    ]);
+    run_ok(&tiny(&f, &[]));
     assert_eq!(
         first,
         std::fs::read(f.join("runs/dla-nu0.42-r000/run.toml")).unwrap(),
@@ -202,32 +159,14 @@ fn resume_and_aggregate_equal_the_single_run() {
     );
     same(&a, &f);
     // Fewer repetitions than the directory holds are another experiment.
-    let msg = run_err(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        f.to_str().unwrap(),
-        "--repetitions",
-        "1",
-        "--quiet",
-    ]);
+    let msg = run_err(&tiny(&f, &["--repetitions", "1"]));
     assert!(
         msg.contains("other settings") && msg.contains("runs"),
         "{msg}"
     );
 
     // A different experiment in the same directory is refused.
-    let msg = run_err(&[
-        "experiment",
-        "--preset",
-        "tiny",
-        "--out",
-        a.to_str().unwrap(),
-        "--seed",
-        "2",
-        "--quiet",
-    ]);
+    let msg = run_err(&tiny(&a, &["--seed", "2"]));
     assert!(
         msg.contains("other settings") && msg.contains("seed"),
         "{msg}"
