@@ -348,8 +348,9 @@ const EXIT_FLOOR: f64 = 1e-3;
 /// cone, so an open contact carries a tiny positive `rt` there where NSGS has exactly zero, and
 /// a closed one a tiny positive `un`. Testing `rt > 0` alone took every contact of an
 /// interior-point solve for closed, and the cohesion rule then followed a different branch
-/// from NSGS's on the same step.
-fn is_open(rt: f64, wnn: f64, un: f64) -> bool {
+/// from NSGS's on the same step. The observables count force-carrying contacts by the same
+/// test ([`crate::engine::observables::holding`]).
+pub fn is_open(rt: f64, wnn: f64, un: f64) -> bool {
     !(rt > 0.0) || rt * wnn < un
 }
 

@@ -1,6 +1,15 @@
 //! Observables of a world after a step: energy, momentum, wall forces and stresses, the
 //! Love–Weber average stress, coordination number.
 //!
+//! **Which contacts hold.** A contact transmits a force in the last step when its shifted
+//! normal impulse is positive *and* it is closed at the end of the step: [`holding`] applies the
+//! cohesion rule's solver-independent test ([`crate::engine::cohesion::is_open`]: open when
+//! `r̃_n W_nn < u_n`, with `u_n = g⁺/h` the complementary normal velocity). Testing `r̃_n > 0`
+//! alone counts every open candidate of an interior-point or Newton solution, which carries a
+//! tiny positive impulse (1e-10 … 1e-6 F_c at tol 1e-5) where NSGS has exactly zero; as the
+//! candidates are the pairs within the alert distance, which grows with h, that count made the
+//! coordination depend on h and on the solver (`notes/kneading.md` §2).
+//!
 //! Forces are the impulses of the last step divided by h (mean force over the step), using
 //! the physical normal impulse `r_n = r̃_n − c` (cohesive pulls count as tension). Stresses are
 //! in 2D (force per length), **compressive positive**.
@@ -17,9 +26,26 @@
 //!   equals the wall stresses (both are the same boundary integral); with gravity or inertia
 //!   they differ by the body-force and inertial terms.
 
+use crate::engine::cohesion::is_open;
 use crate::engine::contacts::Partner;
 use crate::engine::world::World;
 use ccp_solvers::N;
+
+/// For each contact of the last step (in [`World::contacts`] order): does it transmit a force,
+/// i.e. is its shifted normal impulse positive and the contact closed at the end of the step
+/// (module docs)? Empty before the first step.
+pub fn holding(w: &World) -> Vec<bool> {
+    let ccp = w.last_problem();
+    if ccp.len() != w.contacts.len() {
+        // No step taken yet (or a world edited since): nothing holds.
+        return vec![false; w.contacts.len()];
+    }
+    let r = w.last_impulses();
+    let u = ccp.velocities(&r);
+    (0..r.len())
+        .map(|a| !is_open(r[a][N], ccp.diagonal_block(a)[N][N], u[a][N]))
+        .collect()
+}
 
 /// Total linear momentum `Σ m v` of the free discs.
 pub fn momentum(w: &World) -> [f64; 2] {
@@ -103,7 +129,7 @@ pub fn love_weber_stress(w: &World, area: f64) -> [[f64; 2]; 2] {
 /// Contact counts of the last step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coordination {
-    /// Disc–disc contacts transmitting an impulse (`r̃_n > 0`).
+    /// Disc–disc contacts transmitting an impulse ([`holding`]).
     pub disc_contacts: usize,
     /// Disc–wall contacts transmitting an impulse.
     pub wall_contacts: usize,
@@ -111,12 +137,12 @@ pub struct Coordination {
     pub z: f64,
 }
 
-/// Coordination number: a contact counts when its shifted normal impulse is positive (it holds,
-/// in compression or in cohesive tension).
+/// Coordination number: a contact counts when it holds ([`holding`]: in compression or in
+/// cohesive tension).
 pub fn coordination(w: &World) -> Coordination {
     let (mut dc, mut wc) = (0, 0);
-    for c in &w.contacts {
-        if c.impulse[N] > 0.0 {
+    for (c, holds) in w.contacts.iter().zip(holding(w)) {
+        if holds {
             if c.is_wall() {
                 wc += 1;
             } else {

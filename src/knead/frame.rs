@@ -13,14 +13,17 @@
 //! - the contact's [`ContactState`].
 //!
 //! ## Contact states
-//! Decided from the solved impulses and the law, in this order (the first that applies):
+//! Decided from the solved impulses and the law, in this order (the first that applies).
+//! *Holds* is [`crate::engine::observables::holding`]: `r̃_n > 0` and the contact closed at the
+//! end of the step (an open candidate of a Newton or interior-point solve carries a tiny
+//! positive `r̃_n`, and does not hold).
 //!
 //! | code | state | condition |
 //! |---|---|---|
-//! | 0 | `open` | no force: `r̃_n = 0` and no cohesion (`c = 0`) |
-//! | 2 | `slide` | `μ > 0`, `r̃_n > 0` and `|r_t| ≥ (1 − 10⁻⁶) μ r̃_n` (on the Coulomb cone) |
-//! | 3 | `roll` | `μ_R > 0`, `r̃_n > 0` and `|m_r| ≥ (1 − 10⁻⁶) μ_R r̃_n` (on the rolling cone) |
-//! | 4 | `cohesive-tension` | `r_n < 0` (the cohesion pulls; includes a bond at full pull, `r̃_n = 0`) |
+//! | 0 | `open` | no force: does not hold, and no cohesion (`c = 0`) |
+//! | 2 | `slide` | `μ > 0`, holds, and `|r_t| ≥ (1 − 10⁻⁶) μ r̃_n` (on the Coulomb cone) |
+//! | 3 | `roll` | `μ_R > 0`, holds, and `|m_r| ≥ (1 − 10⁻⁶) μ_R r̃_n` (on the rolling cone) |
+//! | 4 | `cohesive-tension` | `r_n < 0` (the cohesion pulls; includes an open bond in range, pulled with the full `c`) |
 //! | 1 | `stick` | otherwise: compressed, strictly inside both cones |
 //!
 //! The 10⁻⁶ margin absorbs rounding of solutions that the local solver put exactly on the cone
@@ -28,7 +31,7 @@
 //! of its sliding contacts may show as `stick`.
 //!
 //! ## Per-disc quantities
-//! - coordination: force-carrying disc–disc contacts (`r̃_n > 0`) of the disc; the mean over
+//! - coordination: force-carrying disc–disc contacts (that hold) of the disc; the mean over
 //!   the discs is the coordination number `z` of [`crate::engine::observables::coordination`];
 //! - stress contribution `s_p / A`, with `s_p = Σ_c f_c ⊗ ℓ_{c,p}` over the disc's contacts:
 //!   `f_c` the force on the contact's side j and `ℓ_{c,p}` the part of the branch vector
@@ -42,11 +45,12 @@
 //! ft_raw,torque_raw,holds,state,fc` — `j` the partner disc (empty for a wall contact), `wall`
 //! the wall index (empty for a disc contact), forces in units of F_c (torque in F_c r; these
 //! three columns are empty without cohesion, and are `raw / fc`) and raw, `holds` 1 when
-//! `r̃_n > 0`, `state` the name above, `fc` the cohesion F_c of the step (the same in every row,
+//! the contact holds (above), `state` the name above, `fc` the cohesion F_c of the step (the same in every row,
 //! so that the file is self-contained). Numbers are written in shortest round-trip form, so a
 //! frame read back has the same bits.
 
 use crate::engine::contacts::{Contact, Partner};
+use crate::engine::observables::holding;
 use crate::engine::world::World;
 use crate::knead::state::{DiscState, StateError, read_table};
 use crate::prepare::Rect;
@@ -104,18 +108,15 @@ impl ContactState {
     }
 
     /// The state of a solved contact.
-    pub fn of(c: &Contact) -> ContactState {
+    pub fn of(c: &Contact, holds: bool) -> ContactState {
         let (rn, law) = (c.impulse[N], &c.law);
         let phys = c.physical_impulse();
-        if rn <= 0.0 && law.cohesion == 0.0 {
+        if !holds && law.cohesion == 0.0 {
             ContactState::Open
-        } else if law.mu > 0.0
-            && rn > 0.0
-            && c.impulse[T].abs() >= (1.0 - CONE_MARGIN) * law.mu * rn
-        {
+        } else if law.mu > 0.0 && holds && c.impulse[T].abs() >= (1.0 - CONE_MARGIN) * law.mu * rn {
             ContactState::Slide
         } else if law.mu_r > 0.0
-            && rn > 0.0
+            && holds
             && c.impulse[R].abs() >= (1.0 - CONE_MARGIN) * law.mu_r * rn
         {
             ContactState::Roll
@@ -212,7 +213,8 @@ impl Frame {
         let contacts = w
             .contacts
             .iter()
-            .map(|c| {
+            .zip(holding(w))
+            .map(|(c, holds)| {
                 let p = c.physical_impulse();
                 ContactView {
                     i: c.i,
@@ -222,8 +224,8 @@ impl Frame {
                     f_n: p[N] / h,
                     f_t: p[T] / h,
                     torque: p[R] / h,
-                    holds: c.impulse[N] > 0.0,
-                    state: ContactState::of(c),
+                    holds,
+                    state: ContactState::of(c, holds),
                 }
             })
             .collect();

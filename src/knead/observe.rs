@@ -22,11 +22,11 @@
 //!   [`crate::knead::strut`]).
 
 use crate::engine::contacts::Partner;
-use crate::engine::observables::{box_stress, coordination, love_weber_stress};
+use crate::engine::observables::{box_stress, coordination, holding, love_weber_stress};
 use crate::engine::world::StepReport;
 use crate::engine::world::World;
 use crate::knead::strut::{StrutWindow, max_wall_force};
-use ccp_solvers::{N, Status};
+use ccp_solvers::Status;
 use serde::{Deserialize, Serialize};
 
 /// Fabric tensor of force-carrying disc–disc contacts.
@@ -49,11 +49,12 @@ impl Fabric {
     }
 }
 
-/// Fabric of the last step's disc–disc contacts with `r̃_n > 0` (zero tensor without contacts).
+/// Fabric of the last step's disc–disc contacts that hold ([`holding`]; zero tensor without
+/// contacts).
 pub fn fabric(w: &World) -> Fabric {
     let mut f = Fabric::default();
-    for c in &w.contacts {
-        if matches!(c.partner, Partner::Disc(_)) && c.impulse[N] > 0.0 {
+    for (c, holds) in w.contacts.iter().zip(holding(w)) {
+        if matches!(c.partner, Partner::Disc(_)) && holds {
             f.xx += c.normal[0] * c.normal[0];
             f.yy += c.normal[1] * c.normal[1];
             f.xy += c.normal[0] * c.normal[1];
