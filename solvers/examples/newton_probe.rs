@@ -9,7 +9,7 @@
 //! A `step_N.warm.csv` beside each problem is used as the warm start when present. Environment:
 //! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `TOL=T` (Newton's
 //! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts), `FB_ABOVE=X` (`fallback_above`),
-//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL` (the settings of those names),
+//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL`, `AC_WEIGHT` (the settings of those names),
 //! `WORST` (print Newton's six contacts with the largest exact-law error), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
@@ -63,6 +63,9 @@ fn main() {
     }
     if let Ok(m) = std::env::var("TOL") {
         newton.tol = m.parse().expect("TOL: a number");
+    }
+    if let Ok(m) = std::env::var("AC_WEIGHT") {
+        newton.ac_weight = m.parse().expect("AC_WEIGHT: a number");
     }
     if let Ok(m) = std::env::var("PROXIMAL") {
         newton.proximal = m.parse().expect("PROXIMAL: a number");

@@ -260,7 +260,21 @@ fn an_unconverged_solve_returns_nothing_worse_than_its_start() {
 #[test]
 fn bad_settings_are_refused_with_the_field_named() {
     let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0), 0.0);
-    let bad: [(&str, NewtonSettings); 8] = [
+    let bad: [(&str, NewtonSettings); 10] = [
+        (
+            "ac_weight",
+            NewtonSettings {
+                ac_weight: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "ac_weight",
+            NewtonSettings {
+                ac_weight: f64::INFINITY,
+                ..Default::default()
+            },
+        ),
         (
             "fallback_above",
             NewtonSettings {

@@ -178,7 +178,8 @@ enum Edge {
     Minus,
 }
 
-/// The Alart–Curnier piece of a contact as active faces. With row weights `w = 1/W_kk`:
+/// The Alart–Curnier piece of a contact as active faces. With row weights `w = κ/W_kk` (κ the
+/// solver's `ac_weight`):
 /// open when `r_n − w_n u_n ≤ 0` (no face active); otherwise, with `s = r_n − w_n u_n`, a
 /// friction row with `z = r_k − w_k u_k` is stuck when `|z| ≤ μ_k s` and slips with its
 /// impulse on the edge of the sign of `z` otherwise. The active faces are the rays whose

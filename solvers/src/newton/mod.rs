@@ -143,6 +143,17 @@ pub struct NewtonSettings {
     /// reference run there; on cold Siconos files the lagged attempt rescues solves that
     /// stopped at 1.4e-10 … 4.5e-8, so 1e-7 loses 7 of 60. Hence no threshold by default.
     pub fallback_above: f64,
+    /// Weight κ of the Alart–Curnier function of the active-set phase, `Φ = r − P_K(r − ρ u)`
+    /// with `ρ_k = κ / W_kk` per row (dimensionless): it decides which state the phase reads
+    /// off an iterate, and weighs its merit. A large κ reads the states from the velocities,
+    /// which an interior iterate of a hyperstatic packing has far more accurately than the
+    /// impulses (their error lies along self-stresses, which move no velocity); too large reads
+    /// them from the velocities' round-off. Measured (`notes/newton.md`, "The weight of the
+    /// active-set phase"): from κ = 1 to the default 1e3, 94 → 97 of 100 recorded kneading
+    /// solves and 51 → 57 of 60 Siconos files converge at 1e-10, in about two thirds of the
+    /// time; the torture classes lose 7 of 880. Larger κ gains more on packings (98/100,
+    /// 59/60 at 1e5) and loses more on the badly scaled torture class.
+    pub ac_weight: f64,
 }
 
 impl Default for NewtonSettings {
@@ -160,6 +171,7 @@ impl Default for NewtonSettings {
             polish_iterations: 30,
             fallback: true,
             fallback_above: 0.0,
+            ac_weight: 1e3,
         }
     }
 }
@@ -167,7 +179,7 @@ impl Default for NewtonSettings {
 impl NewtonSettings {
     /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < proximal < 1`,
     /// `0 < exact_from ≤ 1`, `0 ≤ slip_tol < 1`, `gmres_iterations ≥ 1`, `0 < polish_after ≤ 1`,
-    /// `fallback_above` finite and ≥ 0, `polish_iterations ≥ 1`.
+    /// `fallback_above` finite and ≥ 0, `polish_iterations ≥ 1`, `ac_weight` finite and > 0.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name, value: String, why| Err(SettingsError::OutOfRange { name, value, why });
         if !(self.tol.is_finite() && self.tol > 0.0) {
@@ -208,6 +220,13 @@ impl NewtonSettings {
                 "fallback_above",
                 self.fallback_above.to_string(),
                 "must be finite and >= 0",
+            );
+        }
+        if !(self.ac_weight.is_finite() && self.ac_weight > 0.0) {
+            return bad(
+                "ac_weight",
+                self.ac_weight.to_string(),
+                "must be finite and > 0",
             );
         }
         if self.polish_iterations < 1 {
@@ -319,7 +338,8 @@ struct Work<'a> {
     rho: Vec<f64>,
     /// Face of contact α → contact (per face).
     contact_of: Vec<usize>,
-    /// Row weights `1/W_kk` per contact (Alart–Curnier classification).
+    /// Row weights `κ/W_kk` per contact (Alart–Curnier classification and merit; κ =
+    /// [`NewtonSettings::ac_weight`]).
     wrow: Vec<[f64; 3]>,
     /// Constant term of the face slacks without the shift (`ρ_f·b'_α` or `ρ_f·q_α`).
     c0: Vec<f64>,
@@ -684,10 +704,11 @@ impl Newton {
             .map(|a| {
                 let d = p.diagonal_block(a);
                 let wn = 1.0 / d[0][0];
+                let k = s.ac_weight;
                 [
-                    wn,
-                    if d[1][1] > 0.0 { 1.0 / d[1][1] } else { wn },
-                    if d[2][2] > 0.0 { 1.0 / d[2][2] } else { wn },
+                    k * wn,
+                    k * if d[1][1] > 0.0 { 1.0 / d[1][1] } else { wn },
+                    k * if d[2][2] > 0.0 { 1.0 / d[2][2] } else { wn },
                 ]
             })
             .collect();
