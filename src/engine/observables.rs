@@ -140,8 +140,13 @@ pub struct Coordination {
 /// Coordination number: a contact counts when it holds ([`holding`]: in compression or in
 /// cohesive tension).
 pub fn coordination(w: &World) -> Coordination {
+    coordination_of(w, &holding(w))
+}
+
+/// [`coordination`] from the [`holding`] flags already computed for `w` (one per contact).
+pub fn coordination_of(w: &World, holds: &[bool]) -> Coordination {
     let (mut dc, mut wc) = (0, 0);
-    for (c, holds) in w.contacts.iter().zip(holding(w)) {
+    for (c, &holds) in w.contacts.iter().zip(holds) {
         if holds {
             if c.is_wall() {
                 wc += 1;

@@ -22,7 +22,7 @@
 //!   [`crate::knead::strut`]).
 
 use crate::engine::contacts::Partner;
-use crate::engine::observables::{box_stress, coordination, holding, love_weber_stress};
+use crate::engine::observables::{box_stress, coordination_of, holding, love_weber_stress};
 use crate::engine::world::StepReport;
 use crate::engine::world::World;
 use crate::knead::strut::{StrutWindow, max_wall_force};
@@ -49,11 +49,11 @@ impl Fabric {
     }
 }
 
-/// Fabric of the last step's disc–disc contacts that hold ([`holding`]; zero tensor without
-/// contacts).
-pub fn fabric(w: &World) -> Fabric {
+/// Fabric of the last step's disc–disc contacts that hold (`holds`: the [`holding`] flags of
+/// `w`, one per contact; zero tensor without contacts).
+pub fn fabric(w: &World, holds: &[bool]) -> Fabric {
     let mut f = Fabric::default();
-    for (c, holds) in w.contacts.iter().zip(holding(w)) {
+    for (c, &holds) in w.contacts.iter().zip(holds) {
         if matches!(c.partner, Partner::Disc(_)) && holds {
             f.xx += c.normal[0] * c.normal[0];
             f.yy += c.normal[1] * c.normal[1];
@@ -355,8 +355,10 @@ impl Accumulator {
         let bs = box_stress(w).expect("kneading world has a box");
         let area = bs.lx * bs.ly;
         let lw = love_weber_stress(w, area);
-        let co = coordination(w);
-        let fb = fabric(w);
+        // Which contacts hold needs the step's contact velocities: computed once for both.
+        let holds = holding(w);
+        let co = coordination_of(w, &holds);
+        let fb = fabric(w, &holds);
         self.n += 1;
         self.sx += bs.sigma_x;
         self.sy += bs.sigma_y;
