@@ -70,6 +70,12 @@ fn main() {
     if let Ok(m) = std::env::var("PROXIMAL") {
         newton.proximal = m.parse().expect("PROXIMAL: a number");
     }
+    if let Ok(m) = std::env::var("PIVOTS") {
+        newton.pivots = m.parse().expect("PIVOTS: a count");
+    }
+    if std::env::var("COLD").is_ok() {
+        newton.warm_start = false;
+    }
     if let Ok(m) = std::env::var("SLIP_TOL") {
         newton.slip_tol = m.parse().expect("SLIP_TOL: a number");
     }

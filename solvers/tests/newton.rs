@@ -548,3 +548,57 @@ fn the_nofallback_modifier_switches_the_attempts_off() {
     let default: SolverSpec = "newton".parse().expect("newton");
     assert!(matches!(default, SolverSpec::Newton(s) if s.fallback));
 }
+
+/// A recorded kneading step (N = 200, ν = 0.63, DLA, step 340 of `notes/newton.md`'s set, with
+/// the warm start it was recorded with) whose active-set phase stalls on stuck rolling rows
+/// that over-determine the velocities: with the pivots it converges to 1e-10, without them
+/// every attempt stops at 1e-8 (measured: 6.3e-12 in 288 factorisations against 4.1e-8 in
+/// 300).
+#[test]
+fn pivots_finish_a_kneading_step_where_the_active_set_phase_stalls() {
+    use ccp_solvers::io::read_problem_file;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/kneading");
+    let (p, _, _) = read_problem_file(format!("{dir}/step_00000340.ccp"), None).expect("fixture");
+    let text = std::fs::read_to_string(format!("{dir}/step_00000340.warm.csv")).expect("warm");
+    let warm: Vec<[f64; 3]> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    assert_eq!(warm.len(), p.len());
+    let run = |pivots: usize| {
+        let mut r = warm.clone();
+        let info = solve(
+            NewtonSettings {
+                pivots,
+                ..Default::default()
+            },
+            &p,
+            &mut r,
+        );
+        let res = residuals(&p, &r);
+        (info.status, res.exact.max(res.exact_max))
+    };
+    let (with, m_with) = run(NewtonSettings::default().pivots);
+    let (without, m_without) = run(0);
+    assert_eq!(with, Status::Converged, "with pivots: {m_with:.2e}");
+    assert!(m_with <= 1e-10, "with pivots: {m_with:.2e}");
+    assert!(
+        !without.is_converged() && m_without > 1e-9,
+        "without pivots: {without:?} {m_without:.2e} (the fixture no longer needs them)"
+    );
+}
+
+/// `newton-nopivot` switches the pivots off, and says so in its label.
+#[test]
+fn the_nopivot_modifier_switches_the_pivots_off() {
+    use ccp_solvers::registry::SolverSpec;
+    let spec: SolverSpec = "newton-nopivot".parse().expect("a registered variant");
+    assert_eq!(spec.label(), "newton-nopivot");
+    assert!(matches!(spec, SolverSpec::Newton(s) if s.pivots == 0));
+    let default: SolverSpec = "newton".parse().expect("newton");
+    assert!(matches!(default, SolverSpec::Newton(s) if s.pivots > 0));
+}

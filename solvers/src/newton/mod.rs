@@ -55,6 +55,18 @@
 //! again (it only changes the right-hand side); a new active set refactorises. The phase stops
 //! as soon as the shared residual is ≤ `tol`; if it stops improving, the interior point resumes.
 //!
+//! A piece that is wrong in a hyperstatic packing driven by its walls is inconsistent: its
+//! stuck rows ask for more zero velocities than the bodies can give, and the regularised
+//! solution runs along a self-stress `y` (`A_Aᵀ y = 0`) with multipliers of order `1/ε`, so the
+//! line search keeps almost nothing of it. Along that step the impulses move while the
+//! velocities hardly do: the phase then makes a **pivot** instead (at most
+//! [`NewtonSettings::pivots`] per attempt), a ratio test of a primal active-set method. It
+//! follows the step to the first stuck row `k` of a closed contact whose impulse reaches an
+//! edge `r_k = ±μ_k r_n` that opposes the row's velocity, stops there, and keeps that row on
+//! that edge (sliding or rolling) for the rest of the attempt. Each pivot removes one
+//! redundant velocity condition; the rows chosen are those the solution needs to slip at
+//! velocities too small (1e-7 of the packing's) for the Alart–Curnier rule to see.
+//!
 //! # Capped contacts
 //!
 //! A problem with normal-impulse caps (yielding walls) is solved by an outer active set on the
@@ -93,7 +105,7 @@ pub mod kkt;
 use std::time::Instant;
 
 use crate::error::SettingsError;
-use crate::problem::{Ccp, Operator, R, T};
+use crate::problem::{Ccp, N, Operator, R, T};
 use crate::registry::{SolverSettings, settings_basics, unknown_modifier};
 use crate::residual::residuals;
 use crate::status::Status;
@@ -154,6 +166,15 @@ pub struct NewtonSettings {
     /// time; the torture classes lose 7 of 880. Larger κ gains more on packings (98/100,
     /// 59/60 at 1e5) and loses more on the badly scaled torture class.
     pub ac_weight: f64,
+    /// Pivots per active-set attempt (0: none; modifier `nopivot`). Where the active-set
+    /// phase's line search keeps less than a tenth of a step, the piece was inconsistent (stuck
+    /// rows that over-determine the velocities of a driven hyperstatic packing) and the step
+    /// runs along a self-stress; a pivot follows it only until the first stuck row whose
+    /// motion opposes the bound reaches that bound, and keeps that row on its edge for the
+    /// rest of the attempt (`notes/newton.md`, "Pivots of the active-set phase"). Measured:
+    /// 97 → 99 of 100 recorded kneading solves at 1e-10, and the N = 1000 kneading segment's
+    /// reference run 5 → 0 of 30 steps short, in half the time.
+    pub pivots: usize,
 }
 
 impl Default for NewtonSettings {
@@ -172,6 +193,7 @@ impl Default for NewtonSettings {
             fallback: true,
             fallback_above: 0.0,
             ac_weight: 1e3,
+            pivots: 30,
         }
     }
 }
@@ -442,6 +464,9 @@ impl Work<'_> {
 /// Relative residual at which GMRES stops before its iteration cap.
 const GMRES_TOL: f64 = 1e-10;
 
+/// A pivot replaces the line search's step when that keeps less than this fraction.
+const PIVOT_BELOW: f64 = 0.1;
+
 /// GMRES iterations per active-set Newton step.
 const POLISH_GMRES: usize = 8;
 
@@ -485,7 +510,14 @@ impl SolverSettings for NewtonSettings {
             "cold" => self.warm_start = false,
             "face" => self.face_form = true,
             "nofallback" => self.fallback = false,
-            _ => return Err(unknown_modifier(m, "newton", "cold, face, nofallback")),
+            "nopivot" => self.pivots = 0,
+            _ => {
+                return Err(unknown_modifier(
+                    m,
+                    "newton",
+                    "cold, face, nofallback, nopivot",
+                ));
+            }
         }
         Ok(())
     }
@@ -499,6 +531,9 @@ impl SolverSettings for NewtonSettings {
         }
         if !self.fallback {
             m.push("nofallback".into());
+        }
+        if self.pivots == 0 {
+            m.push("nopivot".into());
         }
         m
     }
@@ -1174,6 +1209,10 @@ fn polish(
     w.kkt.dual_residual(&vec![0.0; nm], &vec![0.0; nf], &mut mv);
     let mut theta = ac_merit(w, &rr, &u);
     let mut fails = 0;
+    // Rows forced onto an edge by a pivot (`+1`: the impulse on its upper bound, `-1`: lower;
+    // per contact, rows t and r).
+    let mut force = vec![[0i8; 2]; nc];
+    let mut pivots = 0;
     for _ in 0..s.polish_iterations {
         // The piece at the current point: active faces and the signed slip coefficients
         // (μ σ_t, μ_R σ_r) of the slipping rows of closed contacts (all rows of open ones).
@@ -1203,6 +1242,25 @@ fn polish(
                     0.0
                 },
             ];
+        }
+        for a in 0..nc {
+            let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
+            if !active[lo..hi].iter().any(|&x| x) {
+                continue;
+            }
+            let law = &w.p.laws[a];
+            for (j, k, mu) in [(0, T, law.mu), (1, R, law.mu_r)] {
+                let sgn = force[a][j];
+                if sgn == 0 {
+                    continue;
+                }
+                for f in lo..hi {
+                    if w.kkt.rays[a].rays[f - lo][k] * f64::from(sgn) <= 0.0 {
+                        active[f] = false;
+                    }
+                }
+                slip[a][j] = -mu * f64::from(sgn);
+            }
         }
         if factored_for.as_ref() != Some(&active) {
             if w.factorizations >= s.max_iter {
@@ -1279,6 +1337,72 @@ fn polish(
                 break;
             }
             tt *= if tt > 0.2 { 0.5 } else { 0.1 };
+        }
+        // A wrong piece of a hyperstatic packing: its equations are inconsistent and the step
+        // runs along a self-stress (impulses ~ 1/ε, velocities hardly moving). Follow it only to
+        // the first stuck row that it brings to its bound, and put that row on its edge: one
+        // pivot of a primal active-set method.
+        if best_t < PIVOT_BELOW && pivots < s.pivots {
+            let mut tstar = 1.0;
+            let mut pick = None;
+            for a in 0..nc {
+                let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
+                if !active[lo..hi].iter().any(|&x| x) {
+                    continue;
+                }
+                let law = &w.p.laws[a];
+                let (r0, dr) = (rr[a], rd_imp[a]);
+                for (j, k, mu) in [(0, T, law.mu), (1, R, law.mu_r)] {
+                    if !(law.rows.has(k) && mu > 0.0) || force[a][j] != 0 {
+                        continue;
+                    }
+                    let ray = |f: usize| w.kkt.rays[a].rays[f - lo][k];
+                    let stuck = (lo..hi).any(|f| active[f] && ray(f) > 0.0)
+                        && (lo..hi).any(|f| active[f] && ray(f) < 0.0);
+                    if !stuck {
+                        continue;
+                    }
+                    for sgn in [1i8, -1] {
+                        let sg = f64::from(sgn);
+                        // The edge must oppose the row's motion.
+                        if !(u[a][k] * sg < 0.0) {
+                            continue;
+                        }
+                        let f0 = mu * r0[N] - sg * r0[k];
+                        let f1 = mu * dr[N] - sg * dr[k];
+                        if f1 < 0.0 && f0 >= 0.0 && f0 < -f1 * tstar {
+                            tstar = f0 / -f1;
+                            pick = Some((a, j, sgn));
+                        }
+                    }
+                }
+            }
+            if let Some((a, j, sgn)) = pick {
+                pivots += 1;
+                force[a][j] = sgn;
+                for (xi, di) in x.iter_mut().zip(&d) {
+                    *xi += tstar * di;
+                }
+                for b in 0..nc {
+                    for k in 0..3 {
+                        rr[b][k] += tstar * rd_imp[b][k];
+                        u[b][k] += tstar * ud[b][k];
+                    }
+                }
+                theta = ac_merit(w, &rr, &u);
+                let res = residuals(w.p, &rr);
+                let measure = res.exact.max(res.exact_max);
+                let sane = infeasible::max_abs(&rr) <= limit;
+                if sane && measure < *best {
+                    *best = measure;
+                    r.copy_from_slice(&rr);
+                    info.solver_residual = measure;
+                }
+                if sane && measure <= s.tol {
+                    return Ok(PolishOutcome::Converged(rr));
+                }
+                continue;
+            }
         }
         if best_t == 0.0 {
             fails += 1;
