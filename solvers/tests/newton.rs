@@ -602,3 +602,39 @@ fn the_nopivot_modifier_switches_the_pivots_off() {
     let default: SolverSpec = "newton".parse().expect("newton");
     assert!(matches!(default, SolverSpec::Newton(s) if s.pivots > 0));
 }
+
+/// A traced solve records every iterate and returns the same bits as an untraced one; a
+/// converged solve's last recorded iterate is within the tolerance.
+#[test]
+fn the_residual_history_is_recorded_without_changing_the_solve() {
+    use ccp_solvers::newton::Phase;
+    let p = random_ccp(7, RandomCcpOptions::packing(8, 8));
+    let mut plain = vec![[0.0; 3]; p.len()];
+    let mut traced = plain.clone();
+    let a = solve(tight(), &p, &mut plain);
+    let mut newton = Newton::traced(tight());
+    let b = newton.solve(&p, &mut traced).expect("valid problem");
+    assert_eq!(a.status, b.status);
+    assert_eq!(plain, traced, "tracing changed the iterates");
+    let trace = newton.trace.expect("a traced solver keeps its trace");
+    assert!(trace.len() >= 2, "{} points", trace.len());
+    assert_eq!(trace[0].phase, Phase::Start);
+    assert!(
+        trace
+            .iter()
+            .all(|t| t.residual.is_finite() && t.residual >= 0.0)
+    );
+    assert!(
+        trace
+            .windows(2)
+            .all(|w| w[0].attempt < w[1].attempt || w[0].factorizations <= w[1].factorizations)
+    );
+    if b.status.is_converged() {
+        assert!(
+            trace.last().unwrap().residual <= 1e-12,
+            "{:?}",
+            trace.last()
+        );
+    }
+    assert!(Newton::new(tight()).trace.is_none());
+}

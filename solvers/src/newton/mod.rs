@@ -267,13 +267,72 @@ impl NewtonSettings {
 pub struct Newton {
     /// Settings.
     pub settings: NewtonSettings,
+    /// When `Some`, every solve appends its residual history here (one point per iterate of
+    /// either phase, every attempt; see [`TracePoint`]). `None` (the default) records nothing;
+    /// the iterates are the same either way.
+    pub trace: Option<Vec<TracePoint>>,
+    /// The attempt being solved (for the trace).
+    attempt: usize,
 }
 
 impl Newton {
     /// A solver with these settings.
     pub fn new(settings: NewtonSettings) -> Self {
-        Newton { settings }
+        Newton {
+            settings,
+            trace: None,
+            attempt: 0,
+        }
     }
+
+    /// A solver with these settings that records its residual history ([`Newton::trace`]).
+    pub fn traced(settings: NewtonSettings) -> Self {
+        Newton {
+            trace: Some(Vec::new()),
+            ..Newton::new(settings)
+        }
+    }
+}
+
+/// The phase that produced an iterate of the residual history.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// The starting point (the warm start pushed into the interior).
+    Start,
+    /// An interior-point step with the lagged shift.
+    Interior,
+    /// An interior-point step with the exact shift and its derivative.
+    ExactShift,
+    /// An active-set Newton step.
+    ActiveSet,
+    /// A pivot of the active-set phase.
+    Pivot,
+}
+
+impl Phase {
+    /// Lower-case name (CSV files, legends).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Start => "start",
+            Phase::Interior => "interior",
+            Phase::ExactShift => "exact-shift",
+            Phase::ActiveSet => "active-set",
+            Phase::Pivot => "pivot",
+        }
+    }
+}
+
+/// One iterate of a solve's residual history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TracePoint {
+    /// Attempt: 0 the configured one, then the fallback attempts in their order.
+    pub attempt: usize,
+    /// Numeric factorisations of this attempt so far.
+    pub factorizations: usize,
+    /// The phase that produced the iterate.
+    pub phase: Phase,
+    /// The shared residual `max(exact, exact_max)` of the iterate ([`crate::residual`]).
+    pub residual: f64,
 }
 
 /// Whether the face form of a Jacobian-form problem stays sparse: its block pattern has
@@ -368,9 +427,25 @@ struct Work<'a> {
     factorizations: usize,
     solves: usize,
     t_factor: f64,
+    /// The residual history, when the solver records one.
+    trace: Option<Vec<TracePoint>>,
+    attempt: usize,
 }
 
 impl Work<'_> {
+    /// Append an iterate to the residual history (if one is recorded).
+    fn record(&mut self, phase: Phase, residual: f64) {
+        let (attempt, factorizations) = (self.attempt, self.factorizations);
+        if let Some(t) = self.trace.as_mut() {
+            t.push(TracePoint {
+                attempt,
+                factorizations,
+                phase,
+                residual,
+            });
+        }
+    }
+
     fn impulses(&self, lambda: &[f64]) -> Vec<[f64; 3]> {
         (0..self.p.len())
             .map(|a| {
@@ -571,6 +646,7 @@ impl Newton {
         r: &mut [[f64; 3]],
     ) -> Result<SolveInfo, SolveError> {
         let start = Instant::now();
+        self.attempt = 0;
         let first = self.solve_attempt(p, r)?;
         if !self.settings.fallback
             || first.status.is_converged()
@@ -600,6 +676,7 @@ impl Newton {
         )];
         for (name, settings) in fallback_attempts(&configured, other_form) {
             self.settings = settings;
+            self.attempt += 1;
             let mut rr = best_r.clone();
             let outcome = self.solve_attempt(p, &mut rr);
             self.settings = configured.clone();
@@ -757,6 +834,8 @@ impl Newton {
             factorizations: 0,
             solves: 0,
             t_factor: 0.0,
+            trace: self.trace.take(),
+            attempt: self.attempt,
         };
 
         // Initial point: the warm start's multipliers and velocities, pushed into the interior.
@@ -847,6 +926,7 @@ impl Newton {
         let limit = BOUNDED * scale.max(infeasible::max_abs(r));
         let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
         let mut gmres_total = 0usize;
+        let mut last_phase = Phase::Start;
 
         'outer: loop {
             if done {
@@ -856,6 +936,7 @@ impl Newton {
             let rk = w.impulses(&x.lambda);
             let res = residuals(p, &rk);
             let measure = res.exact.max(res.exact_max);
+            w.record(last_phase, measure);
             // An iterate beyond the bound is no candidate, however small its residual (which is
             // relative to the impulses): measured on the hard case mass_ratio, an iterate with
             // impulses 1e9 times the warm start's passed tol 1e-10 and threw the bed apart.
@@ -1121,7 +1202,13 @@ impl Newton {
                 x.g[f] += alpha * dg[f];
             }
             u = w.velocities(&x);
+            last_phase = if exact {
+                Phase::ExactShift
+            } else {
+                Phase::Interior
+            };
         }
+        self.trace = w.trace.take();
         info.inner_iterations = w.factorizations;
         let (nnz, nl) = w.kkt.nnz();
         let prefix = if info.detail.is_empty() {
@@ -1392,6 +1479,7 @@ fn polish(
                 theta = ac_merit(w, &rr, &u);
                 let res = residuals(w.p, &rr);
                 let measure = res.exact.max(res.exact_max);
+                w.record(Phase::Pivot, measure);
                 let sane = infeasible::max_abs(&rr) <= limit;
                 if sane && measure < *best {
                     *best = measure;
@@ -1423,6 +1511,7 @@ fn polish(
         theta = best_th;
         let res = residuals(w.p, &rr);
         let measure = res.exact.max(res.exact_max);
+        w.record(Phase::ActiveSet, measure);
         let sane = infeasible::max_abs(&rr) <= limit;
         if sane && measure < *best {
             *best = measure;
