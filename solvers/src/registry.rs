@@ -235,7 +235,13 @@ pub const SOLVERS: &[Entry] = &[
     Entry {
         spec: || SolverSpec::Newton(NewtonSettings::default()),
         about: "Newton on the exact law (interior point, then active-set Newton; sparse LDLt)",
-        variants: &["newton", "newton-cold", "newton-face", "newton-nofallback"],
+        variants: &[
+            "newton",
+            "newton-cold",
+            "newton-face",
+            "newton-nofallback",
+            "newton-nopivot",
+        ],
     },
     #[cfg(test)]
     Entry {
