@@ -1429,89 +1429,43 @@ fn polish(
         // runs along a self-stress (impulses ~ 1/ε, velocities hardly moving). Follow it only to
         // the first stuck row that it brings to its bound, and put that row on its edge: one
         // pivot of a primal active-set method.
+        let mut step = None;
         if best_t < PIVOT_BELOW && pivots < s.pivots {
-            let mut tstar = 1.0;
-            let mut pick = None;
-            for a in 0..nc {
-                let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
-                if !active[lo..hi].iter().any(|&x| x) {
-                    continue;
-                }
-                let law = &w.p.laws[a];
-                let (r0, dr) = (rr[a], rd_imp[a]);
-                for (j, k, mu) in [(0, T, law.mu), (1, R, law.mu_r)] {
-                    if !(law.rows.has(k) && mu > 0.0) || force[a][j] != 0 {
-                        continue;
-                    }
-                    let ray = |f: usize| w.kkt.rays[a].rays[f - lo][k];
-                    let stuck = (lo..hi).any(|f| active[f] && ray(f) > 0.0)
-                        && (lo..hi).any(|f| active[f] && ray(f) < 0.0);
-                    if !stuck {
-                        continue;
-                    }
-                    for sgn in [1i8, -1] {
-                        let sg = f64::from(sgn);
-                        // The edge must oppose the row's motion.
-                        if !(u[a][k] * sg < 0.0) {
-                            continue;
-                        }
-                        let f0 = mu * r0[N] - sg * r0[k];
-                        let f1 = mu * dr[N] - sg * dr[k];
-                        if f1 < 0.0 && f0 >= 0.0 && f0 < -f1 * tstar {
-                            tstar = f0 / -f1;
-                            pick = Some((a, j, sgn));
-                        }
-                    }
-                }
-            }
-            if let Some((a, j, sgn)) = pick {
+            let pick = first_row_at_its_edge(w, &active, &force, &rr, &rd_imp, &u);
+            if let Some((tstar, a, j, sgn)) = pick {
                 pivots += 1;
                 force[a][j] = sgn;
-                for (xi, di) in x.iter_mut().zip(&d) {
-                    *xi += tstar * di;
-                }
-                for b in 0..nc {
-                    for k in 0..3 {
-                        rr[b][k] += tstar * rd_imp[b][k];
-                        u[b][k] += tstar * ud[b][k];
-                    }
-                }
-                theta = ac_merit(w, &rr, &u);
-                let res = residuals(w.p, &rr);
-                let measure = res.exact.max(res.exact_max);
-                w.record(Phase::Pivot, measure);
-                let sane = infeasible::max_abs(&rr) <= limit;
-                if sane && measure < *best {
-                    *best = measure;
-                    r.copy_from_slice(&rr);
-                    info.solver_residual = measure;
-                }
-                if sane && measure <= s.tol {
-                    return Ok(PolishOutcome::Converged(rr));
+                step = Some((tstar, Phase::Pivot));
+            }
+        }
+        let (t, phase) = match step {
+            Some(st) => st,
+            None if best_t == 0.0 => {
+                fails += 1;
+                if fails >= 2 {
+                    return Ok(PolishOutcome::Failed);
                 }
                 continue;
             }
-        }
-        if best_t == 0.0 {
-            fails += 1;
-            if fails >= 2 {
-                return Ok(PolishOutcome::Failed);
-            }
-            continue;
-        }
+            None => (best_t, Phase::ActiveSet),
+        };
         for (xi, di) in x.iter_mut().zip(&d) {
-            *xi += best_t * di;
+            *xi += t * di;
         }
         for a in 0..nc {
             for k in 0..3 {
-                rr[a][k] += best_t * rd_imp[a][k];
-                u[a][k] += best_t * ud[a][k];
+                rr[a][k] += t * rd_imp[a][k];
+                u[a][k] += t * ud[a][k];
             }
         }
-        theta = best_th;
+        theta = if phase == Phase::Pivot {
+            ac_merit(w, &rr, &u)
+        } else {
+            best_th
+        };
         let res = residuals(w.p, &rr);
         let measure = res.exact.max(res.exact_max);
-        w.record(Phase::ActiveSet, measure);
+        w.record(phase, measure);
         let sane = infeasible::max_abs(&rr) <= limit;
         if sane && measure < *best {
             *best = measure;
@@ -1523,6 +1477,54 @@ fn polish(
         }
     }
     Ok(PolishOutcome::Failed)
+}
+
+/// The pivot's ratio test: along the impulse step `dr` from `r`, the first stuck friction row
+/// of a closed contact (both edges of the row active, not forced yet) whose impulse reaches the
+/// edge `r_k = ±μ_k r_n` that opposes its velocity `u_k`, within the full step. Returns the
+/// step length, the contact, the row (0: t, 1: r) and the edge's sign.
+fn first_row_at_its_edge(
+    w: &Work,
+    active: &[bool],
+    force: &[[i8; 2]],
+    r: &[[f64; 3]],
+    dr: &[[f64; 3]],
+    u: &[[f64; 3]],
+) -> Option<(f64, usize, usize, i8)> {
+    let mut tstar = 1.0;
+    let mut pick = None;
+    for a in 0..w.p.len() {
+        let (lo, hi) = (w.kkt.face_ptr[a], w.kkt.face_ptr[a + 1]);
+        if !active[lo..hi].iter().any(|&x| x) {
+            continue;
+        }
+        let law = &w.p.laws[a];
+        for (j, k, mu) in [(0, T, law.mu), (1, R, law.mu_r)] {
+            if !(law.rows.has(k) && mu > 0.0) || force[a][j] != 0 {
+                continue;
+            }
+            let ray = |f: usize| w.kkt.rays[a].rays[f - lo][k];
+            let stuck = (lo..hi).any(|f| active[f] && ray(f) > 0.0)
+                && (lo..hi).any(|f| active[f] && ray(f) < 0.0);
+            if !stuck {
+                continue;
+            }
+            for sgn in [1i8, -1] {
+                let sg = f64::from(sgn);
+                // The edge must oppose the row's motion.
+                if !(u[a][k] * sg < 0.0) {
+                    continue;
+                }
+                let f0 = mu * r[a][N] - sg * r[a][k];
+                let f1 = mu * dr[a][N] - sg * dr[a][k];
+                if f1 < 0.0 && f0 >= 0.0 && f0 < -f1 * tstar {
+                    tstar = f0 / -f1;
+                    pick = Some((tstar, a, j, sgn));
+                }
+            }
+        }
+    }
+    pick
 }
 
 #[cfg(test)]
