@@ -65,7 +65,9 @@
 //! edge `r_k = ±μ_k r_n` that opposes the row's velocity, stops there, and keeps that row on
 //! that edge (sliding or rolling) for the rest of the attempt. Each pivot removes one
 //! redundant velocity condition; the rows chosen are those the solution needs to slip at
-//! velocities too small (1e-7 of the packing's) for the Alart–Curnier rule to see.
+//! velocities too small (1e-7 of the packing's) for the Alart–Curnier rule to see. Only solves
+//! with `tol` < 1e-7 pivot: at looser tolerances the phase stops on other wrong pieces, where
+//! pivots walk (measured: `notes/newton.md`).
 //!
 //! # Capped contacts
 //!
@@ -166,7 +168,8 @@ pub struct NewtonSettings {
     /// time; the torture classes lose 7 of 880. Larger κ gains more on packings (98/100,
     /// 59/60 at 1e5) and loses more on the badly scaled torture class.
     pub ac_weight: f64,
-    /// Pivots per active-set attempt (0: none; modifier `nopivot`). Where the active-set
+    /// Pivots per active-set attempt (0: none; modifier `nopivot`), in solves with `tol` below
+    /// 1e-7 (`PIVOT_TOL`; looser solves make none). Where the active-set
     /// phase's line search keeps less than a tenth of a step, the piece was inconsistent (stuck
     /// rows that over-determine the velocities of a driven hyperstatic packing) and the step
     /// runs along a self-stress; a pivot follows it only until the first stuck row whose
@@ -538,6 +541,14 @@ impl Work<'_> {
 
 /// Relative residual at which GMRES stops before its iteration cap.
 const GMRES_TOL: f64 = 1e-10;
+
+/// Pivots are made only in solves whose tolerance is below this. The stall they remove is at
+/// 1e-10 … 1e-8 (rows rolling at 1e-7 of the packing's velocities, invisible to the
+/// Alart–Curnier rule); at looser tolerances the phase stops on other wrong pieces, where
+/// pivots only walk and spend the budget. Measured (`notes/newton.md`, "Pivots of the
+/// active-set phase"): at tol 1e-6 a kneading period (N = 200, DLA) had 40 steps short with
+/// pivots against 11 without; at 1e-8 the 100 recorded solves converge 100 against 99.
+const PIVOT_TOL: f64 = 1e-7;
 
 /// A pivot replaces the line search's step when that keeps less than this fraction.
 const PIVOT_BELOW: f64 = 0.1;
@@ -1430,7 +1441,7 @@ fn polish(
         // the first stuck row that it brings to its bound, and put that row on its edge: one
         // pivot of a primal active-set method.
         let mut step = None;
-        if best_t < PIVOT_BELOW && pivots < s.pivots {
+        if best_t < PIVOT_BELOW && pivots < s.pivots && s.tol < PIVOT_TOL {
             let pick = first_row_at_its_edge(w, &active, &force, &rr, &rd_imp, &u);
             if let Some((tstar, a, j, sgn)) = pick {
                 pivots += 1;
