@@ -1,7 +1,14 @@
 #!/usr/bin/env python3
 """The change of the period averages S and D between two experiments that differ in dt only.
 
-Usage: python3 notes/scripts/dt_change.py COARSE_DIR FINE_DIR [MORE_FINE_DIRS...]
+Usage: python3 notes/scripts/dt_change.py COARSE FINE [MORE_FINE...]
+       python3 notes/scripts/dt_change.py --save TABLE.csv LABEL DIR...
+
+Each of COARSE, FINE is an experiment directory, or `TABLE.csv:LABEL`: the rows of that label
+in a table written by `--save` (per-run S and D of finished runs, so that a study computed over
+several machines or sessions keeps its finished runs in the repository: `notes/data/`).
+`--save` appends the finished runs of the DIRs under LABEL, replacing rows of the same label and
+run id.
 
 Runs are matched by id (`ballistic-nu0.63-r004`, ...) over COARSE_DIR/runs and the FINE dirs
 (several fine dirs hold parts of one experiment, e.g. computed with `--runs`); only runs present
@@ -36,6 +43,12 @@ def run_means(series):
 def finished(dirs):
     out = {}
     for base in dirs:
+        if ".csv:" in base:
+            table, label = base.rsplit(":", 1)
+            for r in csv.DictReader(open(table)):
+                if r["label"] == label:
+                    out[r["run"]] = (float(r["S"]), float(r["D"]))
+            continue
         root = os.path.join(base, "runs")
         for rid in sorted(os.listdir(root)):
             if os.path.isfile(os.path.join(root, rid, "run.toml")):
@@ -46,6 +59,19 @@ def finished(dirs):
 def se(v):
     return st.stdev(v) / len(v) ** 0.5
 
+
+if sys.argv[1] == "--save":
+    table, label = sys.argv[2], sys.argv[3]
+    new = finished(sys.argv[4:])
+    rows = list(csv.DictReader(open(table))) if os.path.isfile(table) else []
+    rows = [r for r in rows if not (r["label"] == label and r["run"] in new)]
+    rows += [{"label": label, "run": k, "S": repr(v[0]), "D": repr(v[1])} for k, v in sorted(new.items())]
+    with open(table, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["label", "run", "S", "D"])
+        w.writeheader()
+        w.writerows(rows)
+    print(f"{len(new)} runs of {label} -> {table} ({len(rows)} rows)")
+    sys.exit(0)
 
 coarse = finished([sys.argv[1]])
 fine = finished(sys.argv[2:])
