@@ -1,10 +1,10 @@
 //! Residual against factorisations of Newton solves: the figure of `notes/newton.md`, "Residual
 //! histories".
 //!
-//! `cargo run --release --example newton_trace -- OUT_STEM [--tol T] FILE.ccp ...`
+//! `cargo run --release --example newton_trace -- OUT_STEM [--tol T] [--hybrid] FILE.ccp ...`
 //!
-//! Each problem file is solved once by `newton` (default settings, tolerance `T`, default
-//! 1e-10) from the warm start named in its `meta warm_start` line (zero without one), with
+//! Each problem file is solved once by `newton` (default settings, or `newton-hybrid`'s with
+//! `--hybrid`; tolerance `T`, default 1e-10) from the warm start named in its `meta warm_start` line (zero without one), with
 //! the solver's residual history recorded (`Newton::traced`). Writes `OUT_STEM.csv` (problem,
 //! attempt, factorisations counted over the attempts, phase, residual) and `OUT_STEM.svg` /
 //! `.png`: the shared residual `max(exact, exact_max)` of every iterate against the
@@ -44,16 +44,21 @@ fn cumulative(trace: &[TracePoint]) -> Vec<(usize, Phase, f64)> {
 
 const FLOOR: f64 = 1e-17;
 
-fn solve(path: &Path, tol: f64) -> Result<Curve, String> {
+fn solve(path: &Path, tol: f64, hybrid: bool) -> Result<Curve, String> {
     let (p, meta, _) = read_problem_file(path, None).map_err(|e| e.to_string())?;
     let mut r = match meta.extra.iter().find(|(k, _)| k == "warm_start") {
         Some((_, f)) => read_warm(&path.with_file_name(f), p.len()).map_err(|e| e.to_string())?,
         None => vec![[0.0; 3]; p.len()],
     };
-    let mut newton = Newton::traced(NewtonSettings {
+    let mut settings = NewtonSettings {
         tol,
         ..NewtonSettings::default()
-    });
+    };
+    if hybrid {
+        settings.presolve_tol = ccp_solvers::newton::HYBRID_PRESOLVE_TOL;
+        settings.start_polish = ccp_solvers::newton::HYBRID_START_POLISH;
+    }
+    let mut newton = Newton::traced(settings);
     let info = newton.solve(&p, &mut r).map_err(|e| e.to_string())?;
     let name = path
         .file_stem()
@@ -161,7 +166,7 @@ where
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: newton_trace OUT_STEM [--tol T] FILE.ccp ...";
+    let usage = "usage: newton_trace OUT_STEM [--tol T] [--hybrid] FILE.ccp ...";
     if args.is_empty() {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -178,13 +183,17 @@ fn main() {
         };
         args.drain(..2);
     }
+    let hybrid = args.first().map(String::as_str) == Some("--hybrid");
+    if hybrid {
+        args.remove(0);
+    }
     if args.is_empty() {
         eprintln!("{usage}");
         std::process::exit(2);
     }
     let mut curves = Vec::new();
     for f in &args {
-        match solve(Path::new(f), tol) {
+        match solve(Path::new(f), tol, hybrid) {
             Ok(c) => curves.push(c),
             Err(e) => {
                 eprintln!("newton_trace: {f}: {e}");

@@ -9,7 +9,8 @@
 //! A `step_N.warm.csv` beside each problem is used as the warm start when present. Environment:
 //! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `TOL=T` (Newton's
 //! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts), `FB_ABOVE=X` (`fallback_above`),
-//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL`, `AC_WEIGHT` (the settings of those names),
+//! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL`, `AC_WEIGHT`,
+//! `PRESOLVE` (`presolve_tol`), `START_POLISH` (the settings of those names),
 //! `WORST` (print Newton's six contacts with the largest exact-law error), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
@@ -67,6 +68,12 @@ fn main() {
     if let Ok(m) = std::env::var("AC_WEIGHT") {
         newton.ac_weight = m.parse().expect("AC_WEIGHT: a number");
     }
+    if let Ok(m) = std::env::var("PRESOLVE") {
+        newton.presolve_tol = m.parse().expect("PRESOLVE: a number");
+    }
+    if let Ok(m) = std::env::var("START_POLISH") {
+        newton.start_polish = m.parse().expect("START_POLISH: a count");
+    }
     if let Ok(m) = std::env::var("PROXIMAL") {
         newton.proximal = m.parse().expect("PROXIMAL: a number");
     }
@@ -92,8 +99,8 @@ fn main() {
             let i = c.solve(&p, &mut r0).unwrap();
             let res = residuals(&p, &r0);
             println!(
-                "nsgs start: {} {} exact {:.2e} max {:.2e}",
-                i.status, i.inner_iterations, res.exact, res.exact_max
+                "nsgs start: {} {} exact {:.2e} max {:.2e} t={:.4}",
+                i.status, i.inner_iterations, res.exact, res.exact_max, i.time_s
             );
         }
         if std::env::var("FROM_CLARABEL").is_ok() {

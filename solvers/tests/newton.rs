@@ -26,6 +26,24 @@ fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
     (0..3).all(|k| (a[k] - b[k]).abs() <= tol * (1.0 + b[k].abs()))
 }
 
+/// A recorded kneading step of `tests/data/DIR/` with the warm start it was recorded with.
+fn recorded_step(dir: &str, name: &str) -> (Ccp, Vec<[f64; 3]>) {
+    use ccp_solvers::io::read_problem_file;
+    let dir = format!("{}/tests/data/{dir}", env!("CARGO_MANIFEST_DIR"));
+    let (p, _, _) = read_problem_file(format!("{dir}/{name}.ccp"), None).expect("fixture");
+    let text = std::fs::read_to_string(format!("{dir}/{name}.warm.csv")).expect("warm");
+    let warm: Vec<[f64; 3]> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    assert_eq!(warm.len(), p.len());
+    (p, warm)
+}
+
 #[test]
 fn disc_on_a_floor_has_the_analytic_impulses() {
     let cases: [(&str, [f64; 3], ContactLaw, [f64; 3]); 4] = [
@@ -260,7 +278,28 @@ fn an_unconverged_solve_returns_nothing_worse_than_its_start() {
 #[test]
 fn bad_settings_are_refused_with_the_field_named() {
     let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0), 0.0);
-    let bad: [(&str, NewtonSettings); 10] = [
+    let bad: [(&str, NewtonSettings); 13] = [
+        (
+            "presolve_tol",
+            NewtonSettings {
+                presolve_tol: -1e-4,
+                ..Default::default()
+            },
+        ),
+        (
+            "presolve_tol",
+            NewtonSettings {
+                presolve_tol: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "presolve_sweeps",
+            NewtonSettings {
+                presolve_sweeps: 0,
+                ..Default::default()
+            },
+        ),
         (
             "ac_weight",
             NewtonSettings {
@@ -556,19 +595,7 @@ fn the_nofallback_modifier_switches_the_attempts_off() {
 /// 300).
 #[test]
 fn pivots_finish_a_kneading_step_where_the_active_set_phase_stalls() {
-    use ccp_solvers::io::read_problem_file;
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/kneading");
-    let (p, _, _) = read_problem_file(format!("{dir}/step_00000340.ccp"), None).expect("fixture");
-    let text = std::fs::read_to_string(format!("{dir}/step_00000340.warm.csv")).expect("warm");
-    let warm: Vec<[f64; 3]> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect();
-    assert_eq!(warm.len(), p.len());
+    let (p, warm) = recorded_step("kneading", "step_00000340");
     let run = |pivots: usize| {
         let mut r = warm.clone();
         let info = solve(
@@ -589,6 +616,81 @@ fn pivots_finish_a_kneading_step_where_the_active_set_phase_stalls() {
     assert!(
         !without.is_converged() && m_without > 1e-9,
         "without pivots: {without:?} {m_without:.2e} (the fixture no longer needs them)"
+    );
+}
+
+/// A step of the N = 200, ν = 0.63 kneading at dt 4e-5 (the dt study of issue 14; step 74 of
+/// `kneader record --init COMPACTED --skip 60 --steps 20 --every 1 --dt 4e-5 --solver newton
+/// --tol 1e-5`) on which `newton` at tol 1e-5 stalls at 1.1e-5 in its configured attempt and
+/// converges only in a fallback attempt, while from NSGS's presolved start (`newton-hybrid`)
+/// the interior point converges within the first attempt (measured: 110 against 16
+/// factorisations). Both must converge, judged by the shared residual recomputed here; the
+/// hybrid is deterministic and says what its presolve did.
+#[test]
+fn the_hybrid_presolve_spares_a_fallback_at_moderate_tolerance() {
+    use ccp_solvers::newton::{HYBRID_PRESOLVE_TOL, HYBRID_START_POLISH};
+    let (p, warm) = recorded_step("kneading_dt4e-5", "step_00000074");
+    let tol = 1e-5;
+    let run = |hybrid: bool| {
+        let mut s = NewtonSettings {
+            tol,
+            ..Default::default()
+        };
+        if hybrid {
+            s.presolve_tol = HYBRID_PRESOLVE_TOL;
+            s.start_polish = HYBRID_START_POLISH;
+        }
+        let mut r = warm.clone();
+        let info = solve(s, &p, &mut r);
+        let res = residuals(&p, &r);
+        (info, res.exact.max(res.exact_max), r)
+    };
+    let (plain, m_plain, _) = run(false);
+    let (hybrid, m_hybrid, r_hybrid) = run(true);
+    assert_eq!(plain.status, Status::Converged, "newton: {m_plain:.2e}");
+    assert!(m_plain <= tol, "newton: {m_plain:.2e}");
+    assert_eq!(hybrid.status, Status::Converged, "hybrid: {m_hybrid:.2e}");
+    assert!(m_hybrid <= tol, "hybrid: {m_hybrid:.2e}");
+    assert!(
+        plain.detail.contains("fallbacks"),
+        "newton no longer needs a fallback here (the fixture's point): {}",
+        plain.detail
+    );
+    assert!(
+        !hybrid.detail.contains("fallbacks") && hybrid.detail.contains("presolve: nsgs"),
+        "hybrid: {}",
+        hybrid.detail
+    );
+    assert!(
+        hybrid.inner_iterations < plain.inner_iterations,
+        "hybrid {} against newton {} factorisations",
+        hybrid.inner_iterations,
+        plain.inner_iterations
+    );
+    let (_, _, again) = run(true);
+    assert!(
+        again
+            .iter()
+            .flatten()
+            .zip(r_hybrid.iter().flatten())
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "the hybrid is not deterministic"
+    );
+}
+
+/// `newton-hybrid` sets the presolve and the start polish, and says so in its label; the
+/// default has neither.
+#[test]
+fn the_hybrid_modifier_sets_the_presolve_and_the_start_polish() {
+    use ccp_solvers::newton::{HYBRID_PRESOLVE_TOL, HYBRID_START_POLISH};
+    use ccp_solvers::registry::SolverSpec;
+    let spec: SolverSpec = "newton-hybrid".parse().expect("a registered variant");
+    assert_eq!(spec.label(), "newton-hybrid");
+    assert!(matches!(spec, SolverSpec::Newton(s)
+        if s.presolve_tol == HYBRID_PRESOLVE_TOL && s.start_polish == HYBRID_START_POLISH));
+    let default: SolverSpec = "newton".parse().expect("newton");
+    assert!(
+        matches!(default, SolverSpec::Newton(s) if s.presolve_tol == 0.0 && s.start_polish == 0)
     );
 }
 

@@ -178,6 +178,19 @@ pub struct NewtonSettings {
     /// 97 → 99 of 100 recorded kneading solves at 1e-10, and the N = 1000 kneading segment's
     /// reference run 5 → 0 of 30 steps short, in half the time.
     pub pivots: usize,
+    /// Presolve (modifier `hybrid`; 0: none): before the first attempt, NSGS with focus sweeps
+    /// (`nsgs-f3`) from the start to this tolerance, at most `presolve_sweeps` sweeps; its
+    /// answer becomes the start when its shared residual is smaller. Dimensionless, the shared
+    /// measure.
+    pub presolve_tol: f64,
+    /// Sweep cap of the presolve.
+    pub presolve_sweeps: usize,
+    /// Active-set iterations tried from the start itself, before the interior point (0: none;
+    /// modifier `hybrid`: 8). From a presolved start the active-set phase finishes most
+    /// steady kneading steps in 1–8 factorisations, where the interior point, which cannot
+    /// use a good start, spends 20 (`notes/newton.md`, "The hybrid"); from a raw warm start
+    /// (the previous step's answer, residual 2e-4 … 0.1) it converges on none.
+    pub start_polish: usize,
 }
 
 impl Default for NewtonSettings {
@@ -197,6 +210,9 @@ impl Default for NewtonSettings {
             fallback_above: 0.0,
             ac_weight: 1e3,
             pivots: 30,
+            presolve_tol: 0.0,
+            presolve_sweeps: 1000,
+            start_polish: 0,
         }
     }
 }
@@ -204,7 +220,8 @@ impl Default for NewtonSettings {
 impl NewtonSettings {
     /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < proximal < 1`,
     /// `0 < exact_from ≤ 1`, `0 ≤ slip_tol < 1`, `gmres_iterations ≥ 1`, `0 < polish_after ≤ 1`,
-    /// `fallback_above` finite and ≥ 0, `polish_iterations ≥ 1`, `ac_weight` finite and > 0.
+    /// `fallback_above` finite and ≥ 0, `polish_iterations ≥ 1`, `ac_weight` finite and > 0,
+    /// `presolve_tol` finite and in [0, 1), `presolve_sweeps ≥ 1`.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name, value: String, why| Err(SettingsError::OutOfRange { name, value, why });
         if !(self.tol.is_finite() && self.tol > 0.0) {
@@ -254,6 +271,20 @@ impl NewtonSettings {
                 "must be finite and > 0",
             );
         }
+        if !(self.presolve_tol.is_finite() && self.presolve_tol >= 0.0 && self.presolve_tol < 1.0) {
+            return bad(
+                "presolve_tol",
+                self.presolve_tol.to_string(),
+                "must lie in [0, 1) (0: no presolve)",
+            );
+        }
+        if self.presolve_sweeps < 1 {
+            return bad(
+                "presolve_sweeps",
+                self.presolve_sweeps.to_string(),
+                "must be at least 1",
+            );
+        }
         if self.polish_iterations < 1 {
             return bad(
                 "polish_iterations",
@@ -300,7 +331,8 @@ impl Newton {
 /// The phase that produced an iterate of the residual history.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
-    /// The starting point (the warm start pushed into the interior).
+    /// The starting point: the warm start pushed into the interior; with a start polish
+    /// ([`NewtonSettings::start_polish`]) also, first, the (presolved) start itself.
     Start,
     /// An interior-point step with the lagged shift.
     Interior,
@@ -399,6 +431,14 @@ fn fallback_attempts(s: &NewtonSettings, other_form: bool) -> Vec<(&'static str,
     }
     out
 }
+
+/// The modifier `hybrid`: presolve to this tolerance ([`NewtonSettings::presolve_tol`]).
+/// Measured on 18 steady kneading steps (N = 250 and 1000, `notes/newton.md`, "The hybrid"):
+/// NSGS at 1e-4 leaves a start from which the active-set phase converges on most steps; at
+/// 3e-5 or 1e-5 the presolve's own sweeps cost more than the phase saves.
+pub const HYBRID_PRESOLVE_TOL: f64 = 1e-4;
+/// The modifier `hybrid`: [`NewtonSettings::start_polish`].
+pub const HYBRID_START_POLISH: usize = 8;
 
 /// An `exact_from` below any ratio μ/μ₀ an iteration reaches: the exact-shift phase never starts.
 const LAGGED_ONLY: f64 = 1e-300;
@@ -597,11 +637,15 @@ impl SolverSettings for NewtonSettings {
             "face" => self.face_form = true,
             "nofallback" => self.fallback = false,
             "nopivot" => self.pivots = 0,
+            "hybrid" => {
+                self.presolve_tol = HYBRID_PRESOLVE_TOL;
+                self.start_polish = HYBRID_START_POLISH;
+            }
             _ => {
                 return Err(unknown_modifier(
                     m,
                     "newton",
-                    "cold, face, nofallback, nopivot",
+                    "cold, face, nofallback, nopivot, hybrid",
                 ));
             }
         }
@@ -620,6 +664,9 @@ impl SolverSettings for NewtonSettings {
         }
         if self.pivots == 0 {
             m.push("nopivot".into());
+        }
+        if self.presolve_tol == HYBRID_PRESOLVE_TOL && self.start_polish == HYBRID_START_POLISH {
+            m.push("hybrid".into());
         }
         m
     }
@@ -763,6 +810,16 @@ impl Newton {
         let nc = p.len();
         p.start_impulses(r, s.warm_start)?;
         let mut info = SolveInfo::new(Status::MaxIterations);
+        let mut notes = Vec::new();
+        // Whether the start is one the active-set phase can finish from: a presolve that did
+        // not reach its tolerance within its sweeps leaves a step in transient motion, from
+        // which the phase converges too rarely to pay for itself.
+        let mut polish_start = s.start_polish > 0 && self.attempt == 0;
+        if self.attempt == 0 && s.presolve_tol > 0.0 && nc > 0 {
+            let (note, reached) = presolve(p, &s, r)?;
+            notes.push(note);
+            polish_start &= reached;
+        }
         if nc == 0 {
             info.status = Status::Converged;
             info.solver_residual = 0.0;
@@ -774,6 +831,7 @@ impl Newton {
         if res0.exact.max(res0.exact_max) <= s.tol {
             info.status = Status::Converged;
             info.solver_residual = res0.exact.max(res0.exact_max);
+            info.detail = notes.join("; ");
             info.time_s = start.elapsed().as_secs_f64();
             return Ok(info);
         }
@@ -865,6 +923,8 @@ impl Newton {
             w.kkt.velocities_of(&x.lambda, &mut x.v);
         }
         let mut u = w.velocities(&x);
+        // The start itself, for the active-set phase from it (before the interior push).
+        let start_point = polish_start.then(|| (x.clone(), u.clone()));
         // The start is a candidate too: `r` holds it, and an iterate replaces it only when its
         // residual is smaller (the interior point's first iterates, pushed into the interior,
         // are often far worse than a good warm start: measured 1.0e-10 -> 4.5e-2 on a stalled
@@ -872,7 +932,6 @@ impl Newton {
         let mut best = res0.exact.max(res0.exact_max);
         info.solver_residual = best;
         let mut polishes = 0;
-        let done = false;
         let mut c = vec![0.0; nf];
         w.constants(&u, &mut c);
         let mut lin = vec![0.0; nf];
@@ -938,6 +997,34 @@ impl Newton {
         let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
         let mut gmres_total = 0usize;
         let mut last_phase = Phase::Start;
+        // The active-set phase from the start ([`NewtonSettings::start_polish`]); the interior
+        // point only where it does not converge.
+        let mut done = false;
+        if let Some((x0, u0)) = start_point {
+            w.record(Phase::Start, best);
+            let sp = NewtonSettings {
+                polish_iterations: s.start_polish,
+                ..s.clone()
+            };
+
+            match polish(&mut w, &sp, &x0, &u0, limit, &mut best, r, &mut info) {
+                Ok(PolishOutcome::Converged(rr)) if infeasible::check(p, &zeros, &rr).is_none() => {
+                    r.copy_from_slice(&rr);
+                    info.status = Status::Converged;
+                    info.solver_residual = best;
+                    done = true;
+                    notes.push(format!(
+                        "start polish: converged in {} factorizations",
+                        w.factorizations
+                    ));
+                }
+                Ok(_) => notes.push(format!(
+                    "start polish: not converged in {} factorizations (best {best:.2e})",
+                    w.factorizations
+                )),
+                Err(e) => notes.push(format!("start polish: {e}")),
+            }
+        }
 
         'outer: loop {
             if done {
@@ -1222,6 +1309,11 @@ impl Newton {
         self.trace = w.trace.take();
         info.inner_iterations = w.factorizations;
         let (nnz, nl) = w.kkt.nnz();
+        if !notes.is_empty() {
+            notes.push(std::mem::take(&mut info.detail));
+            notes.retain(|n| !n.is_empty());
+            info.detail = notes.join("; ");
+        }
         let prefix = if info.detail.is_empty() {
             String::new()
         } else {
@@ -1272,6 +1364,36 @@ fn ac_merit(w: &Work, r: &[[f64; 3]], u: &[[f64; 3]]) -> f64 {
         th += phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2];
     }
     0.5 * th
+}
+
+/// The presolve ([`NewtonSettings::presolve_tol`]): NSGS with focus sweeps from `r`, kept
+/// when it lowers the shared residual. Returns a line for the solve's detail and whether it
+/// reached its tolerance.
+fn presolve(p: &Ccp, s: &NewtonSettings, r: &mut [[f64; 3]]) -> Result<(String, bool), SolveError> {
+    let before = residuals(p, r);
+    let before = before.exact.max(before.exact_max);
+    let mut rr = r.to_vec();
+    let mut nsgs = crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
+        tol: s.presolve_tol,
+        max_iter: s.presolve_sweeps,
+        focus: 3,
+        warm_start: true,
+        ..Default::default()
+    });
+    let info = nsgs.solve(p, &mut rr)?;
+    let after = residuals(p, &rr);
+    let after = after.exact.max(after.exact_max);
+    let kept = after.is_finite() && after < before && infeasible::max_abs(&rr).is_finite();
+    if kept {
+        r.copy_from_slice(&rr);
+    }
+    let note = format!(
+        "presolve: nsgs {} sweeps {} {before:.2e} -> {after:.2e}{}",
+        info.iterations,
+        info.status.as_str(),
+        if kept { "" } else { " (not kept)" }
+    );
+    Ok((note, kept && info.status.is_converged()))
 }
 
 /// The active-set phase from the iterate `x0` (see the module docs). Keeps the best impulses
