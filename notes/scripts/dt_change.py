@@ -60,6 +60,13 @@ def se(v):
     return st.stdev(v) / len(v) ** 0.5
 
 
+if len(sys.argv) < 3 or sys.argv[1] in ("-h", "--help") or (sys.argv[1] == "--save" and len(sys.argv) < 5):
+    print(__doc__.split("\n\n")[1], file=sys.stderr)
+    sys.exit(0 if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help") else 2)
+for a in sys.argv[1:]:
+    if a != "--save" and not a.endswith(".csv") and not (".csv:" in a or os.path.isdir(os.path.join(a, "runs"))):
+        sys.exit(f"dt_change.py: {a}: neither an experiment directory (no runs/) nor TABLE.csv:LABEL")
+
 if sys.argv[1] == "--save":
     table, label = sys.argv[2], sys.argv[3]
     new = finished(sys.argv[4:])
@@ -78,6 +85,8 @@ fine = finished(sys.argv[2:])
 ids = sorted(set(coarse) & set(fine))
 n_b = sum(i.startswith("ballistic") for i in ids)
 print(f"{len(ids)} runs in both ({n_b} ballistic, {len(ids) - n_b} dla)")
+if len(ids) < 2:
+    sys.exit(f"dt_change.py: {len(ids)} run(s) in both; a change with its standard error needs at least 2")
 for k, name in enumerate(["S", "D"]):
     a = [coarse[i][k] for i in ids]
     b = [fine[i][k] for i in ids]
