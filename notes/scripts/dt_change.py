@@ -63,8 +63,8 @@ def se(v):
 if len(sys.argv) < 3 or sys.argv[1] in ("-h", "--help") or (sys.argv[1] == "--save" and len(sys.argv) < 5):
     print(__doc__.split("\n\n")[1], file=sys.stderr)
     sys.exit(0 if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help") else 2)
-for a in sys.argv[1:]:
-    if a != "--save" and not a.endswith(".csv") and not (".csv:" in a or os.path.isdir(os.path.join(a, "runs"))):
+for a in sys.argv[4:] if sys.argv[1] == "--save" else sys.argv[1:]:
+    if not a.endswith(".csv") and not (".csv:" in a or os.path.isdir(os.path.join(a, "runs"))):
         sys.exit(f"dt_change.py: {a}: neither an experiment directory (no runs/) nor TABLE.csv:LABEL")
 
 if sys.argv[1] == "--save":
