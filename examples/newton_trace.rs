@@ -1,12 +1,12 @@
 //! Residual against factorisations of Newton solves: the figure of `notes/newton.md`, "Residual
 //! histories".
 //!
-//! `cargo run --release --example newton_trace -- OUT_STEM [--tol T] [--hybrid] FILE.ccp ...`
+//! `cargo run --release --example newton_trace -- OUT_STEM [--tol T] [--hybrid] [--flat K] FILE.ccp ...`
 //!
 //! Each problem file is solved once by `newton` (default settings, or `newton-hybrid`'s with
-//! `--hybrid`; tolerance `T`, default 1e-10) from the warm start named in its `meta warm_start` line (zero without one), with
-//! the solver's residual history recorded (`Newton::traced`). Writes `OUT_STEM.csv` (problem,
-//! attempt, factorisations counted over the attempts, phase, residual) and `OUT_STEM.svg` /
+//! `--hybrid`; tolerance `T`, default 1e-10; `--flat K` sets `flat_window`) from the warm start named in its `meta warm_start` line (zero without one), with
+//! the solver's residual history recorded (`Newton::traced`). Writes `OUT_STEM.csv` (problem, final
+//! status, attempt, factorisations counted over the attempts, phase, residual) and `OUT_STEM.svg` /
 //! `.png`: the shared residual `max(exact, exact_max)` of every iterate against the
 //! factorisations spent so far, one curve per problem, the active-set iterates as dots and the
 //! pivots as crosses; each fallback attempt continues its curve from where the last ended.
@@ -24,10 +24,11 @@ use std::path::{Path, PathBuf};
 struct Curve {
     name: String,
     status: String,
-    points: Vec<(usize, Phase, f64)>,
+    /// (attempt, factorisations over all attempts, phase, residual) per iterate.
+    points: Vec<(usize, usize, Phase, f64)>,
 }
 
-fn cumulative(trace: &[TracePoint]) -> Vec<(usize, Phase, f64)> {
+fn cumulative(trace: &[TracePoint]) -> Vec<(usize, usize, Phase, f64)> {
     let (mut offset, mut attempt, mut last) = (0, 0, 0);
     trace
         .iter()
@@ -37,28 +38,25 @@ fn cumulative(trace: &[TracePoint]) -> Vec<(usize, Phase, f64)> {
                 attempt = p.attempt;
             }
             last = p.factorizations;
-            (offset + p.factorizations, p.phase, p.residual.max(FLOOR))
+            (
+                p.attempt,
+                offset + p.factorizations,
+                p.phase,
+                p.residual.max(FLOOR),
+            )
         })
         .collect()
 }
 
 const FLOOR: f64 = 1e-17;
 
-fn solve(path: &Path, tol: f64, hybrid: bool) -> Result<Curve, String> {
+fn solve(path: &Path, settings: &NewtonSettings) -> Result<Curve, String> {
     let (p, meta, _) = read_problem_file(path, None).map_err(|e| e.to_string())?;
     let mut r = match meta.extra.iter().find(|(k, _)| k == "warm_start") {
         Some((_, f)) => read_warm(&path.with_file_name(f), p.len()).map_err(|e| e.to_string())?,
         None => vec![[0.0; 3]; p.len()],
     };
-    let mut settings = NewtonSettings {
-        tol,
-        ..NewtonSettings::default()
-    };
-    if hybrid {
-        settings.presolve_tol = ccp_solvers::newton::HYBRID_PRESOLVE_TOL;
-        settings.start_polish = ccp_solvers::newton::HYBRID_START_POLISH;
-    }
-    let mut newton = Newton::traced(settings);
+    let mut newton = Newton::traced(settings.clone());
     let info = newton.solve(&p, &mut r).map_err(|e| e.to_string())?;
     let name = path
         .file_stem()
@@ -85,18 +83,18 @@ where
     root.fill(&WHITE)?;
     let xmax = curves
         .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.0))
+        .flat_map(|c| c.points.iter().map(|p| p.1))
         .max()
         .unwrap_or(1)
         .max(1) as f64;
     let ymax = curves
         .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.2))
+        .flat_map(|c| c.points.iter().map(|p| p.3))
         .fold(tol, f64::max)
         * 3.0;
     let ymin = curves
         .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.2))
+        .flat_map(|c| c.points.iter().map(|p| p.3))
         .fold(tol, f64::min)
         / 3.0;
     let mut chart = ChartBuilder::on(&root)
@@ -136,7 +134,7 @@ where
         };
         chart
             .draw_series(LineSeries::new(
-                c.points.iter().map(|q| (q.0 as f64, q.2)),
+                c.points.iter().map(|q| (q.1 as f64, q.3)),
                 style,
             ))?
             .label(format!("{} ({})", c.name, c.status))
@@ -144,14 +142,14 @@ where
         chart.draw_series(
             c.points
                 .iter()
-                .filter(|q| q.1 == Phase::ActiveSet)
-                .map(|q| Circle::new((q.0 as f64, q.2), 3, style)),
+                .filter(|q| q.2 == Phase::ActiveSet)
+                .map(|q| Circle::new((q.1 as f64, q.3), 3, style)),
         )?;
         chart.draw_series(
             c.points
                 .iter()
-                .filter(|q| q.1 == Phase::Pivot)
-                .map(|q| Cross::new((q.0 as f64, q.2), 5, style)),
+                .filter(|q| q.2 == Phase::Pivot)
+                .map(|q| Cross::new((q.1 as f64, q.3), 5, style)),
         )?;
     }
     chart
@@ -166,34 +164,52 @@ where
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: newton_trace OUT_STEM [--tol T] [--hybrid] FILE.ccp ...";
+    let usage = "usage: newton_trace OUT_STEM [--tol T] [--hybrid] [--flat K] FILE.ccp ...";
     if args.is_empty() {
         eprintln!("{usage}");
         std::process::exit(2);
     }
     let stem = PathBuf::from(args.remove(0));
-    let mut tol = 1e-10;
-    if args.first().map(String::as_str) == Some("--tol") {
-        tol = match args.get(1).and_then(|t| t.parse::<f64>().ok()) {
-            Some(t) if t > 0.0 && t.is_finite() => t,
-            _ => {
-                eprintln!("newton_trace: --tol needs a finite number > 0");
-                std::process::exit(2);
+    let mut settings = NewtonSettings::default();
+    let fail = |msg: &str| -> ! {
+        eprintln!("newton_trace: {msg}");
+        std::process::exit(2);
+    };
+    while args.first().is_some_and(|a| a.starts_with("--")) {
+        let opt = args.remove(0);
+        match opt.as_str() {
+            "--hybrid" => {
+                settings.presolve_tol = ccp_solvers::newton::HYBRID_PRESOLVE_TOL;
+                settings.start_polish = ccp_solvers::newton::HYBRID_START_POLISH;
             }
-        };
-        args.drain(..2);
+            "--tol" => {
+                settings.tol = match args.first().and_then(|t| t.parse::<f64>().ok()) {
+                    Some(t) if t > 0.0 && t.is_finite() => t,
+                    _ => fail("--tol needs a finite number > 0"),
+                };
+                args.remove(0);
+            }
+            "--flat" => {
+                settings.flat_window = match args.first().and_then(|t| t.parse::<usize>().ok()) {
+                    Some(k) => k,
+                    None => fail("--flat needs a whole number of factorisations (0: off)"),
+                };
+                args.remove(0);
+            }
+            _ => fail(&format!("unknown option {opt}; {usage}")),
+        }
     }
-    let hybrid = args.first().map(String::as_str) == Some("--hybrid");
-    if hybrid {
-        args.remove(0);
+    if let Err(e) = settings.validate() {
+        fail(&e.to_string());
     }
+    let tol = settings.tol;
     if args.is_empty() {
         eprintln!("{usage}");
         std::process::exit(2);
     }
     let mut curves = Vec::new();
     for f in &args {
-        match solve(Path::new(f), tol, hybrid) {
+        match solve(Path::new(f), &settings) {
             Ok(c) => curves.push(c),
             Err(e) => {
                 eprintln!("newton_trace: {f}: {e}");
@@ -201,17 +217,18 @@ fn main() {
             }
         }
     }
-    let mut csv = String::from("problem,status,factorizations,phase,residual\n");
+    let mut csv = String::from("problem,status,attempt,factorizations,phase,residual\n");
     for c in &curves {
         for q in &c.points {
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{:e}",
+                "{},{},{},{},{},{:e}",
                 c.name,
                 c.status,
                 q.0,
-                q.1.as_str(),
-                q.2
+                q.1,
+                q.2.as_str(),
+                q.3
             );
         }
     }
@@ -239,12 +256,12 @@ fn main() {
         std::process::exit(1);
     }
     for c in &curves {
-        let last = c.points.last().map_or(f64::NAN, |q| q.2);
+        let last = c.points.last().map_or(f64::NAN, |q| q.3);
         println!(
             "{}: {} after {} factorisations, last iterate {:.2e}",
             c.name,
             c.status,
-            c.points.last().map_or(0, |q| q.0),
+            c.points.last().map_or(0, |q| q.1),
             last
         );
     }

@@ -25,19 +25,11 @@ fn warm(path: &str, n: usize) -> Vec<[f64; 3]> {
     let Some(stem) = path.strip_suffix(".ccp") else {
         return vec![[0.0; 3]; n];
     };
-    let Ok(text) = std::fs::read_to_string(format!("{stem}.warm.csv")) else {
+    let side = std::path::PathBuf::from(format!("{stem}.warm.csv"));
+    if !side.exists() {
         return vec![[0.0; 3]; n];
-    };
-    let r: Vec<[f64; 3]> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect();
-    assert_eq!(r.len(), n, "warm start length");
-    r
+    }
+    ccp_solvers::io::read_warm(&side, n).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn main() {

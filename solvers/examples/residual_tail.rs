@@ -18,15 +18,8 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     assert!(a.len() == 3, "usage: residual_tail PROBLEM.ccp WARM.csv");
     let (p, _m) = read_native_file(&a[1]).expect("problem file");
-    let warm = std::fs::read_to_string(&a[2]).expect("warm-start file");
-    let mut r: Vec<[f64; 3]> = warm
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect();
+    let mut r = ccp_solvers::io::read_warm(std::path::Path::new(&a[2]), p.len())
+        .unwrap_or_else(|e| panic!("{e}"));
     let q = p.q();
     let mut total = 0;
     for &k in &[10usize, 20, 50, 100, 200, 400, 800, 1600, 3200] {

@@ -241,6 +241,7 @@ pub const SOLVERS: &[Entry] = &[
             "newton-face",
             "newton-nofallback",
             "newton-nopivot",
+            "newton-noflat",
             "newton-hybrid",
         ],
     },

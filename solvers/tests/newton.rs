@@ -31,16 +31,8 @@ fn recorded_step(dir: &str, name: &str) -> (Ccp, Vec<[f64; 3]>) {
     use ccp_solvers::io::read_problem_file;
     let dir = format!("{}/tests/data/{dir}", env!("CARGO_MANIFEST_DIR"));
     let (p, _, _) = read_problem_file(format!("{dir}/{name}.ccp"), None).expect("fixture");
-    let text = std::fs::read_to_string(format!("{dir}/{name}.warm.csv")).expect("warm");
-    let warm: Vec<[f64; 3]> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect();
-    assert_eq!(warm.len(), p.len());
+    let warm = ccp_solvers::io::read_warm(format!("{dir}/{name}.warm.csv").as_ref(), p.len())
+        .expect("the fixture's warm start");
     (p, warm)
 }
 
@@ -278,7 +270,14 @@ fn an_unconverged_solve_returns_nothing_worse_than_its_start() {
 #[test]
 fn bad_settings_are_refused_with_the_field_named() {
     let p = disc_on_floor([0.0, -1.0, 0.0], ContactLaw::new(0.3, 0.0, 0.0), 0.0);
-    let bad: [(&str, NewtonSettings); 13] = [
+    let bad: [(&str, NewtonSettings); 14] = [
+        (
+            "flat_window",
+            NewtonSettings {
+                flat_window: 1,
+                ..Default::default()
+            },
+        ),
         (
             "presolve_tol",
             NewtonSettings {
@@ -563,7 +562,16 @@ fn fallback_attempts_converge_where_the_configured_solve_does_not() {
                 }
             }
             if fallback && info.detail.contains("fallbacks [") {
-                assert!(info.inner_iterations > 100, "{info:?}");
+                // The count is summed over the attempts: more than the last attempt's own
+                // (the detail's `factorizations=`; the configured attempt spent some too).
+                let last: usize = info
+                    .detail
+                    .rsplit("factorizations=")
+                    .next()
+                    .and_then(|t| t.split_whitespace().next())
+                    .and_then(|t| t.parse().ok())
+                    .expect("the detail names the last attempt's factorisations");
+                assert!(info.inner_iterations > last, "{info:?}");
             }
         }
     }
@@ -678,6 +686,54 @@ fn the_hybrid_presolve_spares_a_fallback_at_moderate_tolerance() {
     );
 }
 
+/// A flat exact-shift phase ends its attempt early: on the fixture step at tol 1e-5 the
+/// configured attempt's exact-shift phase sits at 1.3e-5 from its 24th factorisation to the end
+/// of its budget; with `flat_window` (default 8) it hands over to the fallback attempt after
+/// eight flat iterates, and the solve converges with fewer factorisations than without it.
+#[test]
+fn a_flat_exact_shift_phase_hands_over_to_the_fallback_early() {
+    let (p, warm) = recorded_step("kneading_dt4e-5", "step_00000074");
+    let tol = 1e-5;
+    let run = |flat_window: usize| {
+        let s = NewtonSettings {
+            tol,
+            flat_window,
+            ..Default::default()
+        };
+        let mut r = warm.clone();
+        let info = solve(s, &p, &mut r);
+        let res = residuals(&p, &r);
+        (info, res.exact.max(res.exact_max))
+    };
+    let (off, m_off) = run(0);
+    let (on, m_on) = run(NewtonSettings::default().flat_window);
+    for (name, info, m) in [("off", &off, m_off), ("on", &on, m_on)] {
+        assert_eq!(
+            info.status,
+            Status::Converged,
+            "{name}: {m:.2e} {}",
+            info.detail
+        );
+        assert!(m <= tol, "{name}: {m:.2e}");
+    }
+    assert!(
+        off.detail.contains("configured: max_iter"),
+        "without the window the configured attempt no longer spends its budget: {}",
+        off.detail
+    );
+    assert!(
+        on.detail.contains("configured: stalled"),
+        "the flat phase did not end the configured attempt: {}",
+        on.detail
+    );
+    assert!(
+        on.inner_iterations + 30 < off.inner_iterations,
+        "window {} against no window {} factorisations",
+        on.inner_iterations,
+        off.inner_iterations
+    );
+}
+
 /// `newton-hybrid` sets the presolve and the start polish, and says so in its label; the
 /// default has neither.
 #[test]
@@ -703,6 +759,17 @@ fn the_nopivot_modifier_switches_the_pivots_off() {
     assert!(matches!(spec, SolverSpec::Newton(s) if s.pivots == 0));
     let default: SolverSpec = "newton".parse().expect("newton");
     assert!(matches!(default, SolverSpec::Newton(s) if s.pivots > 0));
+}
+
+/// `newton-noflat` switches the flat-phase hand-over off, and says so in its label.
+#[test]
+fn the_noflat_modifier_switches_the_flat_window_off() {
+    use ccp_solvers::registry::SolverSpec;
+    let spec: SolverSpec = "newton-noflat".parse().expect("a registered variant");
+    assert_eq!(spec.label(), "newton-noflat");
+    assert!(matches!(spec, SolverSpec::Newton(s) if s.flat_window == 0));
+    let default: SolverSpec = "newton".parse().expect("newton");
+    assert!(matches!(default, SolverSpec::Newton(s) if s.flat_window >= 2));
 }
 
 /// A traced solve records every iterate and returns the same bits as an untraced one; a

@@ -24,7 +24,8 @@ pub enum CompareError {
     /// `--every 0`.
     #[error("--every must be at least 1 step")]
     Every,
-    /// A problem file could not be read or written (the solver crate's reader / writer).
+    /// A problem file or its warm-start sidecar could not be read or written (the solver
+    /// crate's reader / writer; the message names the file).
     #[error(transparent)]
     Problem(#[from] IoError),
     /// An output file could not be written.
@@ -47,54 +48,6 @@ pub enum CompareError {
         /// The reason.
         #[source]
         source: io::Error,
-    },
-    /// A warm-start sidecar does not start with its header.
-    #[error("{}: header is not 'contact,r_n,r_t,r_r'", .path.display())]
-    WarmHeader {
-        /// The sidecar.
-        path: PathBuf,
-    },
-    /// A warm-start line without 4 fields.
-    #[error("{}: line {line}: expected 4 fields, found {found}", .path.display())]
-    WarmFields {
-        /// The sidecar.
-        path: PathBuf,
-        /// Line number (1-based).
-        line: usize,
-        /// Fields found.
-        found: usize,
-    },
-    /// A warm-start line whose contact index is not the next one.
-    #[error("{}: line {line}: contact index '{index}' out of order (expected {expected})", .path.display())]
-    WarmOrder {
-        /// The sidecar.
-        path: PathBuf,
-        /// Line number (1-based).
-        line: usize,
-        /// The index field as written.
-        index: String,
-        /// The index expected.
-        expected: usize,
-    },
-    /// A warm-start impulse that is not a finite number.
-    #[error("{}: line {line}: '{value}' is not a finite number", .path.display())]
-    WarmNumber {
-        /// The sidecar.
-        path: PathBuf,
-        /// Line number (1-based).
-        line: usize,
-        /// The field as written.
-        value: String,
-    },
-    /// A warm-start sidecar with another number of contacts than its problem.
-    #[error("{}: {found} contacts, but the problem has {expected}", .path.display())]
-    WarmCount {
-        /// The sidecar.
-        path: PathBuf,
-        /// Contacts in the sidecar.
-        found: usize,
-        /// Contacts in the problem.
-        expected: usize,
     },
     /// `--problems` is not a directory.
     #[error("--problems {}: not a directory", .path.display())]

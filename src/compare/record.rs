@@ -157,68 +157,16 @@ pub fn capture(world: &World) -> Option<Captured> {
     })
 }
 
-/// Write a warm-start sidecar `contact,r_n,r_t,r_r`.
+/// Write a warm-start sidecar `contact,r_n,r_t,r_r` (format: [`ccp_solvers::io::warm`]),
+/// atomically.
 pub fn write_warm(path: &Path, r: &[[f64; 3]]) -> Result<()> {
-    let mut s = String::from("contact,r_n,r_t,r_r\n");
-    for (a, x) in r.iter().enumerate() {
-        let _ = writeln!(s, "{a},{:e},{:e},{:e}", x[0], x[1], x[2]);
-    }
-    crate::output::write_atomic(path, s.as_bytes())?;
+    crate::output::write_atomic(path, ccp_solvers::io::format_warm(r).as_bytes())?;
     Ok(())
 }
 
 /// Read a warm-start sidecar written by [`write_warm`]; `n` is the number of contacts expected.
 pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
-    let text = std::fs::read_to_string(path).map_err(|source| CompareError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut lines = text.lines();
-    if lines.next() != Some("contact,r_n,r_t,r_r") {
-        return Err(CompareError::WarmHeader {
-            path: path.to_path_buf(),
-        });
-    }
-    let mut r = Vec::with_capacity(n);
-    for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 4 {
-            return Err(CompareError::WarmFields {
-                path: path.to_path_buf(),
-                line: k + 2,
-                found: f.len(),
-            });
-        }
-        if f[0].parse::<usize>().ok() != Some(k) {
-            return Err(CompareError::WarmOrder {
-                path: path.to_path_buf(),
-                line: k + 2,
-                index: f[0].to_string(),
-                expected: k,
-            });
-        }
-        let mut x = [0.0; 3];
-        for (j, v) in f[1..].iter().enumerate() {
-            x[j] = v
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| CompareError::WarmNumber {
-                    path: path.to_path_buf(),
-                    line: k + 2,
-                    value: v.to_string(),
-                })?;
-        }
-        r.push(x);
-    }
-    if r.len() != n {
-        return Err(CompareError::WarmCount {
-            path: path.to_path_buf(),
-            found: r.len(),
-            expected: n,
-        });
-    }
-    Ok(r)
+    Ok(ccp_solvers::io::read_warm(path, n)?)
 }
 
 /// A problem loaded for comparison.

@@ -36,6 +36,17 @@ pub enum IoError {
     /// The content is neither a native nor a Siconos problem file.
     #[error("unknown problem file format: {0}")]
     UnknownFormat(String),
+    /// A file with another number of entries than its problem (a warm-start sidecar's
+    /// contacts).
+    #[error("{found} {what}, but the problem has {expected}")]
+    Count {
+        /// What was counted.
+        what: &'static str,
+        /// Entries in the file.
+        found: usize,
+        /// Entries the problem has.
+        expected: usize,
+    },
     /// An error in a named file.
     #[error("{}: {inner}", path.display())]
     File {

@@ -11,6 +11,8 @@
 //!   every norm unchanged; import gives a Delassus-form problem in which every contact has all
 //!   `d` rows.
 //!
+//! - [`warm`]: the warm-start sidecar `contact,r_n,r_t,r_r` written beside recorded steps.
+//!
 //! The formats are specified in `notes/problem-files.md`. Malformed files are refused with a
 //! one-line [`IoError`] naming the problem (and the line where it is known), never a panic.
 
@@ -20,6 +22,7 @@
 pub mod error;
 pub mod native;
 pub mod siconos;
+pub mod warm;
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -28,6 +31,7 @@ use std::path::Path;
 pub use error::IoError;
 pub use native::{MAGIC, VERSION, read_native, write_native};
 pub use siconos::{SiconosHeader, Storage, read_siconos, siconos_dimension, write_siconos};
+pub use warm::{format_warm, parse_warm, read_warm};
 
 use crate::error::ProblemError;
 use crate::problem::{Ccp, ContactLaw, DelassusOp};

@@ -87,14 +87,18 @@
 //! The forms and phases stall on different steps: the exact-shift phase's inexact directions
 //! stall some steps that the lagged phase finishes, and the body-space matrix carries the
 //! membranes' masses, which the face form does not (`notes/newton.md`, "Fallback attempts").
+//! An attempt whose exact-shift phase is flat (its last [`NewtonSettings::flat_window`]
+//! iterates' residuals within [`FLAT_RATIO`] of each other) ends there as stalled, so that the
+//! next attempt starts from its best impulses instead of the flat phase spending the budget
+//! (modifier `noflat`; `notes/newton.md`, "Flat exact-shift phase").
 //!
 //! # Statuses
 //!
 //! [`Status::Converged`] only when the shared residual ([`crate::residuals`]) has both its
 //! `exact` and `exact_max` ≤ `tol`; [`Status::MaxIterations`] when the factorisation budget
 //! [`NewtonSettings::max_iter`] is spent (in every attempt); [`Status::Stalled`] when the
-//! interior point can make no
-//! step; [`Status::Infeasible`] when the multipliers diverge along a certificate of
+//! interior point can make no step, or (with the fallback attempts) when the last attempt's
+//! exact-shift phase was flat; [`Status::Infeasible`] when the multipliers diverge along a certificate of
 //! infeasibility ([`infeasible`]), with its contacts in the detail; [`Status::NumericalFailure`]
 //! when a factorisation fails or a value is not finite.
 
@@ -191,6 +195,15 @@ pub struct NewtonSettings {
     /// use a good start, spends 20 (`notes/newton.md`, "The hybrid"); from a raw warm start
     /// (the previous step's answer, residual 2e-4 … 0.1) it converges on none.
     pub start_polish: usize,
+    /// An attempt ends as `stalled` when this many consecutive exact-shift iterates have
+    /// shared residuals within [`FLAT_RATIO`] of each other (0: never; otherwise at least 2),
+    /// so that the next fallback attempt restarts from the best impulses instead of the flat
+    /// phase spending the attempt's budget. Applies only with [`NewtonSettings::fallback`].
+    /// Measured (`notes/newton.md`, "Flat exact-shift phase"): at tol 1e-5 on N = 200
+    /// kneading steps the exact-shift phase of a failing attempt sits at one residual (to two
+    /// digits) for 40–75 factorisations, while a converging attempt had at most 7 such
+    /// iterates in a row on all but 2 of 99 solves. Modifier `noflat`: 0.
+    pub flat_window: usize,
 }
 
 impl Default for NewtonSettings {
@@ -213,6 +226,7 @@ impl Default for NewtonSettings {
             presolve_tol: 0.0,
             presolve_sweeps: 1000,
             start_polish: 0,
+            flat_window: 8,
         }
     }
 }
@@ -221,7 +235,7 @@ impl NewtonSettings {
     /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`, `0 < proximal < 1`,
     /// `0 < exact_from ≤ 1`, `0 ≤ slip_tol < 1`, `gmres_iterations ≥ 1`, `0 < polish_after ≤ 1`,
     /// `fallback_above` finite and ≥ 0, `polish_iterations ≥ 1`, `ac_weight` finite and > 0,
-    /// `presolve_tol` finite and in [0, 1), `presolve_sweeps ≥ 1`.
+    /// `presolve_tol` finite and in [0, 1), `presolve_sweeps ≥ 1`, `flat_window` 0 or ≥ 2.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |name, value: String, why| Err(SettingsError::OutOfRange { name, value, why });
         if !(self.tol.is_finite() && self.tol > 0.0) {
@@ -283,6 +297,13 @@ impl NewtonSettings {
                 "presolve_sweeps",
                 self.presolve_sweeps.to_string(),
                 "must be at least 1",
+            );
+        }
+        if self.flat_window == 1 {
+            return bad(
+                "flat_window",
+                self.flat_window.to_string(),
+                "must be 0 (off) or at least 2",
             );
         }
         if self.polish_iterations < 1 {
@@ -439,6 +460,10 @@ fn fallback_attempts(s: &NewtonSettings, other_form: bool) -> Vec<(&'static str,
 pub const HYBRID_PRESOLVE_TOL: f64 = 1e-4;
 /// The modifier `hybrid`: [`NewtonSettings::start_polish`].
 pub const HYBRID_START_POLISH: usize = 8;
+
+/// Residuals of consecutive exact-shift iterates within this factor of each other count as a
+/// flat phase ([`NewtonSettings::flat_window`]).
+pub const FLAT_RATIO: f64 = 1.01;
 
 /// An `exact_from` below any ratio μ/μ₀ an iteration reaches: the exact-shift phase never starts.
 const LAGGED_ONLY: f64 = 1e-300;
@@ -637,6 +662,7 @@ impl SolverSettings for NewtonSettings {
             "face" => self.face_form = true,
             "nofallback" => self.fallback = false,
             "nopivot" => self.pivots = 0,
+            "noflat" => self.flat_window = 0,
             "hybrid" => {
                 self.presolve_tol = HYBRID_PRESOLVE_TOL;
                 self.start_polish = HYBRID_START_POLISH;
@@ -645,7 +671,7 @@ impl SolverSettings for NewtonSettings {
                 return Err(unknown_modifier(
                     m,
                     "newton",
-                    "cold, face, nofallback, nopivot, hybrid",
+                    "cold, face, nofallback, nopivot, noflat, hybrid",
                 ));
             }
         }
@@ -664,6 +690,9 @@ impl SolverSettings for NewtonSettings {
         }
         if self.pivots == 0 {
             m.push("nopivot".into());
+        }
+        if self.flat_window == 0 {
+            m.push("noflat".into());
         }
         if self.presolve_tol == HYBRID_PRESOLVE_TOL && self.start_polish == HYBRID_START_POLISH {
             m.push("hybrid".into());
@@ -997,6 +1026,9 @@ impl Newton {
         let (exact_from, slip_tol) = (s.exact_from, s.slip_tol);
         let mut gmres_total = 0usize;
         let mut last_phase = Phase::Start;
+        // Shared residuals of the current run of consecutive exact-shift iterates.
+        let mut flat_run: Vec<f64> = Vec::new();
+        let flat_window = if s.fallback { s.flat_window } else { 0 };
         // The active-set phase from the start ([`NewtonSettings::start_polish`]); the interior
         // point only where it does not converge.
         let mut done = false;
@@ -1091,6 +1123,23 @@ impl Newton {
                         info.detail = e.to_string();
                         break 'outer;
                     }
+                }
+            }
+            if last_phase == Phase::ExactShift {
+                flat_run.push(measure);
+            } else {
+                flat_run.clear();
+            }
+            if flat_window > 0 && flat_run.len() >= flat_window {
+                let tail = &flat_run[flat_run.len() - flat_window..];
+                let lo = tail.iter().cloned().fold(f64::INFINITY, f64::min);
+                let hi = tail.iter().cloned().fold(0.0f64, f64::max);
+                if hi <= FLAT_RATIO * lo {
+                    info.status = Status::Stalled;
+                    info.detail = format!(
+                        "exact-shift phase flat at {lo:.2e} for {flat_window} factorizations"
+                    );
+                    break;
                 }
             }
             if w.factorizations >= s.max_iter {
