@@ -15,6 +15,30 @@
 //! worth for the compaction (measured: 0.3–1 period). The model errs on the slow side where it
 //! errs most (I_c = 1e-4 at tol 1e-6: 4× the measured sweeps) and is 1.8× fast at dt ÷ 10.
 //!
+//! That model is NSGS's. The other solver families cost differently per step, and a limit that
+//! is too short loses every run (a task keeps only finished runs), so each family has its own
+//! constant and tolerance and time-step exponents; the N and I_c factors are NSGS's (Newton's
+//! solve costs N^1.5 in `notes/newton.md`, "Scaling with N"):
+//!
+//! ```text
+//!   Newton:   c = 1.3 s   (N/1000)^1.45 (tol/1e-4)^-0.1 (I_c/1e-3)^-0.33 (dt/4e-4)^0.25
+//!   Clarabel: c = 3.9 s   (N/1000)^1.45                 (I_c/1e-3)^-0.33 (dt/4e-4)^0.5
+//! ```
+//!
+//! Newton's constants are fitted to the whole runs of the dt study of `notes/kneading.md`
+//! (N = 200, ν = 0.63, tol 1e-5, walls yielding at 30 F_c; `newton-hybrid` and `newton`):
+//! median 155 ms a step at dt 4e-4 (12 runs), 90–94 ms at dt 4e-5 (one run of each), hence the
+//! dt exponent 0.23–0.30; the tolerance exponent is from the N = 1000 kneading segment (Newton
+//! at 1e-10 costs 3.6× Newton at 1e-4). NSGS's model gave those runs 1/9 and 1/17 of their time,
+//! i.e. limits at a third to a sixth of what the runs took. ν = 0.63 is Newton's dear state
+//! (a whole run at ν = 0.42, same set-up and dt 4e-4, took 957 s for 10 800 kneading steps:
+//! 66 ms a step against 155 ms), so at ν = 0.42 this errs long (2.4×), which costs queue time
+//! and not runs. Clarabel's constant is its
+//! exact-law kneading segment at N = 250 (`notes/solver-comparison.md` §6a: 79 s for 150 steps
+//! at tol 1e-6, interior-point iterations hardly depending on the tolerance), the relaxed law a
+//! tenth of it (one QP instead of the fixed point: 42 ms against 430 ms in the benches, §5);
+//! neither is fitted to a whole run.
+//!
 //! **Task limit** = a safety factor ([`SAFETY`] for experiment runs, 1 for hard-case runs,
 //! whose estimate is already a bound) × the task's estimated wall time + [`STARTUP_MIN`]
 //! minutes, at least [`MIN_TASK_MIN`]. A task runs its runs on `threads` workers, so its wall time is
@@ -29,6 +53,7 @@
 
 use super::plan::{Minutes, Plan};
 use crate::experiment::{Config, RunSpec};
+use ccp_solvers::registry::SolverSpec;
 
 /// CPU seconds per step at N = 1000 and the default dt, tol and I_c (focus 3).
 pub const STEP_CPU_S_N1000: f64 = 0.027;
@@ -45,17 +70,58 @@ pub const HARDCASE_SMALL_S: f64 = 60.0;
 /// Assumed seconds per hard-case run at `--size full` without a budget.
 pub const HARDCASE_FULL_S: f64 = 1800.0;
 
+/// Newton's CPU seconds per step at N = 1000 and the default dt, tol and I_c (module docs).
+pub const NEWTON_STEP_CPU_S_N1000: f64 = 1.3;
+/// Exact-law Clarabel's CPU seconds per step at N = 1000 and the default dt and I_c.
+pub const CLARABEL_STEP_CPU_S_N1000: f64 = 3.9;
+/// The relaxed law's cost relative to the exact law's (one QP a step, no fixed point).
+pub const CLARABEL_RELAXED_FACTOR: f64 = 0.1;
+
+/// Per-step cost model of a solver family: seconds at N = 1000 and the defaults, and the
+/// exponents of tol/1e-4 and dt/4e-4.
+struct StepCost {
+    at_n1000: f64,
+    tol_exp: f64,
+    dt_exp: f64,
+}
+
+fn step_cost(solver: &SolverSpec) -> StepCost {
+    match solver {
+        SolverSpec::Newton(_) => StepCost {
+            at_n1000: NEWTON_STEP_CPU_S_N1000,
+            tol_exp: -0.1,
+            dt_exp: 0.25,
+        },
+        SolverSpec::Clarabel(c) => StepCost {
+            at_n1000: CLARABEL_STEP_CPU_S_N1000
+                * if !c.exact {
+                    CLARABEL_RELAXED_FACTOR
+                } else {
+                    1.0
+                },
+            tol_exp: 0.0,
+            dt_exp: 0.5,
+        },
+        _ => StepCost {
+            at_n1000: STEP_CPU_S_N1000,
+            tol_exp: -0.8,
+            dt_exp: 0.5,
+        },
+    }
+}
+
 /// Estimated CPU seconds of one experiment run (module docs).
 pub fn run_cpu_s(cfg: &Config, spec: &RunSpec) -> f64 {
     let spp = cfg
         .knead_settings(spec.nu)
         .map_or(0, |s| s.steps_per_period) as f64;
     let steps = cfg.knead_steps(spec) as f64 + spp;
-    let per_step = STEP_CPU_S_N1000
+    let c = step_cost(&cfg.solver);
+    let per_step = c.at_n1000
         * (cfg.n as f64 / 1000.0).powf(1.45)
-        * (cfg.tol / crate::knead::DEFAULT_TOL).powf(-0.8)
+        * (cfg.tol / crate::knead::DEFAULT_TOL).powf(c.tol_exp)
         * (cfg.ic / crate::knead::DEFAULT_IC).powf(-0.33)
-        * (cfg.dt / crate::knead::DEFAULT_DT).powf(0.5);
+        * (cfg.dt / crate::knead::DEFAULT_DT).powf(c.dt_exp);
     steps * per_step
 }
 
@@ -110,6 +176,65 @@ mod tests {
         let paper = Config::preset(Preset::Paper);
         let mean = cpu(&paper) / paper.run_list().len() as f64;
         assert!((600.0..1500.0).contains(&mean), "paper run: {mean} s");
+    }
+
+    /// The dt study's configuration (`notes/kneading.md`): N = 200, ν = 0.63, tol 1e-5, walls
+    /// yielding at 30 F_c.
+    fn dt_study(solver: &str, dt: f64) -> Config {
+        Config {
+            n: 200,
+            nus: vec![0.63],
+            tol: 1e-5,
+            dt,
+            wall_yield: 30.0,
+            solver: solver.parse().unwrap(),
+            ..Config::preset(Preset::Quick)
+        }
+    }
+
+    fn mean_run(cfg: &Config) -> f64 {
+        cpu(cfg) / cfg.run_list().len() as f64
+    }
+
+    #[test]
+    fn newton_runs_are_estimated_from_their_own_measured_cost() {
+        // Measured whole runs (prepare + knead, s; notes/kneading.md's dt study): newton-hybrid
+        // at dt 4e-4 median 995 s over 12 runs (786 ... 1128 without the two that shared their
+        // core), at dt 4e-5 5791 s; plain newton 1025 and 1457 s, and 6011 s.
+        for (solver, dt, measured) in [
+            ("newton-hybrid", 4e-4, 995.0),
+            ("newton-hybrid", 4e-5, 5791.0),
+            ("newton", 4e-4, 1025.0),
+            ("newton", 4e-5, 6011.0),
+        ] {
+            let r = mean_run(&dt_study(solver, dt)) / measured;
+            assert!((0.7..1.4).contains(&r), "{solver} at dt {dt}: {r}");
+        }
+        // At nu = 0.42 (the same set-up, dt 4e-4, ballistic r000: 957 s) it errs long.
+        let cfg = Config {
+            nus: vec![0.42],
+            ..dt_study("newton", 4e-4)
+        };
+        let r = run_cpu_s(&cfg, &cfg.run_list()[0]) / 957.0;
+        assert!((1.0..3.0).contains(&r), "newton at nu 0.42: {r}");
+        // NSGS's model gave the fine-step run a sixth of its time; now its task limit covers
+        // the measured run with the safety factor's room.
+        let cfg = dt_study("newton-hybrid", 4e-5);
+        let s: Vec<f64> = cfg
+            .run_list()
+            .iter()
+            .map(|sp| run_cpu_s(&cfg, sp))
+            .collect();
+        let plan = Plan::new(s.len(), 1).unwrap();
+        let limit = task_limit(&s, &plan, 1, SAFETY).0 as f64 * 60.0;
+        assert!(limit > 2.0 * 5791.0, "limit {limit} s");
+        // The same configuration with NSGS is estimated cheaper, Clarabel dearer, the relaxed
+        // law cheaper than the exact one.
+        let nsgs = mean_run(&dt_study("nsgs", 4e-4));
+        let newton = mean_run(&dt_study("newton", 4e-4));
+        let clarabel = mean_run(&dt_study("clarabel", 4e-4));
+        let relaxed = mean_run(&dt_study("clarabel-relaxed", 4e-4));
+        assert!(nsgs < newton && newton < clarabel && relaxed < clarabel);
     }
 
     #[test]
