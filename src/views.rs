@@ -85,6 +85,13 @@ pub struct ViewRequest {
     pub movie: bool,
 }
 
+impl ViewRequest {
+    /// Whether anything is written per step.
+    pub fn any(&self) -> bool {
+        self.vtk_every.is_some() || self.movie
+    }
+}
+
 /// The per-step outputs of one kneading run (module docs).
 #[derive(Debug)]
 pub struct RunViews {

@@ -41,7 +41,7 @@ pub const DOF: usize = 3;
 pub const AT_CAP: f64 = 1e-6;
 
 /// Which rows a contact carries. The normal row is always present.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Rows {
     /// Normal only (frictionless, no rolling resistance).
     N,
@@ -96,7 +96,7 @@ impl Rows {
 }
 
 /// The law of one contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// Rows the contact carries.
     pub rows: Rows,

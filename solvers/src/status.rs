@@ -3,7 +3,7 @@
 use std::fmt;
 
 /// Outcome of a solve. Non-convergence is a status, not an error.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Status {
     /// The solver's stopping criterion was met.
     Converged,

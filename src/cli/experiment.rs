@@ -9,7 +9,7 @@
 //! job array doing both ([`super::slurm`], called by the dispatcher for `--slurm DIR`).
 
 use crate::experiment::batch::BatchOptions;
-use crate::experiment::{Config, Preset, analysis, compute_runs_with, limit};
+use crate::experiment::{CheckpointPolicy, Config, Preset, analysis, compute_runs_with, limit};
 use crate::views::ViewRequest;
 use anyhow::{Result, bail};
 use std::path::PathBuf;
@@ -99,12 +99,35 @@ pub struct Args {
     /// VTK and movie outputs (not part of the configuration: they do not change results).
     #[command(flatten)]
     pub views: crate::cli::view_opts::ViewOpts,
+    /// Wall time between two checkpoints of a run in progress (seconds; 0: after every sample
+    /// block; `never`: none), saved to DIR/checkpoints/ so that rerunning the command after an
+    /// interruption continues each unfinished run where it stopped, with the same results (see
+    /// notes/kneading.md, "Checkpoints"). Runs that write VTK frames or the movie are not
+    /// checkpointed.
+    #[arg(long, value_name = "SECONDS", default_value = "600", value_parser = parse_checkpoint_every)]
+    pub checkpoint_every: CheckpointEvery,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
     /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
     #[command(flatten)]
     pub slurm: super::slurm_args::SlurmArgs,
+}
+
+/// `--checkpoint-every`: seconds between checkpoints, or none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CheckpointEvery(pub Option<f64>);
+
+fn parse_checkpoint_every(s: &str) -> std::result::Result<CheckpointEvery, String> {
+    if s == "never" {
+        return Ok(CheckpointEvery(None));
+    }
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(CheckpointEvery(Some(x))),
+        _ => Err(format!(
+            "'{s}' is not a time: give seconds >= 0 (0: after every sample block) or 'never'"
+        )),
+    }
 }
 
 /// The configuration of the arguments: the preset with the overrides given. The limit study
@@ -234,6 +257,10 @@ pub fn run(a: Args) -> Result<()> {
         a.runs.as_deref(),
         &opts,
         view_request(&a, &cfg),
+        CheckpointPolicy {
+            every_s: a.checkpoint_every.0,
+            interrupt_after: None,
+        },
     )?;
     if !out.failed.is_empty() {
         bail!(

@@ -85,7 +85,9 @@ use std::fmt;
 use std::str::FromStr;
 
 /// Which discretisation of the cohesion barrier a step uses (module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub enum CohesionRule {
     /// `c = F_c h` in every step that starts with `g ≤ d` (energy barrier ≈ F_c max(d, v h)).
     StartOfStep,
@@ -133,7 +135,7 @@ impl FromStr for CohesionRule {
 }
 
 /// Settings of the cohesion law ([`CohesionRule`] and its fixed point).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CohesionSettings {
     /// The rule.
     pub rule: CohesionRule,

@@ -28,7 +28,9 @@ use crate::engine::walls::Wall;
 use ccp_solvers::{ContactLaw, N, R, T};
 
 /// The other side of a contact.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub enum Partner {
     /// A disc with a larger index.
     Disc(u32),
@@ -37,7 +39,7 @@ pub enum Partner {
 }
 
 /// One contact of the current step.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Contact {
     /// The disc on side i.
     pub i: u32,

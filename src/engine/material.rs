@@ -8,7 +8,7 @@
 use ccp_solvers::ContactLaw;
 
 /// One contact material.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     /// Coulomb coefficient μ (dimensionless, ≥ 0).
     pub mu: f64,

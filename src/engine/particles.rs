@@ -9,7 +9,7 @@
 use std::f64::consts::PI;
 
 /// All discs of a world, one entry per disc in every vector.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Discs {
     /// Centre x coordinate (length).
     pub x: Vec<f64>,

@@ -10,7 +10,7 @@
 //! prescribed velocity; no solver needs a special branch.
 
 /// One half-plane wall.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wall {
     /// A point on the wall line (length).
     pub point: [f64; 2],
@@ -52,7 +52,7 @@ impl Wall {
 }
 
 /// Indices (into the world's wall list) of the four walls of an axis-aligned box.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct BoxWalls {
     /// Wall at x = xmin, normal +x.
     pub left: usize,

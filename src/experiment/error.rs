@@ -70,6 +70,23 @@ pub enum ExperimentError {
     /// A time step off the kneading grid (the reason).
     #[error("{0}")]
     StepsPerPeriod(crate::knead::run::StepsPerPeriodError),
+    /// A run checkpoint that cannot be written or used ([`super::checkpoint`]).
+    #[error("checkpoint {}: {reason}", path.display())]
+    Checkpoint {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A run stopped on purpose after writing a checkpoint
+    /// ([`super::checkpoint::CheckpointPolicy::interrupt_after`], tests only).
+    #[error("run {id} stopped after checkpoint {count} (interrupt_after)")]
+    Interrupted {
+        /// The run.
+        id: String,
+        /// Checkpoints written.
+        count: usize,
+    },
     /// Invalid kneading settings, or a kneading step that failed.
     #[error(transparent)]
     Knead(#[from] KneadError),

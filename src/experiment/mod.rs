@@ -15,22 +15,26 @@
 //! - after the analysis ([`analysis`]): `curves/*.csv`, `figures/*.{svg,png}`, `summary.md`
 //!   (deterministic: computed only from the run files) and `timing.md` (wall times).
 //!
-//! **Resume and distribution.** Finished runs are skipped, so rerunning an interrupted command
-//! continues where it stopped; `--runs a..b` computes a subset of the global run list (see
+//! **Resume and distribution.** Finished runs are skipped, and a run in progress saves a
+//! checkpoint every ten minutes from which the next attempt continues it ([`checkpoint`]), so
+//! rerunning an interrupted command continues where it stopped; `--runs a..b` computes a subset of the global run list (see
 //! [`Config::run_list`]) into the same layout, and [`aggregate`] merges directories. The
 //! analysis reads only the run files, whose numbers are written in shortest round-trip form, so
 //! a resumed, a distributed and a single-machine experiment give bit-identical results.
 
 pub mod analysis;
 pub mod batch;
+pub mod checkpoint;
 pub mod error;
 pub mod limit;
 
+use crate::engine::world::World;
 use crate::knead::frame::Frame;
 use crate::knead::physics::KneadPhysics;
+use crate::knead::run::KneadError;
 use crate::knead::{
-    Compacted, Compaction, CompactionSettings, KneadSettings, KneadSignal, StrainMeasure,
-    compact_sample, knead_observed, observe, steps_per_period,
+    Compacted, Compaction, CompactionSettings, KneadProgress, KneadSettings, KneadSignal,
+    StrainMeasure, compact_sample, knead_resumable, observe, steps_per_period,
 };
 use crate::output::{AtomicDir, write_atomic};
 use crate::prepare::ballistic::{BallisticParams, DepositWidth, deposit};
@@ -39,6 +43,8 @@ use crate::prepare::{Radii, Sample};
 use crate::views::{RunViews, ViewRequest, save_state};
 use batch::{BatchOptions, Jobs, Outcome};
 use ccp_solvers::SolverSpec;
+pub use checkpoint::CheckpointPolicy;
+use checkpoint::{Prepared, RunCheckpoint};
 pub use error::ExperimentError;
 use error::Result;
 use serde::{Deserialize, Serialize};
@@ -560,24 +566,34 @@ pub fn raw_sample(cfg: &Config, spec: &RunSpec) -> Result<Sample> {
 }
 
 /// Compute one run and write it atomically to `dir/runs/<id>/`. `progress(steps)` is called
-/// with the number of steps done since the last call.
+/// with the number of steps done since the last call. The run saves checkpoints with the
+/// default [`CheckpointPolicy`] and continues from one it finds ([`checkpoint`]).
 pub fn compute_run(
     cfg: &Config,
     spec: &RunSpec,
     dir: &Path,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunRecord> {
-    compute_run_with(cfg, spec, dir, progress, ViewRequest::default())
+    compute_run_with(
+        cfg,
+        spec,
+        dir,
+        progress,
+        ViewRequest::default(),
+        CheckpointPolicy::default(),
+    )
 }
 
-/// [`compute_run`] with the per-step outputs of [`crate::views`]: VTK frames for every run,
-/// the movie for run 0 of each preparation (`runs/<id>/vtk/`, `runs/<id>/movie.png`).
+/// [`compute_run`] with the per-step outputs of [`crate::views`] (VTK frames for every run,
+/// the movie for run 0 of each preparation: `runs/<id>/vtk/`, `runs/<id>/movie.png`) and the
+/// checkpoint policy `ckpt` (ignored, and nothing saved or resumed, when views are written).
 pub fn compute_run_with(
     cfg: &Config,
     spec: &RunSpec,
     dir: &Path,
     progress: &(dyn Fn(u64) + Sync),
     views: ViewRequest,
+    ckpt: CheckpointPolicy,
 ) -> Result<RunRecord> {
     let t0 = std::time::Instant::now();
     let physics = cfg.physics();
@@ -588,57 +604,99 @@ pub fn compute_run_with(
         movie: views.movie && spec.k == 0,
         ..views
     };
+    let ckpt_every = ckpt.every_s.filter(|_| !req.any());
+    let ckpt_path = checkpoint::path(dir, &spec.id());
+    let config_text = cfg.to_toml();
+    let id = spec.id();
     let mut views = RunViews::new(
         run_dir.path(),
         req,
         settings.periods,
         settings.steps_per_period,
     )?;
-    let sample = raw_sample(cfg, spec).map_err(|e| ExperimentError::Preparation {
-        id: spec.id(),
-        source: Box::new(e),
-    })?;
-    let compaction = CompactionSettings {
-        mode: match spec.prep {
-            Prep::Ballistic => Compaction::Uniaxial,
-            Prep::Dla => Compaction::Biaxial,
-        },
-        nu: spec.nu,
-        dt: cfg.dt,
-        every: cfg.every,
-        solver: settings.solver.clone(),
-        physics,
-        period: settings.signal.period(),
+    let saved = match ckpt_every {
+        Some(_) => checkpoint::read(&ckpt_path, &config_text, &id)?,
+        None => None,
     };
-    let mut last = 0u64;
-    let Compacted {
-        mut world,
-        output: comp,
-        ..
-    } = compact_sample(&sample, &compaction, |s| {
-        progress(s - last);
-        last = s;
-    })
-    .map_err(|source| ExperimentError::Compaction {
-        id: spec.id(),
-        source,
-    })?;
-    let compacted = Frame::of_world(&world);
-    let prepare_s = t0.elapsed().as_secs_f64();
-    let mut last = 0u64;
-    let out = knead_observed(
+    let (mut world, prepared, resume) = match saved {
+        Some(ck) => {
+            let knead = ck.knead.into_owned();
+            let prepared = ck.prepared.into_owned();
+            eprintln!(
+                "kneader experiment: run {id} continues from its checkpoint ({} of its kneading steps done)",
+                knead.out.counts.steps
+            );
+            progress(prepared.compaction_counts.steps + knead.out.counts.steps);
+            (ck.world.into_owned(), prepared, Some(knead))
+        }
+        None => {
+            let (world, prepared) = prepare_run(cfg, spec, &settings, physics, progress)?;
+            (world, prepared, None)
+        }
+    };
+    // Checkpoints: every `every` seconds since the run (or this process's part of it) started.
+    let mut last_save = t0;
+    let mut saves = 0usize;
+    let mut last = resume.as_ref().map_or(0, |k| k.out.counts.steps);
+    let out = knead_resumable(
         &mut world,
         &settings,
+        resume,
         |s| {
             progress(s - last);
             last = s;
         },
         |w, n| views.after_step(w, n),
+        |w: &World, k: &KneadProgress| -> Result<()> {
+            let Some(every) = ckpt_every else {
+                return Ok(());
+            };
+            if last_save.elapsed().as_secs_f64() < every {
+                return Ok(());
+            }
+            let ck = RunCheckpoint {
+                format: checkpoint::FORMAT,
+                version: env!("CARGO_PKG_VERSION").into(),
+                config: config_text.as_str().into(),
+                id: id.as_str().into(),
+                prepared: std::borrow::Cow::Borrowed(&prepared),
+                world: std::borrow::Cow::Borrowed(w),
+                knead: std::borrow::Cow::Borrowed(k),
+            };
+            checkpoint::write(&ckpt_path, &ck)?;
+            last_save = std::time::Instant::now();
+            saves += 1;
+            if ckpt.interrupt_after.is_some_and(|m| saves >= m) {
+                return Err(ExperimentError::Interrupted {
+                    id: id.clone(),
+                    count: saves,
+                });
+            }
+            Ok(())
+        },
     )
-    .map_err(|source| ExperimentError::Kneading {
-        id: spec.id(),
-        source,
+    .map_err(|source| match source {
+        // The checkpoint's own errors, unwrapped (they name the file).
+        KneadError::Checkpoint(e) => match e.downcast::<ExperimentError>() {
+            Ok(e) => *e,
+            Err(e) => ExperimentError::Kneading {
+                id: spec.id(),
+                source: KneadError::Checkpoint(e),
+            },
+        },
+        source => ExperimentError::Kneading {
+            id: spec.id(),
+            source,
+        },
     })?;
+    let Prepared {
+        nu_initial,
+        compaction_rows,
+        compaction_time,
+        compaction_counts,
+        compacted,
+        prepare_s,
+    } = prepared;
     views
         .finish(
             &world,
@@ -654,7 +712,7 @@ pub fn compute_run_with(
 
     write_atomic(
         &run_dir.file("compaction.csv"),
-        observe::series_csv(&comp.rows).as_bytes(),
+        observe::series_csv(&compaction_rows).as_bytes(),
     )?;
     write_atomic(
         &run_dir.file("series.csv"),
@@ -687,14 +745,14 @@ pub fn compute_run_with(
         nu: spec.nu,
         k: spec.k,
         seed: spec.seed,
-        nu_initial: sample.volume_fraction(),
-        compaction_time: comp.duration,
-        compaction_steps: comp.counts.steps,
+        nu_initial,
+        compaction_time,
+        compaction_steps: compaction_counts.steps,
         t_start: out.t_start,
         knead_steps: out.counts.steps,
-        iterations: comp.counts.iterations + out.counts.iterations,
-        nonconverged: comp.counts.nonconverged + out.counts.nonconverged,
-        guard_fallback_steps: comp.counts.fallback + out.counts.fallback,
+        iterations: compaction_counts.iterations + out.counts.iterations,
+        nonconverged: compaction_counts.nonconverged + out.counts.nonconverged,
+        guard_fallback_steps: compaction_counts.fallback + out.counts.fallback,
         prepare_s,
         knead_s: out.wall_s,
     };
@@ -703,7 +761,53 @@ pub fn compute_run_with(
         toml::to_string(&rec).expect("record serializes").as_bytes(),
     )?;
     run_dir.commit()?;
+    checkpoint::remove(&ckpt_path)?;
     Ok(rec)
+}
+
+/// Prepare the sample of run `spec` and compact it (the part of a run before kneading).
+fn prepare_run(
+    cfg: &Config,
+    spec: &RunSpec,
+    settings: &KneadSettings,
+    physics: KneadPhysics,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(World, Prepared)> {
+    let t0 = std::time::Instant::now();
+    let sample = raw_sample(cfg, spec).map_err(|e| ExperimentError::Preparation {
+        id: spec.id(),
+        source: Box::new(e),
+    })?;
+    let compaction = CompactionSettings {
+        mode: match spec.prep {
+            Prep::Ballistic => Compaction::Uniaxial,
+            Prep::Dla => Compaction::Biaxial,
+        },
+        nu: spec.nu,
+        dt: cfg.dt,
+        every: cfg.every,
+        solver: settings.solver.clone(),
+        physics,
+        period: settings.signal.period(),
+    };
+    let mut last = 0u64;
+    let Compacted { world, output, .. } = compact_sample(&sample, &compaction, |s| {
+        progress(s - last);
+        last = s;
+    })
+    .map_err(|source| ExperimentError::Compaction {
+        id: spec.id(),
+        source,
+    })?;
+    let prepared = Prepared {
+        nu_initial: sample.volume_fraction(),
+        compaction_rows: output.rows,
+        compaction_time: output.duration,
+        compaction_counts: output.counts,
+        compacted: Frame::of_world(&world),
+        prepare_s: t0.elapsed().as_secs_f64(),
+    };
+    Ok((world, prepared))
 }
 
 /// Compute the runs `runs` (default: all) of `cfg`'s run list into `dir` (started or resumed
@@ -714,16 +818,25 @@ pub fn compute_runs(
     runs: Option<&str>,
     opts: &BatchOptions,
 ) -> Result<Outcome<RunRecord>> {
-    compute_runs_with(cfg, dir, runs, opts, ViewRequest::default())
+    compute_runs_with(
+        cfg,
+        dir,
+        runs,
+        opts,
+        ViewRequest::default(),
+        CheckpointPolicy::default(),
+    )
 }
 
-/// [`compute_runs`] with the per-step outputs of [`crate::views`] ([`compute_run_with`]).
+/// [`compute_runs`] with the per-step outputs of [`crate::views`] and a checkpoint policy
+/// ([`compute_run_with`]).
 pub fn compute_runs_with(
     cfg: &Config,
     dir: &Path,
     runs: Option<&str>,
     opts: &BatchOptions,
     views: ViewRequest,
+    ckpt: CheckpointPolicy,
 ) -> Result<Outcome<RunRecord>> {
     open_dir(cfg, dir)?;
     let list = cfg.run_list();
@@ -755,7 +868,8 @@ pub fn compute_runs_with(
     };
     Ok(batch::run(&jobs, opts, |spec, p| {
         // The whole cause chain, as the binary prints it.
-        compute_run_with(cfg, spec, dir, &|k| p.advance(k), views).map_err(|e| error::chain(&e))
+        compute_run_with(cfg, spec, dir, &|k| p.advance(k), views, ckpt)
+            .map_err(|e| error::chain(&e))
     })?)
 }
 

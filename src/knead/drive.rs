@@ -64,7 +64,7 @@ impl BoxDrive {
 }
 
 /// Solver counters of a run of steps.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepCounts {
     /// Steps taken.
     pub steps: u64,

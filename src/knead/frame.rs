@@ -61,7 +61,7 @@ use std::path::Path;
 pub const CONE_MARGIN: f64 = 1e-6;
 
 /// What a contact does in the step (see the module docs for the rules).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum ContactState {
     /// No force.
     Open,
@@ -139,7 +139,7 @@ impl std::str::FromStr for ContactState {
 }
 
 /// One contact of a frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactView {
     /// Disc on side i.
     pub i: u32,
@@ -162,7 +162,7 @@ pub struct ContactView {
 }
 
 /// The walls of a frame.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FrameWalls {
     /// The world's box.
     Box(Rect),
@@ -171,7 +171,7 @@ pub enum FrameWalls {
 }
 
 /// The packing after a step (see the module docs).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Frame {
     /// Time at the end of the step.
     pub time: f64,

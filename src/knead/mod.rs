@@ -48,7 +48,8 @@ pub use observe::{COLUMNS, SampleRow};
 pub use physics::{CohesionMapping, DEFAULT_IC, KneadPhysics, map_cohesion};
 pub use run::{
     Compacted, Compaction, CompactionOutput, CompactionSettings, GuardSettings, KneadError,
-    KneadOutput, KneadSettings, compact, compact_sample, knead, knead_observed, steps_per_period,
+    KneadOutput, KneadProgress, KneadSettings, compact, compact_sample, knead, knead_observed,
+    knead_resumable, steps_per_period,
 };
 pub use signal::{KneadSignal, SignalError, StrainMeasure};
 pub use state::State;

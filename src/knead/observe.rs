@@ -227,7 +227,12 @@ pub struct SampleRow {
 
 /// Write `x` as `format!("{x}")` (shortest round trip, no exponent), the format of the files.
 fn display_f64<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-    s.collect_str(x)
+    // Binary formats (a run's checkpoint, CBOR) keep the float itself.
+    if s.is_human_readable() {
+        s.collect_str(x)
+    } else {
+        s.serialize_f64(*x)
+    }
 }
 
 /// CSV text of a series (the header is written even without rows).
@@ -309,7 +314,7 @@ fn severity(s: Status) -> u8 {
 }
 
 /// Accumulates per-step observables into block means.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Accumulator {
     /// The strut rule's window of wall forces (kept by `take`: the window runs across blocks;
     /// build with [`Accumulator::new`]).

@@ -72,6 +72,9 @@ pub enum KneadError {
     /// The step observer (VTK output, movie frames) failed; its error, unchanged.
     #[error(transparent)]
     Observer(Box<dyn std::error::Error + Send + Sync>),
+    /// Saving the run's checkpoint failed; its error, unchanged.
+    #[error(transparent)]
+    Checkpoint(Box<dyn std::error::Error + Send + Sync>),
 }
 
 /// Settings of one kneading run.
@@ -219,7 +222,7 @@ impl KneadSettings {
 }
 
 /// What a kneading run produced.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct KneadOutput {
     /// Sample rows in time order.
     pub rows: Vec<SampleRow>,
@@ -316,17 +319,60 @@ pub fn knead(
 pub fn knead_observed<E>(
     world: &mut World,
     settings: &KneadSettings,
-    mut progress: impl FnMut(u64),
-    mut observe: impl FnMut(&World, i64) -> Result<(), E>,
+    progress: impl FnMut(u64),
+    observe: impl FnMut(&World, i64) -> Result<(), E>,
 ) -> Result<KneadOutput, KneadError>
 where
     E: std::error::Error + Send + Sync + 'static,
+{
+    knead_resumable(world, settings, None, progress, observe, |_, _| {
+        Ok::<(), std::convert::Infallible>(())
+    })
+}
+
+/// Where a kneading run stands between two steps: with the world, everything
+/// [`knead_resumable`] needs to continue it bit for bit. The solvers keep no state between
+/// solves that changes their result ([`crate::knead::guard`]) and a step rebuilds its problem
+/// from the world, so this and the world are the whole state of a run.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct KneadProgress {
+    /// The box when kneading started (xmin, xmax, ymin, ymax): the strain path is built on it.
+    extent0: (f64, f64, f64, f64),
+    /// The next step: steps `n0 + 1 ..= next` are done (the world is at `t = next h`).
+    pub next: i64,
+    /// First step of the sample block under way.
+    block_start: i64,
+    /// The block's sums and the strut window (which runs across blocks).
+    acc: Accumulator,
+    /// The output so far; its `wall_s` is the kneading's wall time so far (s).
+    pub out: KneadOutput,
+}
+
+/// [`knead_observed`], continued from `resume` (with the world it was taken with) when given,
+/// calling `checkpoint(world, progress)` before the first step and after every sample block
+/// (the world between two steps): saving both there and passing them back later continues the
+/// run with the same bits as if it had not stopped. A checkpoint error stops the run
+/// ([`KneadError::Checkpoint`]).
+pub fn knead_resumable<E, C>(
+    world: &mut World,
+    settings: &KneadSettings,
+    resume: Option<KneadProgress>,
+    mut progress: impl FnMut(u64),
+    mut observe: impl FnMut(&World, i64) -> Result<(), E>,
+    mut checkpoint: impl FnMut(&World, &KneadProgress) -> Result<(), C>,
+) -> Result<KneadOutput, KneadError>
+where
+    E: std::error::Error + Send + Sync + 'static,
+    C: std::error::Error + Send + Sync + 'static,
 {
     settings.validate()?;
     let start = Instant::now();
     let h = settings.dt();
     let drive = BoxDrive::new(world, h).ok_or(KneadError::NoBox)?;
-    let extent = world.box_extent().ok_or(KneadError::NoBox)?;
+    let extent = match &resume {
+        Some(p) => p.extent0,
+        None => world.box_extent().ok_or(KneadError::NoBox)?,
+    };
     let (lx, ly) = (extent.1 - extent.0, extent.3 - extent.2);
     let sig = settings.signal;
     let period = sig.period();
@@ -335,51 +381,83 @@ where
     let path = BoxPath::of_box(extent, sig);
     let area0 = path.l0 * path.l0;
     let fc = settings.physics.cohesion();
-    world.dt = h;
-    world.time = n0 as f64 * h;
-    settings.physics.configure(world);
-    let mut solver = build_solver(&settings.solver, settings.guard.clone(), h)?;
     let n_end = settings.periods as i64 * s;
     let k = settings.every as i64;
-    let mut acc = Accumulator::new(settings.physics.strut_force(), strut::window_steps(h));
-    let mut out = KneadOutput {
-        rows: Vec::with_capacity(((n_end - n0) / k + 1) as usize),
-        snapshots: Vec::new(),
-        snapshot_frames: Vec::new(),
-        t_start: n0 as f64 * h,
-        eps0,
-        l0: path.l0,
-        counts: StepCounts::default(),
-        wall_s: 0.0,
+    let mut st = match resume {
+        Some(p) => {
+            if !(n0..=n_end).contains(&p.next) || (world.dt - h).abs() > 1e-12 * h {
+                return Err(KneadError::Settings(format!(
+                    "the saved run is at step {} with dt = {:e}, outside these settings (steps {n0}..{n_end}, dt = {h:e})",
+                    p.next, world.dt
+                )));
+            }
+            p
+        }
+        None => {
+            world.dt = h;
+            world.time = n0 as f64 * h;
+            settings.physics.configure(world);
+            KneadProgress {
+                extent0: extent,
+                next: n0,
+                block_start: n0,
+                acc: Accumulator::new(settings.physics.strut_force(), strut::window_steps(h)),
+                out: KneadOutput {
+                    rows: Vec::with_capacity(((n_end - n0) / k + 1) as usize),
+                    snapshots: Vec::new(),
+                    snapshot_frames: Vec::new(),
+                    t_start: n0 as f64 * h,
+                    eps0,
+                    l0: path.l0,
+                    counts: StepCounts::default(),
+                    wall_s: 0.0,
+                },
+            }
+        }
     };
-    let mut block_start = n0;
-    for n in n0..n_end {
+    let wall_before = st.out.wall_s;
+    let mut solver = build_solver(&settings.solver, settings.guard.clone(), h)?;
+    let mut save = |world: &World, st: &mut KneadProgress| {
+        st.out.wall_s = wall_before + start.elapsed().as_secs_f64();
+        checkpoint(world, st).map_err(|e| KneadError::Checkpoint(Box::new(e)))
+    };
+    save(world, &mut st)?;
+    for n in st.next..n_end {
         let t1 = (n + 1) as f64 * h;
         let target = path.walls_at(t1);
         let rep = drive.step(world, solver.as_mut(), target)?;
         world.time = t1;
-        out.counts.add(&rep);
-        acc.add(world, &rep, Some(area0));
+        st.next = n + 1;
+        st.out.counts.add(&rep);
+        st.acc.add(world, &rep, Some(area0));
         observe(world, n + 1).map_err(|e| KneadError::Observer(Box::new(e)))?;
-        if (n + 1).rem_euclid(k) == 0 || n + 1 == n_end {
-            let tc = 0.5 * (block_start + n + 1) as f64 * h;
+        let block_end = (n + 1).rem_euclid(k) == 0 || n + 1 == n_end;
+        if block_end {
+            let tc = 0.5 * (st.block_start + n + 1) as f64 * h;
             let (lxe, lye) = (target[1] - target[0], target[3] - target[2]);
-            out.rows
-                .push(acc.take(tc, tc / period, sig.eps_x(tc), lxe, lye, fc));
-            block_start = n + 1;
-            progress(out.counts.steps);
+            st.out
+                .rows
+                .push(st.acc.take(tc, tc / period, sig.eps_x(tc), lxe, lye, fc));
+            st.block_start = n + 1;
+            progress(st.out.counts.steps);
         }
         if (n + 1) > 0 && (n + 1) % s == 0 {
             let kp = ((n + 1) / s) as usize;
             if settings.snapshot_periods.contains(&kp) {
-                out.snapshots
+                st.out
+                    .snapshots
                     .push((kp, State::of_world(world).expect("box")));
-                out.snapshot_frames
+                st.out
+                    .snapshot_frames
                     .push((kp, crate::knead::frame::Frame::of_world(world)));
             }
         }
+        if block_end && n + 1 < n_end {
+            save(world, &mut st)?;
+        }
     }
-    out.wall_s = start.elapsed().as_secs_f64();
+    let mut out = st.out;
+    out.wall_s = wall_before + start.elapsed().as_secs_f64();
     Ok(out)
 }
 

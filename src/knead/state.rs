@@ -35,7 +35,7 @@ pub enum StateError {
 }
 
 /// One disc of a state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DiscState {
     /// Centre x.
     pub x: f64,
@@ -54,7 +54,7 @@ pub struct DiscState {
 }
 
 /// A prepared state: discs and the box.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Discs in id order.
     pub discs: Vec<DiscState>,

@@ -48,7 +48,7 @@ pub fn max_wall_force(w: &World) -> f64 {
 }
 
 /// The trailing window of per-step wall forces and the strut test on its mean.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct StrutWindow {
     threshold: f64,
     len: usize,

@@ -76,7 +76,7 @@ pub struct DiscInit {
 }
 
 /// An axis-aligned box (the walls of the sample).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rect {
     /// Left wall.
     pub xmin: f64,

@@ -16,8 +16,9 @@
 //! errs most (I_c = 1e-4 at tol 1e-6: 4× the measured sweeps) and is 1.8× fast at dt ÷ 10.
 //!
 //! That model is NSGS's. The other solver families cost differently per step, and a limit that
-//! is too short loses every run (a task keeps only finished runs), so each family has its own
-//! constant and tolerance and time-step exponents; the N and I_c factors are NSGS's (Newton's
+//! is too short does not finish a run (a resubmitted task continues it from its last
+//! checkpoint, but needs one resubmission per limit), so each family has its own constant and
+//! tolerance and time-step exponents; the N and I_c factors are NSGS's (Newton's
 //! solve costs N^1.5 in `notes/newton.md`, "Scaling with N"):
 //!
 //! ```text
@@ -42,8 +43,9 @@
 //! **Task limit** = a safety factor ([`SAFETY`] for experiment runs, 1 for hard-case runs,
 //! whose estimate is already a bound) × the task's estimated wall time + [`STARTUP_MIN`]
 //! minutes, at least [`MIN_TASK_MIN`]. A task runs its runs on `threads` workers, so its wall time is
-//! `max(longest run, Σ runs / min(threads, runs))`. A task that hits its limit loses only the
-//! run in progress; `--time` overrides the estimate.
+//! `max(longest run, Σ runs / min(threads, runs))`. A task that hits its limit loses only what
+//! its run in progress computed since its last checkpoint (at most 10 minutes,
+//! [`crate::experiment::checkpoint`]); `--time` overrides the estimate.
 //!
 //! **Hard-case runs** are bounded by their time budget: a run and its reference run, each at
 //! most the budget (plus one step), so `2 × budget + 1 min`. Without a budget a small run takes

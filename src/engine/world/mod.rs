@@ -35,7 +35,7 @@ pub const OVERLAP_TOL: f64 = 1e-9;
 /// the alert distance within one step at free-flight speeds; `factor = 2` leaves a margin for
 /// speeds gained from impulses during the step. A contact missed anyway shows up as overlap at
 /// the start of the next step (reported as `max_penetration`) and is pushed out by the gap term.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DetectionSettings {
     /// Safety factor on the distance a pair can close in one step (dimensionless, default 2).
     pub alert_factor: f64,
@@ -106,7 +106,7 @@ pub enum WorldError {
 }
 
 /// The world.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct World {
     /// The discs.
     pub discs: Discs,
@@ -142,8 +142,20 @@ pub struct World {
     /// Time origin of the current run of equal steps: `(t0, n0, h)`, so that
     /// `time = t0 + (steps_done − n0)·h` carries no accumulated round-off.
     pub(crate) clock: (f64, u64, f64),
+    // The step's problem and buffers are rebuilt by every step (nothing in them carries over),
+    // so a saved world (a run's checkpoint) leaves them out.
+    #[serde(skip, default = "empty_ccp")]
     pub(crate) ccp: Ccp,
+    #[serde(skip)]
     pub(crate) scratch: Scratch,
+}
+
+/// The problem of a world that has not stepped.
+fn empty_ccp() -> Ccp {
+    Ccp {
+        laws: Vec::new(),
+        op: Operator::Jacobian(JacobianOp::default()),
+    }
 }
 
 /// Reusable buffers of the stepper.
@@ -177,10 +189,7 @@ impl World {
             wall_yield: 0.0,
             contacts: Vec::new(),
             clock: (0.0, 0, dt),
-            ccp: Ccp {
-                laws: Vec::new(),
-                op: Operator::Jacobian(JacobianOp::default()),
-            },
+            ccp: empty_ccp(),
             scratch: Scratch::default(),
         }
     }
