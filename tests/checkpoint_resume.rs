@@ -5,8 +5,8 @@
 //!   moments leaves exactly that on disk), for both preparations and for NSGS and the Newton
 //!   hybrid, then finished; every file of the run equals the uninterrupted run's (`run.toml`
 //!   but its wall times).
-//! - Real kill: `kneader experiment --checkpoint-every 0` killed with SIGKILL half-way through
-//!   a run, then the same command again.
+//! - Real kill: `kneader experiment --checkpoint-every 0` killed with SIGKILL in the middle of
+//!   its kneading (three checkpoints seen), then the same command again.
 //! - Checkpoints that do not belong to the run are refused with a one-line error naming the file.
 
 use kneader::experiment::{CheckpointPolicy, Config, Preset, RunSpec, compute_run_with, open_dir};
@@ -217,21 +217,25 @@ fn experiment_cmd(out: &Path, every: &str) -> Command {
 fn a_killed_experiment_continues_its_run_from_the_checkpoint() {
     let dir = scratch("kill");
     let (whole, killed) = (dir.join("whole"), dir.join("killed"));
-    let t0 = Instant::now();
     let st = experiment_cmd(&whole, "never").status().unwrap();
     assert!(st.success());
-    let full = t0.elapsed();
     let id = "ballistic-nu0.42-r000";
     let ck = killed.join("checkpoints").join(format!("{id}.cbor"));
-    // Kill half-way through the run, once a checkpoint is on disk.
+    // Kill in the kneading, whatever the machine's speed: once three checkpoints of different
+    // sizes have been seen (a checkpoint grows by a row per sample block; the first is taken
+    // before the first kneading step).
     let mut child = experiment_cmd(&killed, "0").spawn().unwrap();
     let t1 = Instant::now();
+    let mut sizes = std::collections::BTreeSet::new();
     let killed_it = loop {
         if let Some(st) = child.try_wait().unwrap() {
             assert!(st.success(), "the run failed before the kill: {st}");
             break false;
         }
-        if ck.is_file() && t1.elapsed() >= full / 2 {
+        if let Ok(m) = std::fs::metadata(&ck) {
+            sizes.insert(m.len());
+        }
+        if sizes.len() >= 3 {
             child.kill().unwrap(); // SIGKILL
             child.wait().unwrap();
             break true;
@@ -241,8 +245,7 @@ fn a_killed_experiment_continues_its_run_from_the_checkpoint() {
     };
     assert!(
         killed_it,
-        "the run finished ({:?}) before it could be killed half-way",
-        full
+        "the run finished before three checkpoints were seen ({sizes:?})"
     );
     assert!(!killed.join("runs").join(id).exists());
     let out = experiment_cmd(&killed, "0").output().unwrap();
