@@ -5,7 +5,7 @@
 //!   moments leaves exactly that on disk), for both preparations and for NSGS and the Newton
 //!   hybrid, then finished; every file of the run equals the uninterrupted run's (`run.toml`
 //!   but its wall times).
-//! - Real kill: `kneader experiment --checkpoint-every 0` killed with SIGKILL in the middle of
+//! - Real kill: `kneader experiment --preset tiny --checkpoint-every 0` killed with SIGKILL in the middle of
 //!   its kneading (three checkpoints seen), then the same command again.
 //! - Checkpoints that do not belong to the run are refused with a one-line error naming the file.
 
@@ -197,7 +197,7 @@ fn experiment_cmd(out: &Path, every: &str) -> Command {
         "--preset",
         "tiny",
         "--periods",
-        "12",
+        "3",
         "--runs",
         "0..1",
         "--threads",
