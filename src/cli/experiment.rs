@@ -99,13 +99,13 @@ pub struct Args {
     /// VTK and movie outputs (not part of the configuration: they do not change results).
     #[command(flatten)]
     pub views: crate::cli::view_opts::ViewOpts,
-    /// Wall time between two checkpoints of a run in progress (seconds; 0: after every sample
-    /// block; `never`: none), saved to DIR/checkpoints/ so that rerunning the command after an
+    /// Wall time between two checkpoints of a run in progress (seconds; default 600, i.e.
+    /// 10 minutes; 0: after every sample block; `never`: none), saved to DIR/checkpoints/ so that rerunning the command after an
     /// interruption continues each unfinished run where it stopped, with the same results (see
     /// notes/kneading.md, "Checkpoints"). Runs that write VTK frames or the movie are not
     /// checkpointed.
-    #[arg(long, value_name = "SECONDS", default_value = "600", value_parser = parse_checkpoint_every)]
-    pub checkpoint_every: CheckpointEvery,
+    #[arg(long, value_name = "SECONDS", value_parser = parse_checkpoint_every)]
+    pub checkpoint_every: Option<CheckpointEvery>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -257,9 +257,12 @@ pub fn run(a: Args) -> Result<()> {
         a.runs.as_deref(),
         &opts,
         view_request(&a, &cfg),
-        CheckpointPolicy {
-            every_s: a.checkpoint_every.0,
-            interrupt_after: None,
+        match a.checkpoint_every {
+            Some(CheckpointEvery(every_s)) => CheckpointPolicy {
+                every_s,
+                interrupt_after: None,
+            },
+            None => CheckpointPolicy::default(),
         },
     )?;
     if !out.failed.is_empty() {

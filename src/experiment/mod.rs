@@ -17,8 +17,8 @@
 //!
 //! **Resume and distribution.** Finished runs are skipped, and a run in progress saves a
 //! checkpoint every ten minutes from which the next attempt continues it ([`checkpoint`]), so
-//! rerunning an interrupted command continues where it stopped; `--runs a..b` computes a subset of the global run list (see
-//! [`Config::run_list`]) into the same layout, and [`aggregate`] merges directories. The
+//! rerunning an interrupted command continues where it stopped; `--runs a..b` computes a
+//! subset of the global run list (see [`Config::run_list`]) into the same layout, and [`aggregate`] merges directories. The
 //! analysis reads only the run files, whose numbers are written in shortest round-trip form, so
 //! a resumed, a distributed and a single-machine experiment give bit-identical results.
 
@@ -605,9 +605,9 @@ pub fn compute_run_with(
         ..views
     };
     let ckpt_every = ckpt.every_s.filter(|_| !req.any());
-    let ckpt_path = checkpoint::path(dir, &spec.id());
-    let config_text = cfg.to_toml();
     let id = spec.id();
+    let ckpt_path = checkpoint::path(dir, &id);
+    let config_text = cfg.to_toml();
     let mut views = RunViews::new(
         run_dir.path(),
         req,
