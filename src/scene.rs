@@ -196,6 +196,24 @@ pub struct DiscSection {
     pub fixed: bool,
 }
 
+impl From<&DiscSection> for DiscSpec {
+    fn from(d: &DiscSection) -> DiscSpec {
+        DiscSpec {
+            x: d.x,
+            y: d.y,
+            r: d.r,
+            theta: d.theta,
+            vx: d.vx,
+            vy: d.vy,
+            omega: d.omega,
+            fx: d.fx,
+            fy: d.fy,
+            torque: d.torque,
+            fixed: d.fixed,
+        }
+    }
+}
+
 /// Solver names in files (`[solver] kind` of scenes, `solver` of `experiment.toml`): a
 /// registry name or variant name ([`ccp_solvers::registry`]), written as the spec's label. The
 /// tolerance and caps are separate keys.
@@ -362,19 +380,7 @@ impl Scene {
             w.add_box(b.xmin, b.xmax, b.ymin, b.ymax, speeds);
         }
         for d in &f.discs {
-            w.add_disc(DiscSpec {
-                x: d.x,
-                y: d.y,
-                r: d.r,
-                theta: d.theta,
-                vx: d.vx,
-                vy: d.vy,
-                omega: d.omega,
-                fx: d.fx,
-                fy: d.fy,
-                torque: d.torque,
-                fixed: d.fixed,
-            });
+            w.add_disc(DiscSpec::from(d));
         }
         w.validate()?;
         f.solver.build()?;

@@ -165,19 +165,7 @@ pub fn build_world(case: &CaseInstance) -> Result<(World, Marks), SetupError> {
     let scene = Scene::from_file(&file).map_err(SetupError::Scene)?;
     let mut w = scene.world;
     for d in &discs {
-        w.add_disc(DiscSpec {
-            x: d.x,
-            y: d.y,
-            r: d.r,
-            theta: d.theta,
-            vx: d.vx,
-            vy: d.vy,
-            omega: d.omega,
-            fx: d.fx,
-            fy: d.fy,
-            torque: d.torque,
-            fixed: d.fixed,
-        });
+        w.add_disc(DiscSpec::from(d));
     }
     let (mut marks, mut overlaps) = (Marks::default(), case.allow_overlaps);
     if let Some(g) = &case.generator {

@@ -188,18 +188,7 @@ pub struct Frame {
 impl Frame {
     /// The frame of a world after a step (its last step's contacts).
     pub fn of_world(w: &World) -> Frame {
-        let d = &w.discs;
-        let discs = (0..d.len())
-            .map(|i| DiscState {
-                x: d.x[i],
-                y: d.y[i],
-                theta: d.theta[i],
-                vx: d.vx[i],
-                vy: d.vy[i],
-                omega: d.omega[i],
-                r: d.r[i],
-            })
-            .collect();
+        let discs = DiscState::all_of(&w.discs);
         let walls = match w.box_extent() {
             Some((xmin, xmax, ymin, ymax)) => FrameWalls::Box(Rect {
                 xmin,

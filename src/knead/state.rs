@@ -6,7 +6,7 @@
 //! same bits as the one written (resume and aggregation rely on that).
 
 use crate::engine::material::Material;
-use crate::engine::particles::DiscSpec;
+use crate::engine::particles::{DiscSpec, Discs};
 use crate::engine::walls::BoxSpeeds;
 use crate::engine::world::World;
 use crate::prepare::{DiscInit, Rect, Sample};
@@ -62,12 +62,10 @@ pub struct State {
     pub bbox: Rect,
 }
 
-impl State {
-    /// The state of a world's discs and box (`None` without a box).
-    pub fn of_world(w: &World) -> Option<State> {
-        let (xmin, xmax, ymin, ymax) = w.box_extent()?;
-        let d = &w.discs;
-        let discs = (0..d.len())
+impl DiscState {
+    /// The states of all discs, in their order.
+    pub fn all_of(d: &Discs) -> Vec<DiscState> {
+        (0..d.len())
             .map(|i| DiscState {
                 x: d.x[i],
                 y: d.y[i],
@@ -77,7 +75,15 @@ impl State {
                 omega: d.omega[i],
                 r: d.r[i],
             })
-            .collect();
+            .collect()
+    }
+}
+
+impl State {
+    /// The state of a world's discs and box (`None` without a box).
+    pub fn of_world(w: &World) -> Option<State> {
+        let (xmin, xmax, ymin, ymax) = w.box_extent()?;
+        let discs = DiscState::all_of(&w.discs);
         Some(State {
             discs,
             bbox: Rect {
