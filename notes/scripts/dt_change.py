@@ -20,7 +20,10 @@ standard error (independent runs: the SEs added in quadrature), the change in % 
 mean, the change in units of its SE, and the verdict of issue 14's criterion (|change| < 2 SE
 and < 5 %). Also the paired change (mean and SE of the per-run differences), for reference: the
 same seed at two dt gives the same preparation only up to the compaction, so the pairing removes
-part of the preparation's variance.
+part of the preparation's variance. Where COARSE holds more runs than are matched, also the mean
+of all its runs, and where the matched ones stand in it: while the fine row is incomplete the
+matched coarse runs can be an unrepresentative draw (the dt study's first four were four of the
+five lowest), which this line shows.
 """
 import csv
 import os
@@ -100,3 +103,12 @@ for k, name in enumerate(["S", "D"]):
         f"({ch / sch:+.2f} SE) -> {'within' if ok else 'NOT within'} 2 SE and 5 %; "
         f"paired {st.mean(diffs):+.5f} +- {se(diffs):.5f}"
     )
+    if len(coarse) > len(ids):
+        allc = [v[k] for v in coarse.values()]
+        rank = sorted(allc)
+        places = sorted(rank.index(coarse[i][k]) + 1 for i in ids)
+        print(
+            f"   coarse, all its {len(allc)} runs: {st.mean(allc):.5f} +- {se(allc):.5f}; "
+            f"the matched runs rank {places} of {len(allc)} (1: lowest); "
+            f"fine against all coarse: {100 * (mb / st.mean(allc) - 1):+.1f} %"
+        )
