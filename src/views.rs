@@ -10,6 +10,11 @@
 //! Both write into the run's output directory, which the callers create atomically
 //! ([`crate::output::AtomicDir`]) before the run starts and commit when it is complete: an
 //! interrupted run leaves only a `.partial` directory, which no command reads or resumes from.
+//! A run that saves checkpoints ([`crate::experiment::checkpoint`]) writes its VTK frames
+//! beside its checkpoint instead ([`RunViews::new_in`]), keeps what the views have recorded in
+//! the checkpoint ([`RunViews::progress`]: the frames listed so far and the movie's frames) and,
+//! continued, picks them up again ([`RunViews::resume`]); [`RunViews::finish`] moves the frames
+//! into the run's directory.
 
 use crate::engine::world::World;
 use crate::knead::SampleRow;
@@ -17,7 +22,8 @@ use crate::knead::frame::Frame;
 use crate::output::OutputError;
 use crate::plot::PlotError;
 use crate::plot::movie::{MovieCurves, MovieRecorder, write_apng};
-use crate::vtk::{VtkError, VtkSeries};
+use crate::vtk::{VtkError, VtkSeries, Written};
+use serde::{Deserialize, Serialize};
 use std::io;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -47,6 +53,16 @@ pub enum ViewError {
     CreateDir {
         /// The directory.
         path: PathBuf,
+        /// The reason.
+        err: io::Error,
+    },
+    /// The VTK frames of a checkpointed run could not be moved into its directory.
+    #[error("cannot move the VTK frames {} to {}: {err}", from.display(), to.display())]
+    MoveFrames {
+        /// Where they were written.
+        from: PathBuf,
+        /// The run's `vtk/`.
+        to: PathBuf,
         /// The reason.
         err: io::Error,
     },
@@ -100,6 +116,17 @@ pub struct RunViews {
     dir: PathBuf,
 }
 
+/// What the views of a run have recorded so far, as a checkpoint keeps it: the VTK frames
+/// written (their files stay in the series' folder) and the movie's frames (in memory until the
+/// run's end). Empty for a run without views.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ViewsProgress {
+    /// [`VtkSeries::written`].
+    pub vtk: Vec<Written>,
+    /// [`MovieRecorder::frames`].
+    pub movie: Vec<Frame>,
+}
+
 impl RunViews {
     /// Outputs into the run directory `dir` for a run of `periods` periods of
     /// `steps_per_period` steps. Checks the request before any step is taken.
@@ -109,8 +136,21 @@ impl RunViews {
         periods: usize,
         steps_per_period: usize,
     ) -> Result<RunViews, ViewError> {
+        RunViews::new_in(dir, &dir.join("vtk"), req, periods, steps_per_period)
+    }
+
+    /// [`RunViews::new`] with the VTK frames written into `vtk_dir` until the run's end, when
+    /// [`RunViews::finish`] moves them to `dir/vtk` (a checkpointed run keeps them beside its
+    /// checkpoint, out of the temporary run directory that an interrupted process leaves).
+    pub fn new_in(
+        dir: &Path,
+        vtk_dir: &Path,
+        req: ViewRequest,
+        periods: usize,
+        steps_per_period: usize,
+    ) -> Result<RunViews, ViewError> {
         let vtk = match req.vtk_every {
-            Some(k) => Some(VtkSeries::create(&dir.join("vtk"), k)?),
+            Some(k) => Some(VtkSeries::create(vtk_dir, k)?),
             None => None,
         };
         let movie = if req.movie {
@@ -128,6 +168,43 @@ impl RunViews {
             movie,
             dir: dir.to_path_buf(),
         })
+    }
+
+    /// What the views have recorded so far (for a checkpoint).
+    pub fn progress(&self) -> ViewsProgress {
+        ViewsProgress {
+            vtk: self
+                .vtk
+                .as_ref()
+                .map_or_else(Vec::new, |v| v.written().to_vec()),
+            movie: self
+                .movie
+                .as_ref()
+                .map_or_else(Vec::new, |m| m.frames.clone()),
+        }
+    }
+
+    /// Continue from what a checkpoint saved ([`RunViews::progress`]); the VTK frames it lists
+    /// must still be in the series' folder.
+    pub fn resume(&mut self, p: ViewsProgress) -> Result<(), ViewError> {
+        if let Some(v) = &self.vtk {
+            let (dir, every) = (v.dir().to_path_buf(), v.every());
+            self.vtk = Some(VtkSeries::resume(&dir, every, p.vtk)?);
+        } else if !p.vtk.is_empty() {
+            return Err(ViewError::Settings(
+                "the checkpoint lists VTK frames but this run writes none".into(),
+            ));
+        }
+        match &mut self.movie {
+            Some(m) => m.frames = p.movie,
+            None if !p.movie.is_empty() => {
+                return Err(ViewError::Settings(
+                    "the checkpoint holds movie frames but this run makes no movie".into(),
+                ));
+            }
+            None => {}
+        }
+        Ok(())
     }
 
     /// Nothing asked for.
@@ -157,7 +234,16 @@ impl RunViews {
         title: &str,
     ) -> Result<(), ViewError> {
         if let Some(v) = self.vtk {
+            let from = v.dir().to_path_buf();
             v.finish(w, n)?;
+            let to = self.dir.join("vtk");
+            if from != to {
+                std::fs::rename(&from, &to).map_err(|err| ViewError::MoveFrames {
+                    from,
+                    to,
+                    err,
+                })?;
+            }
         }
         if let Some(m) = self.movie {
             let (t0, t1) = (

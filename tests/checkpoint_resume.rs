@@ -7,6 +7,9 @@
 //!   but its wall times).
 //! - Real kill: `kneader experiment --preset tiny --checkpoint-every 0` killed with SIGKILL in the middle of
 //!   its kneading (three checkpoints seen), then the same command again.
+//! - With views (VTK frames every few steps and the movie): a run stopped at many points of
+//!   its three periods, the movie's window included, and finished equals the run computed in
+//!   one go in every file, frames, collection and movie included.
 //! - Checkpoints that do not belong to the run are refused with a one-line error naming the file.
 
 use kneader::experiment::{CheckpointPolicy, Config, Preset, RunSpec, compute_run_with, open_dir};
@@ -79,7 +82,17 @@ fn tiny(solver: &str) -> Config {
 }
 
 fn compute(cfg: &Config, spec: &RunSpec, dir: &Path, ckpt: CheckpointPolicy) -> String {
-    match compute_run_with(cfg, spec, dir, &|_| {}, ViewRequest::default(), ckpt) {
+    compute_viewed(cfg, spec, dir, ckpt, ViewRequest::default())
+}
+
+fn compute_viewed(
+    cfg: &Config,
+    spec: &RunSpec,
+    dir: &Path,
+    ckpt: CheckpointPolicy,
+    views: ViewRequest,
+) -> String {
+    match compute_run_with(cfg, spec, dir, &|_| {}, views, ckpt) {
         Ok(_) => "finished".into(),
         Err(e) => e.to_string(),
     }
@@ -146,6 +159,62 @@ fn a_stopped_run_continues_from_its_checkpoint_to_the_same_bits() {
             "empty checkpoints/ folder left"
         );
     }
+}
+
+#[test]
+fn a_stopped_run_with_vtk_frames_and_the_movie_continues_to_the_same_files() {
+    let cfg = tiny("nsgs");
+    let list = cfg.run_list();
+    // Run 0 of its preparation: the one that makes the movie.
+    let spec = list.iter().find(|s| s.k == 0).unwrap();
+    let id = spec.id();
+    let views = ViewRequest {
+        vtk_every: Some(7),
+        movie: true,
+    };
+    let settings = cfg.knead_settings(spec.nu).unwrap();
+    let blocks = settings.periods * settings.steps_per_period / settings.every;
+    let whole = scratch("views-whole");
+    let parts = scratch("views-parts");
+    open_dir(&cfg, &whole).unwrap();
+    open_dir(&cfg, &parts).unwrap();
+    assert_eq!(
+        compute_viewed(&cfg, spec, &whole, CheckpointPolicy::NEVER, views),
+        "finished"
+    );
+    let want = run_files(&whole.join("runs").join(&id));
+    assert!(
+        want.contains_key("movie.png") && want.contains_key("vtk/packing.pvd"),
+        "the views were not written: {:?}",
+        want.keys().collect::<Vec<_>>()
+    );
+    // About eight stops spread over the three periods, so that some fall in the movie's
+    // window (the second period) and between VTK frames.
+    let every_stop = (blocks / 8).max(2);
+    let mut stops = 0;
+    loop {
+        let msg = compute_viewed(&cfg, spec, &parts, stop_after(every_stop), views);
+        if msg == "finished" {
+            break;
+        }
+        assert!(msg.contains("stopped after checkpoint"), "{msg}");
+        assert!(
+            parts.join("checkpoints").join(format!("{id}.vtk")).is_dir(),
+            "no frames kept beside the checkpoint"
+        );
+        stops += 1;
+        assert!(stops < 100, "the run does not get on");
+    }
+    assert!(stops >= 6, "only {stops} stops over {blocks} sample blocks");
+    assert!(
+        !parts.join("checkpoints").exists(),
+        "checkpoints/ (frames or file) left after the run"
+    );
+    assert_same(
+        &run_files(&parts.join("runs").join(&id)),
+        &want,
+        &format!("{id} with views, stopped {stops} times, against one go"),
+    );
 }
 
 #[test]

@@ -102,8 +102,8 @@ pub struct Args {
     /// Wall time between two checkpoints of a run in progress (seconds; default 600, i.e.
     /// 10 minutes; 0: after every sample block; `never`: none), saved to DIR/checkpoints/ so that rerunning the command after an
     /// interruption continues each unfinished run where it stopped, with the same results (see
-    /// notes/kneading.md, "Checkpoints"). Runs that write VTK frames or the movie are not
-    /// checkpointed.
+    /// notes/kneading.md, "Checkpoints"). A run that writes VTK frames keeps them in
+    /// DIR/checkpoints/ too until it is finished.
     #[arg(long, value_name = "SECONDS", value_parser = parse_checkpoint_every)]
     pub checkpoint_every: Option<CheckpointEvery>,
     /// No progress bar.

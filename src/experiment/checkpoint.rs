@@ -28,8 +28,12 @@
 //! an error naming the file (delete it to compute the run from the start). Like finished runs,
 //! it is continued by whichever binary reads it.
 //!
-//! **Not checkpointed**: runs that write VTK frames or the movie ([`crate::views`]), whose
-//! outputs stream into the run's temporary directory; they are computed in one go as before.
+//! **Views**: a run that writes VTK frames or the movie ([`crate::views`]) writes its frames
+//! into `DIR/checkpoints/<run id>.vtk/` while it is in progress (not into the run's temporary
+//! directory, which is per process) and keeps in the checkpoint the list of frames written and
+//! the movie's frames recorded so far ([`crate::views::ViewsProgress`]); continued, it goes on
+//! with them, rewriting the files of frames after the checkpoint, and at its end the folder
+//! becomes the run's `vtk/`. A run started afresh (no checkpoint) clears that folder first.
 
 use super::error::{ExperimentError, Result};
 use crate::engine::world::World;
@@ -37,6 +41,7 @@ use crate::knead::drive::StepCounts;
 use crate::knead::frame::Frame;
 use crate::knead::{KneadProgress, SampleRow};
 use crate::output::write_atomic;
+use crate::views::ViewsProgress;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
@@ -109,11 +114,21 @@ pub struct RunCheckpoint<'a> {
     pub world: Cow<'a, World>,
     /// The kneading's progress.
     pub knead: Cow<'a, KneadProgress>,
+    /// What the run's views have recorded (empty without views; absent from checkpoints of
+    /// runs without views written before views were checkpointed, hence the default).
+    #[serde(default)]
+    pub views: Cow<'a, ViewsProgress>,
 }
 
 /// Where run `id` of experiment `dir` keeps its checkpoint.
 pub fn path(dir: &Path, id: &str) -> PathBuf {
     dir.join("checkpoints").join(format!("{id}.cbor"))
+}
+
+/// Where run `id` of experiment `dir` writes its VTK frames while it is in progress (module
+/// docs, "Views").
+pub fn vtk_dir(dir: &Path, id: &str) -> PathBuf {
+    dir.join("checkpoints").join(format!("{id}.vtk"))
 }
 
 fn bad(path: &Path, reason: impl Into<String>) -> ExperimentError {

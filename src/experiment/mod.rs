@@ -586,7 +586,7 @@ pub fn compute_run(
 
 /// [`compute_run`] with the per-step outputs of [`crate::views`] (VTK frames for every run,
 /// the movie for run 0 of each preparation: `runs/<id>/vtk/`, `runs/<id>/movie.png`) and the
-/// checkpoint policy `ckpt` (ignored, and nothing saved or resumed, when views are written).
+/// checkpoint policy `ckpt` (with views too: [`checkpoint`], "Views").
 pub fn compute_run_with(
     cfg: &Config,
     spec: &RunSpec,
@@ -604,24 +604,43 @@ pub fn compute_run_with(
         movie: views.movie && spec.k == 0,
         ..views
     };
-    let ckpt_every = ckpt.every_s.filter(|_| !req.any());
+    let ckpt_every = ckpt.every_s;
     let id = spec.id();
     let ckpt_path = checkpoint::path(dir, &id);
     let config_text = cfg.to_toml();
-    let mut views = RunViews::new(
-        run_dir.path(),
-        req,
-        settings.periods,
-        settings.steps_per_period,
-    )?;
     let saved = match ckpt_every {
         Some(_) => checkpoint::read(&ckpt_path, &config_text, &id)?,
         None => None,
     };
+    // A checkpointed run's VTK frames live beside its checkpoint until the run is written; a
+    // run started afresh clears what an earlier attempt left there before its first checkpoint.
+    let vtk_dir = match ckpt_every {
+        Some(_) if req.vtk_every.is_some() => checkpoint::vtk_dir(dir, &id),
+        _ => run_dir.path().join("vtk"),
+    };
+    if saved.is_none() && ckpt_every.is_some() && vtk_dir.exists() {
+        std::fs::remove_dir_all(&vtk_dir).map_err(|e| ExperimentError::Checkpoint {
+            path: vtk_dir.clone(),
+            reason: format!("cannot clear the frames of an earlier attempt: {e}"),
+        })?;
+    }
+    let mut views = RunViews::new_in(
+        run_dir.path(),
+        &vtk_dir,
+        req,
+        settings.periods,
+        settings.steps_per_period,
+    )?;
     let (mut world, prepared, resume) = match saved {
         Some(ck) => {
             let knead = ck.knead.into_owned();
             let prepared = ck.prepared.into_owned();
+            views
+                .resume(ck.views.into_owned())
+                .map_err(|e| ExperimentError::Checkpoint {
+                    path: ckpt_path.clone(),
+                    reason: format!("{e}; delete it to compute the run from the start"),
+                })?;
             eprintln!(
                 "kneader experiment: run {id} continues from its checkpoint ({} of its kneading steps done)",
                 knead.out.counts.steps
@@ -634,6 +653,8 @@ pub fn compute_run_with(
             (world, prepared, None)
         }
     };
+    // The observer writes the views, a checkpoint reads what they recorded.
+    let views = std::cell::RefCell::new(views);
     // Checkpoints: every `every` seconds since the run (or this process's part of it) started.
     let mut last_save = t0;
     let mut saves = 0usize;
@@ -646,7 +667,7 @@ pub fn compute_run_with(
             progress(s - last);
             last = s;
         },
-        |w, n| views.after_step(w, n),
+        |w, n| views.borrow_mut().after_step(w, n),
         |w: &World, k: &KneadProgress| -> Result<()> {
             let Some(every) = ckpt_every else {
                 return Ok(());
@@ -662,6 +683,7 @@ pub fn compute_run_with(
                 prepared: std::borrow::Cow::Borrowed(&prepared),
                 world: std::borrow::Cow::Borrowed(w),
                 knead: std::borrow::Cow::Borrowed(k),
+                views: std::borrow::Cow::Owned(views.borrow().progress()),
             };
             checkpoint::write(&ckpt_path, &ck)?;
             last_save = std::time::Instant::now();
@@ -698,6 +720,7 @@ pub fn compute_run_with(
         prepare_s,
     } = prepared;
     views
+        .into_inner()
         .finish(
             &world,
             (settings.periods * settings.steps_per_period) as i64,

@@ -32,7 +32,7 @@
 
 pub mod series;
 
-pub use series::{PVD_NAME, VtkSeries};
+pub use series::{PVD_NAME, VtkSeries, Written};
 
 use crate::engine::contacts::Partner;
 use crate::knead::frame::{Frame, FrameWalls};

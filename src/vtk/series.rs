@@ -23,8 +23,12 @@ pub struct VtkSeries {
     dir: PathBuf,
     every: i64,
     /// (time, step, file names) of the frames written.
-    written: Vec<(f64, i64, [String; 3])>,
+    written: Vec<Written>,
 }
+
+/// A frame written: its time, its step and the names of its three files (discs, contacts,
+/// walls).
+pub type Written = (f64, i64, [String; 3]);
 
 impl VtkSeries {
     /// A series in `dir` (created) writing every `every` steps; `every` = 0 is an error.
@@ -43,6 +47,35 @@ impl VtkSeries {
             every: every as i64,
             written: Vec::new(),
         })
+    }
+
+    /// A series continued in `dir`, whose frames `written` exist (the state a checkpoint saved:
+    /// [`VtkSeries::written`]); files of later frames left there by the interrupted run are
+    /// overwritten as the run writes its frames again.
+    pub fn resume(dir: &Path, every: usize, written: Vec<Written>) -> Result<VtkSeries, VtkError> {
+        let mut s = VtkSeries::create(dir, every)?;
+        for (_, _, names) in &written {
+            for name in names {
+                if !dir.join(name).is_file() {
+                    return Err(VtkError::Settings(format!(
+                        "VTK frame {} of the interrupted run is missing",
+                        dir.join(name).display()
+                    )));
+                }
+            }
+        }
+        s.written = written;
+        Ok(s)
+    }
+
+    /// Steps between two frames.
+    pub fn every(&self) -> usize {
+        self.every as usize
+    }
+
+    /// The frames written so far, in order.
+    pub fn written(&self) -> &[Written] {
+        &self.written
     }
 
     /// The folder.
@@ -101,7 +134,7 @@ impl VtkSeries {
 }
 
 /// The `.pvd` text of frames `(time, step, names)`.
-fn pvd_text(frames: &[(f64, i64, [String; 3])]) -> String {
+fn pvd_text(frames: &[Written]) -> String {
     let mut s = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
     );
