@@ -1,5 +1,8 @@
 //! Writing results without half-written output: everything goes to a temporary sibling
-//! directory that is renamed into place only when complete.
+//! directory (`.NAME.partial-HOST-PID`) that is renamed into place only when complete. A
+//! temporary left by a killed process of this host (no destructor ran) is removed by the next
+//! writer of the same `NAME` once that process is gone; the host in the name keeps writers on
+//! other nodes of a shared file system apart.
 
 use std::io;
 use std::path::{Path, PathBuf};
@@ -49,7 +52,8 @@ pub enum OutputError {
 type Result<T> = std::result::Result<T, OutputError>;
 
 /// A directory being written. Files go to [`AtomicDir::path`]; [`AtomicDir::commit`] moves them
-/// to the final location. Dropped without commit, the temporary directory is removed.
+/// to the final location. Dropped without commit, the temporary directory is removed; one left
+/// by a killed writer is removed by the next [`AtomicDir::create`] of the same directory.
 pub struct AtomicDir {
     tmp: PathBuf,
     fin: PathBuf,
@@ -72,7 +76,14 @@ impl AtomicDir {
             path: parent.to_path_buf(),
             source,
         })?;
-        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        let host = host_name();
+        let stem = format!(".{name}.partial-");
+        remove_abandoned(parent, &stem, host.as_deref());
+        let tag = match &host {
+            Some(h) => format!("{h}-{}", std::process::id()),
+            None => std::process::id().to_string(),
+        };
+        let tmp = parent.join(format!("{stem}{tag}"));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).ok();
         }
@@ -122,6 +133,49 @@ impl Drop for AtomicDir {
     }
 }
 
+/// This machine's host name as it goes into a temporary's name (ASCII letters, digits, `.`
+/// and `_`; `None` where the kernel does not say).
+fn host_name() -> Option<String> {
+    let raw = std::fs::read_to_string("/proc/sys/kernel/hostname").ok()?;
+    let h: String = raw
+        .trim()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    (!h.is_empty()).then_some(h)
+}
+
+/// Remove the temporary directories `STEM HOST-PID` in `parent` that a process of this host
+/// left when it was killed (`SIGKILL` runs no destructor): those whose process no longer
+/// exists. A temporary of another host (a file system shared by cluster nodes), of a process
+/// still alive, or without a host in its name (older versions) is left alone, since its writer
+/// may still be at work. A PID reused since by an unrelated process only keeps a temporary
+/// longer.
+fn remove_abandoned(parent: &Path, stem: &str, host: Option<&str>) {
+    let (Some(host), Ok(rd)) = (host, std::fs::read_dir(parent)) else {
+        return;
+    };
+    let own = std::process::id();
+    for e in rd.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some((h, pid)) = name.strip_prefix(stem).and_then(|t| t.rsplit_once('-')) else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        if h == host && pid != own && !Path::new(&format!("/proc/{pid}")).exists() {
+            std::fs::remove_dir_all(e.path()).ok();
+        }
+    }
+}
+
 /// Write `contents` to `path` atomically: to a hidden temporary sibling
 /// (`.NAME.partial-PID`, never taken for a result) renamed into place. Temporaries of the
 /// same file left by a killed earlier process are removed once the file is written.
@@ -152,4 +206,58 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A process id that has just ended (a child waited for).
+    fn dead_pid() -> u32 {
+        let mut c = std::process::Command::new("true").spawn().unwrap();
+        let pid = c.id();
+        c.wait().unwrap();
+        pid
+    }
+
+    #[test]
+    fn a_killed_writers_temporary_is_removed_and_live_or_foreign_ones_are_kept() {
+        let Some(host) = host_name() else {
+            eprintln!("skipped: /proc/sys/kernel/hostname is not readable here");
+            return;
+        };
+        let root = std::env::temp_dir().join(format!("kneader-abandoned-{}", std::process::id()));
+        std::fs::remove_dir_all(&root).ok();
+        std::fs::create_dir_all(&root).unwrap();
+        let dead = dead_pid();
+        let live = std::os::unix::process::parent_id();
+        let make = |n: &str| {
+            let d = root.join(n);
+            std::fs::create_dir_all(&d).unwrap();
+            std::fs::write(d.join("series.csv"), b"half").unwrap();
+            d
+        };
+        let abandoned = make(&format!(".run.partial-{host}-{dead}"));
+        let alive = make(&format!(".run.partial-{host}-{live}"));
+        let foreign = make(&format!(".run.partial-{host}x-{dead}"));
+        let old_style = make(&format!(".run.partial-{dead}"));
+        let other_name = make(&format!(".runs.partial-{host}-{dead}"));
+
+        let d = AtomicDir::create(&root.join("run")).unwrap();
+        assert!(
+            !abandoned.exists(),
+            "the dead writer's temporary is still there"
+        );
+        for kept in [&alive, &foreign, &old_style, &other_name] {
+            assert!(kept.exists(), "{} was removed", kept.display());
+        }
+        assert_eq!(
+            d.path().file_name().unwrap().to_string_lossy(),
+            format!(".run.partial-{host}-{}", std::process::id())
+        );
+        std::fs::write(d.file("a"), b"x").unwrap();
+        d.commit().unwrap();
+        assert!(root.join("run/a").is_file());
+        std::fs::remove_dir_all(&root).ok();
+    }
 }

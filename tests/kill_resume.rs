@@ -238,9 +238,11 @@ fn experiment_killed_at_several_moments_resumes_to_identical_results() {
             &reference,
             &format!("experiment killed {name} and resumed differs from the uninterrupted run"),
         );
-        eprintln!(
-            "experiment: {} partial director(y/ies) left by the kill in runs/",
-            hidden_entries(&out.join("runs"))
+        // The killed writer's partial directory is removed by the rerun (its process is dead).
+        assert_eq!(
+            hidden_entries(&out.join("runs")),
+            0,
+            "experiment killed {name}: partial directories left in runs/ after the rerun"
         );
     }
     assert!(killed >= 3, "only {killed} of 4 kills happened");

@@ -448,15 +448,15 @@ fn interrupted_experiment_leaves_nothing_a_resumed_one_trusts() {
         "the interrupted run {id} has a final directory"
     );
     // Resume: the interrupted run is computed again from scratch (its partial directory is
-    // not read), every run gets a complete VTK series.
+    // not read but removed, its writer being dead), every run gets a complete VTK series.
     ok(&args);
     for e in std::fs::read_dir(&runs).unwrap() {
         let p = e.unwrap().path();
         let n = p.file_name().unwrap().to_string_lossy().to_string();
-        if n.starts_with('.') {
-            assert_eq!(n, name, "only the killed run's partial directory is left");
-            continue;
-        }
+        assert!(
+            !n.starts_with('.'),
+            "{n} is left in runs/ (the killed run's partial directory was {name})"
+        );
         assert!(p.join("run.toml").is_file(), "{p:?}");
         assert!(p.join("vtk/packing.pvd").is_file(), "{p:?}");
         assert!(p.join("cycle1/contacts.csv").is_file(), "{p:?}");
