@@ -11,7 +11,7 @@
 //! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts), `FB_ABOVE=X` (`fallback_above`),
 //! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL`, `AC_WEIGHT`,
 //! `PRESOLVE` (`presolve_tol`), `START_POLISH` (the settings of those names),
-//! `WORST` (print Newton's six contacts with the largest exact-law error), `NO_DELASSUS`
+//! `REUSE` (one Newton for all files, in their order), `WORST` (print Newton's six contacts with the largest exact-law error), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
 
@@ -78,6 +78,10 @@ fn main() {
     if let Ok(m) = std::env::var("SLIP_TOL") {
         newton.slip_tol = m.parse().expect("SLIP_TOL: a number");
     }
+    // One Newton for all files in their order (`REUSE`): what it keeps between solves (the
+    // symbolic analyses of its last KKT patterns) is then reused as in a time stepper.
+    let reuse = std::env::var("REUSE").is_ok();
+    let mut shared = Newton::new(newton.clone());
     for f in &files {
         let (p, _, _) = read_problem_file(f, None).expect("problem");
         let mut r0 = warm(f, p.len());
@@ -108,7 +112,12 @@ fn main() {
                 i.status, res.exact, res.exact_max
             );
         }
-        let mut solvers: Vec<(String, Box<dyn Solver>)> = vec![
+        let own: Box<dyn Solver + '_> = if reuse {
+            Box::new(Borrowed(&mut shared))
+        } else {
+            Box::new(Newton::new(newton.clone()))
+        };
+        let mut solvers: Vec<(String, Box<dyn Solver + '_>)> = vec![
             (
                 "nsgs-f3@1e-4".into(),
                 Box::new(Nsgs::new(NsgsSettings {
@@ -117,7 +126,7 @@ fn main() {
                     ..Default::default()
                 })),
             ),
-            ("newton@1e-10".into(), Box::new(Newton::new(newton.clone()))),
+            ("newton@1e-10".into(), own),
             (
                 "newton-delassus@1e-10".into(),
                 Box::new(DelassusOf(Newton::new(newton.clone()))),
@@ -165,6 +174,32 @@ fn main() {
                 if verbose { info.detail.as_str() } else { "" }
             );
         }
+    }
+    if reuse {
+        let (hits, misses) = shared.symbolic_reuse();
+        println!("REUSE: symbolic analyses reused {hits}, computed {misses}");
+    }
+}
+
+/// A solver lent for one file's solve (`REUSE`).
+struct Borrowed<'a>(&'a mut Newton);
+
+impl Solver for Borrowed<'_> {
+    fn name(&self) -> String {
+        self.0.name()
+    }
+    fn solve(
+        &mut self,
+        p: &ccp_solvers::Ccp,
+        r: &mut [[f64; 3]],
+    ) -> Result<ccp_solvers::SolveInfo, ccp_solvers::SolveError> {
+        self.0.solve(p, r)
+    }
+    fn tol(&self) -> f64 {
+        self.0.tol()
+    }
+    fn set_tol(&mut self, tol: f64) {
+        self.0.set_tol(tol)
     }
 }
 

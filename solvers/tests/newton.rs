@@ -206,6 +206,54 @@ fn same_input_gives_the_same_bits() {
 }
 
 #[test]
+fn a_solver_kept_across_problems_reuses_analyses_and_gives_the_bits_of_fresh_ones() {
+    // A time stepper keeps one solver for all its steps; what the solver keeps between solves
+    // (the symbolic analyses of its last KKT patterns) must not change any result.
+    let p1 = random_ccp(7, RandomCcpOptions::packing(8, 8));
+    let p2 = random_ccp(11, RandomCcpOptions::packing(9, 7));
+    let mut warm = vec![[0.0; 3]; p1.len()];
+    Nsgs::new(NsgsSettings {
+        tol: 1e-3,
+        ..Default::default()
+    })
+    .solve(&p1, &mut warm)
+    .unwrap();
+    let zeros = |p: &Ccp| vec![[0.0; 3]; p.len()];
+    let sequence: Vec<(&Ccp, Vec<[f64; 3]>)> = vec![
+        (&p1, zeros(&p1)),
+        (&p2, zeros(&p2)),
+        (&p1, warm.clone()),
+        (&p1, zeros(&p1)),
+    ];
+    let bits = |r: &[[f64; 3]]| -> Vec<u64> { r.iter().flatten().map(|x| x.to_bits()).collect() };
+    let mut kept = Newton::new(NewtonSettings::default());
+    for (k, (p, start)) in sequence.iter().enumerate() {
+        let mut a = start.clone();
+        let ia = kept.solve(p, &mut a).unwrap();
+        let mut b = start.clone();
+        let ib = Newton::new(NewtonSettings::default())
+            .solve(p, &mut b)
+            .unwrap();
+        assert_eq!(
+            bits(&a),
+            bits(&b),
+            "solve {k}: the kept solver's answer differs"
+        );
+        assert_eq!(
+            (ia.status, ia.iterations, ia.inner_iterations),
+            (ib.status, ib.iterations, ib.inner_iterations),
+            "solve {k}"
+        );
+    }
+    let (hits, misses) = kept.symbolic_reuse();
+    assert!(
+        hits >= 2,
+        "the repeated pattern was analysed again: {hits} reused, {misses} computed"
+    );
+    assert!(misses >= 2, "{misses} analyses for two patterns");
+}
+
+#[test]
 fn a_factorisation_budget_too_small_is_reported_not_hidden() {
     let p = random_ccp(2, RandomCcpOptions::packing(8, 8));
     let mut r = vec![[0.0; 3]; p.len()];

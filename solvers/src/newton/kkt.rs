@@ -14,8 +14,13 @@
 //!
 //! Both are quasi-definite (positive block on the dofs, negative on the faces), so an LDLᵀ
 //! factorisation exists for every symmetric ordering and needs no pivoting: the AMD ordering and
-//! the symbolic factorisation are computed once per problem (once per time step), and every
-//! Newton iteration only refills the values and refactorises numerically. A face can be
+//! the symbolic factorisation are computed once per pattern, and every Newton iteration only
+//! refills the values and refactorises numerically. The pattern depends only on the contacts,
+//! their rows and the Jacobian's sparsity, which often stay the same over several time steps
+//! of a slow motion; a [`SymbolicCache`] kept by the solver across its solves then hands the
+//! previous analysis back (AMD costs several numeric factorisations: measured 10–25 ms against
+//! 2–5 ms on a 1194-contact step, `notes/newton.md`). The analysis is a function of the pattern
+//! alone, so a reused one gives the same bits as a fresh one. A face can be
 //! *inactive* (its multiplier pinned to zero): its couplings are set to zero and its diagonal
 //! to −1, which keeps the pattern. Measured on a recorded 1300-contact kneading step
 //! (`examples/factor_bench.rs`): 0.9 ms per numeric LDLᵀ against 54 ms for faer's LU of the
@@ -30,6 +35,7 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
+use std::sync::Arc;
 
 use super::faces::Rays;
 use crate::problem::{Ccp, DOF, JacobianOp, Operator};
@@ -101,12 +107,75 @@ pub struct Kkt {
     values: Vec<f64>,
     /// Position of each face's diagonal.
     fdiag: Vec<usize>,
-    symbolic: SymbolicCholesky<usize>,
+    symbolic: Arc<SymbolicCholesky<usize>>,
     l_values: Vec<f64>,
     signs: Vec<i8>,
     mem: std::cell::RefCell<MemBuffer>,
     factored: bool,
     work: std::cell::RefCell<Vec<f64>>,
+}
+
+/// A pattern (column pointers, row indices of the upper triangle) and its analysis.
+type KeptAnalysis = (Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>);
+
+/// The symbolic analyses of the last [`SymbolicCache::KEEP`] patterns, for a solver to reuse
+/// across its solves ([`Kkt::new_cached`]): a problem whose KKT pattern equals a kept one
+/// skips the AMD ordering and the symbolic factorisation.
+#[derive(Clone, Debug, Default)]
+pub struct SymbolicCache {
+    /// The kept analyses, the most recently used last.
+    kept: Vec<KeptAnalysis>,
+    /// Analyses reused and computed, for diagnostics.
+    hits: usize,
+    misses: usize,
+}
+
+impl SymbolicCache {
+    /// How many patterns are kept (the body form and the face form of a step, which a solve
+    /// with fallback attempts may both use).
+    pub const KEEP: usize = 2;
+
+    /// Analyses reused so far and analyses computed.
+    pub fn counts(&self) -> (usize, usize) {
+        (self.hits, self.misses)
+    }
+
+    /// The analysis of the pattern (`n` columns, upper triangle), reused when kept.
+    fn analyse(
+        &mut self,
+        n: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+    ) -> Result<Arc<SymbolicCholesky<usize>>, LinearError> {
+        if let Some(i) = self
+            .kept
+            .iter()
+            .position(|(c, r, _)| c.as_slice() == col_ptr && r.as_slice() == row_idx)
+        {
+            let e = self.kept.remove(i);
+            let sym = Arc::clone(&e.2);
+            self.kept.push(e);
+            self.hits += 1;
+            return Ok(sym);
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
+        let symbolic = Arc::new(
+            factorize_symbolic_cholesky(
+                sym,
+                Side::Upper,
+                SymmetricOrdering::Amd,
+                CholeskySymbolicParams::default(),
+            )
+            .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?,
+        );
+        if self.kept.len() >= Self::KEEP {
+            self.kept.remove(0);
+        }
+        self.kept
+            .push((col_ptr.to_vec(), row_idx.to_vec(), Arc::clone(&symbolic)));
+        self.misses += 1;
+        Ok(symbolic)
+    }
 }
 
 fn sort_pattern(
@@ -136,6 +205,12 @@ fn sort_pattern(
 impl Kkt {
     /// Analyse the system of `p` (validated).
     pub fn new(p: &Ccp) -> Result<Kkt, LinearError> {
+        Self::new_cached(p, &mut SymbolicCache::default())
+    }
+
+    /// [`Kkt::new`], reusing the symbolic analysis kept in `cache` when the pattern is one of
+    /// its patterns (and keeping this one's there).
+    pub fn new_cached(p: &Ccp, cache: &mut SymbolicCache) -> Result<Kkt, LinearError> {
         let nc = p.len();
         let rays: Vec<Rays> = p.laws.iter().map(Rays::of).collect();
         let mut face_ptr = Vec::with_capacity(nc + 1);
@@ -286,7 +361,7 @@ impl Kkt {
         };
         let (col_ptr, row_idx, fdiag, values, n) = parts;
         Self::finish(
-            form, rays, face_ptr, nf, nm, n, col_ptr, row_idx, values, fdiag,
+            form, rays, face_ptr, nf, nm, n, col_ptr, row_idx, values, fdiag, cache,
         )
     }
 
@@ -302,15 +377,9 @@ impl Kkt {
         row_idx: Vec<usize>,
         values: Vec<f64>,
         fdiag: Vec<usize>,
+        cache: &mut SymbolicCache,
     ) -> Result<Kkt, LinearError> {
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+        let symbolic = cache.analyse(n, &col_ptr, &row_idx)?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
@@ -652,4 +721,43 @@ fn movable(j: &JacobianOp) -> (Vec<usize>, Vec<f64>, Vec<f64>, usize) {
     }
     let nm = mass.len();
     (dof_of, mass, v_free, nm)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The upper triangle of a tridiagonal `n × n` pattern.
+    fn tridiagonal(n: usize) -> (Vec<usize>, Vec<usize>) {
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for c in 0..n {
+            if c > 0 {
+                row_idx.push(c - 1);
+            }
+            row_idx.push(c);
+            col_ptr.push(row_idx.len());
+        }
+        (col_ptr, row_idx)
+    }
+
+    #[test]
+    fn the_cache_hands_back_a_kept_pattern_and_forgets_the_least_recent() {
+        let mut cache = SymbolicCache::default();
+        let pats: Vec<_> = [5, 6, 7].iter().map(|&n| (n, tridiagonal(n))).collect();
+        let mut get = |k: usize| {
+            let (n, (c, r)) = &pats[k];
+            cache.analyse(*n, c, r).unwrap()
+        };
+        let a = get(0);
+        get(1);
+        let a2 = get(0);
+        assert!(Arc::ptr_eq(&a, &a2), "a kept pattern was analysed again");
+        get(2); // evicts pattern 1, the least recently used
+        get(1);
+        let a3 = get(0); // pattern 0 was evicted by pattern 1's return
+        assert!(!Arc::ptr_eq(&a, &a3));
+        assert_eq!(cache.counts(), (1, 5));
+        assert_eq!(cache.kept.len(), SymbolicCache::KEEP);
+    }
 }

@@ -328,6 +328,9 @@ pub struct Newton {
     pub trace: Option<Vec<TracePoint>>,
     /// The attempt being solved (for the trace).
     attempt: usize,
+    /// Symbolic analyses of the last KKT patterns, reused by later solves with the same
+    /// pattern (consecutive time steps of a slow motion; same bits as a fresh analysis).
+    symbolic: kkt::SymbolicCache,
 }
 
 impl Newton {
@@ -337,7 +340,14 @@ impl Newton {
             settings,
             trace: None,
             attempt: 0,
+            symbolic: kkt::SymbolicCache::default(),
         }
+    }
+
+    /// Symbolic analyses this solver reused (a KKT pattern of an earlier solve) and computed,
+    /// over all its solves so far.
+    pub fn symbolic_reuse(&self) -> (usize, usize) {
+        self.symbolic.counts()
     }
 
     /// A solver with these settings that records its residual history ([`Newton::trace`]).
@@ -866,7 +876,7 @@ impl Newton {
         }
 
         let t_sym = Instant::now();
-        let kkt = match Kkt::new(p) {
+        let kkt = match Kkt::new_cached(p, &mut self.symbolic) {
             Ok(k) => k,
             Err(e) => {
                 info.status = Status::NumericalFailure;
