@@ -23,9 +23,11 @@ same seed at two dt gives the same preparation only up to the compaction, so the
 part of the preparation's variance. Where COARSE holds more runs than are matched, also the mean
 of all its runs, and where the matched ones stand in it: while the fine row is incomplete the
 matched coarse runs can be an unrepresentative draw (the dt study's first four were four of the
-five lowest), which this line shows.
+five lowest), which this line shows. Last, each row's per-run spread over all its runs and the
+ratio of the two variances with its one-sided p (Fisher's F): whether one dt scatters more.
 """
 import csv
+import math
 import os
 import statistics as st
 import sys
@@ -61,6 +63,20 @@ def finished(dirs):
 
 def se(v):
     return st.stdev(v) / len(v) ** 0.5
+
+
+def f_upper_tail(f, d1, d2, n=20000):
+    """P(F > f) for Fisher's F with (d1, d2) degrees of freedom: its density integrated over
+    t = 1/x in (0, 1/f] by the midpoint rule (no scipy here)."""
+
+    def pdf(x):
+        return math.exp(
+            0.5 * d1 * math.log(d1 * x) + 0.5 * d2 * math.log(d2) - 0.5 * (d1 + d2) * math.log(d1 * x + d2)
+            - math.log(x) - (math.lgamma(d1 / 2) + math.lgamma(d2 / 2) - math.lgamma((d1 + d2) / 2))
+        )
+
+    h = (1.0 / f) / n
+    return sum(pdf(1.0 / ((i + 0.5) * h)) / ((i + 0.5) * h) ** 2 * h for i in range(n))
 
 
 if len(sys.argv) < 3 or sys.argv[1] in ("-h", "--help") or (sys.argv[1] == "--save" and len(sys.argv) < 5):
@@ -111,4 +127,18 @@ for k, name in enumerate(["S", "D"]):
             f"   coarse, all its {len(allc)} runs: {st.mean(allc):.5f} +- {se(allc):.5f}; "
             f"the matched runs rank {places} of {len(allc)} (1: lowest); "
             f"fine against all coarse: {100 * (mb / st.mean(allc) - 1):+.1f} %"
+        )
+    # The per-run scatter of each row (all its runs), and whether the two differ: the larger
+    # variance over the smaller, one-sided p of Fisher's F.
+    allc = [v[k] for v in coarse.values()]
+    allf = [v[k] for v in fine.values()]
+    if len(allc) >= 2 and len(allf) >= 2:
+        vc, vf = st.variance(allc), st.variance(allf)
+        big, small = ((vc, len(allc)), (vf, len(allf))) if vc >= vf else ((vf, len(allf)), (vc, len(allc)))
+        ratio = big[0] / small[0]
+        print(
+            f"   per-run spread (SD / mean): coarse {100 * vc ** 0.5 / st.mean(allc):.1f} % over "
+            f"{len(allc)} runs, fine {100 * vf ** 0.5 / st.mean(allf):.1f} % over {len(allf)}; "
+            f"variance ratio {ratio:.2f}, F({big[1] - 1}, {small[1] - 1}) one-sided p = "
+            f"{f_upper_tail(ratio, big[1] - 1, small[1] - 1):.3f}"
         )
