@@ -10,7 +10,7 @@
 //! `VERBOSE` (print Newton's detail), `MI=K` (Newton's factorisation budget), `TOL=T` (Newton's
 //! tolerance, default 1e-10; the labels keep "1e-10"), `NOFB` (no fallback attempts), `FB_ABOVE=X` (`fallback_above`),
 //! `EXACT_FROM`, `GMRES`, `POLISH_AFTER`, `SLIP_TOL`, `PROXIMAL`, `AC_WEIGHT`,
-//! `PRESOLVE` (`presolve_tol`), `PRESOLVE_SWEEPS`, `START_POLISH` (the settings of those names),
+//! `PRESOLVE` (`presolve_tol`), `PRESOLVE_SWEEPS`, `PRETOL` (`presolve_to_tol`), `START_POLISH` (the settings of those names),
 //! `REUSE` (one Newton for all files, in their order), `WORST` (print Newton's six contacts with the largest exact-law error), `NO_DELASSUS`
 //! (skip the Delassus form), `FROM_NSGS=TOL` / `FROM_CLARABEL` (start from their solution). Malformed
 //! input panics with the reason (a diagnostic, not a tool).
@@ -65,6 +65,9 @@ fn main() {
     }
     if let Ok(m) = std::env::var("PRESOLVE_SWEEPS") {
         newton.presolve_sweeps = m.parse().expect("PRESOLVE_SWEEPS: a count");
+    }
+    if std::env::var("PRETOL").is_ok() {
+        newton.presolve_to_tol = true;
     }
     if let Ok(m) = std::env::var("START_POLISH") {
         newton.start_polish = m.parse().expect("START_POLISH: a count");

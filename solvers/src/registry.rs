@@ -243,6 +243,7 @@ pub const SOLVERS: &[Entry] = &[
             "newton-nopivot",
             "newton-noflat",
             "newton-hybrid",
+            "newton-pretol",
         ],
     },
     #[cfg(test)]
@@ -484,6 +485,8 @@ mod tests {
             "clarabel-dual-faer",
             "clarabel-relaxed-dual",
             "clarabel-primal-faer",
+            "newton-pretol",
+            "newton-hybrid-pretol",
         ] {
             let s: SolverSpec = name.parse().unwrap();
             assert_eq!(s.label(), name, "{name}");

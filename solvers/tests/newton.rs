@@ -798,6 +798,98 @@ fn the_hybrid_modifier_sets_the_presolve_and_the_start_polish() {
     );
 }
 
+/// `newton-pretol` presolves to the solve's own tolerance. On the dt-study fixture at tol
+/// 1e-5 NSGS reaches it (92 sweeps measured), so the step is converged without a
+/// factorisation; on the N = 250 fixture its rate after two chunks (1.9e-3 → 1.4e-4 in 100
+/// sweeps) cannot make 1e-5 within the cap, so it hands over early and the interior point
+/// converges from the presolved start. Judged by the shared residual recomputed here.
+#[test]
+fn presolving_to_the_tolerance_finishes_what_nsgs_can_and_hands_on_the_rest_early() {
+    use ccp_solvers::newton::PRETOL_SWEEPS;
+    use ccp_solvers::registry::SolverSpec;
+    let SolverSpec::Newton(pretol) = "newton-pretol".parse().expect("a registered variant") else {
+        panic!("newton-pretol is not Newton")
+    };
+    assert!(pretol.presolve_to_tol && pretol.presolve_sweeps == PRETOL_SWEEPS);
+    let tol = 1e-5;
+    let run = |fixture: (&str, &str)| {
+        let (p, warm) = recorded_step(fixture.0, fixture.1);
+        let mut r = warm.clone();
+        let info = solve(
+            NewtonSettings {
+                tol,
+                ..pretol.clone()
+            },
+            &p,
+            &mut r,
+        );
+        let res = residuals(&p, &r);
+        (info, res.exact.max(res.exact_max))
+    };
+    let (reached, m) = run(("kneading_dt4e-5", "step_00000074"));
+    assert_eq!(
+        reached.status,
+        Status::Converged,
+        "{m:.2e} {}",
+        reached.detail
+    );
+    assert!(m <= tol, "{m:.2e}");
+    assert_eq!(reached.inner_iterations, 0, "{}", reached.detail);
+    assert!(
+        reached.detail.contains("sweeps converged"),
+        "{}",
+        reached.detail
+    );
+    let (handed, m) = run(("kneading", "step_00000340"));
+    assert_eq!(
+        handed.status,
+        Status::Converged,
+        "{m:.2e} {}",
+        handed.detail
+    );
+    assert!(m <= tol, "{m:.2e}");
+    let sweeps: usize = handed
+        .detail
+        .strip_prefix("presolve: nsgs ")
+        .and_then(|d| d.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no presolve line: {}", handed.detail));
+    assert!(
+        sweeps < PRETOL_SWEEPS && handed.detail.contains("(rate too slow)"),
+        "{}",
+        handed.detail
+    );
+    assert!(handed.inner_iterations > 0, "{}", handed.detail);
+}
+
+/// Below `PRETOL_FLOOR` (where NSGS stalls) `pretol` makes no presolve: at 1e-10 its solve is
+/// plain `newton`'s, bit for bit, and `newton-hybrid-pretol` is `newton-hybrid`'s.
+#[test]
+fn below_the_floor_pretol_changes_nothing() {
+    use ccp_solvers::newton::PRETOL_FLOOR;
+    use ccp_solvers::registry::SolverSpec;
+    let (p, warm) = recorded_step("kneading_dt4e-5", "step_00000074");
+    let tol = 1e-10;
+    assert!(tol < PRETOL_FLOOR);
+    let bits = |name: &str| {
+        let SolverSpec::Newton(s) = name.parse().expect("a registered variant") else {
+            panic!("{name} is not Newton")
+        };
+        let mut r = warm.clone();
+        let info = solve(NewtonSettings { tol, ..s }, &p, &mut r);
+        let bits: Vec<u64> = r.iter().flatten().map(|x| x.to_bits()).collect();
+        (bits, info.detail)
+    };
+    for (with, without) in [
+        ("newton-pretol", "newton"),
+        ("newton-hybrid-pretol", "newton-hybrid"),
+    ] {
+        let (a, da) = bits(with);
+        let (b, db) = bits(without);
+        assert!(a == b, "{with} differs from {without}: {da} | {db}");
+    }
+}
+
 /// `newton-nopivot` switches the pivots off, and says so in its label.
 #[test]
 fn the_nopivot_modifier_switches_the_pivots_off() {

@@ -189,6 +189,16 @@ pub struct NewtonSettings {
     pub presolve_tol: f64,
     /// Sweep cap of the presolve.
     pub presolve_sweeps: usize,
+    /// Presolve to the solve's own tolerance where NSGS can reach it (modifier `pretol`; false:
+    /// off). When `tol ≥` [`PRETOL_FLOOR`] the presolve targets `tol` itself instead of
+    /// `presolve_tol`, so a step NSGS finishes needs no factorisation; it sweeps in chunks of
+    /// [`PRETOL_CHUNK`] and gives up, handing its best impulses to the interior point, as soon
+    /// as the rate of its last chunk projects more sweeps to `tol` than are left of
+    /// `presolve_sweeps`. Below the floor (where NSGS stalls, near 3–7e-6 on kneading steps)
+    /// the presolve is `presolve_tol`'s as without it. Measured on recorded kneading steps at
+    /// tol 1e-5: `notes/newton.md`, "Presolving to the tolerance itself". The modifier also
+    /// sets `presolve_sweeps` to [`PRETOL_SWEEPS`].
+    pub presolve_to_tol: bool,
     /// Active-set iterations tried from the start itself, before the interior point (0: none;
     /// modifier `hybrid`: 8). From a presolved start the active-set phase finishes most
     /// steady kneading steps in 1–8 factorisations, where the interior point, which cannot
@@ -225,6 +235,7 @@ impl Default for NewtonSettings {
             pivots: 30,
             presolve_tol: 0.0,
             presolve_sweeps: 1000,
+            presolve_to_tol: false,
             start_polish: 0,
             flat_window: 8,
         }
@@ -471,6 +482,18 @@ pub const HYBRID_PRESOLVE_TOL: f64 = 1e-4;
 /// The modifier `hybrid`: [`NewtonSettings::start_polish`].
 pub const HYBRID_START_POLISH: usize = 8;
 
+/// The modifier `pretol` ([`NewtonSettings::presolve_to_tol`]) presolves to the solve's
+/// tolerance only from this tolerance up: NSGS stalls near 3–7e-6 on kneading steps, and
+/// presolving to 1e-5 before a 1e-10 solve cost 1.32× (`notes/newton.md`, "The hybrid").
+pub const PRETOL_FLOOR: f64 = 1e-5;
+/// Sweeps per chunk of a `pretol` presolve: its rate is judged after each chunk.
+pub const PRETOL_CHUNK: usize = 50;
+/// The modifier `pretol`'s sweep cap ([`NewtonSettings::presolve_sweeps`]): on N = 1000
+/// kneading steps one sweep costs about a 28th of a factorisation and a Newton solve at 1e-5
+/// about 23 factorisations, so a presolve that needs more than a few hundred sweeps costs
+/// more than it spares (`notes/newton.md`, "Presolving to the tolerance itself").
+pub const PRETOL_SWEEPS: usize = 300;
+
 /// Residuals of consecutive exact-shift iterates within this factor of each other count as a
 /// flat phase ([`NewtonSettings::flat_window`]).
 pub const FLAT_RATIO: f64 = 1.01;
@@ -673,6 +696,10 @@ impl SolverSettings for NewtonSettings {
             "nofallback" => self.fallback = false,
             "nopivot" => self.pivots = 0,
             "noflat" => self.flat_window = 0,
+            "pretol" => {
+                self.presolve_to_tol = true;
+                self.presolve_sweeps = PRETOL_SWEEPS;
+            }
             "hybrid" => {
                 self.presolve_tol = HYBRID_PRESOLVE_TOL;
                 self.start_polish = HYBRID_START_POLISH;
@@ -681,7 +708,7 @@ impl SolverSettings for NewtonSettings {
                 return Err(unknown_modifier(
                     m,
                     "newton",
-                    "cold, face, nofallback, nopivot, noflat, hybrid",
+                    "cold, face, nofallback, nopivot, noflat, hybrid, pretol",
                 ));
             }
         }
@@ -706,6 +733,9 @@ impl SolverSettings for NewtonSettings {
         }
         if self.presolve_tol == HYBRID_PRESOLVE_TOL && self.start_polish == HYBRID_START_POLISH {
             m.push("hybrid".into());
+        }
+        if self.presolve_to_tol && self.presolve_sweeps == PRETOL_SWEEPS {
+            m.push("pretol".into());
         }
         m
     }
@@ -854,8 +884,8 @@ impl Newton {
         // not reach its tolerance within its sweeps leaves a step in transient motion, from
         // which the phase converges too rarely to pay for itself.
         let mut polish_start = s.start_polish > 0 && self.attempt == 0;
-        if self.attempt == 0 && s.presolve_tol > 0.0 && nc > 0 {
-            let (note, reached) = presolve(p, &s, r)?;
+        if let Some(target) = s.presolve_target().filter(|_| self.attempt == 0 && nc > 0) {
+            let (note, reached) = presolve(p, &s, target, r)?;
             notes.push(note);
             polish_start &= reached;
         }
@@ -1425,21 +1455,31 @@ fn ac_merit(w: &Work, r: &[[f64; 3]], u: &[[f64; 3]]) -> f64 {
     0.5 * th
 }
 
-/// The presolve ([`NewtonSettings::presolve_tol`]): NSGS with focus sweeps from `r`, kept
-/// when it lowers the shared residual. Returns a line for the solve's detail and whether it
-/// reached its tolerance.
-fn presolve(p: &Ccp, s: &NewtonSettings, r: &mut [[f64; 3]]) -> Result<(String, bool), SolveError> {
+/// The presolve ([`NewtonSettings::presolve_tol`], [`NewtonSettings::presolve_to_tol`]):
+/// NSGS with focus sweeps from `r` towards `target`, kept when it lowers the shared residual.
+/// Returns a line for the solve's detail and whether it reached its target.
+fn presolve(
+    p: &Ccp,
+    s: &NewtonSettings,
+    target: PresolveTarget,
+    r: &mut [[f64; 3]],
+) -> Result<(String, bool), SolveError> {
     let before = residuals(p, r);
     let before = before.exact.max(before.exact_max);
     let mut rr = r.to_vec();
-    let mut nsgs = crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
-        tol: s.presolve_tol,
-        max_iter: s.presolve_sweeps,
-        focus: 3,
-        warm_start: true,
-        ..Default::default()
-    });
-    let info = nsgs.solve(p, &mut rr)?;
+    let nsgs_to = |tol, max_iter| {
+        crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
+            tol,
+            max_iter,
+            focus: 3,
+            warm_start: true,
+            ..Default::default()
+        })
+    };
+    let (info, gave_up) = match target {
+        PresolveTarget::Fixed(tol) => (nsgs_to(tol, s.presolve_sweeps).solve(p, &mut rr)?, false),
+        PresolveTarget::Projected(tol) => projected_presolve(p, tol, s.presolve_sweeps, &mut rr)?,
+    };
     let after = residuals(p, &rr);
     let after = after.exact.max(after.exact_max);
     let kept = after.is_finite() && after < before && infeasible::max_abs(&rr).is_finite();
@@ -1447,12 +1487,85 @@ fn presolve(p: &Ccp, s: &NewtonSettings, r: &mut [[f64; 3]]) -> Result<(String, 
         r.copy_from_slice(&rr);
     }
     let note = format!(
-        "presolve: nsgs {} sweeps {} {before:.2e} -> {after:.2e}{}",
+        "presolve: nsgs {} sweeps {}{} {before:.2e} -> {after:.2e}{}",
         info.iterations,
         info.status.as_str(),
+        if gave_up { " (rate too slow)" } else { "" },
         if kept { "" } else { " (not kept)" }
     );
     Ok((note, kept && info.status.is_converged()))
+}
+
+/// What a presolve aims at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PresolveTarget {
+    /// NSGS to this tolerance within the sweep cap (`presolve_tol`).
+    Fixed(f64),
+    /// NSGS to this tolerance (the solve's own) in chunks, given up when its rate cannot make
+    /// it within the cap (`presolve_to_tol`).
+    Projected(f64),
+}
+
+impl NewtonSettings {
+    /// The presolve this solve makes, if any.
+    fn presolve_target(&self) -> Option<PresolveTarget> {
+        if self.presolve_to_tol && self.tol >= PRETOL_FLOOR {
+            Some(PresolveTarget::Projected(self.tol))
+        } else if self.presolve_tol > 0.0 {
+            Some(PresolveTarget::Fixed(self.presolve_tol))
+        } else {
+            None
+        }
+    }
+}
+
+/// NSGS towards `tol` in chunks of [`PRETOL_CHUNK`] sweeps, at most `cap` in all. After each
+/// chunk but the first, the geometric rate `q` of the residual since the first chunk,
+/// `(res_k / res_1)^(1/sweeps since)`, projects
+/// `ln(tol / res_k) / ln q` more sweeps; when that exceeds what is left of the cap (or the
+/// residual did not fall) the presolve ends there. Returns NSGS's last info, with the sweeps of
+/// all chunks, and whether it gave up early.
+fn projected_presolve(
+    p: &Ccp,
+    tol: f64,
+    cap: usize,
+    r: &mut [[f64; 3]],
+) -> Result<(SolveInfo, bool), SolveError> {
+    let mut nsgs = crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
+        tol,
+        focus: 3,
+        warm_start: true,
+        ..Default::default()
+    });
+    let mut done = 0;
+    // The residual after the first chunk: the rate is judged from there on, over every chunk
+    // since, because the in-sweep residual of a single chunk wanders.
+    let mut first: Option<(usize, f64)> = None;
+    loop {
+        let chunk = PRETOL_CHUNK.min(cap - done);
+        nsgs.settings.max_iter = chunk;
+        let mut info = nsgs.solve(p, r)?;
+        done += info.iterations;
+        info.iterations = done;
+        if info.status != Status::MaxIterations || done >= cap {
+            return Ok((info, false));
+        }
+        let res = info.solver_residual;
+        match first {
+            None => first = Some((done, res)),
+            Some((at, res1)) => {
+                let q = (res / res1).powf(1.0 / (done - at) as f64);
+                let needed = if q < 1.0 {
+                    (tol / res).ln() / q.ln()
+                } else {
+                    f64::INFINITY
+                };
+                if !(needed <= (cap - done) as f64) {
+                    return Ok((info, true));
+                }
+            }
+        }
+    }
 }
 
 /// The active-set phase from the iterate `x0` (see the module docs). Keeps the best impulses
