@@ -92,6 +92,16 @@
 //! next attempt starts from its best impulses instead of the flat phase spending the budget
 //! (modifier `noflat`; `notes/newton.md`, "Flat exact-shift phase").
 //!
+//! # Presolves
+//!
+//! Before the first attempt an NSGS presolve may move the start: to a fixed tolerance with the
+//! active-set phase tried from its answer ([`NewtonSettings::presolve_tol`],
+//! [`NewtonSettings::start_polish`], modifier `hybrid`), or to the solve's own tolerance where
+//! NSGS can reach it ([`NewtonSettings::presolve_to_tol`], modifier `pretol`). A presolve that
+//! reaches the tolerance ends the solve without a factorisation; its answer is then NSGS's
+//! point of the solution set, whose stresses lie as far from the converged ones as NSGS's do
+//! (`notes/newton.md`, "Presolving to the tolerance itself").
+//!
 //! # Statuses
 //!
 //! [`Status::Converged`] only when the shared residual ([`crate::residuals`]) has both its
