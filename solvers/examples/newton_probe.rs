@@ -118,11 +118,9 @@ fn main() {
                 i.status, res.exact, res.exact_max
             );
         }
-        let own: Box<dyn Solver + '_> = if reuse {
-            Box::new(Borrowed(&mut shared))
-        } else {
-            Box::new(Newton::new(newton.clone()))
-        };
+        let mut fresh = Newton::new(newton.clone());
+        let mut delassus = Newton::new(newton.clone());
+        let own = if reuse { &mut shared } else { &mut fresh };
         let mut solvers: Vec<(String, Box<dyn Solver + '_>)> = vec![
             (
                 "nsgs-f3@1e-4".into(),
@@ -132,10 +130,10 @@ fn main() {
                     ..Default::default()
                 })),
             ),
-            ("newton@1e-10".into(), own),
+            ("newton@1e-10".into(), Box::new(Form(own, false))),
             (
                 "newton-delassus@1e-10".into(),
-                Box::new(DelassusOf(Newton::new(newton.clone()))),
+                Box::new(Form(&mut delassus, true)),
             ),
         ];
         if std::env::var("NO_DELASSUS").is_ok() {
@@ -187,10 +185,11 @@ fn main() {
     }
 }
 
-/// A solver lent for one file's solve (`REUSE`).
-struct Borrowed<'a>(&'a mut Newton);
+/// A Newton lent for one file's solve (the shared one with `REUSE`), on the problem as read
+/// (`false`) or on its Delassus form (`true`, to exercise the face-space system).
+struct Form<'a>(&'a mut Newton, bool);
 
-impl Solver for Borrowed<'_> {
+impl Solver for Form<'_> {
     fn name(&self) -> String {
         self.0.name()
     }
@@ -199,29 +198,11 @@ impl Solver for Borrowed<'_> {
         p: &ccp_solvers::Ccp,
         r: &mut [[f64; 3]],
     ) -> Result<ccp_solvers::SolveInfo, ccp_solvers::SolveError> {
-        self.0.solve(p, r)
-    }
-    fn tol(&self) -> f64 {
-        self.0.tol()
-    }
-    fn set_tol(&mut self, tol: f64) {
-        self.0.set_tol(tol)
-    }
-}
-
-/// Solve the Delassus form of the problem (to exercise the face-space system).
-struct DelassusOf<S>(S);
-
-impl<S: Solver> Solver for DelassusOf<S> {
-    fn name(&self) -> String {
-        self.0.name()
-    }
-    fn solve(
-        &mut self,
-        p: &ccp_solvers::Ccp,
-        r: &mut [[f64; 3]],
-    ) -> Result<ccp_solvers::SolveInfo, ccp_solvers::SolveError> {
-        self.0.solve(&p.to_delassus(), r)
+        if self.1 {
+            self.0.solve(&p.to_delassus(), r)
+        } else {
+            self.0.solve(p, r)
+        }
     }
     fn tol(&self) -> f64 {
         self.0.tol()

@@ -203,7 +203,7 @@ pub struct NewtonSettings {
     /// off). When `tol ≥` [`PRETOL_FLOOR`] the presolve targets `tol` itself instead of
     /// `presolve_tol`, so a step NSGS finishes needs no factorisation; it sweeps in chunks of
     /// [`PRETOL_CHUNK`] and gives up, handing its best impulses to the interior point, as soon
-    /// as the rate of its last chunk projects more sweeps to `tol` than are left of
+    /// as its rate since the first chunk projects more sweeps to `tol` than are left of
     /// `presolve_sweeps`. Below the floor (where NSGS stalls, near 3–7e-6 on kneading steps)
     /// the presolve is `presolve_tol`'s as without it. Measured on recorded kneading steps at
     /// tol 1e-5: `notes/newton.md`, "Presolving to the tolerance itself". The modifier also
@@ -1477,17 +1477,11 @@ fn presolve(
     let before = residuals(p, r);
     let before = before.exact.max(before.exact_max);
     let mut rr = r.to_vec();
-    let nsgs_to = |tol, max_iter| {
-        crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
-            tol,
-            max_iter,
-            focus: 3,
-            warm_start: true,
-            ..Default::default()
-        })
-    };
     let (info, gave_up) = match target {
-        PresolveTarget::Fixed(tol) => (nsgs_to(tol, s.presolve_sweeps).solve(p, &mut rr)?, false),
+        PresolveTarget::Fixed(tol) => (
+            presolve_nsgs(tol, s.presolve_sweeps).solve(p, &mut rr)?,
+            false,
+        ),
         PresolveTarget::Projected(tol) => projected_presolve(p, tol, s.presolve_sweeps, &mut rr)?,
     };
     let after = residuals(p, &rr);
@@ -1504,6 +1498,17 @@ fn presolve(
         if kept { "" } else { " (not kept)" }
     );
     Ok((note, kept && info.status.is_converged()))
+}
+
+/// The presolve's NSGS: focus sweeps (`nsgs-f3`) from the start it is given.
+fn presolve_nsgs(tol: f64, max_iter: usize) -> crate::nsgs::Nsgs {
+    crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
+        tol,
+        max_iter,
+        focus: 3,
+        warm_start: true,
+        ..Default::default()
+    })
 }
 
 /// What a presolve aims at.
@@ -1541,12 +1546,7 @@ fn projected_presolve(
     cap: usize,
     r: &mut [[f64; 3]],
 ) -> Result<(SolveInfo, bool), SolveError> {
-    let mut nsgs = crate::nsgs::Nsgs::new(crate::nsgs::NsgsSettings {
-        tol,
-        focus: 3,
-        warm_start: true,
-        ..Default::default()
-    });
+    let mut nsgs = presolve_nsgs(tol, PRETOL_CHUNK);
     let mut done = 0;
     // The residual after the first chunk: the rate is judged from there on, over every chunk
     // since, because the in-sweep residual of a single chunk wanders.
