@@ -23,9 +23,12 @@ table, a, b, out = sys.argv[1:]
 (coarse, _, cname), (fine, _, fname) = a.partition("="), b.partition("=")
 names = {coarse: cname or coarse, fine: fname or fine}
 rows = {coarse: {}, fine: {}}
-for r in csv.DictReader(open(table)):
-    if r["label"] in rows:
-        rows[r["label"]][r["run"]] = (float(r["S"]), float(r["D"]))
+try:
+    for r in csv.DictReader(open(table)):
+        if r["label"] in rows:
+            rows[r["label"]][r["run"]] = (float(r["S"]), float(r["D"]))
+except (OSError, KeyError, ValueError) as e:
+    sys.exit(f"{table}: not a dt_change.py table ({type(e).__name__}: {e})")
 runs = sorted(set(rows[coarse]) & set(rows[fine]))
 if len(runs) < 2:
     sys.exit(f"{table}: fewer than two runs under both {coarse} and {fine}")
