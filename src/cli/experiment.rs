@@ -289,11 +289,14 @@ pub fn finish(cfg: &Config, dir: &std::path::Path) -> Result<()> {
     let verdicts = analysis::analyze(cfg, dir)?;
     for v in verdicts {
         let h = match v.holds {
-            Some(true) => "holds",
-            Some(false) => "does NOT hold",
-            None => "n/a",
+            Some(false) => "does NOT hold".into(),
+            _ => v.outcome(),
         };
-        eprintln!("  {} -> {h}: {}", v.claim, v.statistic);
+        if v.statistic.is_empty() {
+            eprintln!("  {} -> {h}", v.claim);
+        } else {
+            eprintln!("  {} -> {h}: {}", v.claim, v.statistic);
+        }
     }
     eprintln!(
         "kneader experiment: wrote {}",

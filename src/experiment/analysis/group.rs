@@ -63,6 +63,17 @@ pub struct RunData {
     pub j0: i64,
 }
 
+impl RunData {
+    /// Largest disc–disc overlap (units of r) over the compaction and kneading samples.
+    pub fn max_overlap(&self) -> f64 {
+        self.compaction
+            .iter()
+            .chain(&self.rows)
+            .map(|x| x.disc_overlap)
+            .fold(0.0, f64::max)
+    }
+}
+
 /// The runs of one (ν, preparation).
 #[derive(Clone, Debug)]
 pub struct Group {
@@ -191,6 +202,24 @@ impl Group {
             }
         }
         g
+    }
+
+    /// The group restricted to its valid runs (largest overlap ≤ `budget`, module docs) and
+    /// the runs left out, as (id, largest overlap). The group may be left with no run: callers
+    /// check `runs.len()` before any statistic.
+    pub fn valid(&self, budget: f64) -> (Group, Vec<(String, f64)>) {
+        let mut g = self.clone();
+        let mut out = Vec::new();
+        g.runs.retain(|r| {
+            let ov = r.max_overlap();
+            // NaN overlap (unreadable) counts as invalid too.
+            let ok = ov <= budget;
+            if !ok {
+                out.push((r.record.id.clone(), ov));
+            }
+            ok
+        });
+        (g, out)
     }
 
     /// Ensemble mean and SE at each phase of per-run curves.

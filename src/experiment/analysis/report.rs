@@ -16,18 +16,27 @@ use super::curves::write_curves;
 use super::figures::write_figures;
 use super::group::Group;
 use super::load::load;
-use super::verdict::{Verdict, all_verdicts, verdict_a, verdict_b, verdict_c, verdict_d};
+use super::verdict::{Verdict, all_verdicts, fmt_budget, fmt_num, fmt_r};
 use crate::experiment::error::Result;
 use crate::experiment::{Config, Prep};
 use crate::output::write_atomic;
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn yes_no(h: Option<bool>) -> &'static str {
-    match h {
-        Some(true) => "**holds**",
-        Some(false) => "**does not hold**",
-        None => "not computable",
+/// The verdict cell: bold when computed, the reason when not.
+fn yes_no(v: &Verdict) -> String {
+    match v.holds {
+        Some(_) => format!("**{}**", v.outcome()),
+        None => v.outcome(),
+    }
+}
+
+/// A statistic cell (`-` when there is none).
+fn stat(v: &Verdict) -> &str {
+    if v.statistic.is_empty() {
+        "-"
+    } else {
+        &v.statistic
     }
 }
 
@@ -40,46 +49,31 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
     std::fs::create_dir_all(&curves_dir)?;
     std::fs::create_dir_all(&fig_dir)?;
     let mut md = String::new();
-    let mut verdicts = Vec::new();
     let _ = writeln!(md, "# Kneading experiment: preset `{}`\n", cfg.preset);
     write_config(&mut md, cfg, &groups);
 
     write_curves(cfg, &groups, &curves_dir)?;
     write_figures(cfg, dir, &groups, &fig_dir)?;
 
+    write_validity(&mut md, cfg, &groups);
     // ---- verdicts ----
     let _ = writeln!(md, "## Verdicts\n");
     let _ = writeln!(
         md,
         "Computed from the period patterns (mean over periods 2..{} of each run, after the first period), \
-         smoothed over {} blocks (5 % of the period); errors are standard errors across the {} runs per preparation. \
+         smoothed over {} blocks (5 % of the period); errors are standard errors across the valid runs (of {} per preparation; section Run validity). \
          Definitions: `src/experiment/analysis/` (module docs) and `notes/kneading.md`.\n",
         cfg.periods, groups[0].window, cfg.runs
     );
-    for &nu in &cfg.nus {
-        let b = groups
-            .iter()
-            .find(|g| g.nu == nu && g.prep == Prep::Ballistic)
-            .expect("group");
-        let d = groups
-            .iter()
-            .find(|g| g.nu == nu && g.prep == Prep::Dla)
-            .expect("group");
-        let v = verdict_a(b, d);
-        verdicts.push(v.clone());
-        let vb = verdict_b(b, d, &mut md, &curves_dir, "");
-        verdicts.push(vb);
-        verdicts.push(verdict_c(&[b, d]));
-    }
-    verdicts.push(verdict_d(cfg, &groups));
+    let verdicts = all_verdicts(cfg, &groups, &mut md, &curves_dir, "");
     let _ = writeln!(md, "\n| claim | statistic | verdict |\n|---|---|---|");
     for v in &verdicts {
         let _ = writeln!(
             md,
             "| {} | {} | {} |",
             v.claim,
-            v.statistic,
-            yes_no(v.holds)
+            stat(v),
+            yes_no(v)
         );
     }
     let _ = writeln!(md);
@@ -109,6 +103,44 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     write_timing(cfg, dir, &groups)?;
     Ok(verdicts)
+}
+
+/// The run-validity section: per group the valid runs, and the invalid ones with their overlap
+/// (module docs of `group.rs`).
+fn write_validity(md: &mut String, cfg: &Config, groups: &[Group]) {
+    let b = cfg.overlap_budget;
+    let _ = writeln!(md, "## Run validity\n");
+    let _ = writeln!(
+        md,
+        "A run is invalid when its largest disc-disc overlap (compaction and kneading) exceeds the overlap budget {} r{}: its discs interpenetrate beyond the rigid-disc model. Verdicts and numbers use the valid runs only; figures and curves show every run.\n",
+        fmt_budget(b),
+        if cfg.guard_levels == 0 {
+            " (the overlap guard is off in this run, the budget is still the limit)"
+        } else {
+            " (the overlap guard's per-step budget)"
+        }
+    );
+    let _ = writeln!(
+        md,
+        "| nu | prep | valid runs | invalid runs (largest overlap / r) |\n|---|---|---|---|"
+    );
+    for g in groups {
+        let (v, out) = g.valid(b);
+        let list: Vec<String> = out
+            .iter()
+            .map(|(id, o)| format!("{id} ({})", fmt_r(*o)))
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} of {} | {} |",
+            g.nu,
+            g.prep,
+            v.runs.len(),
+            g.runs.len(),
+            if list.is_empty() { "none".into() } else { list.join(", ") }
+        );
+    }
+    let _ = writeln!(md);
 }
 
 fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
@@ -257,10 +289,10 @@ fn write_struts(
             md,
             "| {} | {} | {} | {} | {} |",
             a.claim,
-            a.statistic,
-            yes_no(a.holds),
-            b.statistic,
-            yes_no(b.holds)
+            stat(a),
+            yes_no(a),
+            stat(b),
+            yes_no(b)
         );
     }
     let _ = writeln!(md);
@@ -271,13 +303,37 @@ fn write_numbers(md: &mut String, cfg: &Config, groups: &[Group]) -> Result<()> 
     let _ = writeln!(md, "## Numbers\n");
     let _ = writeln!(
         md,
-        "| nu | prep | mean sigma_x r/F_c | max | min | mean z | mean fabric a | max LW-wall rel. diff | max area err | non-converged steps | max residual |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "The pattern columns (sigma_x, z, fabric) are over the valid runs; the checks (LW-wall difference, area error, non-converged steps, residual) over every run.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| nu | prep | valid runs | mean sigma_x r/F_c | max | min | mean z | mean fabric a | max LW-wall rel. diff | max area err | non-converged steps | max residual |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for g in groups {
-        let (p, _) = Group::ensemble(&g.patterns("sigma_x"));
-        let (z, _) = Group::ensemble(&g.patterns("z"));
-        let (fa, _) = Group::ensemble(&g.patterns("fabric"));
+        let (v, _) = g.valid(cfg.overlap_budget);
+        let why = if v.runs.is_empty() {
+            "no valid run"
+        } else {
+            "a phase without samples"
+        };
+        let pattern = |q: &str| {
+            if v.runs.is_empty() {
+                Vec::new()
+            } else {
+                Group::ensemble(&v.patterns(q)).0
+            }
+        };
+        let (p, z, fa) = (pattern("sigma_x"), pattern("z"), pattern("fabric"));
+        // NaN (reported as not computable) for an empty or incomplete pattern.
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let max = |v: &[f64]| {
+            if v.iter().any(|x| x.is_nan()) {
+                f64::NAN
+            } else {
+                v.iter().copied().fold(f64::NAN, f64::max)
+            }
+        };
+        let min = |v: &[f64]| -max(&v.iter().map(|x| -x).collect::<Vec<_>>());
         let mut lw_diff: f64 = 0.0;
         let mut area: f64 = 0.0;
         let mut res: f64 = 0.0;
@@ -296,17 +352,23 @@ fn write_numbers(md: &mut String, cfg: &Config, groups: &[Group]) -> Result<()> 
             }
             lw_diff = lw_diff.max(((l - w) / w).abs());
         }
+        let lw = if lw_diff.is_finite() {
+            format!("{lw_diff:.2e}")
+        } else {
+            "not computable (zero wall stress)".into()
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.3} | {:.3} | {:.2e} | {:.1e} | {} of {} | {:.2e} |",
+            "| {} | {} | {} of {} | {} | {} | {} | {} | {} | {lw} | {:.1e} | {} of {} | {:.2e} |",
             g.nu,
             g.prep,
-            mean(&p),
-            p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            p.iter().copied().fold(f64::INFINITY, f64::min),
-            mean(&z),
-            mean(&fa),
-            lw_diff,
+            v.runs.len(),
+            g.runs.len(),
+            fmt_num(mean(&p), 4, why),
+            fmt_num(max(&p), 4, why),
+            fmt_num(min(&p), 4, why),
+            fmt_num(mean(&z), 3, why),
+            fmt_num(mean(&fa), 3, why),
             area,
             nonconv,
             steps,
@@ -314,7 +376,6 @@ fn write_numbers(md: &mut String, cfg: &Config, groups: &[Group]) -> Result<()> 
         );
     }
     let _ = writeln!(md);
-    let _ = cfg;
     Ok(())
 }
 
