@@ -237,3 +237,109 @@ fn bad_input_is_one_line() {
     }
     assert!(!o.exists());
 }
+
+/// The `x` attributes of the SVG `<text>` elements whose content is `label`, and the largest x
+/// of any polyline point (the curves and error bars, all inside the axes).
+fn svg_label_x(svg: &str, label: &str) -> Vec<f64> {
+    let mut xs = Vec::new();
+    let mut rest = svg;
+    while let Some(i) = rest.find("<text ") {
+        let t = &rest[i..];
+        let end = t.find("</text>").unwrap();
+        let el = &t[..end];
+        let body = el[el.find('>').unwrap() + 1..].trim();
+        if body == label {
+            let a = el.find(" x=\"").unwrap() + 4;
+            let b = a + el[a..].find('"').unwrap();
+            xs.push(el[a..b].parse().unwrap());
+        }
+        rest = &t[end..];
+    }
+    xs
+}
+
+fn svg_max_polyline_x(svg: &str) -> f64 {
+    let mut m: f64 = 0.0;
+    for part in svg.split("<polyline").skip(1) {
+        let a = part.find("points=\"").unwrap() + 8;
+        let b = a + part[a..].find('"').unwrap();
+        for p in part[a..b].split_whitespace() {
+            m = m.max(p.split(',').next().unwrap().parse().unwrap());
+        }
+    }
+    m
+}
+
+/// Issue 39 item 8: `compare --solvers nsgs,newton` compares the two named solvers (the
+/// registry's variant sets only with `--variants all`), `summary.md` explains every variant in
+/// one line, and the figure's legend stands outside the data.
+#[test]
+fn named_solvers_by_default_each_explained_legend_outside() {
+    let d = scratch("names");
+    let rec = record(&d);
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "compare",
+            "--problems",
+            rec.to_str().unwrap(),
+            "--solvers",
+            "nsgs,newton",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--tols", "1e-4,1e-8", "--repeats", "1", "--quiet", "--out"]);
+        args.push(out.to_str().unwrap());
+        ok(&kneader(&args));
+        let (head, rows) = table(&out.join("results.csv"));
+        let col = head.iter().position(|h| h == "solver").unwrap();
+        let mut solvers: Vec<String> = Vec::new();
+        for r in &rows {
+            if !solvers.contains(&r[col]) {
+                solvers.push(r[col].clone());
+            }
+        }
+        let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+        let svg = std::fs::read_to_string(out.join("work_precision.svg")).unwrap();
+        (solvers, summary, svg)
+    };
+    // The exact command of the issue, without --variants.
+    let (solvers, summary, svg) = run(&d.join("default"), &[]);
+    assert_eq!(solvers, ["nsgs", "newton"]);
+    let legend: Vec<&str> = summary
+        .split("## Variants\n\n")
+        .nth(1)
+        .expect("a Variants section")
+        .lines()
+        .take_while(|l| l.starts_with("- `"))
+        .collect();
+    assert_eq!(legend.len(), 2, "{summary}");
+    assert!(
+        legend[0].starts_with("- `nsgs`: nonsmooth Gauss-Seidel")
+            && legend[0].contains("warm start from the recorded impulses"),
+        "{legend:?}"
+    );
+    assert!(legend[1].starts_with("- `newton`: Newton"), "{legend:?}");
+    // Legend labels right of every curve point: outside the data area.
+    let right = svg_max_polyline_x(&svg);
+    for s in ["nsgs", "newton"] {
+        let xs = svg_label_x(&svg, s);
+        assert_eq!(xs.len(), 1, "{s}: {xs:?}");
+        assert!(xs[0] > right, "{s} label at x = {} inside the data (to {right})", xs[0]);
+    }
+
+    // --variants all is still there: twelve variants, each with its own explained line.
+    let (solvers, summary, svg) = run(&d.join("all"), &["--variants", "all"]);
+    assert_eq!(solvers.len(), 12, "{solvers:?}");
+    let right = svg_max_polyline_x(&svg);
+    for s in &solvers {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("- `{s}`: ")))
+            .unwrap_or_else(|| panic!("{s} not explained:\n{summary}"));
+        // Every modifier of the name is explained in words.
+        for m in s.split('-').skip(1) {
+            assert!(line.contains(&format!("`{m}`: ")), "{line}");
+        }
+        let xs = svg_label_x(&svg, s);
+        assert!(xs.len() == 1 && xs[0] > right, "{s}: {xs:?} vs {right}");
+    }
+}

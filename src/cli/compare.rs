@@ -2,7 +2,7 @@
 //! (see [`crate::compare`]), optionally beside Siconos.
 //!
 //! ```text
-//! kneader compare --problems DIR [--solvers nsgs,clarabel,clarabel-relaxed] [--variants all|none]
+//! kneader compare --problems DIR [--solvers nsgs,clarabel,clarabel-relaxed] [--variants none|all]
 //!                 [--tols 1e-2,1e-4,1e-6,1e-8,1e-10] [--repeats 3] [--siconos] --out DIR2
 //! ```
 //!
@@ -66,8 +66,10 @@ pub struct Args {
     /// nsgs-w1.3, clarabel-dual, clarabel-primal-faer, clarabel-relaxed-dual, ...).
     #[arg(long, default_value = "nsgs,clarabel,clarabel-relaxed")]
     pub solvers: String,
-    /// all: each plain kind in --solvers stands for its default variant set; none: as given.
-    #[arg(long, default_value = "all", value_parser = ["all", "none"])]
+    /// none (default): the variants exactly as given in --solvers; all: each plain kind in
+    /// --solvers stands for its registry variant set (e.g. nsgs: nsgs, nsgs-cold, nsgs-random,
+    /// nsgs-w1.3).
+    #[arg(long, default_value = "none", value_parser = ["all", "none"])]
     pub variants: String,
     /// Tolerances, comma separated (dimensionless).
     #[arg(
@@ -408,6 +410,7 @@ pub fn run(a: Args) -> Result<()> {
         s
     };
     let _ = writeln!(md, "- statuses seen: {}\n", statuses.join(", "));
+    md.push_str(&variants::legend(&names));
     md.push_str(&summary_table(&rows));
     crate::output::write_atomic(&dir.file("results.csv"), rows_csv(&rows).as_bytes())?;
     crate::output::write_atomic(&dir.file("summary.md"), md.as_bytes())?;
