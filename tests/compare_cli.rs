@@ -323,7 +323,11 @@ fn named_solvers_by_default_each_explained_legend_outside() {
     for s in ["nsgs", "newton"] {
         let xs = svg_label_x(&svg, s);
         assert_eq!(xs.len(), 1, "{s}: {xs:?}");
-        assert!(xs[0] > right, "{s} label at x = {} inside the data (to {right})", xs[0]);
+        assert!(
+            xs[0] > right,
+            "{s} label at x = {} inside the data (to {right})",
+            xs[0]
+        );
     }
 
     // --variants all is still there: twelve variants, each with its own explained line.

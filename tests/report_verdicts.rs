@@ -25,7 +25,13 @@ fn tmp(name: &str) -> PathBuf {
 /// the summary must be written and nothing may panic.
 fn tiny(out: &Path, extra: &[&str]) -> (String, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_kneader"))
-        .args(["experiment", "--preset", "tiny", "--out", out.to_str().unwrap()])
+        .args([
+            "experiment",
+            "--preset",
+            "tiny",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .args(extra)
         .output()
         .unwrap();
@@ -96,10 +102,7 @@ fn tiny_preset_prints_no_verdict_beside_invalid_runs() {
     // The validity table agrees with the run files: every run over 1e-3 r is listed invalid.
     let ov = overlaps(&out);
     for prep in ["ballistic", "dla"] {
-        let valid = ov
-            .iter()
-            .filter(|r| r.1 == prep && r.2 <= 1e-3)
-            .count();
+        let valid = ov.iter().filter(|r| r.1 == prep && r.2 <= 1e-3).count();
         let line = format!("| 0.42 | {prep} | {valid} of 2 |");
         assert!(summary.contains(&line), "{line} missing:\n{summary}");
     }
@@ -130,7 +133,10 @@ fn tiny_preset_prints_no_verdict_beside_invalid_runs() {
         "not computable: not run in this preset (needs nu = 0.42 and 0.63)"
     );
     // The strut section's second table and the numbers table: no number stands for nothing.
-    assert!(summary.contains("not computable (no valid run)"), "{summary}");
+    assert!(
+        summary.contains("not computable (no valid run)"),
+        "{summary}"
+    );
     // The command line prints the same reasons.
     assert!(
         err.contains("-> not computable: run invalid: overlap up to "),
@@ -177,7 +183,10 @@ fn two_periods_in_the_pattern_are_said_to_be_equal_by_construction() {
     let out = tmp("periods3");
     let (summary, err) = tiny(&out, &["--overlap-budget", "10", "--periods", "3"]);
     assert!(!summary.contains("NaN"), "{summary}");
-    assert!(summary.contains("| 0.42 | ballistic | 2 of 2 | none |"), "{summary}");
+    assert!(
+        summary.contains("| 0.42 | ballistic | 2 of 2 | none |"),
+        "{summary}"
+    );
     // Every period-2 and period-3 row says it; the two chi are the same number.
     let table: Vec<&str> = summary
         .lines()
@@ -192,7 +201,10 @@ fn two_periods_in_the_pattern_are_said_to_be_equal_by_construction() {
             chi(pair[2]).replace("(= period 2, by construction)", ""),
             "{pair:?}"
         );
-        assert!(chi(pair[1]).ends_with("(= period 3, by construction)"), "{pair:?}");
+        assert!(
+            chi(pair[1]).ends_with("(= period 3, by construction)"),
+            "{pair:?}"
+        );
     }
     let rows = verdict_rows(&summary);
     let b = row(&rows, "(b)");

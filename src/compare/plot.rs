@@ -124,7 +124,11 @@ where
 
 /// Width of the legend column for `cs` (pixels, 13 px font).
 fn legend_width(cs: &[WpCurve]) -> u32 {
-    let chars = cs.iter().map(|c| c.label.chars().count()).max().unwrap_or(0);
+    let chars = cs
+        .iter()
+        .map(|c| c.label.chars().count())
+        .max()
+        .unwrap_or(0);
     60 + 8 * chars as u32
 }
 
@@ -189,7 +193,10 @@ where
     for (k, c) in cs.iter().enumerate() {
         let col = colour(k);
         let y = 24 + 20 * k as i32;
-        legend_area.draw(&PathElement::new(vec![(8, y), (40, y)], col.stroke_width(2)))?;
+        legend_area.draw(&PathElement::new(
+            vec![(8, y), (40, y)],
+            col.stroke_width(2),
+        ))?;
         marker(&legend_area, (24, y), k, col)?;
         legend_area.draw(&Text::new(
             c.label.clone(),

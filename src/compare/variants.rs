@@ -71,9 +71,7 @@ fn modifier_meaning(solver: &str, m: &str) -> String {
             "`nofallback`: no fallback attempts when the configured solve fails".into()
         }
         "nopivot" if newton => "`nopivot`: no pivots in the active-set phase".into(),
-        "noflat" if newton => {
-            "`noflat`: a flat exact-shift phase is not cut short".into()
-        }
+        "noflat" if newton => "`noflat`: a flat exact-shift phase is not cut short".into(),
         "hybrid" if newton => format!(
             "`hybrid`: NSGS presolve (nsgs-f3) to {:e}, then {} active-set iterations from that start before the interior point",
             ccp_solvers::newton::HYBRID_PRESOLVE_TOL,

@@ -290,4 +290,25 @@ mod tests {
         assert!(without.patterns("sigma_x")[0].iter().all(|&v| v == 1.0));
         assert_eq!(without.runs[0].rows.len(), 12);
     }
+
+    #[test]
+    fn a_run_over_the_overlap_budget_is_left_out() {
+        let mut g = group(12, 99);
+        let mut second = g.runs[0].clone();
+        second.record.id = "r2".into();
+        // Run 0 overlaps by 2e-3 r in one compaction sample only, run 1 by 5e-4 r in kneading.
+        let mut comp = g.runs[0].rows[0].clone();
+        comp.disc_overlap = 2e-3;
+        g.runs[0].compaction = vec![comp];
+        second.rows[5].disc_overlap = 5e-4;
+        g.runs.push(second);
+        assert_eq!(g.runs[0].max_overlap(), 2e-3);
+        let (v, out) = g.valid(1e-3);
+        assert_eq!(v.runs.len(), 1);
+        assert_eq!(v.runs[0].record.id, "r2");
+        assert_eq!(out, vec![("r".to_string(), 2e-3)]);
+        // At the budget itself a run is valid.
+        assert_eq!(g.valid(2e-3).0.runs.len(), 2);
+        assert_eq!(g.valid(1e-4).0.runs.len(), 0);
+    }
 }

@@ -68,13 +68,7 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
     let verdicts = all_verdicts(cfg, &groups, &mut md, &curves_dir, "");
     let _ = writeln!(md, "\n| claim | statistic | verdict |\n|---|---|---|");
     for v in &verdicts {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} |",
-            v.claim,
-            stat(v),
-            yes_no(v)
-        );
+        let _ = writeln!(md, "| {} | {} | {} |", v.claim, stat(v), yes_no(v));
     }
     let _ = writeln!(md);
     write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir)?;
@@ -137,7 +131,11 @@ fn write_validity(md: &mut String, cfg: &Config, groups: &[Group]) {
             g.prep,
             v.runs.len(),
             g.runs.len(),
-            if list.is_empty() { "none".into() } else { list.join(", ") }
+            if list.is_empty() {
+                "none".into()
+            } else {
+                list.join(", ")
+            }
         );
     }
     let _ = writeln!(md);

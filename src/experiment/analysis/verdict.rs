@@ -115,7 +115,11 @@ pub(super) fn fmt_r(x: f64) -> String {
 
 /// The overlap budget as written in the presets (`1e-3`, `0.9`).
 pub(super) fn fmt_budget(b: f64) -> String {
-    if b >= 0.01 { format!("{b}") } else { format!("{b:e}") }
+    if b >= 0.01 {
+        format!("{b}")
+    } else {
+        format!("{b:e}")
+    }
 }
 
 /// A number with `prec` decimals, or `not computable (why)` when it is not finite.
@@ -146,7 +150,11 @@ fn z_summary(z: &[f64]) -> Option<(f64, f64, usize)> {
         return None;
     }
     let f = def.iter().filter(|&&x| x <= 2.0).count() as f64 / def.len() as f64;
-    Some((f, def.iter().copied().fold(0.0, f64::max), z.len() - def.len()))
+    Some((
+        f,
+        def.iter().copied().fold(0.0, f64::max),
+        z.len() - def.len(),
+    ))
 }
 
 /// RMS over the finite values (NaN if none).
@@ -216,8 +224,10 @@ pub(super) fn verdict_b(
         md,
         "chi_p = RMS(c_p - pattern) / (SE sqrt(1 -+ 1/k)), SE the single-period standard error pooled over periods 2.. and phases, k = {k} the number of periods in the pattern (about 1 if period p is periodic); D_p = RMS(c_p - pattern)/(max - min of pattern){}\n",
         match k {
-            1 => ". With one period after the transient the pattern is that period: its chi is not computable",
-            2 => ". With two periods in the pattern, c_p - pattern = +-(c_2 - c_3)/2: chi and D of periods 2 and 3 are equal by construction (when no sample is missing)",
+            1 =>
+                ". With one period after the transient the pattern is that period: its chi is not computable",
+            2 =>
+                ". With two periods in the pattern, c_p - pattern = +-(c_2 - c_3)/2: chi and D of periods 2 and 3 are equal by construction (when no sample is missing)",
             _ => "",
         }
     );
@@ -360,7 +370,11 @@ pub(super) fn verdict_c(gs: &[&Group]) -> Verdict {
                 ));
                 holds &= f >= FRACTION_REQUIRED;
             }
-            None => undefined.push(format!("{}: none of {} phases has a standard error", g.prep, z.len())),
+            None => undefined.push(format!(
+                "{}: none of {} phases has a standard error",
+                g.prep,
+                z.len()
+            )),
         }
     }
     let claim = claim_c(gs[0].nu);
@@ -462,7 +476,14 @@ fn too_few(sets: &[(&Group, &[(String, f64)])], budget: f64) -> Option<String> {
     }
     let counts: Vec<String> = sets
         .iter()
-        .map(|(v, out)| format!("{} {} of {}", v.prep, v.runs.len(), v.runs.len() + out.len()))
+        .map(|(v, out)| {
+            format!(
+                "{} {} of {}",
+                v.prep,
+                v.runs.len(),
+                v.runs.len() + out.len()
+            )
+        })
         .collect();
     let worst = sets
         .iter()
@@ -501,10 +522,13 @@ pub(super) fn all_verdicts(
             continue;
         };
         let ((vb, ob), (vd, od)) = (b.valid(budget), d.valid(budget));
-        let notes: Vec<String> = [exclusion_note(&vb, &ob, budget), exclusion_note(&vd, &od, budget)]
-            .into_iter()
-            .filter(|s| !s.is_empty())
-            .collect();
+        let notes: Vec<String> = [
+            exclusion_note(&vb, &ob, budget),
+            exclusion_note(&vd, &od, budget),
+        ]
+        .into_iter()
+        .filter(|s| !s.is_empty())
+        .collect();
         let note = notes.join("; ");
         notes_all.extend(notes);
         let few = too_few(&[(&vb, &ob[..]), (&vd, &od[..])], budget);
