@@ -19,6 +19,29 @@ pub struct Args {
 /// Run `kneader aggregate`.
 pub fn run(a: Args) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.dirs[0].clone());
+    // Merging into one of the folders is what aggregate is for; writing inside or above one is not.
+    let inputs: Vec<super::apart::Input> = a
+        .dirs
+        .iter()
+        .map(|d| super::apart::Input {
+            flag: "folder",
+            path: d,
+            allow: super::apart::Allow::Same,
+        })
+        .collect();
+    super::apart::check("--out", &out, &inputs)?;
+    for d in &a.dirs {
+        if d.is_dir()
+            && !crate::hardcases::parts::is_part(d)
+            && !crate::experiment::limit::is_study(d)
+            && !d.join("experiment.toml").exists()
+        {
+            anyhow::bail!(
+                "{}: not an experiment, limit-study or hard-case folder (no experiment.toml or hardcases.toml); aggregate merges the --runs parts of those",
+                d.display()
+            );
+        }
+    }
     if crate::hardcases::parts::is_part(&a.dirs[0]) {
         let s = crate::hardcases::parts::merge(&a.dirs, &out)?;
         println!("{s}");

@@ -222,8 +222,52 @@ fn run_scaling(a: &Args, list: &str) -> Result<()> {
     Ok(())
 }
 
+/// Refuse the options that do not apply to the mode chosen (--problems, --kneading, --scaling).
+fn check_mode_options(a: &Args, m: &clap::ArgMatches) -> Result<()> {
+    use super::refuse_given;
+    const KNEADING: &[&str] = &[
+        "steps",
+        "skip",
+        "reference",
+        "wall_stiffness",
+        "cohesion_rule",
+    ];
+    const SCALING: &[&str] = &["scaling_skip", "scaling_solvers"];
+    const PROBLEMS: &[&str] = &["variants", "repeats", "siconos"];
+    const SICONOS: &[&str] = &["siconos_python", "siconos_script", "siconos_max_iter"];
+    if a.scaling_one.is_some() {
+        return Ok(());
+    }
+    if a.scaling.is_some() {
+        refuse_given(m, KNEADING, "--kneading only")?;
+        refuse_given(m, PROBLEMS, "--problems only")?;
+        refuse_given(m, SICONOS, "--problems with --siconos only")?;
+        refuse_given(
+            m,
+            &["solvers", "tols"],
+            "--problems and --kneading; --scaling takes --scaling-solvers VARIANT:TOL,...",
+        )?;
+    } else if a.kneading.is_some() {
+        refuse_given(m, SCALING, "--scaling only")?;
+        refuse_given(
+            m,
+            PROBLEMS,
+            "--problems only (--kneading runs the variants as given)",
+        )?;
+        refuse_given(m, SICONOS, "--problems with --siconos only")?;
+    } else {
+        refuse_given(m, KNEADING, "--kneading only")?;
+        refuse_given(m, SCALING, "--scaling only")?;
+        if !a.siconos {
+            refuse_given(m, SICONOS, "--siconos only")?;
+        }
+    }
+    Ok(())
+}
+
 /// Run `kneader compare`.
-pub fn run(a: Args) -> Result<()> {
+pub fn run(a: Args, m: &clap::ArgMatches) -> Result<()> {
+    check_mode_options(&a, m)?;
     if let Some(d) = &a.scaling_one {
         let solvers = crate::compare::scaling::parse_solvers(&a.scaling_solvers)?;
         let rows = crate::compare::scaling::measure(d, a.scaling_skip, &solvers)?;
@@ -231,6 +275,28 @@ pub fn run(a: Args) -> Result<()> {
             println!("{}", r.line());
         }
         return Ok(());
+    }
+    if let Some(out) = &a.out {
+        let states: Vec<PathBuf> = a
+            .scaling
+            .iter()
+            .flat_map(|l| l.split(',').map(str::trim).filter(|s| !s.is_empty()))
+            .map(PathBuf::from)
+            .collect();
+        let mut inputs: Vec<super::apart::Input> = states
+            .iter()
+            .map(|s| super::apart::Input::new("--scaling", s))
+            .collect();
+        for (flag, p) in [
+            ("--problems", &a.problems),
+            ("--kneading", &a.kneading),
+            ("--siconos-script", &a.siconos_script),
+        ] {
+            if let Some(p) = p {
+                inputs.push(super::apart::Input::new(flag, p));
+            }
+        }
+        super::apart::check("--out", out, &inputs)?;
     }
     if let Some(list) = &a.scaling {
         return run_scaling(&a, list);

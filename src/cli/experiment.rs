@@ -18,7 +18,7 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Preset: tiny (smoke test of the machinery, seconds), quick (N = 100, nu = 0.42, 3 runs,
-    /// 3 periods; about 2 minutes), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
+    /// 3 periods; about a minute on 2 cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
     /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
     /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
@@ -198,6 +198,7 @@ pub fn config(a: &Args) -> Result<Config> {
         c.radius_spread = s;
     }
     if let Some(f) = a.focus {
+        super::knead::nsgs_only(&c.solver, "--focus", true)?;
         c.focus = f;
     }
     if let Some(b) = a.overlap_budget {
@@ -240,6 +241,14 @@ fn view_request(a: &Args, cfg: &Config) -> ViewRequest {
 pub fn run(a: Args) -> Result<()> {
     a.slurm.refuse_without_slurm()?;
     let cfg = config(&a)?;
+    if cfg.preset != Preset::Limit {
+        for &nu in &cfg.nus {
+            let used = cfg.knead_settings(nu)?.dt();
+            if let Some(n) = crate::knead::run::dt_rounding(cfg.dt, used) {
+                eprintln!("kneader experiment: nu = {nu}: {n}");
+            }
+        }
+    }
     if a.views.vtk_every == Some(0) {
         bail!("--vtk-every must be at least 1 (steps between VTK frames)");
     }

@@ -29,9 +29,10 @@ pub struct Args {
     /// Problem sizes: `small` (the tests' versions, seconds) or `full` (minutes).
     #[arg(long, value_enum, default_value = "full")]
     pub size: Size,
-    /// Folder of case files (TOML).
-    #[arg(long, default_value = "hardcases")]
-    pub cases: PathBuf,
+    /// Folder of case files (TOML); default: the cases shipped in the checkout kneader was
+    /// built from (its `hardcases/`), wherever kneader is run.
+    #[arg(long, value_name = "DIR")]
+    pub cases: Option<PathBuf>,
     /// Run only these cases (comma separated names; a name without `/variant` selects all its
     /// variants).
     #[arg(long, value_delimiter = ',')]
@@ -58,6 +59,55 @@ pub struct Args {
     /// Scheduler options (`--slurm DIR` writes a job array instead of computing).
     #[command(flatten)]
     pub slurm: super::slurm_args::SlurmArgs,
+}
+
+/// The shipped hard cases: `hardcases/` of the checkout this binary was built from.
+pub fn shipped_cases() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("hardcases")
+}
+
+/// The folder of `--cases`, or the shipped one; an error that says `--cases DIR` when the
+/// shipped folder is gone (a binary copied away from its checkout).
+pub fn cases_dir(args: &Args) -> Result<PathBuf> {
+    match &args.cases {
+        Some(d) => Ok(d.clone()),
+        None => {
+            let d = shipped_cases();
+            if !d.is_dir() {
+                bail!(
+                    "the shipped hard cases are not at {} (kneader was moved from the checkout it was built in); give --cases DIR",
+                    d.display()
+                );
+            }
+            Ok(d)
+        }
+    }
+}
+
+/// The cases of `dir` selected by `--only`: every name in `--only` must select at least one
+/// case (an unknown name is an error listing the valid ones).
+pub fn select_cases(
+    dir: &std::path::Path,
+    size: Size,
+    only: &[String],
+) -> Result<Vec<hardcases::CaseInstance>> {
+    let all = hardcases::load_dir(dir, size, &[])?;
+    if all.is_empty() {
+        bail!("{}: no case files (*.toml) in this folder", dir.display());
+    }
+    let base = |name: &str| name.split('/').next().unwrap_or(name).to_string();
+    for o in only {
+        if !all.iter().any(|c| &c.name == o || &base(&c.name) == o) {
+            let mut names: Vec<String> = all.iter().map(|c| base(&c.name)).collect();
+            names.dedup();
+            bail!(
+                "--only: no case '{o}' in {} (cases: {}; a name/variant selects one variant)",
+                dir.display(),
+                names.join(", ")
+            );
+        }
+    }
+    Ok(hardcases::load_dir(dir, size, only)?)
 }
 
 /// The solvers of `--solvers`, without repetitions.
@@ -116,10 +166,18 @@ pub fn run(args: Args) -> Result<()> {
     {
         bail!("--time-budget: {b} must be a positive number of seconds");
     }
-    let cases = hardcases::load_dir(&args.cases, args.size, &args.only)?;
-    if cases.is_empty() {
-        bail!("{}: no case selected", args.cases.display());
+    let cases_dir = cases_dir(&args)?;
+    let mut inputs = vec![super::apart::Input::new("--cases", &cases_dir)];
+    if let Some(r) = &args.record_unconverged {
+        super::apart::check(
+            "--record-unconverged",
+            r,
+            &[super::apart::Input::new("--cases", &cases_dir)],
+        )?;
+        inputs.push(super::apart::Input::new("--record-unconverged", r));
     }
+    super::apart::check("--out", &args.out, &inputs)?;
+    let cases = select_cases(&cases_dir, args.size, &args.only)?;
     let total = cases.len() * kinds.len();
     let range = match &args.runs {
         Some(s) => crate::experiment::parse_runs(s, total)?,
@@ -135,13 +193,13 @@ pub fn run(args: Args) -> Result<()> {
         solvers.join(","),
         args.time_budget
             .map_or(String::new(), |b| format!(" --time-budget {b}")),
-        args.cases.display()
+        cases_dir.display()
     );
     let suite = parts::Suite {
         size: args.size.key().into(),
         solvers: solvers.clone(),
         only: args.only.clone(),
-        cases: args.cases.clone(),
+        cases: cases_dir.clone(),
         time_budget: args.time_budget,
         runs: total,
         header: header.clone(),

@@ -37,6 +37,17 @@ pub fn nsgs_focus(mut spec: SolverSpec, focus: Option<usize>) -> SolverSpec {
     spec
 }
 
+/// Refuse an NSGS-only option (`flag`, `given` on the command line) for another solver.
+pub fn nsgs_only(solver: &SolverSpec, flag: &str, given: bool) -> Result<()> {
+    if given && !matches!(solver, SolverSpec::Nsgs(_)) {
+        bail!(
+            "{flag} applies to nsgs only (its variants nsgs-...), not to --solver {}",
+            solver.label()
+        );
+    }
+    Ok(())
+}
+
 /// Simulation options shared by `knead` and `experiment`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimOpts {
@@ -147,6 +158,8 @@ impl SimOpts {
     /// The solver spec: `--solver` at `--tol`, with `--max-iter`, and for NSGS
     /// `--relaxation` and `--focus` (see [`nsgs_focus`]).
     pub fn solver_spec(&self) -> Result<SolverSpec> {
+        nsgs_only(&self.solver, "--relaxation", self.relaxation.is_some())?;
+        nsgs_only(&self.solver, "--focus", self.focus.is_some())?;
         let mut c = self.solver.clone().with_tol(self.tol);
         if let Some(m) = self.max_iter {
             c = c.with_max_iter(m);
@@ -182,6 +195,7 @@ impl SimOpts {
 
 /// Arguments of `kneader knead`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = super::exit::HELP)]
 pub struct Args {
     /// Directory with the prepared state (state.csv, box.csv), e.g. from `kneader prepare`.
     #[arg(long)]
@@ -226,6 +240,11 @@ pub fn amplitude_for(given: Option<f64>, nu: f64) -> Result<f64> {
 
 /// Run `kneader knead`.
 pub fn run(a: Args) -> Result<()> {
+    super::apart::check(
+        "--out",
+        &a.out,
+        &[super::apart::Input::new("--init", &a.init)],
+    )?;
     let state = State::read(&a.init).with_context(|| format!("--init {}", a.init.display()))?;
     let nu = state.volume_fraction();
     let amp = amplitude_for(a.amplitude, nu)?;
@@ -237,6 +256,10 @@ pub fn run(a: Args) -> Result<()> {
     let solver = a.sim.solver_spec()?;
     let spp = steps_per_period(signal.period(), a.sim.dt, a.sim.every)
         .map_err(|e| anyhow::anyhow!("--dt/--every: {e}"))?;
+    let dt_note = crate::knead::run::dt_rounding(a.sim.dt, signal.period() / spp as f64);
+    if let Some(n) = &dt_note {
+        eprintln!("kneader knead: {n}");
+    }
     let settings = KneadSettings {
         signal,
         periods: a.periods,
@@ -336,6 +359,9 @@ pub fn run(a: Args) -> Result<()> {
         out.t_start, out.eps0, a.periods, out.l0
     );
     let _ = writeln!(md, "- rate: {rate}");
+    if let Some(n) = &dt_note {
+        let _ = writeln!(md, "- {n}");
+    }
     let _ = writeln!(
         md,
         "- solver {} tol {:e}, dt = {:.6e} ({} steps/period), every {} steps",
@@ -362,6 +388,24 @@ pub fn run(a: Args) -> Result<()> {
             out.counts.fallback
         );
     }
+    let overlap = out.rows.iter().map(|r| r.disc_overlap).fold(0.0, f64::max);
+    let budget = a.sim.overlap_budget;
+    let _ = writeln!(
+        md,
+        "- largest disc overlap {overlap:.3e} r (overlap budget {budget:e} r){}",
+        if overlap > budget {
+            ": ABOVE the budget, the run cannot be trusted"
+        } else {
+            ""
+        }
+    );
+    if 2 * out.counts.nonconverged > out.counts.steps {
+        let _ = writeln!(
+            md,
+            "- most steps did not converge ({} of {}): the run cannot be trusted",
+            out.counts.nonconverged, out.counts.steps
+        );
+    }
     let area_err = out.rows.iter().map(|r| r.area_rel_err).fold(0.0, f64::max);
     let _ = writeln!(
         md,
@@ -378,5 +422,12 @@ pub fn run(a: Args) -> Result<()> {
         out.counts.tightened,
         fin.display()
     );
+    super::exit::run_verdict(
+        "knead",
+        out.counts.steps,
+        out.counts.nonconverged,
+        overlap,
+        budget,
+    )?;
     Ok(())
 }

@@ -1,9 +1,12 @@
 //! The `kneader` command line: one subcommand per module.
 
-use clap::{Parser, Subcommand};
+use clap::parser::ValueSource;
+use clap::{ArgMatches, CommandFactory, FromArgMatches, Parser, Subcommand};
 
 pub mod aggregate;
+pub mod apart;
 pub mod compare;
+pub mod exit;
 pub mod experiment;
 pub mod hardcases;
 pub mod knead;
@@ -50,9 +53,25 @@ pub enum Command {
     Vtk(vtk::Args),
 }
 
+/// Refuse the options among `ids` (clap ids, i.e. field names) that were given on the command
+/// line although they do not apply: `what` says what they apply to (e.g. "--init only").
+pub(crate) fn refuse_given(m: &ArgMatches, ids: &[&str], what: &str) -> anyhow::Result<()> {
+    for id in ids {
+        if m.value_source(id) == Some(ValueSource::CommandLine) {
+            anyhow::bail!("--{} applies to {what}", id.replace('_', "-"));
+        }
+    }
+    Ok(())
+}
+
 /// Parse the command line and run; errors are printed on one line by `main`.
 pub fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let sub = matches
+        .subcommand()
+        .map(|(_, m)| m.clone())
+        .unwrap_or_default();
     match cli.command {
         Command::Run(a) => run::run(a),
         Command::Solve(a) => solve::run(a),
@@ -67,8 +86,8 @@ pub fn main() -> anyhow::Result<()> {
             Some(dir) => slurm::hardcases(&a, &dir),
             None => hardcases::run(a),
         },
-        Command::Record(a) => record::run(a),
-        Command::Compare(a) => compare::run(a),
+        Command::Record(a) => record::run(a, &sub),
+        Command::Compare(a) => compare::run(a, &sub),
         Command::Vtk(a) => vtk::run(a),
     }
 }

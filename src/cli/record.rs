@@ -24,10 +24,10 @@ use std::path::PathBuf;
 /// Arguments of `kneader record`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scene file (TOML) to run.
-    #[arg(long, conflicts_with = "init", required_unless_present = "init")]
+    /// Scene file (TOML) to run (or --init).
+    #[arg(long, conflicts_with = "init")]
     pub scene: Option<PathBuf>,
-    /// Prepared state directory (state.csv, box.csv) to knead.
+    /// Prepared state directory (state.csv, box.csv) to knead (or --scene).
     #[arg(long)]
     pub init: Option<PathBuf>,
     /// Record every K-th step (count, >= 1).
@@ -68,10 +68,36 @@ pub struct Args {
 }
 
 /// Run `kneader record`.
-pub fn run(a: Args) -> Result<()> {
+pub fn run(a: Args, m: &clap::ArgMatches) -> Result<()> {
+    if a.scene.is_some() {
+        super::refuse_given(
+            m,
+            &[
+                "skip",
+                "amplitude",
+                "dt",
+                "ic",
+                "solver",
+                "tol",
+                "focus",
+                "wall_yield",
+            ],
+            "--init only (with --scene, the scene file sets the solver, step and physics)",
+        )?;
+    }
+    if a.scene.is_none() && a.init.is_none() {
+        bail!(
+            "record needs --scene FILE.toml (a scene to run) or --init DIR (a prepared state to knead, with --steps N)"
+        );
+    }
     if a.every == 0 {
         bail!("--every must be at least 1 step");
     }
+    let inputs: Vec<super::apart::Input> = [("--scene", &a.scene), ("--init", &a.init)]
+        .into_iter()
+        .filter_map(|(f, p)| p.as_deref().map(|p| super::apart::Input::new(f, p)))
+        .collect();
+    super::apart::check("--out", &a.out, &inputs)?;
     let dir = AtomicDir::create(&a.out)?;
     let rows = if let Some(scene_path) = &a.scene {
         let name = scene_path.display().to_string();
@@ -89,14 +115,18 @@ pub fn run(a: Args) -> Result<()> {
         }
         rec.finish()?
     } else {
-        let init = a.init.as_ref().expect("clap: --scene or --init");
+        let init = a.init.as_ref().expect("--scene or --init, checked above");
         let steps = a.steps.context("--init needs --steps N")?;
         let state = State::read(init).with_context(|| format!("--init {}", init.display()))?;
         let mut seg = Segment::for_state(&state, a.amplitude, a.dt, a.ic, a.skip, steps)?;
+        if let Some(n) = crate::knead::run::dt_rounding(a.dt, seg.h()?) {
+            eprintln!("kneader record: {n}");
+        }
         seg.physics.wall_yield = a.wall_yield;
         seg.physics
             .validate()
             .map_err(|e| anyhow::anyhow!("--wall-yield: {e}"))?;
+        super::knead::nsgs_only(&a.solver, "--focus", a.focus.is_some())?;
         let cfg = super::knead::nsgs_focus(a.solver.clone().with_tol(a.tol), a.focus);
         let mut solver = cfg.build().context("--solver/--tol")?;
         let mut world = seg

@@ -57,6 +57,11 @@ fn num(x: f64) -> String {
 
 /// Run the scene.
 pub fn run(args: Args) -> Result<()> {
+    super::apart::check(
+        "--out",
+        &args.out,
+        &[super::apart::Input::new("--scene", &args.scene)],
+    )?;
     let name = args.scene.display().to_string();
     let text =
         std::fs::read_to_string(&args.scene).with_context(|| format!("{name}: cannot read"))?;
@@ -183,5 +188,8 @@ pub fn run(args: Args) -> Result<()> {
             scene.steps
         );
     }
+    // A scene has no overlap budget (its contact law is what is being looked at): only the
+    // convergence of its steps decides.
+    super::exit::run_verdict("run", scene.steps, not_converged, 0.0, f64::INFINITY)?;
     Ok(())
 }

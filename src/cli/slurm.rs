@@ -214,11 +214,8 @@ pub fn hardcases(a: &super::hardcases::Args, dir: &Path) -> Result<()> {
     {
         bail!("--time-budget: {b} must be a positive number of seconds");
     }
-    let cases_dir = absolute(&a.cases)?;
-    let cases = crate::hardcases::load_dir(&cases_dir, a.size, &a.only)?;
-    if cases.is_empty() {
-        bail!("{}: no case selected", a.cases.display());
-    }
+    let cases_dir = absolute(&super::hardcases::cases_dir(a)?)?;
+    let cases = super::hardcases::select_cases(&cases_dir, a.size, &a.only)?;
     let full = a.size == crate::hardcases::Size::Full;
     let mut run_s = Vec::new();
     for c in &cases {

@@ -2,12 +2,19 @@
 //! solver and print one CSV header line and one data line.
 //!
 //! Columns: `solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,
-//! inner_iterations,contacts,rows,max_penetration_velocity,detail`. The residuals are
+//! inner_iterations,contacts,rows,max_penetration_velocity,warm_start,detail`. The residuals are
 //! [`ccp_solvers::residuals`] of the returned impulses, computed outside the solver, so every
 //! solver is judged alike; `siconos_error` is Siconos's own error formula for the problem class
 //! (fc2d: `÷ max(‖r‖, ‖u‖, ‖q‖)`, rolling fc2d: `÷ ‖q‖`; checked against Siconos 4.4, see
-//! `notes/problem-files.md`). A solve that does not converge is reported by its `status`, with
-//! exit code 0; unreadable input or invalid settings are a one-line error and exit code 1.
+//! `notes/problem-files.md`). A solve that does not converge is reported by its `status` and by
+//! the exit code of that status ([`super::exit`]: 3 `max_iter`, 4 `stalled`, 5
+//! `numerical_failure`, 6 `infeasible`), the line still printed; unreadable input or invalid
+//! settings are a one-line error and exit code 1.
+//!
+//! Names mean what they mean in `kneader compare`: `nsgs` starts from the recorded warm start
+//! (the `meta warm_start FILE` sidecar that `kneader record` writes beside each problem),
+//! `nsgs-cold` from zero. `--warm-start zero|FILE` overrides the start; the `warm_start`
+//! column says which was used (`recorded`, `zero`, `file`).
 //!
 //! `--solution FILE` writes `contact,row,r,u` with one line per row the contact carries (row
 //! 0 = n, 1 = t, 2 = r; for Siconos files the row index is Siconos's), `r` the shifted impulse
@@ -18,7 +25,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use ccp_solvers::clarabel::{Form, LinearSolver};
-use ccp_solvers::io::{Format, read_problem_file};
+use ccp_solvers::io::{Format, Meta, read_problem_file, read_warm};
 use ccp_solvers::{Ccp, SolverSpec, residuals};
 
 /// Problem file format.
@@ -32,6 +39,7 @@ pub enum FormatArg {
 
 /// Arguments of `kneader solve`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = super::exit::HELP)]
 pub struct Args {
     /// Problem file (native `kneader-ccp` or Siconos `.dat`).
     #[arg(long)]
@@ -49,6 +57,11 @@ pub struct Args {
     /// Iteration cap (NSGS sweeps, or Clarabel interior-point iterations per QP; count); default: the solver's.
     #[arg(long)]
     pub max_iter: Option<usize>,
+    /// Starting impulses: `recorded` (the problem's warm-start sidecar, as `kneader compare`
+    /// uses it; zero if the problem names none), `zero`, or a warm-start CSV FILE
+    /// (`contact,r_n,r_t,r_r`). Solvers that start cold (nsgs-cold, clarabel) ignore it.
+    #[arg(long, value_name = "recorded|zero|FILE", default_value = "recorded")]
+    pub warm_start: String,
     /// Clarabel QP form: auto (primal for Jacobian-form problems, dual for Siconos/Delassus), primal, dual; default: the variant's (auto).
     #[arg(long)]
     pub form: Option<Form>,
@@ -62,7 +75,7 @@ pub struct Args {
 
 /// Header of the output line.
 pub const HEADER: &str = "solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,\
-inner_iterations,contacts,rows,max_penetration_velocity,detail";
+inner_iterations,contacts,rows,max_penetration_velocity,warm_start,detail";
 
 /// Run `kneader solve`.
 pub fn run(args: Args) -> Result<()> {
@@ -70,7 +83,26 @@ pub fn run(args: Args) -> Result<()> {
         FormatArg::Native => Format::Native,
         FormatArg::Siconos => Format::Siconos,
     });
-    let (p, _meta, _format) = read_problem_file(&args.problem, format)?;
+    if let Some(s) = &args.solution {
+        super::apart::check(
+            "--solution",
+            s,
+            &[super::apart::Input::new("--problem", &args.problem)],
+        )?;
+    }
+    let is_clarabel = matches!(args.solver, SolverSpec::Clarabel(_));
+    for (flag, given) in [
+        ("--form", args.form.is_some()),
+        ("--linear-solver", args.linear_solver.is_some()),
+    ] {
+        if given && !is_clarabel {
+            anyhow::bail!(
+                "{flag} applies to clarabel and clarabel-relaxed only, not to --solver {}",
+                args.solver.label()
+            );
+        }
+    }
+    let (p, meta, _format) = read_problem_file(&args.problem, format)?;
     let mut cfg = args.solver.clone().with_tol(args.tol);
     if let Some(m) = args.max_iter {
         cfg = cfg.with_max_iter(m);
@@ -80,7 +112,7 @@ pub fn run(args: Args) -> Result<()> {
         c.linear_solver = args.linear_solver.unwrap_or(c.linear_solver);
     }
     let mut solver = cfg.build().context("invalid solver settings")?;
-    let mut r = vec![[0.0; 3]; p.len()];
+    let (mut r, warm) = start_impulses(&args, &meta, p.len())?;
     let info = solver
         .solve(&p, &mut r)
         .with_context(|| format!("{} cannot solve {}", cfg.label(), args.problem.display()))?;
@@ -90,7 +122,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let detail = info.detail.replace([',', '\n'], ";");
     let line = format!(
-        "{},{:e},{},{},{:e},{:e},{:e},{:e},{},{},{},{:e},{}",
+        "{},{:e},{},{},{:e},{:e},{:e},{:e},{},{},{},{:e},{},{}",
         cfg.label(),
         args.tol,
         info.status,
@@ -103,11 +135,53 @@ pub fn run(args: Args) -> Result<()> {
         p.len(),
         p.row_count(),
         res.max_penetration_velocity,
+        warm,
         detail
     );
     let mut out = std::io::stdout().lock();
     writeln!(out, "{HEADER}\n{line}")?;
-    Ok(())
+    drop(out);
+    match super::exit::of_status(info.status) {
+        0 => Ok(()),
+        code => Err(super::exit::Untrusted {
+            code,
+            message: format!(
+                "solve: {} ended {} at residual {:.3e} (tol {:e}; exit code {code})",
+                cfg.label(),
+                info.status,
+                res.exact,
+                args.tol
+            ),
+        }
+        .into()),
+    }
+}
+
+/// The starting impulses of `--warm-start` and the `warm_start` column's word for them.
+fn start_impulses(args: &Args, meta: &Meta, n: usize) -> Result<(Vec<[f64; 3]>, &'static str)> {
+    let zero = || vec![[0.0; 3]; n];
+    match args.warm_start.as_str() {
+        "zero" => Ok((zero(), "zero")),
+        "recorded" => match meta.extra.iter().find(|(k, _)| k == "warm_start") {
+            Some((_, f)) => {
+                let dir = args.problem.parent().unwrap_or(std::path::Path::new("."));
+                let path = dir.join(f);
+                let r = read_warm(&path, n).with_context(|| {
+                    format!(
+                        "--problem {}: its recorded warm start",
+                        args.problem.display()
+                    )
+                })?;
+                Ok((r, "recorded"))
+            }
+            None => Ok((zero(), "zero")),
+        },
+        file => {
+            let r = read_warm(std::path::Path::new(file), n)
+                .with_context(|| format!("--warm-start {file}"))?;
+            Ok((r, "file"))
+        }
+    }
 }
 
 /// Write `contact,row,r,u` for every present row.

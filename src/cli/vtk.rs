@@ -29,6 +29,11 @@ pub struct Args {
 
 /// Run `kneader vtk`.
 pub fn run(a: Args) -> Result<()> {
+    super::apart::check(
+        "--out",
+        &a.out,
+        &[super::apart::Input::new("--state", &a.state)],
+    )?;
     if !a.time.is_finite() {
         anyhow::bail!("--time {} must be finite", a.time);
     }

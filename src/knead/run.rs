@@ -174,6 +174,22 @@ pub fn steps_per_period(period: f64, dt: f64, every: usize) -> Result<usize, Ste
     Ok(s as usize * q)
 }
 
+/// Relative change of the time step above which its rounding to the kneading grid is said
+/// (stderr and `summary.md`).
+pub const DT_ROUNDING_NOTE: f64 = 0.01;
+
+/// The note on a time step `requested` rounded to `used` (the grid of [`steps_per_period`]),
+/// when the rounding changed it by more than [`DT_ROUNDING_NOTE`].
+pub fn dt_rounding(requested: f64, used: f64) -> Option<String> {
+    let change = (used - requested) / requested;
+    (change.abs() > DT_ROUNDING_NOTE).then(|| {
+        format!(
+            "dt {requested:e} rounded to {used:.6e} ({:+.1} %) so that a period is a whole number of sample blocks",
+            100.0 * change
+        )
+    })
+}
+
 impl KneadSettings {
     /// Time step h = T / S.
     pub fn dt(&self) -> f64 {
