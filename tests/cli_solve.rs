@@ -8,7 +8,7 @@ use ccp_solvers::io::{Meta, Storage, write_native_file, write_siconos_file};
 use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
 
 const HEADER: &str = "solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,\
-inner_iterations,contacts,rows,max_penetration_velocity,detail";
+inner_iterations,contacts,rows,max_penetration_velocity,warm_start,detail";
 
 fn kneader(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_kneader"))

@@ -173,6 +173,18 @@ impl SimOpts {
         Ok(c)
     }
 
+    /// The solver as asked for and, where the command's defaults change it (plain `nsgs` runs
+    /// with focus sweeps), what ran: `nsgs (run as nsgs-f3)`.
+    pub fn describe_solver(&self, used: &SolverSpec) -> String {
+        let asked = self.solver.label();
+        let ran = used.label();
+        if asked == ran {
+            ran
+        } else {
+            format!("{asked} (run as {ran})")
+        }
+    }
+
     /// Describe the rate and warn above the plateau.
     pub fn report_physics(&self, p: &KneadPhysics, m: &Option<CohesionMapping>) -> String {
         let mut s = match m {
@@ -365,7 +377,7 @@ pub fn run(a: Args) -> Result<()> {
     let _ = writeln!(
         md,
         "- solver {} tol {:e}, dt = {:.6e} ({} steps/period), every {} steps",
-        settings.solver.label(),
+        a.sim.describe_solver(&settings.solver),
         settings.solver.tol(),
         settings.dt(),
         spp,

@@ -380,7 +380,7 @@ pub fn run(a: Args) -> Result<()> {
     let _ = writeln!(
         md,
         "- solver {} tol {:e}: {:.1} iterations/step, {} steps not converged, {compact_s:.2} s",
-        solver.label(),
+        a.sim.describe_solver(&solver),
         solver.tol(),
         comp.counts.iterations as f64 / comp.counts.steps.max(1) as f64,
         comp.counts.nonconverged
