@@ -1,4 +1,4 @@
-//! `kneader experiment --preset limit`: the quasi-static plateau study (design.md §1).
+//! `kneader experiment --preset limit`: the quasi-static plateau study (`notes/kneading.md` §2).
 //!
 //! Each **variant** is a complete small experiment (both preparations, R runs, one ν: 0.42 by
 //! default, `--nu 0.63` for the denser packing) in its

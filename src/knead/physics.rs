@@ -1,4 +1,4 @@
-//! The paper's material and the quasi-static scale (design.md §1).
+//! The paper's material and the quasi-static scale (`notes/kneading.md` §2).
 //!
 //! Units: length r (disc radius 1), mass ρ r³ (a disc has m = π), time 1/|ε̇| (ε̇ = 1 during
 //! kneading). The only force scale of a rigid, cohesive, gravity-free packing is the cohesion
@@ -11,7 +11,7 @@
 //!
 //! and tends to a limit as I_c → 0. The paper's F_c = 1e22 ρ r⁴ ε̇² is I_c ≈ 1.8e-11: the impulse
 //! F_c h of one step is then ~1e20 times the momentum of a moving disc, and no double-precision
-//! solver can resolve the disc velocities against it (design.md §1). We therefore simulate at a
+//! solver can resolve the disc velocities against it (kneading.md §2). We therefore simulate at a
 //! finite rate number ([`DEFAULT_IC`]) and report σ·r/F_c. Whether that is the quasi-static
 //! limit is what `kneader experiment --preset limit` measures. At ν = 0.42 (N = 200), and at the
 //! matched solver accuracy (tol ∝ I_c²), the period averages fall 25× and 2.5× per decade from
