@@ -9,7 +9,7 @@
 //! events too: a rigid-body collapse or impact transfers a momentum `J` within a step or a few,
 //! so its force is `≈ J/h` and crosses any fixed threshold once h is small enough (measured:
 //! dt ÷ 10 gave 15× more "strut steps" per step, nearly all isolated steps of 10–25 F_c;
-//! `notes/kneading.md`). A strut is the opposite: a force that persists while the walls keep
+//! `notes/decisions/0003`). A strut is the opposite: a force that persists while the walls keep
 //! moving. So the rule is applied to the force **averaged over a fixed physical time**
 //! `τ_s = STRUT_WINDOW` (the trailing window of `round(τ_s/h)` steps, at least one):
 //!

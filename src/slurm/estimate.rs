@@ -26,7 +26,7 @@
 //!   Clarabel: c = 3.9 s   (N/1000)^1.45                 (I_c/1e-3)^-0.33 (dt/4e-4)^0.5
 //! ```
 //!
-//! Newton's constants are fitted to the whole runs of the dt study of `notes/kneading.md`
+//! Newton's constants are fitted to the whole runs of the dt study (times: `notes/cluster.md`)
 //! (N = 200, ν = 0.63, tol 1e-5, walls yielding at 30 F_c; `newton-hybrid` and `newton`):
 //! median 155 ms a step at dt 4e-4 (12 runs), 90–94 ms at dt 4e-5 (one run of each), hence the
 //! dt exponent 0.23–0.30; the tolerance exponent is from the N = 1000 kneading segment (Newton
@@ -171,7 +171,7 @@ mod tests {
         frac.periods = 2;
         let r = cpu(&frac) / 775.0;
         assert!((1.0..1.4).contains(&r), "paper fraction: {r}");
-        // Quick preset: 75 s CPU measured (notes/kneading.md section 6).
+        // Quick preset: 75 s CPU measured (notes/journal/kneading.md, 2026-12-14).
         let r = cpu(&Config::preset(Preset::Quick)) / 75.0;
         assert!((0.8..1.6).contains(&r), "quick: {r}");
         // A paper run is about a quarter of an hour of CPU (notes/kneading.md: ~14 min).
@@ -200,7 +200,7 @@ mod tests {
 
     #[test]
     fn newton_runs_are_estimated_from_their_own_measured_cost() {
-        // Measured whole runs (prepare + knead, s; notes/kneading.md's dt study): newton-hybrid
+        // Measured whole runs (prepare + knead, s; the dt study, notes/cluster.md): newton-hybrid
         // at dt 4e-4 median 995 s over 12 runs (786 ... 1128 without the two that shared their
         // core), at dt 4e-5 5791 s; plain newton 1025 and 1457 s, and 6011 s.
         for (solver, dt, measured) in [
