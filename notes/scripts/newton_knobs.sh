@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Newton's settings tried one at a time on a set of recorded steps (notes/newton.md, "Settings
-# tried on 52 recorded steps"). For each setting: converged steps (of all), the summed solver time
+# Newton's settings tried one at a time on a set of recorded steps (notes/journal/newton.md, "Why
+# steps fail, and the settings tried"). For each setting: converged steps (of all), the summed solver time
 # and the summed factorisations, Newton at 1e-10 from the recorded warm start (Jacobian form).
 # Usage: notes/scripts/newton_knobs.sh STEP.ccp...   (PROBE=path of the newton_probe example)
 set -euo pipefail
