@@ -19,7 +19,7 @@ pub mod solve;
 pub mod view_opts;
 pub mod vtk;
 
-/// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
+/// Contact dynamics of cohesive powders: NSGS, Clarabel and Newton solvers on the kneading benchmark.
 #[derive(Parser, Debug)]
 #[command(name = "kneader", version, about, propagate_version = true)]
 pub struct Cli {
