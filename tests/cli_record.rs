@@ -171,9 +171,11 @@ fn tiny_state(dir: &Path) {
 
 #[test]
 fn kneading_recording() {
-    let d = scratch("knead");
+    // The state in its own folder: an output inside the input folder is refused.
+    let d = scratch("knead").join("state");
+    std::fs::create_dir_all(&d).unwrap();
     tiny_state(&d);
-    let out = d.join("rec");
+    let out = scratch("knead").join("rec");
     ok(&kneader(&[
         "record",
         "--init",
@@ -206,7 +208,7 @@ fn kneading_recording() {
 #[test]
 fn bad_input_is_one_line() {
     let d = scratch("bad");
-    let out = d.join("x");
+    let out = scratch("bad-out").join("x");
     let o = out.to_str().unwrap();
     one_line_error(
         &[

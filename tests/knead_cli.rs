@@ -175,20 +175,30 @@ fn resume_and_aggregate_equal_the_single_run() {
     // `kneader knead` on a compacted state of the experiment.
     let init = a.join("runs/dla-nu0.42-r000/compacted");
     let k = tmp("knead");
-    run_ok(&[
-        "knead",
-        "--init",
-        init.to_str().unwrap(),
-        "--periods",
-        "1",
-        "--dt",
-        "4e-3",
-        "--every",
-        "5",
-        "--out",
-        k.to_str().unwrap(),
-        "--quiet",
-    ]);
+    // At this coarse step the tiny run leaves disc overlaps far above the budget: the results
+    // are written and the exit code says not to trust them (7); this test checks the files.
+    let o = bin()
+        .args([
+            "knead",
+            "--init",
+            init.to_str().unwrap(),
+            "--periods",
+            "1",
+            "--dt",
+            "4e-3",
+            "--every",
+            "5",
+            "--out",
+            k.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(matches!(o.status.code(), Some(0) | Some(7)), "{e}");
+    if o.status.code() == Some(7) {
+        assert!(e.trim().lines().last().unwrap().contains("overlap"), "{e}");
+    }
     let series = std::fs::read_to_string(k.join("series.csv")).unwrap();
     assert!(series.starts_with("t,t_over_T,eps_x,"), "{}", &series[..60]);
     assert!(k.join("cycle1/state.csv").is_file() && k.join("stress.svg").is_file());

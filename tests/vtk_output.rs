@@ -24,6 +24,17 @@ fn ok(args: &[&str]) {
     );
 }
 
+/// A run whose results are written: exit 0, or 7 (a disc overlap above the budget: written, but
+/// not to be trusted; the small coarse-step runs here are about the files, not the physics).
+fn written(args: &[&str]) {
+    let o = kneader(args);
+    assert!(
+        matches!(o.status.code(), Some(0) | Some(7)),
+        "kneader {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// A one-line error (exit 1) containing `needle`.
 fn one_line_error(args: &[&str], needle: &str) {
     let o = kneader(args);
@@ -482,7 +493,7 @@ fn movie_is_an_animated_png_of_the_second_period() {
     let d = scratch("movie");
     let p = prepare(&d, "ballistic");
     let k = d.join("k");
-    ok(&[
+    written(&[
         "knead",
         "--init",
         s(&p),
