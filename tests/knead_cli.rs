@@ -194,10 +194,13 @@ fn resume_and_aggregate_equal_the_single_run() {
         ])
         .output()
         .unwrap();
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(matches!(o.status.code(), Some(0) | Some(7)), "{e}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(matches!(o.status.code(), Some(0) | Some(7)), "{err}");
     if o.status.code() == Some(7) {
-        assert!(e.trim().lines().last().unwrap().contains("overlap"), "{e}");
+        assert!(
+            err.trim().lines().last().unwrap().contains("overlap"),
+            "{err}"
+        );
     }
     let series = std::fs::read_to_string(k.join("series.csv")).unwrap();
     assert!(series.starts_with("t,t_over_T,eps_x,"), "{}", &series[..60]);
