@@ -152,7 +152,7 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
         md,
         "- material: mu = 0.3, mu_R = 0.2 r, d = 1e-4 r; cohesive frictionless walls; rate number I_c = eps_dot sqrt(m r/F_c) = {:e} \
          (F_c = {:.4e} rho r^4 eps_dot^2). The paper's F_c = 1e22 (I_c = 1.8e-11) is not resolvable in double precision; \
-         sigma r/F_c is reported at this I_c (with dt and tol, not the quasi-static limit: at nu = 0.63 the plateau study finds ten-fold finer dt or tol moving the period average by 10-33 %: notes/kneading.md section 2)",
+         sigma r/F_c is reported at this I_c, at this dt and tol (numerical error, notes/kneading.md section 0: at nu = 0.63, N = 200, with a converged solver at tol 1e-5 a ten-fold finer dt moves the period averages by -1.5 % +- 6.5 % and +2.5 % +- 5.7 %; with NSGS at its default tol a ten-fold tighter tol moves them by 12-15 %)",
         cfg.ic,
         crate::knead::physics::cohesion_of_ic(cfg.ic)
     );
@@ -169,6 +169,9 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
             g.m,
             cfg.every
         );
+        if let Some(n) = crate::knead::run::dt_rounding(cfg.dt, g.block / cfg.every as f64) {
+            let _ = writeln!(md, "  - {n}");
+        }
     }
     let _ = writeln!(
         md,
