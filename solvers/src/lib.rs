@@ -26,6 +26,8 @@ pub mod nsgs;
 pub mod problem;
 pub mod registry;
 pub mod residual;
+mod rng;
+pub mod settings;
 pub mod status;
 pub mod testing;
 pub mod torture;

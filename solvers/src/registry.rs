@@ -27,7 +27,8 @@
 //!    (`NewtonSettings { tol, max_iter, .. }`) with `Default` and
 //!    `validate(&self) -> Result<(), SettingsError>`, and the solver (`Newton`) implementing
 //!    [`crate::Solver`] (`name`, `solve`, `tol`, `set_tol`).
-//! 2. Implement [`SolverSettings`] for the settings type (next to it): `settings_basics!(Newton)`
+//! 2. Implement [`SolverSettings`] (of the leaf module [`crate::settings`], which the solvers
+//!    use without knowing the registry) for the settings type (next to it): `settings_basics!(Newton)`
 //!    writes `tol`/`set_tol`, `validate` and `build` (`Box::new(Newton::new(self.clone()))`);
 //!    by hand are `name` (the registry name, e.g. `"newton"`), `set_max_iter`, and
 //!    `apply_modifier`/`modifiers` for its variant names (`Err(unknown_modifier(..))` for every
@@ -41,64 +42,10 @@
 use crate::clarabel::ClarabelSettings;
 use crate::newton::NewtonSettings;
 use crate::nsgs::NsgsSettings;
+pub use crate::settings::{RANDOM_ORDER_SEED, SolverSettings, unknown_modifier};
 use crate::{SettingsError, Solver};
 use std::fmt;
 use std::str::FromStr;
-
-/// Seed of the random NSGS order of the `random` modifier (fixed: runs are reproducible).
-pub const RANDOM_ORDER_SEED: u64 = 1;
-
-/// The [`SolverSettings`] methods every settings type writes alike, for use inside its
-/// `impl SolverSettings` block: `tol`/`set_tol` on its field `tol`, `validate` by the type's
-/// own (inherent) `validate`, and `build` by `$solver::new(self.clone())`. (Without an inherent
-/// `validate` the call would be the trait method itself: rustc's `unconditional_recursion`
-/// lint catches that.)
-macro_rules! settings_basics {
-    ($solver:ty) => {
-        fn tol(&self) -> f64 {
-            self.tol
-        }
-        fn set_tol(&mut self, tol: f64) {
-            self.tol = tol;
-        }
-        fn validate(&self) -> Result<(), $crate::SettingsError> {
-            Self::validate(self)
-        }
-        fn build(&self) -> Box<dyn $crate::Solver + Send> {
-            Box::new(<$solver>::new(self.clone()))
-        }
-    };
-}
-pub(crate) use settings_basics;
-
-/// The `Err` of [`SolverSettings::apply_modifier`] for a modifier `solver` does not know,
-/// naming the ones it does (`choices`).
-pub fn unknown_modifier(modifier: &str, solver: &str, choices: &str) -> String {
-    format!("unknown modifier '{modifier}' for {solver} (choose from: {choices})")
-}
-
-/// What the registry needs from a solver's settings type.
-pub trait SolverSettings {
-    /// The registry name of the solver these settings configure (`"nsgs"`, ...).
-    fn name(&self) -> &'static str;
-    /// The stopping tolerance.
-    fn tol(&self) -> f64;
-    /// Override the stopping tolerance.
-    fn set_tol(&mut self, tol: f64);
-    /// Override the iteration cap (`[solver] max_iter` of scene files, `--max-iter`): the
-    /// solver's own `max_iter` (NSGS sweeps, Clarabel interior-point iterations per QP).
-    fn set_max_iter(&mut self, max_iter: usize);
-    /// Check the settings.
-    fn validate(&self) -> Result<(), SettingsError>;
-    /// The solver (settings assumed valid; [`SolverSpec::build`] validates first).
-    fn build(&self) -> Box<dyn Solver + Send>;
-    /// Apply one modifier of a variant name (`cold`, `w1.3`, `dual`); `Err` says what the
-    /// modifier should have been.
-    fn apply_modifier(&mut self, modifier: &str) -> Result<(), String>;
-    /// The modifiers that name how these settings differ from the defaults, in label order
-    /// (each accepted by [`SolverSettings::apply_modifier`]).
-    fn modifiers(&self) -> Vec<String>;
-}
 
 /// A typed solver specification: one solver's complete settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -338,7 +285,7 @@ impl FromStr for SolverSpec {
 /// variant with the two arms, its entry), used only through the registry by `registry_claim`.
 #[cfg(test)]
 mod stub {
-    use crate::registry::{SolverSettings, unknown_modifier};
+    use crate::settings::{SolverSettings, unknown_modifier};
     use crate::{Ccp, SettingsError, SolveError, SolveInfo, Solver, Status};
 
     /// Settings: a tolerance, an iteration cap and one modifier (`loud`).
@@ -409,7 +356,7 @@ mod stub {
     }
 
     impl SolverSettings for StubSettings {
-        crate::registry::settings_basics!(Stub);
+        crate::settings::settings_basics!(Stub);
         fn name(&self) -> &'static str {
             "stub"
         }

@@ -16,8 +16,8 @@
 //! `v_free −= c M⁻¹ H_nᵀ`, exactly as the engine does. The generator is a SplitMix64 stream, so
 //! a seed gives the same problem bits on every platform and crate version.
 
-use crate::nsgs::sweep::SplitMix64;
 use crate::problem::{Ccp, ContactLaw, DOF, JacobianOp, Operator};
+use crate::rng::SplitMix64;
 
 /// Options of [`random_ccp`].
 #[derive(Clone, Debug, PartialEq)]

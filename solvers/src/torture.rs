@@ -38,9 +38,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::clarabel::{Clarabel, ClarabelSettings};
 use crate::newton::{Newton, NewtonSettings};
-use crate::nsgs::sweep::SplitMix64;
 use crate::nsgs::{Nsgs, NsgsSettings};
 use crate::problem::{Ccp, ContactLaw, DOF, JacobianOp, N, Operator, R, Rows, T};
+use crate::rng::SplitMix64;
 use crate::{Solver, Status, residuals};
 
 /// A problem class of the torture runs.

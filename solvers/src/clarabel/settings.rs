@@ -1,7 +1,7 @@
 //! Settings of the Clarabel solvers.
 
 use crate::SettingsError;
-use crate::registry::{SolverSettings, settings_basics, unknown_modifier};
+use crate::settings::{SolverSettings, settings_basics, unknown_modifier};
 use std::str::FromStr;
 
 /// Which convex QP is handed to Clarabel (see the [module docs](super)).

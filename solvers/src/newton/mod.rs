@@ -122,8 +122,8 @@ use std::time::Instant;
 
 use crate::error::SettingsError;
 use crate::problem::{Ccp, N, Operator, R, T};
-use crate::registry::{SolverSettings, settings_basics, unknown_modifier};
 use crate::residual::residuals;
+use crate::settings::{SolverSettings, settings_basics, unknown_modifier};
 use crate::status::Status;
 use crate::{SolveError, SolveInfo, Solver};
 use faces::shift;

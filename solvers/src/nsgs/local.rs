@@ -435,7 +435,7 @@ pub fn solve_local(law: &ContactLaw, w: &[[f64; 3]; 3], q: [f64; 3]) -> [f64; 3]
 mod tests {
     use super::*;
     use crate::Rows;
-    use crate::nsgs::sweep::SplitMix64;
+    use crate::rng::SplitMix64;
 
     fn sym(rng: &mut SplitMix64) -> f64 {
         2.0 * rng.unit() - 1.0

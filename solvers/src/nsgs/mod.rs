@@ -53,10 +53,11 @@ use std::time::Instant;
 
 use crate::error::SettingsError;
 use crate::problem::Operator;
-use crate::registry::{RANDOM_ORDER_SEED, SolverSettings, settings_basics, unknown_modifier};
+use crate::rng::SplitMix64;
+use crate::settings::{RANDOM_ORDER_SEED, SolverSettings, settings_basics, unknown_modifier};
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
-use sweep::{SplitMix64, Workspace};
+use sweep::Workspace;
 
 /// Rings of neighbours added around the contacts above tolerance in a focus sweep.
 const FOCUS_RINGS: usize = 2;
