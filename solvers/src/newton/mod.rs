@@ -542,6 +542,7 @@ impl Solver for Newton {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::residual::residuals;
     use crate::testing::{RandomCcpOptions, random_ccp};
 
     #[test]
