@@ -62,9 +62,11 @@ pub struct Args {
     /// Internal: measure one state and print CSV lines (used by --scaling).
     #[arg(long, hide = true)]
     pub scaling_one: Option<PathBuf>,
-    /// Solver variants, comma separated (kinds, or kinds with modifiers: nsgs-cold, nsgs-random,
-    /// nsgs-w1.3, clarabel-dual, clarabel-primal-faer, clarabel-relaxed-dual, ...).
-    #[arg(long, default_value = "nsgs,clarabel,clarabel-relaxed")]
+    /// Solver variants, comma separated (registry names, or names with modifiers).
+    #[arg(long, default_value = "nsgs,clarabel,clarabel-relaxed", help = format!(
+        "Solver variants, comma separated (kinds: {}; or kinds with modifiers: nsgs-cold, nsgs-random, nsgs-w1.3, clarabel-dual, clarabel-primal-faer, clarabel-relaxed-dual, newton-hybrid, ...)",
+        super::solver_help::names()
+    ))]
     pub solvers: String,
     /// all: each plain kind in --solvers stands for its default variant set; none: as given.
     #[arg(long, default_value = "all", value_parser = ["all", "none"])]

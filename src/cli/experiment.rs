@@ -45,9 +45,11 @@ pub struct Args {
     /// Override: time step (units 1/|eps_dot|).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
-    /// Override: solver (a registry name or variant: nsgs, nsgs-f3, clarabel, clarabel-relaxed,
-    /// newton, ...; default nsgs, with --focus sweeps).
-    #[arg(long)]
+    /// Override: solver (a registry name or variant; default nsgs, with --focus sweeps).
+    #[arg(long, help = format!(
+        "Override: solver (a registry name: {}; or a variant: nsgs-f3, newton-hybrid, ...; default nsgs, with --focus sweeps)",
+        super::solver_help::names()
+    ))]
     pub solver: Option<String>,
     /// Override: solver tolerance (dimensionless).
     #[arg(long, allow_negative_numbers = true)]

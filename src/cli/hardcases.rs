@@ -19,9 +19,13 @@ use std::path::PathBuf;
 /// Arguments of `kneader hardcases`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Solvers, comma separated (nsgs, clarabel, clarabel-relaxed, or variants of them).
+    /// Solvers, comma separated (registry names or variants of them).
     #[arg(
         long,
+        help = format!(
+            "Solvers, comma separated ({}, or variants of them)",
+            super::solver_help::names()
+        ),
         value_delimiter = ',',
         default_value = "nsgs,clarabel,clarabel-relaxed"
     )]

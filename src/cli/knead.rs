@@ -40,9 +40,14 @@ pub fn nsgs_focus(mut spec: SolverSpec, focus: Option<usize>) -> SolverSpec {
 /// Simulation options shared by `knead` and `experiment`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimOpts {
-    /// Solver: nsgs, clarabel (exact law by fixed point), clarabel-relaxed (one QP), or a
-    /// variant of one (nsgs-sym, nsgs-w1.3, clarabel-dual, ...; see `kneader compare --help`).
-    #[arg(long, default_value = "nsgs")]
+    /// Solver: a registry name or a variant of one (help text: [`super::solver_help::solver`]).
+    #[arg(
+        long,
+        default_value = "nsgs",
+        help = super::solver_help::solver(
+            "nsgs-sym, nsgs-w1.3, clarabel-dual, newton-hybrid, ...; see `kneader compare --help`"
+        )
+    )]
     pub solver: SolverSpec,
     /// Solver tolerance (dimensionless; NSGS: max-norm exact-law residual).
     #[arg(long, default_value_t = DEFAULT_TOL)]

@@ -13,12 +13,20 @@ pub mod run;
 pub mod slurm;
 pub mod slurm_args;
 pub mod solve;
+pub mod solver_help;
 pub mod view_opts;
 pub mod vtk;
 
-/// Contact dynamics of cohesive powders: NSGS and Clarabel on the kneading benchmark.
+/// Contact dynamics of cohesive powders on the kneading benchmark (the `about` names the
+/// registry's solver families: [`solver_help::about`]).
 #[derive(Parser, Debug)]
-#[command(name = "kneader", version, about, propagate_version = true)]
+#[command(
+    name = "kneader",
+    version,
+    about = solver_help::about(),
+    long_about = None,
+    propagate_version = true
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]

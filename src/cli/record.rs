@@ -48,8 +48,11 @@ pub struct Args {
     /// --init: rate number I_c (dimensionless); default: kneader knead's.
     #[arg(long, allow_negative_numbers = true)]
     pub ic: Option<f64>,
-    /// --init: solver driving the run (nsgs, clarabel, clarabel-relaxed, or a variant).
-    #[arg(long, default_value = "nsgs")]
+    /// --init: solver driving the run (a registry name or a variant).
+    #[arg(long, default_value = "nsgs", help = format!(
+        "--init: solver driving the run ({}, or a variant)",
+        super::solver_help::names()
+    ))]
     pub solver: SolverSpec,
     /// --init: solver tolerance (dimensionless).
     #[arg(long, default_value_t = DEFAULT_TOL, allow_negative_numbers = true)]

@@ -39,9 +39,12 @@ pub struct Args {
     /// File format; default: guessed from the content (native magic line or a leading number).
     #[arg(long, value_enum)]
     pub format: Option<FormatArg>,
-    /// Solver: nsgs, clarabel (exact law by fixed point), clarabel-relaxed (one QP), or a
-    /// variant of one (nsgs-sym, clarabel-dual-faer, ...).
-    #[arg(long, default_value = "nsgs")]
+    /// Solver: a registry name or a variant of one (help text: [`super::solver_help::solver`]).
+    #[arg(
+        long,
+        default_value = "nsgs",
+        help = super::solver_help::solver("nsgs-sym, clarabel-dual-faer, newton-face, ...")
+    )]
     pub solver: SolverSpec,
     /// Tolerance (dimensionless): NSGS max-norm exact residual, Clarabel exact-law residual target.
     #[arg(long, default_value_t = 1e-8, allow_negative_numbers = true)]
