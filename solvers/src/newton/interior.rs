@@ -298,10 +298,7 @@ impl Interior {
         info: &mut SolveInfo,
     ) {
         let mut flat = FlatRun::new(if s.fallback { s.flat_window } else { 0 });
-        loop {
-            let Some(mu) = self.judge(w, s, cand, &mut flat, r, info) else {
-                break;
-            };
+        while let Some(mu) = self.judge(w, s, cand, &mut flat, r, info) {
             info.iterations += 1;
             match self.step(w, s, mu, info) {
                 Next::Iterate => {}
