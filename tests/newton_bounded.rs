@@ -1,5 +1,5 @@
 //! A Newton step that does not converge must not hand a diverging iterate to the time stepper
-//! (`solvers/src/newton/mod.rs`, the bound after the main loop). Measured on the full-size hard
+//! (`solvers/src/newton/status.rs`, `BOUNDED` and `Candidate`). Measured on the full-size hard
 //! cases before the bound: `far_pile/1e6` and `mass_ratio` with `--solvers newton` threw discs by
 //! 1.2e7 r and 2.9e6 r (floor force 2.6e15 against 3.8e3). Both still fail their checks (that is
 //! notes/newton.md's subject), but the largest penetration stays below 0.1 r.
