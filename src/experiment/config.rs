@@ -24,7 +24,10 @@ pub const DEFAULT_RADIUS_SPREAD: f64 = 0.1;
 pub enum Preset {
     /// A smoke test of the machinery (seconds), not physics: coarse step and tolerance.
     Tiny,
-    /// N = 100, ν = 0.42, 3 runs, 3 periods (minutes).
+    /// N = 100, ν = 0.42, 3 runs, 3 periods, walls yielding at 30 F_c (about a minute). With
+    /// rigid walls 2 of its 3 ballistic runs leave a disc overlap above the overlap budget
+    /// (1.23e-3 and 2.21e-3 r), so no verdict would be computable; the walls of the dt study
+    /// (`notes/decisions/0004-yielding-walls.md`) keep every run within it.
     Quick,
     /// The paper's statistics: N = 1000, ν = 0.42 and 0.63, 20 runs, 10 periods.
     Paper,
@@ -140,6 +143,9 @@ fn legacy_cohesion_rule() -> String {
         .into()
 }
 
+/// Yield force of the quick preset's walls (units F_c; see [`Preset::Quick`]).
+pub const QUICK_WALL_YIELD: f64 = 30.0;
+
 impl Config {
     /// The configuration of a preset (see [`Preset`]).
     pub fn preset(preset: Preset) -> Config {
@@ -176,7 +182,10 @@ impl Config {
                 guard_levels: 0,
                 ..base(30, vec![0.42], 2, 2)
             },
-            Preset::Quick => base(100, vec![0.42], 3, 3),
+            Preset::Quick => Config {
+                wall_yield: QUICK_WALL_YIELD,
+                ..base(100, vec![0.42], 3, 3)
+            },
             Preset::Paper => base(1000, vec![0.42, 0.63], 20, 10),
             Preset::Limit => base(60, vec![0.42], 3, 3),
         }
