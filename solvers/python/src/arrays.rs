@@ -11,7 +11,12 @@ use crate::value_error;
 /// `(n, d)` or flat `(n·d,)` float array `x` as `n` triples (entries beyond `d` zero). The
 /// values are taken as they are (finiteness is the problem validation's business, so that its
 /// message names the contact).
-pub fn triples(name: &str, x: &PyReadonlyArrayDyn<'_, f64>, n: usize, d: usize) -> PyResult<Vec<[f64; 3]>> {
+pub fn triples(
+    name: &str,
+    x: &PyReadonlyArrayDyn<'_, f64>,
+    n: usize,
+    d: usize,
+) -> PyResult<Vec<[f64; 3]>> {
     let a = x.as_array();
     let shape = a.shape().to_vec();
     let ok = match shape.as_slice() {

@@ -74,7 +74,10 @@ fn laws(
                 r.len()
             )));
         }
-        Some(r) => r.iter().map(|s| parse_rows(s)).collect::<PyResult<Vec<_>>>()?,
+        Some(r) => r
+            .iter()
+            .map(|s| parse_rows(s))
+            .collect::<PyResult<Vec<_>>>()?,
         None => (0..n).map(|a| Rows::for_law(mu[a], mu_r[a])).collect(),
     };
     Ok((0..n)
@@ -244,7 +247,7 @@ impl Problem {
         let ix = indices.as_array();
         let da = data.as_array();
         let order = ip.len().saturating_sub(1);
-        if order % d != 0 {
+        if !order.is_multiple_of(d) {
             return Err(value_error(format!(
                 "W: order {order} is not {d} rows per contact"
             )));
@@ -307,7 +310,9 @@ impl Problem {
         args: &Bound<'_, PyTuple>,
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<Problem>> {
-        Ok(convert(py, "from_jacobian")?.call(args, kwargs)?.extract()?)
+        Ok(convert(py, "from_jacobian")?
+            .call(args, kwargs)?
+            .extract()?)
     }
 
     /// Delassus form `u = W r + q` from numpy / scipy.sparse:
@@ -320,7 +325,9 @@ impl Problem {
         args: &Bound<'_, PyTuple>,
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Py<Problem>> {
-        Ok(convert(py, "from_delassus")?.call(args, kwargs)?.extract()?)
+        Ok(convert(py, "from_delassus")?
+            .call(args, kwargs)?
+            .extract()?)
     }
 
     /// `(W, q)`: W a (3n, 3n) `scipy.sparse.csr_matrix` (rows n, t, r per contact, absent rows
@@ -347,7 +354,12 @@ impl Problem {
     /// Write a Siconos `.dat` file; `storage` "dense", "sparse" or None (dense up to 50
     /// contacts). Returns the dimension written (2, or 3 with rolling rows).
     #[pyo3(signature = (path, storage=None))]
-    fn write_siconos(&self, py: Python<'_>, path: PathBuf, storage: Option<&str>) -> PyResult<usize> {
+    fn write_siconos(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        storage: Option<&str>,
+    ) -> PyResult<usize> {
         let storage = match storage {
             None => Storage::for_contacts(self.ccp.len()),
             Some("dense") => Storage::Dense,
@@ -522,7 +534,10 @@ impl Problem {
         d.set_item("inv_mass", to_vector(py, j.inv_mass.clone()))?;
         d.set_item("v_free", to_vector(py, j.v_free.clone()))?;
         let bodies: Vec<i64> = j.bodies.iter().flatten().map(|&b| b as i64).collect();
-        d.set_item("bodies", to_vector(py, bodies).reshape([j.bodies.len(), 2])?)?;
+        d.set_item(
+            "bodies",
+            to_vector(py, bodies).reshape([j.bodies.len(), 2])?,
+        )?;
         let jac: Vec<f64> = j.jac.iter().flatten().flatten().copied().collect();
         d.set_item("jac", to_vector(py, jac).reshape([j.jac.len(), 3, 6])?)?;
         d.set_item("b", to_array(py, &j.b))?;
@@ -552,7 +567,9 @@ pub fn residuals<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = problem.impulses(&r)?;
     if let Some(a) = r.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
-        return Err(value_error(format!("r: contact {a}: impulse is not finite")));
+        return Err(value_error(format!(
+            "r: contact {a}: impulse is not finite"
+        )));
     }
     let res = guard("residuals", || Ok(shared_residuals(&problem.ccp, &r)))?;
     residual_dict(py, &res)
@@ -574,7 +591,11 @@ pub fn residual_dict<'py>(
 
 /// Read a warm-start sidecar (`contact,r_n,r_t,r_r`) for a problem of `n` contacts: (n, 3).
 #[pyfunction]
-pub fn read_warm<'py>(py: Python<'py>, path: PathBuf, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn read_warm<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    n: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let r = py.detach(|| guard("read_warm", || io::read_warm(&path, n).map_err(io_error)))?;
     Ok(to_array(py, &r))
 }

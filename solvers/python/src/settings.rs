@@ -163,19 +163,63 @@ fn take<T: Setting>(v: &Bound<'_, PyAny>, key: &str) -> PyResult<T> {
     })
 }
 
-table!(set_nsgs, get_nsgs, NSGS_KEYS, NsgsSettings {
-    tol, max_iter, relaxation, order, warm_start, focus
-});
+table!(
+    set_nsgs,
+    get_nsgs,
+    NSGS_KEYS,
+    NsgsSettings {
+        tol,
+        max_iter,
+        relaxation,
+        order,
+        warm_start,
+        focus
+    }
+);
 // `exact` is not a keyword: it is the difference between `clarabel` and `clarabel-relaxed`,
 // chosen by the name.
-table!(set_clarabel, get_clarabel, CLARABEL_KEYS, ClarabelSettings {
-    tol, ipm_tol, max_iter, max_outer, warm_start, relaxation, form, linear_solver, verbose
-});
-table!(set_newton, get_newton, NEWTON_KEYS, NewtonSettings {
-    tol, max_iter, proximal, exact_from, slip_tol, gmres_iterations, warm_start, face_form,
-    polish_after, polish_iterations, fallback, fallback_above, ac_weight, pivots,
-    presolve_tol, presolve_sweeps, presolve_to_tol, start_polish, flat_window
-});
+table!(
+    set_clarabel,
+    get_clarabel,
+    CLARABEL_KEYS,
+    ClarabelSettings {
+        tol,
+        ipm_tol,
+        max_iter,
+        max_outer,
+        warm_start,
+        relaxation,
+        form,
+        linear_solver,
+        verbose
+    }
+);
+table!(
+    set_newton,
+    get_newton,
+    NEWTON_KEYS,
+    NewtonSettings {
+        tol,
+        max_iter,
+        proximal,
+        exact_from,
+        slip_tol,
+        gmres_iterations,
+        warm_start,
+        face_form,
+        polish_after,
+        polish_iterations,
+        fallback,
+        fallback_above,
+        ac_weight,
+        pivots,
+        presolve_tol,
+        presolve_sweeps,
+        presolve_to_tol,
+        start_polish,
+        flat_window
+    }
+);
 
 /// The spec of solver `name` (a registry name or variant) with the keyword `settings` applied
 /// and validated.

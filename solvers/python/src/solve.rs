@@ -111,9 +111,9 @@ impl Solver {
         let (info, res, u, r) = py.detach(|| {
             guard(&format!("{label} solve"), || {
                 let mut s = self.inner.lock().unwrap_or_else(|e| e.into_inner());
-                let info = s.solve(&problem.ccp, &mut r).map_err(|e| {
-                    value_error(format!("{label} cannot solve this problem: {e}"))
-                })?;
+                let info = s
+                    .solve(&problem.ccp, &mut r)
+                    .map_err(|e| value_error(format!("{label} cannot solve this problem: {e}")))?;
                 let res = residuals(&problem.ccp, &r);
                 let u = problem.ccp.velocities(&r);
                 Ok((info, res, u, r))
