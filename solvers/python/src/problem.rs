@@ -258,6 +258,13 @@ impl Problem {
         }
         let q = triples("q", &q, n, d)?;
         let laws = laws(n, &mu, &mu_r, &cohesion, cap.as_ref(), rows)?;
+        if d == 2
+            && let Some(a) = laws.iter().position(|l| l.rows.has_r())
+        {
+            return Err(value_error(format!(
+                "contact {a}: a rolling row (mu_r > 0 or rows with 'r'), but W has 2 rows (n, t) per contact"
+            )));
+        }
         // Blocks of each block row, by block column (BTreeMap: sorted, deterministic).
         let mut row_ptr = vec![0usize];
         let mut cols = Vec::new();

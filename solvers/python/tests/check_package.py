@@ -146,6 +146,8 @@ def python_only(step):
     qn[7, 1] = np.nan
     raises(lambda: kneader.Problem.from_delassus(W, qn, mu, mur, c), ValueError, "NaN in q", "contact 7")
     raises(lambda: kneader.Problem.from_delassus(W, q, mu[:-1], mur, c), ValueError, "mu of the wrong length", "mu")
+    raises(lambda: kneader.Problem.from_delassus(np.eye(4), np.ones((2, 2)), 0.3, 0.1, 0.0), ValueError,
+           "rolling coefficient on a 2-row W", "rolling row")
     j = p.jacobian()
     pj = kneader.Problem.from_jacobian(j["H"], None, j["v_free"], j["b"], mu, mur, c, inv_mass=j["inv_mass"])
     check(np.array_equal(pj.q, p.q), "from_jacobian(p.jacobian()) has the same q")

@@ -17,8 +17,11 @@ def _f64(name, x):
 
 def _per_contact(name, x, n):
     """A per-contact coefficient: a scalar broadcast to n contacts, or an array of n."""
-    a = _f64(name, x)
-    return _np.full(n, float(a)) if a.ndim == 0 else a
+    try:
+        a = _np.asarray(x, dtype=_np.float64)  # (ascontiguousarray would make a scalar 1-D)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: not an array of numbers ({e})") from None
+    return _np.full(n, float(a)) if a.ndim == 0 else _np.ascontiguousarray(a)
 
 
 def _is_sparse(x):
@@ -62,11 +65,10 @@ def from_jacobian(H, M, v_free, b, mu, mu_r, cohesion, cap=None, rows=None, inv_
         if M is None:
             raise ValueError("M: give the masses (M) or the inverse masses (inv_mass=)")
         if _is_sparse(M) or _np.ndim(M) == 2:
-            Md = _csr("M", M)
             import scipy.sparse as sp
 
-            off = Md - sp.diags(Md.diagonal())
-            if Md.shape != (3 * m, 3 * m) or off.count_nonzero():
+            Md = _csr("M", M)
+            if Md.shape != (3 * m, 3 * m) or (Md - sp.diags(Md.diagonal())).count_nonzero():
                 raise ValueError(f"M: expected a diagonal ({3 * m}, {3 * m}) matrix")
             M = Md.diagonal()
         Mv = _f64("M", M)
