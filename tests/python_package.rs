@@ -193,10 +193,20 @@ fn python_package_matches_the_cli() {
                 solver,
                 "--tol",
                 tol,
+                // Python's solve starts from zero unless given r0; the CLI's `nsgs` starts
+                // from the recorded warm start unless told otherwise.
+                "--warm-start",
+                "zero",
                 "--solution",
                 sol.to_str().unwrap(),
             ]);
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            // A solve that does not converge prints its line and exits with its status's
+            // code (3-6, src/cli/exit.rs); the status is compared below.
+            assert!(
+                matches!(o.status.code(), Some(0 | 3 | 4 | 5 | 6)),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             let stdout = String::from_utf8_lossy(&o.stdout);
             let line = stdout.lines().nth(1).expect("a data line");
             cases += &format!(

@@ -26,7 +26,7 @@ import kneader
 
 HEADER = (
     "solver,tol,status,iterations,residual_exact,residual_relaxed,siconos_error,time_s,"
-    "inner_iterations,contacts,rows,max_penetration_velocity,detail"
+    "inner_iterations,contacts,rows,max_penetration_velocity,warm_start,detail"
 ).split(",")
 
 passed, failed = 0, 0
