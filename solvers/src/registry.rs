@@ -17,7 +17,9 @@
 //! A variant name is a solver name followed by `-`-separated modifiers, each applied by the
 //! solver's [`SolverSettings::apply_modifier`]: NSGS `cold` (no warm start), `random` (random
 //! order, seed [`RANDOM_ORDER_SEED`]), `sym` (symmetric: alternately forward and backward),
-//! `fK` (K focus sweeps per full sweep), `wX` (relaxation ω = X); Clarabel `primal` / `dual` /
+//! `fK` (K focus sweeps per full sweep), `wX` (relaxation ω = X), `aaM` (Anderson acceleration
+//! of depth M), `cK` (a truncated coarse correction every K sweeps), `pX` (its proximal
+//! weight); Clarabel `primal` / `dual` /
 //! `auto` (QP form) and `faer` / `qdldl` (LDLᵀ backend). The longest matching solver name wins
 //! (`clarabel-relaxed-dual` is `clarabel-relaxed` with `dual`).
 //!
@@ -479,6 +481,10 @@ mod tests {
             "nsgs-f3",
             "nsgs-w1.3",
             "nsgs-cold-random-w1.3",
+            "nsgs-aa5",
+            "nsgs-c5",
+            "nsgs-f3-c10",
+            "nsgs-c5-p0.1",
             "clarabel",
             "clarabel-dual",
             "clarabel-relaxed",

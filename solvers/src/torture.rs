@@ -372,6 +372,30 @@ pub fn solvers() -> Vec<Entry> {
             },
         },
         Entry {
+            name: "nsgs-aa5",
+            claim: Claim::ExactMax,
+            make: |tol| {
+                Box::new(Nsgs::new(NsgsSettings {
+                    tol,
+                    max_iter: 20_000,
+                    anderson: 5,
+                    ..Default::default()
+                }))
+            },
+        },
+        Entry {
+            name: "nsgs-c5",
+            claim: Claim::ExactMax,
+            make: |tol| {
+                Box::new(Nsgs::new(NsgsSettings {
+                    tol,
+                    max_iter: 20_000,
+                    coarse: 5,
+                    ..Default::default()
+                }))
+            },
+        },
+        Entry {
             name: "clarabel",
             claim: Claim::Exact,
             make: |tol| {

@@ -148,6 +148,29 @@ impl LocalBlock {
         first + 3 * mode(self.ht, r[T], self.mu) + mode(self.hr, r[R], self.mr)
     }
 
+    /// The smooth subspace of case `c` (a truncated coarse correction's basis, see
+    /// [`super::coarse`]): up to three directions along which the impulse can move while the
+    /// contact keeps its case. Slot 0 is the normal unknown's direction
+    /// `d = e_n − Σ_{k slip} s_k μ_k e_k`, slots 1 and 2 are `e_t`, `e_r` for stick rows; unused
+    /// slots are zero. An open contact has none; a capped one only its stick rows.
+    pub fn smooth_basis(&self, c: u8) -> [[f64; 3]; 3] {
+        let mut b = [[0.0; 3]; 3];
+        if c == OPEN {
+            return b;
+        }
+        let (mt, mr) = modes(c);
+        if c < CAPPED {
+            b[0] = [1.0, -sign(mt) * self.mu, -sign(mr) * self.mr];
+        }
+        if self.ht && mt == STICK {
+            b[1] = [0.0, 1.0, 0.0];
+        }
+        if self.hr && mr == STICK {
+            b[2] = [0.0, 0.0, 1.0];
+        }
+        b
+    }
+
     /// `W r + q`.
     #[inline(always)]
     fn velocity(&self, r: &[f64; 3], q: &[f64; 3]) -> [f64; 3] {

@@ -43,7 +43,18 @@
 //! same problem (each visit the exact local solve), only with a non-uniform visiting schedule,
 //! and convergence is judged on full sweeps only, so `Converged` keeps its meaning. The work is
 //! reported as sweep equivalents in `SolveInfo::inner_iterations`.
+//!
+//! **Accelerations** (issue 36, Jacobian form; the Delassus form ignores them): Anderson
+//! acceleration of the sweep map with a safeguard ([`anderson`], `NsgsSettings::anderson`,
+//! modifier `aaM`), and a truncated coarse correction every K sweeps: one sparse LDLᵀ solve on
+//! the subspace where the law is smooth in the sweep's current cases, projected and
+//! line-searched in the relaxed energy with the De Saxcé shift frozen ([`coarse`],
+//! `NsgsSettings::coarse`, modifier `cK`, proximal weight `pX`). Both change the iterate
+//! between sweeps only; the stopping test is made on the sweeps as before, so `Converged`
+//! keeps its guarantee. Measured in `notes/fast-solver.md`.
 
+pub(crate) mod anderson;
+pub(crate) mod coarse;
 pub mod local;
 pub(crate) mod sweep;
 
@@ -94,7 +105,19 @@ pub struct NsgsSettings {
     /// quarter of the contacts above the tolerance, this many extra sweeps over those contacts
     /// and two rings of their neighbours. Convergence is still judged on full sweeps only.
     pub focus: usize,
+    /// Anderson acceleration of the sweep map (Jacobian form; 0 = off): the depth `m` of its
+    /// history ([`anderson`]). Modifier `aaM`.
+    pub anderson: usize,
+    /// Truncated coarse correction (Jacobian form; 0 = off): one after every this many full
+    /// sweeps ([`coarse`]). Modifier `cK`.
+    pub coarse: usize,
+    /// Proximal weight of the coarse correction, relative to each unknown's diagonal.
+    /// Modifier `pX`.
+    pub coarse_prox: f64,
 }
+
+/// Default proximal weight of the coarse correction ([`NsgsSettings::coarse_prox`]).
+pub const COARSE_PROX: f64 = 1e-2;
 
 impl Default for NsgsSettings {
     fn default() -> Self {
@@ -105,6 +128,9 @@ impl Default for NsgsSettings {
             order: Order::Sequential,
             warm_start: true,
             focus: 0,
+            anderson: 0,
+            coarse: 0,
+            coarse_prox: COARSE_PROX,
         }
     }
 }
@@ -133,6 +159,13 @@ impl NsgsSettings {
                 why: "must lie in (0, 2)",
             });
         }
+        if !(self.coarse_prox.is_finite() && self.coarse_prox >= 0.0) {
+            return Err(SettingsError::OutOfRange {
+                name: "coarse_prox",
+                value: self.coarse_prox.to_string(),
+                why: "must be finite and >= 0",
+            });
+        }
         Ok(())
     }
 }
@@ -154,6 +187,21 @@ impl SolverSettings for NsgsSettings {
                     seed: RANDOM_ORDER_SEED,
                 }
             }
+            a if a.starts_with("aa") && a.len() > 2 => {
+                self.anderson = a[2..]
+                    .parse()
+                    .map_err(|_| format!("anderson depth '{a}' is not aaDEPTH"))?
+            }
+            c if c.starts_with('c') && c.len() > 1 => {
+                self.coarse = c[1..]
+                    .parse()
+                    .map_err(|_| format!("coarse period '{c}' is not cSWEEPS"))?
+            }
+            x if x.starts_with('p') && x.len() > 1 => {
+                self.coarse_prox = x[1..]
+                    .parse()
+                    .map_err(|_| format!("proximal weight '{x}' is not pNUMBER"))?
+            }
             f if f.starts_with('f') && f.len() > 1 => {
                 self.focus = f[1..]
                     .parse()
@@ -168,7 +216,7 @@ impl SolverSettings for NsgsSettings {
                 return Err(unknown_modifier(
                     m,
                     "nsgs",
-                    "cold, sym, random, fCOUNT, wNUMBER",
+                    "cold, sym, random, fCOUNT, wNUMBER, aaDEPTH, cSWEEPS, pNUMBER",
                 ));
             }
         }
@@ -191,6 +239,15 @@ impl SolverSettings for NsgsSettings {
         if self.relaxation != d.relaxation {
             v.push(format!("w{}", self.relaxation));
         }
+        if self.anderson != d.anderson {
+            v.push(format!("aa{}", self.anderson));
+        }
+        if self.coarse != d.coarse {
+            v.push(format!("c{}", self.coarse));
+        }
+        if self.coarse_prox != d.coarse_prox {
+            v.push(format!("p{}", self.coarse_prox));
+        }
         v
     }
 }
@@ -201,6 +258,10 @@ pub struct Nsgs {
     /// Settings.
     pub settings: NsgsSettings,
     ws: Workspace,
+    aa: anderson::Anderson,
+    coarse: coarse::Coarse,
+    /// The iterate before the last sweep (Anderson).
+    before: Vec<[f64; 3]>,
 }
 
 impl Nsgs {
@@ -208,7 +269,7 @@ impl Nsgs {
     pub fn new(settings: NsgsSettings) -> Self {
         Nsgs {
             settings,
-            ws: Workspace::default(),
+            ..Nsgs::default()
         }
     }
 }
@@ -234,21 +295,31 @@ impl Solver for Nsgs {
         let s = self.settings.clone();
         p.start_impulses(r, s.warm_start)?;
 
-        let ws = &mut self.ws;
         match &p.op {
-            Operator::Jacobian(j) => ws.setup_jacobian(&p.laws, j, r),
-            Operator::Delassus(d) => ws.setup_delassus(&p.laws, d),
+            Operator::Jacobian(j) => self.ws.setup_jacobian(&p.laws, j, r),
+            Operator::Delassus(d) => self.ws.setup_delassus(&p.laws, d),
         }
-        ws.init_hints(r);
-        ws.order.clear();
-        ws.order.extend(0..nc as u32);
-        // Symmetric and random orders visit through `ws.order`; sequential goes 0..n.
+        self.ws.init_hints(r);
+        self.ws.order.clear();
+        self.ws.order.extend(0..nc as u32);
+        // Symmetric and random orders visit through `self.ws.order`; sequential goes 0..n.
         let permuted = s.order != Order::Sequential;
         let mut rng = SplitMix64(match s.order {
             Order::Random { seed } => seed,
             _ => 0,
         });
 
+        let jac = match &p.op {
+            Operator::Jacobian(j) => Some(j),
+            Operator::Delassus(_) => None,
+        };
+        let use_aa = s.anderson > 0 && jac.is_some();
+        if use_aa {
+            self.aa.reset(s.anderson, nc);
+        }
+        // |f| of the sweep an extrapolated iterate came from (the safeguard's reference).
+        let mut aa_reference: Option<f64> = None;
+        let (mut corrections, mut coarse_taken, mut coarse_unknowns) = (0usize, 0usize, 0usize);
         let mut info = SolveInfo::new(Status::MaxIterations);
         let mut focus_visits = 0u64;
         if nc == 0 {
@@ -257,14 +328,18 @@ impl Solver for Nsgs {
         }
         while nc > 0 && info.iterations < s.max_iter {
             match s.order {
-                Order::Random { .. } => rng.shuffle(&mut ws.order),
+                Order::Random { .. } => rng.shuffle(&mut self.ws.order),
                 // Forward on the first sweep, then alternate.
-                Order::Symmetric if info.iterations > 0 => ws.order.reverse(),
+                Order::Symmetric if info.iterations > 0 => self.ws.order.reverse(),
                 _ => {}
             }
+            if use_aa {
+                self.before.clear();
+                self.before.extend_from_slice(r);
+            }
             let res = match &p.op {
-                Operator::Jacobian(_) => ws.sweep_jacobian(r, s.relaxation, permuted),
-                Operator::Delassus(d) => ws.sweep_delassus(d, r, s.relaxation, permuted),
+                Operator::Jacobian(_) => self.ws.sweep_jacobian(r, s.relaxation, permuted),
+                Operator::Delassus(d) => self.ws.sweep_delassus(d, r, s.relaxation, permuted),
             };
             info.iterations += 1;
             if let Some(a) = res.failed {
@@ -293,14 +368,55 @@ impl Solver for Nsgs {
                     break;
                 }
             }
+            if let (true, Some(j)) = (use_aa, jac) {
+                let f = r
+                    .iter()
+                    .flatten()
+                    .zip(self.before.iter().flatten())
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                if aa_reference.is_some_and(|f0| !(f < f0)) {
+                    // The extrapolated iterate did not lower the fixed-point residual: back
+                    // to the plain sweep it came from, and restart the history.
+                    self.aa.restore(r);
+                    self.aa.reject();
+                    self.ws.resync_jacobian(j, r);
+                    aa_reference = None;
+                } else if self.aa.step(&self.before, r) {
+                    for (x, law) in r.iter_mut().zip(&p.laws) {
+                        *x = crate::cone::project(law, *x);
+                    }
+                    self.ws.resync_jacobian(j, r);
+                    aa_reference = Some(f);
+                } else {
+                    aa_reference = None;
+                }
+            }
+            if let (true, Some(j)) = (s.coarse > 0, jac)
+                && info.iterations.is_multiple_of(s.coarse)
+            {
+                let out = self
+                    .coarse
+                    .correct(&mut self.ws, j, &p.laws, r, s.coarse_prox);
+                corrections += 1;
+                coarse_unknowns += out.unknowns;
+                if out.step > 0.0 {
+                    coarse_taken += 1;
+                    if use_aa {
+                        self.aa.restart();
+                        aa_reference = None;
+                    }
+                }
+            }
             if s.focus > 0
                 && matches!(p.op, Operator::Jacobian(_))
-                && ws.build_focus(s.tol * s.tol * res.scale2, FOCUS_RINGS)
+                && self.ws.build_focus(s.tol * s.tol * res.scale2, FOCUS_RINGS)
             {
                 let mut failed = None;
                 for _ in 0..s.focus {
-                    let f = ws.sweep_focus(r, s.relaxation);
-                    focus_visits += ws.focus.len() as u64;
+                    let f = self.ws.sweep_focus(r, s.relaxation);
+                    focus_visits += self.ws.focus.len() as u64;
                     if f.failed.is_some() {
                         failed = f.failed;
                         break;
@@ -315,9 +431,24 @@ impl Solver for Nsgs {
                 }
             }
         }
+        if use_aa {
+            info.detail = format!(
+                "anderson: {} extrapolated, {} rejected",
+                self.aa.extrapolated, self.aa.rejected
+            );
+        }
+        if corrections > 0 {
+            info.detail = format!(
+                "{}{}coarse: {coarse_taken} of {corrections} corrections taken, {:.0} unknowns each",
+                info.detail,
+                if info.detail.is_empty() { "" } else { "; " },
+                coarse_unknowns as f64 / corrections as f64
+            );
+        }
         if focus_visits > 0 {
             info.detail = format!(
-                "{}focus: {focus_visits} extra visits ({:.2} sweeps)",
+                "{}{}focus: {focus_visits} extra visits ({:.2} sweeps)",
+                info.detail,
                 if info.detail.is_empty() { "" } else { "; " },
                 focus_visits as f64 / nc.max(1) as f64
             );

@@ -121,6 +121,16 @@ impl Workspace {
         }
     }
 
+    /// Recompute the body velocities `v = v_free + M⁻¹ Hᵀ r̃` after `r` was changed outside a
+    /// sweep (an extrapolation).
+    pub fn resync_jacobian(&mut self, j: &JacobianOp, r: &[[f64; 3]]) {
+        self.v.clear();
+        self.v.extend_from_slice(&j.v_free);
+        for (c, ra) in self.jac.iter().zip(r) {
+            apply_increment(c, &mut self.v, ra);
+        }
+    }
+
     /// Precompute the Delassus form's masked blocks and diagonal positions.
     pub fn setup_delassus(&mut self, laws: &[ContactLaw], d: &DelassusOp) {
         let nc = laws.len();
@@ -167,7 +177,7 @@ impl Workspace {
 
 /// `u_α = H_α v + b_α`.
 #[inline(always)]
-fn contact_velocity(c: &JacContact, v: &[f64]) -> [f64; 3] {
+pub(crate) fn contact_velocity(c: &JacContact, v: &[f64]) -> [f64; 3] {
     let (di, dj) = (c.di as usize, c.dj as usize);
     let vi = &v[di..di + DOF];
     let vj = &v[dj..dj + DOF];
@@ -182,7 +192,7 @@ fn contact_velocity(c: &JacContact, v: &[f64]) -> [f64; 3] {
 
 /// `v += M⁻¹ H_αᵀ Δr` on the two bodies of contact α.
 #[inline(always)]
-fn apply_increment(c: &JacContact, v: &mut [f64], dr: &[f64; 3]) {
+pub(crate) fn apply_increment(c: &JacContact, v: &mut [f64], dr: &[f64; 3]) {
     let (di, dj) = (c.di as usize, c.dj as usize);
     for k in 0..DOF {
         let g = &c.g[k];

@@ -1,0 +1,352 @@
+//! A truncated coarse correction between sweeps (the TNNMG idea, Gräser & Kornhuber 2009;
+//! Gräser & Sander 2017), Jacobian form.
+//!
+//! Gauss–Seidel moves a load one contact layer per sweep. After a few sweeps each contact's
+//! case (open, or closed with every friction row sticking or sliding; the sweep's hints) is
+//! usually the final one, and on the set of impulses that keep those cases the problem is
+//! linear. The correction minimises, over that *smooth subspace* through the current `r`,
+//! the convex energy of the relaxed problem with the De Saxcé shift frozen at the current
+//! velocities (as the outer fixed point of exact-law Clarabel does),
+//!
+//! ```text
+//!   Φ(r) = ½ rᵀ W r + (q + s)ᵀ r,   s_α = (μ|u_t| + μ_R|u_r|) e_n,   ∇Φ = u + s =: g,
+//! ```
+//!
+//! where `r = r_cur + P x` and each contact contributes the columns of its case
+//! ([`LocalBlock::smooth_basis`]: `d = e_n − Σ_slip s_k μ_k e_k` for the normal unknown, `e_k`
+//! for each stick row; an open contact none, i.e. it is *truncated*). Along `d` the gradient is
+//! `dᵀg = u_n` when the slip velocity has the mode's sign, so the stationarity conditions are
+//! exactly the closed case's equations `u_n = 0`, `u_k = 0 (stick)` of the exact law, for the
+//! frozen shift. With `J = Pᵀ H` (reduced Jacobian) and a proximal term `δ` per unknown
+//! (granular packings are hyperstatic: `J M⁻¹ Jᵀ` is singular along self-stresses), the
+//! Newton step `(J M⁻¹ Jᵀ + δ) x = −Pᵀ g` is solved as the quasi-definite system
+//!
+//! ```text
+//!   [  M   −Jᵀ ] [y]   [  0  ]
+//!   [ −J   −δ  ] [x] = [ Pᵀ g ]
+//! ```
+//!
+//! by faer's sparse LDLᵀ. Its pattern does not depend on the cases (every contact keeps three
+//! unknown slots, an unused one has zero couplings and diagonal −1), so the AMD analysis is
+//! done once per contact set and kept across solves while the contacts stay the same.
+//!
+//! The step is then made feasible and monotone: `δr_α = Π_K(r_α + (P x)_α) − r_α` (each cone
+//! convex, so `r + t δr ∈ K` for `t ∈ [0, 1]`), and `t` minimises the quadratic `Φ(r + t δr)`
+//! on `[0, 1]` exactly: `t = min(1, −gᵀδr / δrᵀ W δr)`, rejected if `gᵀδr ≥ 0`. So `Φ`
+//! never increases; the sweeps after it resolve what the truncation froze.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use std::sync::Arc;
+
+use super::sweep::{JacContact, Workspace, apply_increment, contact_velocity};
+use crate::cone::project;
+use crate::problem::{ContactLaw, DOF, JacobianOp, N, R, T};
+
+const NONE: usize = usize::MAX;
+
+/// What one correction did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Outcome {
+    /// The step length `t` taken (0: rejected, not a descent direction).
+    pub step: f64,
+    /// Unknowns of the smooth subspace.
+    pub unknowns: usize,
+    /// A factorisation or solution failed (non-finite): the step is not taken.
+    pub failed: bool,
+}
+
+/// The correction's system and buffers (kept in the solver across solves).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Coarse {
+    /// Movable index of each dof, and the movable dofs' masses.
+    dof_of: Vec<usize>,
+    mass: Vec<f64>,
+    nm: usize,
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Per contact: value position of the coupling with each of its 6 dofs, for slot 0 (slots
+    /// 1 and 2 follow at the same offsets in their own columns: `pos + s · stride[α]`).
+    pos: Vec<[usize; 6]>,
+    stride: Vec<usize>,
+    /// Value position of each unknown's diagonal.
+    diag: Vec<usize>,
+    symbolic: Option<Arc<SymbolicCholesky<usize>>>,
+    l_values: Vec<f64>,
+    /// Scratch size of the factorisation and solve (allocated per correction).
+    req: Option<StackReq>,
+    signs: Vec<i8>,
+    /// The pattern's key: the contacts' dof pairs and the movable dofs.
+    key: (Vec<[u32; 2]>, Vec<usize>),
+    /// Buffers: basis per contact, right-hand side / solution, gradient, step, velocity change.
+    basis: Vec<[[f64; 3]; 3]>,
+    x: Vec<f64>,
+    g: Vec<[f64; 3]>,
+    dr: Vec<[f64; 3]>,
+    dv: Vec<f64>,
+    /// Analyses computed and reused (diagnostics).
+    pub analyses: usize,
+    pub reused: usize,
+}
+
+impl Coarse {
+    /// Build (or keep) the pattern and its analysis for this problem's contacts.
+    fn prepare(&mut self, jac: &[JacContact], j: &JacobianOp) -> Result<(), String> {
+        let dofs = j.inv_mass.len();
+        let key_pairs: Vec<[u32; 2]> = jac.iter().map(|c| [c.di, c.dj]).collect();
+        let movable: Vec<usize> = (0..dofs).filter(|&d| j.inv_mass[d] > 0.0).collect();
+        if self.symbolic.is_some() && self.key.0 == key_pairs && self.key.1 == movable {
+            self.reused += 1;
+            return Ok(());
+        }
+        let nc = jac.len();
+        self.dof_of.clear();
+        self.dof_of.resize(dofs, NONE);
+        self.mass.clear();
+        for (k, &d) in movable.iter().enumerate() {
+            self.dof_of[d] = k;
+            self.mass.push(1.0 / j.inv_mass[d]);
+        }
+        let nm = movable.len();
+        let n = nm + 3 * nc;
+        // Upper triangle, column by column: a dof column holds its diagonal; a slot column the
+        // contact's movable dofs (ascending) and its diagonal (last: every dof < nm ≤ slot).
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        let mut diag = vec![0; n];
+        col_ptr.push(0);
+        for (k, d) in diag.iter_mut().enumerate().take(nm) {
+            *d = row_idx.len();
+            row_idx.push(k);
+            col_ptr.push(row_idx.len());
+        }
+        self.pos.clear();
+        self.stride.clear();
+        for (a, c) in jac.iter().enumerate() {
+            let mut rows: Vec<(usize, usize)> = (0..6)
+                .filter_map(|k| {
+                    let d = if k < DOF {
+                        c.di as usize + k
+                    } else {
+                        c.dj as usize + k - DOF
+                    };
+                    let m = self.dof_of[d];
+                    (m != NONE).then_some((m, k))
+                })
+                .collect();
+            rows.sort_unstable();
+            let mut pos = [NONE; 6];
+            let stride = rows.len() + 1;
+            for s in 0..3 {
+                let start = row_idx.len();
+                for (i, &(m, k)) in rows.iter().enumerate() {
+                    row_idx.push(m);
+                    if s == 0 {
+                        pos[k] = start + i;
+                    }
+                }
+                let u = nm + 3 * a + s;
+                diag[u] = row_idx.len();
+                row_idx.push(u);
+                col_ptr.push(row_idx.len());
+            }
+            self.pos.push(pos);
+            self.stride.push(stride);
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = Arc::new(
+            factorize_symbolic_cholesky(
+                sym,
+                Side::Upper,
+                SymmetricOrdering::Amd,
+                CholeskySymbolicParams::default(),
+            )
+            .map_err(|e| format!("{e:?}"))?,
+        );
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        self.l_values = vec![0.0; symbolic.len_val()];
+        self.values = vec![0.0; row_idx.len()];
+        self.signs = (0..n).map(|i| if i < nm { 1 } else { -1 }).collect();
+        self.symbolic = Some(symbolic);
+        self.req = Some(req);
+        self.col_ptr = col_ptr;
+        self.row_idx = row_idx;
+        self.diag = diag;
+        self.nm = nm;
+        self.n = n;
+        self.key = (key_pairs, movable);
+        self.analyses += 1;
+        Ok(())
+    }
+
+    /// One correction of `r` (and of the workspace's velocities), proximal weight `delta_rel`
+    /// relative to each unknown's diagonal of `J M⁻¹ Jᵀ`.
+    pub fn correct(
+        &mut self,
+        ws: &mut Workspace,
+        j: &JacobianOp,
+        laws: &[ContactLaw],
+        r: &mut [[f64; 3]],
+        delta_rel: f64,
+    ) -> Outcome {
+        let mut out = Outcome::default();
+        if self.prepare(&ws.jac, j).is_err() {
+            out.failed = true;
+            return out;
+        }
+        let (nm, n, nc) = (self.nm, self.n, ws.jac.len());
+        self.basis.clear();
+        self.g.clear();
+        self.x.clear();
+        self.x.resize(n, 0.0);
+        for (k, m) in self.mass.iter().enumerate() {
+            self.values[self.diag[k]] = *m;
+        }
+        for a in 0..nc {
+            let c = &ws.jac[a];
+            let blk = &ws.blocks[a];
+            let u = contact_velocity(c, &ws.v);
+            let s = blk.mu * u[T].abs() + blk.mr * u[R].abs();
+            let g = [u[N] + s, u[T], u[R]];
+            let basis = blk.smooth_basis(ws.hints[a]);
+            for (s, p) in basis.iter().enumerate() {
+                let unknown = nm + 3 * a + s;
+                let active = *p != [0.0; 3];
+                // Couplings −J (J = pᵀ H on the movable dofs) and the diagonal of J M⁻¹ Jᵀ.
+                let mut jmj = 0.0;
+                for k in 0..6 {
+                    let pk = self.pos[a][k];
+                    if pk == NONE {
+                        continue;
+                    }
+                    let jk = p[0] * c.h[0][k] + p[1] * c.h[1][k] + p[2] * c.h[2][k];
+                    let d = if k < DOF {
+                        c.di as usize + k
+                    } else {
+                        c.dj as usize + k - DOF
+                    };
+                    jmj += jk * jk * j.inv_mass[d];
+                    self.values[pk + s * self.stride[a]] = if active { -jk } else { 0.0 };
+                }
+                let on = active && jmj > 0.0;
+                if on {
+                    out.unknowns += 1;
+                    // Smallest proximal weight allowed: keeps the pivots off round-off.
+                    self.values[self.diag[unknown]] = -(delta_rel.max(1e-14) * jmj);
+                    self.x[unknown] = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
+                } else {
+                    for k in 0..6 {
+                        let pk = self.pos[a][k];
+                        if pk != NONE {
+                            self.values[pk + s * self.stride[a]] = 0.0;
+                        }
+                    }
+                    self.values[self.diag[unknown]] = -1.0;
+                }
+            }
+            self.basis.push(basis);
+            self.g.push(g);
+        }
+        if out.unknowns == 0 {
+            return out;
+        }
+        let symbolic = self.symbolic.as_ref().expect("prepared");
+        let Ok(mut mem) = MemBuffer::try_new(self.req.expect("prepared")) else {
+            out.failed = true;
+            return out;
+        };
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
+        let mat = SparseColMatRef::new(sym, &self.values);
+        if symbolic
+            .factorize_numeric_ldlt(
+                &mut self.l_values,
+                mat,
+                Side::Upper,
+                LdltRegularization {
+                    dynamic_regularization_signs: Some(&self.signs),
+                    dynamic_regularization_delta: 1e-13,
+                    dynamic_regularization_epsilon: 1e-15,
+                },
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .is_err()
+        {
+            out.failed = true;
+            return out;
+        }
+        let ldlt = LdltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.x, n, 1),
+            Par::Seq,
+            MemStack::new(&mut mem),
+        );
+        drop(mem);
+        if !self.x.iter().all(|v| v.is_finite()) {
+            out.failed = true;
+            return out;
+        }
+        // Projected step and its exact line search on Φ.
+        self.dr.clear();
+        let mut slope = 0.0;
+        for a in 0..nc {
+            let b = &self.basis[a];
+            let xs = &self.x[nm + 3 * a..nm + 3 * a + 3];
+            let mut t = r[a];
+            for (s, p) in b.iter().enumerate() {
+                for row in 0..3 {
+                    t[row] += xs[s] * p[row];
+                }
+            }
+            let t = project(&laws[a], t);
+            let d = [t[0] - r[a][0], t[1] - r[a][1], t[2] - r[a][2]];
+            slope += d[0] * self.g[a][0] + d[1] * self.g[a][1] + d[2] * self.g[a][2];
+            self.dr.push(d);
+        }
+        if !(slope < 0.0) {
+            return out;
+        }
+        self.dv.clear();
+        self.dv.resize(ws.v.len(), 0.0);
+        for (c, d) in ws.jac.iter().zip(&self.dr) {
+            apply_increment(c, &mut self.dv, d);
+        }
+        let mut curv = 0.0;
+        for (c, d) in ws.jac.iter().zip(&self.dr) {
+            let hu = contact_velocity(c, &self.dv);
+            // contact_velocity adds b: remove it.
+            curv += d[0] * (hu[0] - c.b[0]) + d[1] * (hu[1] - c.b[1]) + d[2] * (hu[2] - c.b[2]);
+        }
+        let t = if curv > 0.0 {
+            (-slope / curv).min(1.0)
+        } else {
+            1.0
+        };
+        if !(t > 0.0 && t.is_finite()) {
+            return out;
+        }
+        for (x, d) in r.iter_mut().zip(&self.dr) {
+            for row in 0..3 {
+                x[row] += t * d[row];
+            }
+        }
+        for (v, dv) in ws.v.iter_mut().zip(&self.dv) {
+            *v += t * dv;
+        }
+        out.step = t;
+        out
+    }
+}
