@@ -34,6 +34,17 @@
 //! convex, so `r + t δr ∈ K` for `t ∈ [0, 1]`), and `t` minimises the quadratic `Φ(r + t δr)`
 //! on `[0, 1]` exactly: `t = min(1, −gᵀδr / δrᵀ W δr)`, rejected if `gᵀδr ≥ 0`. So `Φ`
 //! never increases; the sweeps after it resolve what the truncation froze.
+//!
+//! The matrix depends only on the cases (the frozen shift is in the right-hand side), so a
+//! correction whose cases are all those of the last factorisation of the solve reuses it.
+//!
+//! **The proximal weight** `δ = p · diag(J M⁻¹ Jᵀ)` (default `p = 1e-2`, measured best of
+//! 1e-8 … 1 on recorded N = 1000 kneading steps, `notes/fast-solver.md`) sets how far the step
+//! goes along the self-stresses, where `Φ` restricted to the subspace is linear: that part of
+//! `x` is `b_null / δ`. With `p = 1e-6` it is ~10³ times the impulses, the projection cuts the
+//! step to `t ≈ 1e-6` and nothing is gained; a *range* step that drops it (a second solve with
+//! right-hand side `J M⁻¹ Jᵀ x₁`) converged in 7× more sweeps than `p = 1e-2` with it — the
+//! drift of impulses along self-stresses is part of what the sweeps are slow at.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
@@ -92,12 +103,25 @@ pub(crate) struct Coarse {
     g: Vec<[f64; 3]>,
     dr: Vec<[f64; 3]>,
     dv: Vec<f64>,
+    /// The bases of the factorisation in `l_values`, if it is of this solve (`None` after
+    /// [`Coarse::begin`]): a correction whose cases are all the same reuses it.
+    factored: Option<Vec<[[f64; 3]; 3]>>,
+    /// Numeric factorisations done and skipped in this solve (diagnostics).
+    pub factorisations: usize,
+    pub refactor_skipped: usize,
     /// Analyses computed and reused (diagnostics).
     pub analyses: usize,
     pub reused: usize,
 }
 
 impl Coarse {
+    /// Start a solve: the problem's values changed, so no factorisation is reusable.
+    pub fn begin(&mut self) {
+        self.factored = None;
+        self.factorisations = 0;
+        self.refactor_skipped = 0;
+    }
+
     /// Build (or keep) the pattern and its analysis for this problem's contacts.
     fn prepare(&mut self, jac: &[JacContact], j: &JacobianOp) -> Result<(), String> {
         let dofs = j.inv_mass.len();
@@ -187,6 +211,7 @@ impl Coarse {
         self.n = n;
         self.key = (key_pairs, movable);
         self.analyses += 1;
+        self.factored = None;
         Ok(())
     }
 
@@ -268,7 +293,11 @@ impl Coarse {
         };
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
         let mat = SparseColMatRef::new(sym, &self.values);
-        if symbolic
+        // The matrix depends on the cases only (the frozen shift is in the right-hand side).
+        let same = self.factored.as_ref() == Some(&self.basis);
+        if same {
+            self.refactor_skipped += 1;
+        } else if symbolic
             .factorize_numeric_ldlt(
                 &mut self.l_values,
                 mat,
@@ -284,8 +313,12 @@ impl Coarse {
             )
             .is_err()
         {
+            self.factored = None;
             out.failed = true;
             return out;
+        } else {
+            self.factorisations += 1;
+            self.factored = Some(self.basis.clone());
         }
         let ldlt = LdltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         ldlt.solve_in_place_with_conj(

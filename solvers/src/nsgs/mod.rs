@@ -317,6 +317,7 @@ impl Solver for Nsgs {
         if use_aa {
             self.aa.reset(s.anderson, nc);
         }
+        self.coarse.begin();
         // |f| of the sweep an extrapolated iterate came from (the safeguard's reference).
         let mut aa_reference: Option<f64> = None;
         let (mut corrections, mut coarse_taken, mut coarse_unknowns) = (0usize, 0usize, 0usize);
@@ -439,10 +440,11 @@ impl Solver for Nsgs {
         }
         if corrections > 0 {
             info.detail = format!(
-                "{}{}coarse: {coarse_taken} of {corrections} corrections taken, {:.0} unknowns each",
+                "{}{}coarse: {coarse_taken} of {corrections} corrections taken, {:.0} unknowns each, {} factorisations",
                 info.detail,
                 if info.detail.is_empty() { "" } else { "; " },
-                coarse_unknowns as f64 / corrections as f64
+                coarse_unknowns as f64 / corrections as f64,
+                self.coarse.factorisations
             );
         }
         if focus_visits > 0 {
