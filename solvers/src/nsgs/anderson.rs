@@ -16,9 +16,15 @@
 //! an extrapolated iterate is kept only if the sweep from it has a smaller fixed-point
 //! residual than the one it came from, `|f_{k+1}| < |f_k|`; otherwise the solve goes back to
 //! the plain sweep's output `g_k` and the history is cleared (a restart). A rejection costs one
-//! sweep, and the next `m` steps are plain sweeps that rebuild the history (without that
-//! pause, measured on planted sliding problems, the solve alternated extrapolation and
-//! rejection and stalled at 3.5e-3 where plain NSGS converges in 1769 sweeps).
+//! sweep, and the next two steps are plain sweeps ([`COOLDOWN`]). Without that pause one
+//! planted sliding problem (`torture::generate(Sliding, 2)`) alternated extrapolation and
+//! rejection and stalled at 3.5e-3 where plain NSGS converges in 1769 sweeps; with a pause of
+//! `m` = 5 steps the recorded N = 1000 kneading steps took 855–1043 sweeps against 158–302
+//! with 2 (three steps, tol 1e-4; `notes/fast-solver.md`). Two is the shortest pause that
+//! solves the planted problem.
+
+/// Plain steps after a rejection before the next extrapolation (see the module docs).
+pub(crate) const COOLDOWN: usize = 2;
 
 /// History of one solve's Anderson steps (buffers reused across solves).
 #[derive(Clone, Debug, Default)]
@@ -84,11 +90,11 @@ impl Anderson {
         self.have_prev = false;
     }
 
-    /// A rejected extrapolation: forget the history and take `depth` plain steps (which
-    /// rebuild it) before extrapolating again.
+    /// A rejected extrapolation: forget the history and take [`COOLDOWN`] plain steps before
+    /// extrapolating again.
     pub fn reject(&mut self) {
         self.restart();
-        self.cooldown = self.depth;
+        self.cooldown = COOLDOWN;
         self.rejected += 1;
     }
 
