@@ -266,6 +266,9 @@ mod tests {
         // Depth ≥ dimension: type II Anderson on a linear map is GMRES, exact in ≤ 13 steps up
         // to the round-off of the normal equations (measured 1.3e-8).
         let e12 = run(12);
-        assert!(e12 < 1e-6 && e12 < 1e-2 * e5, "depth 12 {e12:e}, plain {ep:e}");
+        assert!(
+            e12 < 1e-6 && e12 < 1e-2 * e5,
+            "depth 12 {e12:e}, plain {ep:e}"
+        );
     }
 }
