@@ -480,3 +480,82 @@ fn messages_name_the_way_out() {
         &["not an experiment"],
     );
 }
+
+/// The README's commands, run as a newcomer would from a folder outside the checkout, with
+/// `kneader` on the PATH: each command of its code blocks either runs here or is skipped with
+/// the reason printed (cluster submission, the test command itself, hour-long studies).
+#[test]
+fn the_readme_commands_run_from_outside_the_checkout() {
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let cmds: Vec<String> = readme
+        .lines()
+        .filter_map(|l| l.strip_prefix("    "))
+        .map(|l| l.split("  #").next().unwrap().trim().to_string())
+        .filter(|l| l.starts_with("cargo ") || l.starts_with("kneader ") || l.contains("submit.sh"))
+        .collect();
+    let main_job = "cargo run --release -- experiment --preset quick --out out/quick";
+    assert!(
+        cmds.iter().any(|c| c == main_job),
+        "the README's main job is not `{main_job}`: update this test with it ({cmds:?})"
+    );
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_kneader"));
+    let path = format!(
+        "{}:{}",
+        bin.parent().unwrap().display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let dir = scratch("newcomer-readme");
+    let skip = |c: &str| -> Option<&str> {
+        if c.starts_with("cargo test") {
+            Some("the test command itself")
+        } else if c.contains("submit.sh") {
+            Some("needs a Slurm cluster (tests/slurm_cluster.rs submits to one)")
+        } else if c.contains("--preset paper") && !c.contains("--slurm") {
+            Some("hours of computing")
+        } else if c.contains("hardcases --size full") {
+            Some("tens of minutes")
+        } else if c.starts_with("kneader prepare")
+            || c.starts_with("kneader record")
+            || c.starts_with("kneader compare")
+        {
+            Some("the work-precision study of the README's figure (minutes)")
+        } else {
+            None
+        }
+    };
+    let mut ran = 0;
+    for c in &cmds {
+        if let Some(why) = skip(c) {
+            println!("skipped `{c}`: {why}");
+            continue;
+        }
+        let line = c.replace("cargo run --release -- ", "kneader ");
+        let t = std::time::Instant::now();
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(&line)
+            .current_dir(&dir)
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        println!("ran `{line}` in {:.1} s", t.elapsed().as_secs_f64());
+        assert!(
+            o.status.success(),
+            "`{line}` from {}: {}",
+            dir.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        ran += 1;
+    }
+    assert!(
+        ran >= 2,
+        "the main job and the job-set writer run: {cmds:?}"
+    );
+    // The main job's report, with a verdict computed (its runs are valid).
+    let md = std::fs::read_to_string(dir.join("out/quick/summary.md")).unwrap();
+    assert!(
+        md.contains("**holds**") || md.contains("**does not hold**"),
+        "{md}"
+    );
+    assert!(dir.join("jobs/paper/submit.sh").is_file());
+}
