@@ -125,7 +125,7 @@ fn knead_frames_read_back_in_vtk_equal_the_csv() {
     for kind in ["ballistic", "dla"] {
         let p = prepare(&d, kind);
         let k = d.join(format!("knead-{kind}"));
-        ok(&[
+        written(&[
             "knead",
             "--init",
             s(&p),
@@ -143,7 +143,7 @@ fn knead_frames_read_back_in_vtk_equal_the_csv() {
         ]);
         // Writing VTK does not change the run: the same bits without it.
         let plain = d.join(format!("plain-{kind}"));
-        ok(&[
+        written(&[
             "knead",
             "--init",
             s(&p),
