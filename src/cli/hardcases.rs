@@ -99,10 +99,15 @@ pub fn select_cases(
     if all.is_empty() {
         bail!("{}: no case files (*.toml) in this folder", dir.display());
     }
-    let base = |name: &str| name.split('/').next().unwrap_or(name).to_string();
     for o in only {
-        if !all.iter().any(|c| &c.name == o || &base(&c.name) == o) {
-            let mut names: Vec<String> = all.iter().map(|c| base(&c.name)).collect();
+        if !all
+            .iter()
+            .any(|c| hardcases::selects(std::slice::from_ref(o), &c.name))
+        {
+            let mut names: Vec<&str> = all
+                .iter()
+                .map(|c| c.name.split('/').next().unwrap_or(&c.name))
+                .collect();
             names.dedup();
             bail!(
                 "--only: no case '{o}' in {} (cases: {}; a name/variant selects one variant)",
@@ -111,7 +116,10 @@ pub fn select_cases(
             );
         }
     }
-    Ok(hardcases::load_dir(dir, size, only)?)
+    Ok(all
+        .into_iter()
+        .filter(|c| hardcases::selects(only, &c.name))
+        .collect())
 }
 
 /// The solvers of `--solvers`, without repetitions.

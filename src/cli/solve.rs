@@ -165,20 +165,20 @@ fn start_impulses(args: &Args, meta: &Meta, n: usize) -> Result<(Vec<[f64; 3]>, 
     let zero = || vec![[0.0; 3]; n];
     match args.warm_start.as_str() {
         "zero" => Ok((zero(), "zero")),
-        "recorded" => match meta.extra.iter().find(|(k, _)| k == "warm_start") {
-            Some((_, f)) => {
-                let dir = args.problem.parent().unwrap_or(std::path::Path::new("."));
-                let path = dir.join(f);
-                let r = read_warm(&path, n).with_context(|| {
+        "recorded" => {
+            let warm = crate::compare::record::recorded_warm(&args.problem, meta, n).with_context(
+                || {
                     format!(
                         "--problem {}: its recorded warm start",
                         args.problem.display()
                     )
-                })?;
-                Ok((r, "recorded"))
-            }
-            None => Ok((zero(), "zero")),
-        },
+                },
+            )?;
+            Ok(match warm {
+                Some(r) => (r, "recorded"),
+                None => (zero(), "zero"),
+            })
+        }
         file => {
             let r = read_warm(std::path::Path::new(file), n)
                 .with_context(|| format!("--warm-start {file}"))?;

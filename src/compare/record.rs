@@ -169,6 +169,18 @@ pub fn read_warm(path: &Path, n: usize) -> Result<Vec<[f64; 3]>> {
     Ok(ccp_solvers::io::read_warm(path, n)?)
 }
 
+/// The warm start that the problem file at `problem` names (`meta warm_start FILE`, a sidecar
+/// beside it), read for `n` contacts; `None` if it names none.
+pub fn recorded_warm(problem: &Path, meta: &Meta, n: usize) -> Result<Option<Vec<[f64; 3]>>> {
+    match meta.extra.iter().find(|(k, _)| k == "warm_start") {
+        Some((_, f)) => {
+            let dir = problem.parent().unwrap_or(Path::new("."));
+            Ok(Some(read_warm(&dir.join(f), n)?))
+        }
+        None => Ok(None),
+    }
+}
+
 /// A problem loaded for comparison.
 #[derive(Clone, Debug)]
 pub struct Recorded {
@@ -233,10 +245,7 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Recorded>> {
     let mut out = Vec::with_capacity(files.len());
     for path in files {
         let (ccp, meta, _) = read_problem_file(&path, None)?;
-        let warm = match meta.extra.iter().find(|(k, _)| k == "warm_start") {
-            Some((_, f)) => Some(read_warm(&dir.join(f), ccp.len())?),
-            None => None,
-        };
+        let warm = recorded_warm(&path, &meta, ccp.len())?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())

@@ -35,14 +35,20 @@ pub use runner::{CaseResult, run_case, run_case_recording};
 use ccp_solvers::SolverSpec;
 use std::path::Path;
 
+/// Whether `--only` (`only`; empty: every case) selects the case `name` (`case` or
+/// `case/variant`): by its whole name or, for all its variants, by the case's.
+pub fn selects(only: &[String], name: &str) -> bool {
+    let base = name.split('/').next().unwrap_or(name);
+    only.is_empty() || only.iter().any(|o| o == name || o == base)
+}
+
 /// Load every case file of `dir` (sorted by file name) for `size`; `only` keeps the cases
 /// whose name (or name before `/`) is listed.
 pub fn load_dir(dir: &Path, size: Size, only: &[String]) -> Result<Vec<CaseInstance>, CaseError> {
     let mut out = Vec::new();
     for f in case::case_files(dir)? {
         for c in load_case(&f, size)? {
-            let base = c.name.split('/').next().unwrap_or(&c.name);
-            if only.is_empty() || only.iter().any(|o| o == &c.name || o == base) {
+            if selects(only, &c.name) {
                 out.push(c);
             }
         }
