@@ -1,5 +1,6 @@
 //! The two accelerations of NSGS (issue 36): Anderson acceleration of the sweep map
-//! (`nsgs-aaM`) and the truncated coarse correction (`nsgs-cK`). Each must solve what plain
+//! (`nsgs-aaM`) and the truncated coarse correction (`nsgs-cK`, exact or with inexact CG
+//! solves `-iK`). Each must solve what plain
 //! NSGS solves (planted solutions and random packings, judged by the shared residual), report
 //! `max_iter` honestly, give the same bits twice, and leave the Delassus form untouched.
 
@@ -7,7 +8,13 @@ use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
 use ccp_solvers::torture::{self, Class};
 use ccp_solvers::{Ccp, SolveInfo, SolverSpec, Status, residuals};
 
-const VARIANTS: [&str; 4] = ["nsgs-aa5", "nsgs-c5", "nsgs-f3-c10", "nsgs-aa5-c5"];
+const VARIANTS: [&str; 5] = [
+    "nsgs-aa5",
+    "nsgs-c5",
+    "nsgs-f3-c10",
+    "nsgs-aa5-c5",
+    "nsgs-c5-i3",
+];
 
 fn solve(
     p: &Ccp,
@@ -78,6 +85,14 @@ fn packing_converges_and_the_coarse_correction_saves_sweeps() {
         );
         assert_eq!(info.status, Status::Converged, "{v}: {info:?}");
         assert!(res.exact_max <= 1e-10, "{v}: {res:?}");
+        if v.contains("-i") {
+            // The inexact mode really ran CG between its factorisations.
+            assert!(
+                !info.detail.contains(" 0 CG iterations"),
+                "{v}: {}",
+                info.detail
+            );
+        }
         if v.contains("-c") {
             assert!(
                 2 * info.iterations < plain.iterations,
@@ -169,7 +184,7 @@ fn delassus_form_is_plain_nsgs() {
 /// Bad modifiers are one-line errors naming the modifier.
 #[test]
 fn bad_modifiers_are_errors() {
-    for bad in ["nsgs-aax", "nsgs-cx", "nsgs-px", "nsgs-p-1"] {
+    for bad in ["nsgs-aax", "nsgs-cx", "nsgs-px", "nsgs-p-1", "nsgs-ix", "nsgs-i-2"] {
         let e = bad.parse::<SolverSpec>().unwrap_err().to_string();
         assert!(!e.contains('\n') && e.contains("nsgs"), "{bad}: {e}");
     }
@@ -177,6 +192,7 @@ fn bad_modifiers_are_errors() {
         ("nsgs-aa5", "nsgs-aa5"),
         ("nsgs-f3-c10", "nsgs-f3-c10"),
         ("nsgs-c5-p0.5", "nsgs-c5-p0.5"),
+        ("nsgs-c5-i3", "nsgs-c5-i3"),
     ] {
         let s: SolverSpec = name.parse().unwrap();
         assert_eq!(s.label(), label);

@@ -38,6 +38,17 @@
 //! The matrix depends only on the cases (the frozen shift is in the right-hand side), so a
 //! correction whose cases are all those of the last factorisation of the solve reuses it.
 //!
+//! **Inexact solves** (modifier `iK`, [`super::NsgsSettings::coarse_pcg`]): instead of a fresh
+//! factorisation per correction, at most `K` CG iterations on the Schur complement
+//! `S = J M⁻¹ Jᵀ + δ` (identity on the unused slots), preconditioned by the solve's last
+//! factorisation `S₀` (applied as the quasi-definite solve with right-hand side `[0; z]`), to
+//! `‖S x − b‖ ≤ 10⁻² ‖b‖`. Every CG iterate from zero minimises the quadratic model over its
+//! Krylov space, so it is a descent direction whatever `K` (inexact inner solves, Gräser &
+//! Sander 2017); stopping at `K` asks for a fresh factorisation at the next correction. Measured
+//! (`notes/fast-solver.md`): the cases change so much between corrections that `S₀` is a poor
+//! preconditioner (CG stops at its cap nearly always) and one CG iteration costs about a
+//! seventh of a factorisation, so it saves nothing over the exact corrections.
+//!
 //! **The proximal weight** `δ = p · diag(J M⁻¹ Jᵀ)` (default `p = 1e-2`, measured best of
 //! 1e-8 … 1 on recorded N = 1000 kneading steps, `notes/fast-solver.md`) sets how far the step
 //! goes along the self-stresses, where `Φ` restricted to the subspace is linear: that part of
@@ -61,6 +72,9 @@ use crate::cone::project;
 use crate::problem::{ContactLaw, DOF, JacobianOp, N, R, T};
 
 const NONE: usize = usize::MAX;
+
+/// Relative residual at which the inexact mode's PCG stops (`‖S x − b‖ ≤ PCG_TOL ‖b‖`).
+const PCG_TOL: f64 = 1e-2;
 
 /// What one correction did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -106,6 +120,27 @@ pub(crate) struct Coarse {
     /// The bases of the factorisation in `l_values`, if it is of this solve (`None` after
     /// [`Coarse::begin`]): a correction whose cases are all the same reuses it.
     factored: Option<Vec<[[f64; 3]; 3]>>,
+    /// Inexact mode ([`Coarse::correct`] with `pcg_max > 0`): the factorisation in `l_values`
+    /// is of an earlier correction's matrix of this solve, usable as the preconditioner; and
+    /// whether the last PCG asked for a fresh one.
+    valid: bool,
+    refactor: bool,
+    /// Per unknown slot: its row of `J` on the contact's 6 dofs and its proximal weight (0 and
+    /// inactive: the slot's row of the matrix is the identity's).
+    jrow: Vec<[f64; 6]>,
+    dl: Vec<f64>,
+    active: Vec<bool>,
+    /// Per contact: the movable index of each of its 6 dofs (`NONE`: fixed).
+    dofm: Vec<[usize; 6]>,
+    /// PCG buffers (slot space, and the dof space of the matrix–vector product).
+    pcg_r: Vec<f64>,
+    pcg_z: Vec<f64>,
+    pcg_p: Vec<f64>,
+    pcg_q: Vec<f64>,
+    pcg_w: Vec<f64>,
+    pcg_x: Vec<f64>,
+    /// PCG iterations of this solve (diagnostics).
+    pub pcg_iterations: usize,
     /// Numeric factorisations done and skipped in this solve (diagnostics).
     pub factorisations: usize,
     pub refactor_skipped: usize,
@@ -116,10 +151,17 @@ pub(crate) struct Coarse {
 
 impl Coarse {
     /// Start a solve: the problem's values changed, so no factorisation is reusable.
+    /// The inexact mode's preconditioner goes too: kept across solves it would make a solve's
+    /// result depend on the solver's history (a run resumed from a checkpoint would differ from
+    /// one that was not interrupted), and measured across kneading steps it gained nothing
+    /// (`notes/fast-solver.md`).
     pub fn begin(&mut self) {
         self.factored = None;
+        self.valid = false;
+        self.refactor = false;
         self.factorisations = 0;
         self.refactor_skipped = 0;
+        self.pcg_iterations = 0;
     }
 
     /// Build (or keep) the pattern and its analysis for this problem's contacts.
@@ -154,6 +196,7 @@ impl Coarse {
         }
         self.pos.clear();
         self.stride.clear();
+        self.dofm.clear();
         for (a, c) in jac.iter().enumerate() {
             let mut rows: Vec<(usize, usize)> = (0..6)
                 .filter_map(|k| {
@@ -166,6 +209,11 @@ impl Coarse {
                     (m != NONE).then_some((m, k))
                 })
                 .collect();
+            let mut dm = [NONE; 6];
+            for &(m, k) in &rows {
+                dm[k] = m;
+            }
+            self.dofm.push(dm);
             rows.sort_unstable();
             let mut pos = [NONE; 6];
             let stride = rows.len() + 1;
@@ -212,6 +260,7 @@ impl Coarse {
         self.key = (key_pairs, movable);
         self.analyses += 1;
         self.factored = None;
+        self.valid = false;
         Ok(())
     }
 
@@ -224,6 +273,7 @@ impl Coarse {
         laws: &[ContactLaw],
         r: &mut [[f64; 3]],
         delta_rel: f64,
+        pcg_max: usize,
     ) -> Outcome {
         let mut out = Outcome::default();
         if self.prepare(&ws.jac, j).is_err() {
@@ -235,6 +285,12 @@ impl Coarse {
         self.g.clear();
         self.x.clear();
         self.x.resize(n, 0.0);
+        self.jrow.clear();
+        self.jrow.resize(3 * nc, [0.0; 6]);
+        self.dl.clear();
+        self.dl.resize(3 * nc, 0.0);
+        self.active.clear();
+        self.active.resize(3 * nc, false);
         for (k, m) in self.mass.iter().enumerate() {
             self.values[self.diag[k]] = *m;
         }
@@ -263,14 +319,19 @@ impl Coarse {
                     };
                     jmj += jk * jk * j.inv_mass[d];
                     self.values[pk + s * self.stride[a]] = if active { -jk } else { 0.0 };
+                    self.jrow[3 * a + s][k] = jk;
                 }
                 let on = active && jmj > 0.0;
                 if on {
                     out.unknowns += 1;
                     // Smallest proximal weight allowed: keeps the pivots off round-off.
-                    self.values[self.diag[unknown]] = -(delta_rel.max(1e-14) * jmj);
+                    let dl = delta_rel.max(1e-14) * jmj;
+                    self.values[self.diag[unknown]] = -dl;
+                    self.dl[3 * a + s] = dl;
+                    self.active[3 * a + s] = true;
                     self.x[unknown] = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
                 } else {
+                    self.jrow[3 * a + s] = [0.0; 6];
                     for k in 0..6 {
                         let pk = self.pos[a][k];
                         if pk != NONE {
@@ -286,10 +347,26 @@ impl Coarse {
         if out.unknowns == 0 {
             return out;
         }
-        let symbolic = self.symbolic.as_ref().expect("prepared");
-        let Ok(mut mem) = MemBuffer::try_new(self.req.expect("prepared")) else {
+        let solved = if pcg_max > 0 && self.valid && !self.refactor {
+            self.solve_pcg(pcg_max)
+        } else {
+            self.solve_factored()
+        };
+        if !solved {
             out.failed = true;
             return out;
+        }
+        self.line_search(ws, laws, r, &mut out);
+        out
+    }
+
+    /// `x ← −S⁻¹ x` on the slots by a fresh factorisation (or the one of the same cases of
+    /// this solve); `false` if it failed.
+    fn solve_factored(&mut self) -> bool {
+        let n = self.n;
+        let symbolic = self.symbolic.as_ref().expect("prepared");
+        let Ok(mut mem) = MemBuffer::try_new(self.req.expect("prepared")) else {
+            return false;
         };
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
         let mat = SparseColMatRef::new(sym, &self.values);
@@ -314,11 +391,13 @@ impl Coarse {
             .is_err()
         {
             self.factored = None;
-            out.failed = true;
-            return out;
+            self.valid = false;
+            return false;
         } else {
             self.factorisations += 1;
             self.factored = Some(self.basis.clone());
+            self.valid = true;
+            self.refactor = false;
         }
         let ldlt = LdltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         ldlt.solve_in_place_with_conj(
@@ -328,10 +407,132 @@ impl Coarse {
             MemStack::new(&mut mem),
         );
         drop(mem);
-        if !self.x.iter().all(|v| v.is_finite()) {
-            out.failed = true;
-            return out;
+        self.x.iter().all(|v| v.is_finite())
+    }
+
+    /// Apply the kept factorisation as the preconditioner: `z ← S₀⁻¹ z` on the slots (the
+    /// quasi-definite solve with right-hand side `[0; z]` gives `−S₀⁻¹ z` there).
+    fn precondition(&mut self, mem: &mut MemBuffer) {
+        let (n, nm) = (self.n, self.nm);
+        let symbolic = self.symbolic.as_ref().expect("prepared");
+        self.pcg_x.clear();
+        self.pcg_x.resize(nm, 0.0);
+        self.pcg_x.extend_from_slice(&self.pcg_z);
+        let ldlt = LdltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.pcg_x, n, 1),
+            Par::Seq,
+            MemStack::new(mem),
+        );
+        for (z, x) in self.pcg_z.iter_mut().zip(&self.pcg_x[nm..]) {
+            *z = -x;
         }
+    }
+
+    /// `q ← S p` with `S = J M⁻¹ Jᵀ + δ` on the active slots and the identity on the others.
+    fn apply_s(&mut self) {
+        self.pcg_w.clear();
+        self.pcg_w.resize(self.nm, 0.0);
+        for (u, (row, &pu)) in self.jrow.iter().zip(&self.pcg_p).enumerate() {
+            if !self.active[u] || pu == 0.0 {
+                continue;
+            }
+            let dm = &self.dofm[u / 3];
+            for k in 0..6 {
+                if dm[k] != NONE {
+                    self.pcg_w[dm[k]] += row[k] * pu;
+                }
+            }
+        }
+        for (w, m) in self.pcg_w.iter_mut().zip(&self.mass) {
+            *w /= m;
+        }
+        self.pcg_q.clear();
+        for (u, row) in self.jrow.iter().enumerate() {
+            let pu = self.pcg_p[u];
+            if !self.active[u] {
+                self.pcg_q.push(pu);
+                continue;
+            }
+            let dm = &self.dofm[u / 3];
+            let mut y = self.dl[u] * pu;
+            for k in 0..6 {
+                if dm[k] != NONE {
+                    y += row[k] * self.pcg_w[dm[k]];
+                }
+            }
+            self.pcg_q.push(y);
+        }
+    }
+
+    /// `x ← −S⁻¹ x` on the slots, inexactly: at most `max` preconditioned CG iterations from
+    /// zero, preconditioned by the kept factorisation, to a relative residual of
+    /// [`PCG_TOL`]. Each CG iterate minimises the quadratic model over its Krylov space, so
+    /// the step is a descent direction of `Φ` on the subspace whatever the iteration count
+    /// (the inexact inner solves of Gräser & Sander 2017). Stopping at `max` asks for a fresh
+    /// factorisation at the next correction. `false` if it broke down (non-finite).
+    fn solve_pcg(&mut self, max: usize) -> bool {
+        let nm = self.nm;
+        let Ok(mut mem) = MemBuffer::try_new(self.req.expect("prepared")) else {
+            return false;
+        };
+        // b = −Pᵀg on the slots (zero on inactive ones).
+        self.pcg_r.clear();
+        self.pcg_r.extend(self.x[nm..].iter().map(|v| -v));
+        let b2: f64 = self.pcg_r.iter().map(|v| v * v).sum();
+        let mut sol = vec![0.0; self.pcg_r.len()];
+        self.pcg_z.clone_from(&self.pcg_r);
+        self.precondition(&mut mem);
+        self.pcg_p.clone_from(&self.pcg_z);
+        let mut rz: f64 = self.pcg_r.iter().zip(&self.pcg_z).map(|(a, b)| a * b).sum();
+        let mut done = false;
+        for _ in 0..max {
+            self.pcg_iterations += 1;
+            self.apply_s();
+            let pq: f64 = self.pcg_p.iter().zip(&self.pcg_q).map(|(a, b)| a * b).sum();
+            if !(pq > 0.0 && rz.is_finite()) {
+                break;
+            }
+            let alpha = rz / pq;
+            for (x, p) in sol.iter_mut().zip(&self.pcg_p) {
+                *x += alpha * p;
+            }
+            for (r, q) in self.pcg_r.iter_mut().zip(&self.pcg_q) {
+                *r -= alpha * q;
+            }
+            let r2: f64 = self.pcg_r.iter().map(|v| v * v).sum();
+            if r2 <= PCG_TOL * PCG_TOL * b2 {
+                done = true;
+                break;
+            }
+            self.pcg_z.clone_from(&self.pcg_r);
+            self.precondition(&mut mem);
+            let rz_new: f64 = self.pcg_r.iter().zip(&self.pcg_z).map(|(a, b)| a * b).sum();
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for (p, z) in self.pcg_p.iter_mut().zip(&self.pcg_z) {
+                *p = z + beta * *p;
+            }
+        }
+        if !done {
+            self.refactor = true;
+        }
+        for (x, s) in self.x[nm..].iter_mut().zip(&sol) {
+            *x = *s;
+        }
+        self.x.iter().all(|v| v.is_finite())
+    }
+
+    /// Project the subspace step `P x` onto the cones and take its exact line search on `Φ`.
+    fn line_search(
+        &mut self,
+        ws: &mut Workspace,
+        laws: &[ContactLaw],
+        r: &mut [[f64; 3]],
+        out: &mut Outcome,
+    ) {
+        let (nm, nc) = (self.nm, ws.jac.len());
         // Projected step and its exact line search on Φ.
         self.dr.clear();
         let mut slope = 0.0;
@@ -350,7 +551,7 @@ impl Coarse {
             self.dr.push(d);
         }
         if !(slope < 0.0) {
-            return out;
+            return;
         }
         self.dv.clear();
         self.dv.resize(ws.v.len(), 0.0);
@@ -369,7 +570,7 @@ impl Coarse {
             1.0
         };
         if !(t > 0.0 && t.is_finite()) {
-            return out;
+            return;
         }
         for (x, d) in r.iter_mut().zip(&self.dr) {
             for row in 0..3 {
@@ -380,6 +581,5 @@ impl Coarse {
             *v += t * dv;
         }
         out.step = t;
-        out
     }
 }

@@ -115,6 +115,11 @@ pub struct NsgsSettings {
     /// Proximal weight of the coarse correction, relative to each unknown's diagonal.
     /// Modifier `pX`.
     pub coarse_prox: f64,
+    /// Inexact coarse solves (0 = off, every correction factorises): at most this many CG
+    /// iterations preconditioned by the last factorisation, kept across corrections and solves
+    /// while the contact pattern stays; a fresh factorisation only when CG stops at the cap
+    /// or the pattern changes ([`coarse`]). Modifier `iK`.
+    pub coarse_pcg: usize,
 }
 
 /// Default proximal weight of the coarse correction ([`NsgsSettings::coarse_prox`]).
@@ -132,6 +137,7 @@ impl Default for NsgsSettings {
             anderson: 0,
             coarse: 0,
             coarse_prox: COARSE_PROX,
+            coarse_pcg: 0,
         }
     }
 }
@@ -203,6 +209,11 @@ impl SolverSettings for NsgsSettings {
                     .parse()
                     .map_err(|_| format!("proximal weight '{x}' is not pNUMBER"))?
             }
+            i if i.starts_with('i') && i.len() > 1 => {
+                self.coarse_pcg = i[1..]
+                    .parse()
+                    .map_err(|_| format!("inexact coarse solve '{i}' is not iCG_ITERATIONS"))?
+            }
             f if f.starts_with('f') && f.len() > 1 => {
                 self.focus = f[1..]
                     .parse()
@@ -217,7 +228,7 @@ impl SolverSettings for NsgsSettings {
                 return Err(unknown_modifier(
                     m,
                     "nsgs",
-                    "cold, sym, random, fCOUNT, wNUMBER, aaDEPTH, cSWEEPS, pNUMBER",
+                    "cold, sym, random, fCOUNT, wNUMBER, aaDEPTH, cSWEEPS, pNUMBER, iCG_ITERATIONS",
                 ));
             }
         }
@@ -248,6 +259,9 @@ impl SolverSettings for NsgsSettings {
         }
         if self.coarse_prox != d.coarse_prox {
             v.push(format!("p{}", self.coarse_prox));
+        }
+        if self.coarse_pcg != d.coarse_pcg {
+            v.push(format!("i{}", self.coarse_pcg));
         }
         v
     }
@@ -400,7 +414,7 @@ impl Solver for Nsgs {
             {
                 let out = self
                     .coarse
-                    .correct(&mut self.ws, j, &p.laws, r, s.coarse_prox);
+                    .correct(&mut self.ws, j, &p.laws, r, s.coarse_prox, s.coarse_pcg);
                 corrections += 1;
                 coarse_unknowns += out.unknowns;
                 if out.step > 0.0 {
@@ -441,11 +455,12 @@ impl Solver for Nsgs {
         }
         if corrections > 0 {
             info.detail = format!(
-                "{}{}coarse: {coarse_taken} of {corrections} corrections taken, {:.0} unknowns each, {} factorisations",
+                "{}{}coarse: {coarse_taken} of {corrections} corrections taken, {:.0} unknowns each, {} factorisations, {} CG iterations",
                 info.detail,
                 if info.detail.is_empty() { "" } else { "; " },
                 coarse_unknowns as f64 / corrections as f64,
-                self.coarse.factorisations
+                self.coarse.factorisations,
+                self.coarse.pcg_iterations
             );
         }
         if focus_visits > 0 {
