@@ -221,6 +221,117 @@ fn resume_and_aggregate_equal_the_single_run() {
     }
 }
 
+/// Every file under `d`, relative to it.
+fn files(d: &Path) -> Vec<String> {
+    let mut v = Vec::new();
+    let mut stack = vec![d.to_path_buf()];
+    while let Some(x) = stack.pop() {
+        for e in std::fs::read_dir(&x).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                v.push(p.strip_prefix(d).unwrap().display().to_string());
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// A long study commits run records (`aggregate --records`), not run trees: the report rebuilt
+/// from the records is the report of the trees, a partial report says what it is over, and the
+/// records hold no state files.
+#[test]
+fn run_records_rebuild_the_report() {
+    let (a, b, c, r) = (
+        tmp("rec-full"),
+        tmp("rec-b"),
+        tmp("rec-c"),
+        tmp("rec-records"),
+    );
+    run_ok(&tiny(&a, &[]));
+    run_ok(&tiny(&b, &["--runs", "0..2"]));
+    // Only ballistic runs so far: a partial report needs one of each preparation.
+    let msg = run_err(&[
+        "aggregate",
+        b.to_str().unwrap(),
+        "--out",
+        r.to_str().unwrap(),
+        "--records",
+        "--partial",
+    ]);
+    assert!(
+        msg.contains("no finished run") && msg.contains("dla"),
+        "{msg}"
+    );
+    run_ok(&tiny(&c, &["--runs", "2"]));
+    run_ok(&[
+        "aggregate",
+        b.to_str().unwrap(),
+        c.to_str().unwrap(),
+        "--out",
+        r.to_str().unwrap(),
+        "--records",
+        "--partial",
+    ]);
+    let partial = std::fs::read_to_string(r.join("summary.md")).unwrap();
+    assert!(
+        partial.contains("Partial report: 3 of 4 runs finished")
+            && partial.contains("nu = 0.42, dla: 1 of 2 (dla-nu0.42-r000)"),
+        "{partial}"
+    );
+    // The rest, computed later in another folder, merged into the records.
+    run_ok(&tiny(&c, &["--runs", "3"]));
+    run_ok(&[
+        "aggregate",
+        c.to_str().unwrap(),
+        r.to_str().unwrap(),
+        "--out",
+        r.to_str().unwrap(),
+        "--records",
+    ]);
+    let kept = files(&r);
+    assert!(
+        kept.iter()
+            .all(|f| !f.ends_with("state.csv") && !f.ends_with("contacts.csv")),
+        "{kept:?}"
+    );
+    assert!(kept.contains(&"runs/dla-nu0.42-r001/series.csv.gz".to_string()));
+    assert!(kept.contains(&"runs/dla-nu0.42-r000/cycle1/snapshot.png".to_string()));
+    assert!(
+        !kept
+            .iter()
+            .any(|f| f.starts_with("runs/dla-nu0.42-r001/cycle1"))
+    );
+    // The report from the records is the report from the run trees.
+    let report = |d: &Path| {
+        let mut v: Vec<(String, Vec<u8>)> = files(d)
+            .into_iter()
+            .filter(|f| f.starts_with("curves/") || f == "summary.md")
+            .map(|f| (f.clone(), std::fs::read(d.join(&f)).unwrap()))
+            .collect();
+        v.sort();
+        v
+    };
+    let (ra, rr) = (report(&a), report(&r));
+    assert_eq!(ra.len(), rr.len());
+    for ((n, x), (m, y)) in ra.iter().zip(&rr) {
+        assert_eq!(n, m);
+        assert!(x == y, "{n} differs between the run trees and the records");
+    }
+    // And it is rebuilt from the records alone.
+    std::fs::remove_file(r.join("summary.md")).unwrap();
+    run_ok(&["aggregate", r.to_str().unwrap()]);
+    assert_eq!(report(&a), report(&r));
+    // Only experiments have records.
+    let msg = run_err(&["aggregate", b.join("runs").to_str().unwrap(), "--records"]);
+    assert_eq!(msg.trim().lines().count(), 1, "{msg}");
+    for p in [a, b, c, r] {
+        let _ = std::fs::remove_dir_all(p);
+    }
+}
+
 #[test]
 fn bad_input_is_a_one_line_error() {
     let out = tmp("bad");

@@ -184,7 +184,9 @@ fn delassus_form_is_plain_nsgs() {
 /// Bad modifiers are one-line errors naming the modifier.
 #[test]
 fn bad_modifiers_are_errors() {
-    for bad in ["nsgs-aax", "nsgs-cx", "nsgs-px", "nsgs-p-1", "nsgs-ix", "nsgs-i-2"] {
+    for bad in [
+        "nsgs-aax", "nsgs-cx", "nsgs-px", "nsgs-p-1", "nsgs-ix", "nsgs-i-2",
+    ] {
         let e = bad.parse::<SolverSpec>().unwrap_err().to_string();
         assert!(!e.contains('\n') && e.contains("nsgs"), "{bad}: {e}");
     }

@@ -14,6 +14,15 @@ pub struct Args {
     /// Where to merge them (default: the first folder).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Experiments: merge only each run's record (run.toml, the series gzip-compressed, and the
+    /// fig. 2 snapshots of run 0), not the run trees: the small folder a long study commits and
+    /// rebuilds its report from.
+    #[arg(long)]
+    pub records: bool,
+    /// Experiments: write the report over the runs finished so far (at least one per nu and
+    /// preparation) instead of refusing while runs are missing; summary.md lists them.
+    #[arg(long)]
+    pub partial: bool,
 }
 
 /// Run `kneader aggregate`.
@@ -42,6 +51,13 @@ pub fn run(a: Args) -> Result<()> {
             );
         }
     }
+    let experiment = a.dirs[0].join("experiment.toml").is_file();
+    if (a.records || a.partial) && !experiment {
+        anyhow::bail!(
+            "--records and --partial apply to experiment folders only ({} has no experiment.toml)",
+            a.dirs[0].display()
+        );
+    }
     if crate::hardcases::parts::is_part(&a.dirs[0]) {
         let s = crate::hardcases::parts::merge(&a.dirs, &out)?;
         println!("{s}");
@@ -50,13 +66,22 @@ pub fn run(a: Args) -> Result<()> {
     if crate::experiment::limit::is_study(&a.dirs[0]) {
         return Ok(crate::experiment::limit::aggregate(&a.dirs, &out)?);
     }
-    let cfg = crate::experiment::aggregate(&a.dirs, &out)?;
+    let cfg = crate::experiment::aggregate_with(&a.dirs, &out, a.records)?;
     let list = cfg.run_list();
     let missing: Vec<String> = list
         .iter()
         .filter(|s| !crate::experiment::run_done(&out, s))
         .map(|s| s.id())
         .collect();
+    if a.partial {
+        eprintln!(
+            "kneader aggregate: {} of {} runs finished in {}; partial report",
+            list.len() - missing.len(),
+            list.len(),
+            out.display()
+        );
+        return super::experiment::finish_with(&cfg, &out, true);
+    }
     if !missing.is_empty() {
         anyhow::bail!(
             "{} of {} runs still missing after merging (first: {}); compute them with --runs",

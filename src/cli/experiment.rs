@@ -297,7 +297,12 @@ pub fn run(a: Args) -> Result<()> {
 
 /// Analyse a complete experiment directory and print the verdicts.
 pub fn finish(cfg: &Config, dir: &std::path::Path) -> Result<()> {
-    let verdicts = analysis::analyze(cfg, dir)?;
+    finish_with(cfg, dir, false)
+}
+
+/// [`finish`]; with `partial`, the report over the finished runs (`aggregate --partial`).
+pub fn finish_with(cfg: &Config, dir: &std::path::Path, partial: bool) -> Result<()> {
+    let verdicts = analysis::analyze_with(cfg, dir, partial)?;
     for v in verdicts {
         let h = match v.holds {
             Some(false) => "does NOT hold".into(),

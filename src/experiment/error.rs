@@ -272,6 +272,18 @@ pub enum ExperimentError {
         /// The first run missing.
         first: String,
     },
+    /// A partial report needs at least one finished run of every (ν, preparation).
+    #[error(
+        "{}: no finished run of nu = {nu}, {prep} yet; a partial report needs one of each (compute one with --runs)", .dir.display()
+    )]
+    GroupMissing {
+        /// The volume fraction.
+        nu: f64,
+        /// The preparation.
+        prep: &'static str,
+        /// The directory.
+        dir: PathBuf,
+    },
     /// Runs of one group on different time grids.
     #[error("run {run} has a different time grid than run {first}")]
     TimeGrid {

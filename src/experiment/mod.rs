@@ -158,6 +158,14 @@ pub fn open_dir(cfg: &Config, dir: &Path) -> Result<()> {
 /// All must hold the same configuration; a run present in several must have identical
 /// `series.csv` and `compaction.csv`. Returns the configuration.
 pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
+    aggregate_with(sources, out, false)
+}
+
+/// [`aggregate`], copying whole run trees, or with `records` only each run's record: the files
+/// the report is rebuilt from ([`RECORD_FILES`], the series gzip-compressed) and, for run 0 of
+/// each (ν, preparation), the two snapshots of fig. 2. A record folder is an experiment folder
+/// that `aggregate` and `experiment` read like any other; it is what a long study commits.
+pub fn aggregate_with(sources: &[PathBuf], out: &Path, records: bool) -> Result<Config> {
     if sources.is_empty() {
         return Err(ExperimentError::NoExperiment);
     }
@@ -187,7 +195,10 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
             let dst = out.join("runs").join(spec.id());
             if run_done(out, &spec) {
                 for f in ["series.csv", "compaction.csv"] {
-                    let (a, b) = (std::fs::read(src.join(f))?, std::fs::read(dst.join(f))?);
+                    let (a, b) = (
+                        analysis::read_series_text(&src, f)?.1,
+                        analysis::read_series_text(&dst, f)?.1,
+                    );
                     if a != b {
                         return Err(ExperimentError::RunDiffers {
                             id: spec.id(),
@@ -200,11 +211,60 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
                 continue;
             }
             let tmp = AtomicDir::create(&dst)?;
-            copy_tree(&src, tmp.path())?;
+            if records {
+                copy_record(&src, tmp.path(), spec.k == 0)?;
+            } else {
+                copy_tree(&src, tmp.path())?;
+            }
             tmp.commit()?;
         }
     }
     Ok(cfg)
+}
+
+/// The files of a run record: the run's record and its two series (gzip-compressed).
+pub const RECORD_FILES: [&str; 3] = ["run.toml", "series.csv", "compaction.csv"];
+
+/// The snapshots of fig. 2 kept in the record of run 0.
+const RECORD_SNAPSHOTS: [&str; 4] = [
+    "compacted/snapshot.svg",
+    "compacted/snapshot.png",
+    "cycle1/snapshot.svg",
+    "cycle1/snapshot.png",
+];
+
+/// Copy the record of the finished run in `src` to `dst`: `run.toml` as it is, the series as
+/// `.gz` (compressed here, or copied if `src` is a record itself), with `snapshots` the fig. 2
+/// snapshots that exist.
+fn copy_record(src: &Path, dst: &Path, snapshots: bool) -> Result<()> {
+    let copy = |from: PathBuf, to: PathBuf| -> Result<()> {
+        if let Some(parent) = to.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        std::fs::copy(&from, &to).map_err(|source| ExperimentError::Copy { path: from, source })?;
+        Ok(())
+    };
+    copy(src.join("run.toml"), dst.join("run.toml"))?;
+    for f in &RECORD_FILES[1..] {
+        let gz = format!("{f}.gz");
+        if src.join(&gz).is_file() && !src.join(f).is_file() {
+            copy(src.join(&gz), dst.join(&gz))?;
+            continue;
+        }
+        let (_, text) = analysis::read_series_text(src, f)?;
+        // Level 9 and gzip's header without a time stamp: the same run gives the same bytes.
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        std::io::Write::write_all(&mut enc, text.as_bytes())?;
+        crate::output::write_atomic(&dst.join(&gz), &enc.finish()?)?;
+    }
+    if snapshots {
+        for f in RECORD_SNAPSHOTS {
+            if src.join(f).is_file() {
+                copy(src.join(f), dst.join(f))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 fn copy_tree(src: &Path, dst: &Path) -> Result<()> {

@@ -412,9 +412,9 @@ impl Solver for Nsgs {
             if let (true, Some(j)) = (s.coarse > 0, jac)
                 && info.iterations.is_multiple_of(s.coarse)
             {
-                let out = self
-                    .coarse
-                    .correct(&mut self.ws, j, &p.laws, r, s.coarse_prox, s.coarse_pcg);
+                let out =
+                    self.coarse
+                        .correct(&mut self.ws, j, &p.laws, r, s.coarse_prox, s.coarse_pcg);
                 corrections += 1;
                 coarse_unknowns += out.unknowns;
                 if out.step > 0.0 {

@@ -59,6 +59,22 @@ pub(super) fn write_figures(
                         .join(name)
                         .join(format!("snapshot.{ext}"));
                     let dst = fig_dir.join(format!("{fig}_{}_nu{}.{ext}", g.prep, fmt_nu(nu)));
+                    if !src.is_file()
+                        && !dir
+                            .join("runs")
+                            .join(&g.runs[0].record.id)
+                            .join(name)
+                            .is_dir()
+                    {
+                        // A run record keeps the snapshots of run 0 only (`aggregate --records`).
+                        eprintln!(
+                            "kneader: no {fig} for nu = {}, {}: {} has no snapshot in its record",
+                            fmt_nu(nu),
+                            g.prep,
+                            g.runs[0].record.id
+                        );
+                        continue;
+                    }
                     std::fs::copy(&src, &dst).map_err(|source| ExperimentError::Copy {
                         path: src.clone(),
                         source,

@@ -1,7 +1,8 @@
 //! Reading a finished experiment's run files into [`Group`]s.
 //!
 //! Per run, `runs/<id>/run.toml` (the [`RunRecord`]), `series.csv` (the kneading samples) and
-//! `compaction.csv` (the compaction samples) are read; the CSV files are parsed by
+//! `compaction.csv` (the compaction samples) are read, or their gzip-compressed `.gz` copies in
+//! a run record (`kneader aggregate --records`); the CSV files are parsed by
 //! [`parse_series`] (by column name, version-checked header). The runs of one (ν, preparation) must
 //! share the time grid (same number of samples, same first block).
 //!
@@ -21,13 +22,19 @@ use std::path::Path;
 
 /// Load every run of the configuration from `dir` (all must be finished).
 pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
+    load_with(cfg, dir, false)
+}
+
+/// Load the runs of the configuration from `dir`: all of them, or with `partial` the finished
+/// ones (at least one per ν and preparation; the report says how many of how many).
+pub fn load_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Group>> {
     let specs = cfg.run_list();
     let missing: Vec<String> = specs
         .iter()
         .filter(|s| !run_done(dir, s))
         .map(|s| s.id())
         .collect();
-    if !missing.is_empty() {
+    if !missing.is_empty() && !partial {
         return Err(ExperimentError::RunsMissing {
             missing: missing.len(),
             total: specs.len(),
@@ -45,7 +52,16 @@ pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
         for prep in Prep::ALL {
             let mut runs = Vec::new();
             for spec in specs.iter().filter(|s| s.nu == nu && s.prep == prep) {
-                runs.push(load_run(dir, spec, block)?);
+                if run_done(dir, spec) {
+                    runs.push(load_run(dir, spec, block)?);
+                }
+            }
+            if runs.is_empty() {
+                return Err(ExperimentError::GroupMissing {
+                    nu,
+                    prep: prep.as_str(),
+                    dir: dir.to_path_buf(),
+                });
             }
             let (n0, j0) = (runs[0].rows.len(), runs[0].j0);
             if let Some(r) = runs.iter().find(|r| r.rows.len() != n0 || r.j0 != j0) {
@@ -75,11 +91,7 @@ pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
 fn load_run(dir: &Path, spec: &RunSpec, block: f64) -> Result<RunData> {
     let d = dir.join("runs").join(spec.id());
     let read = |f: &str| -> Result<Vec<SampleRow>> {
-        let p = d.join(f);
-        let s = std::fs::read_to_string(&p).map_err(|source| ExperimentError::Read {
-            path: p.clone(),
-            source,
-        })?;
+        let (p, s) = read_series_text(&d, f)?;
         parse_series(&s).map_err(|reason| ExperimentError::Series { path: p, reason })
     };
     let rt_path = d.join("run.toml");
@@ -108,6 +120,32 @@ fn load_run(dir: &Path, spec: &RunSpec, block: f64) -> Result<RunData> {
         compaction,
         j0,
     })
+}
+
+/// The text of the series file `name` of run folder `d`: `name` itself, or the gzip-compressed
+/// `name.gz` of a run record (`kneader aggregate --records`). Returns the path read.
+pub fn read_series_text(d: &Path, name: &str) -> Result<(std::path::PathBuf, String)> {
+    let plain = d.join(name);
+    if plain.is_file() {
+        let s = std::fs::read_to_string(&plain).map_err(|source| ExperimentError::Read {
+            path: plain.clone(),
+            source,
+        })?;
+        return Ok((plain, s));
+    }
+    let gz = d.join(format!("{name}.gz"));
+    let bytes = std::fs::read(&gz).map_err(|source| ExperimentError::Read {
+        path: plain.clone(),
+        source,
+    })?;
+    let mut s = String::new();
+    std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut s).map_err(
+        |source| ExperimentError::Read {
+            path: gz.clone(),
+            source,
+        },
+    )?;
+    Ok((gz, s))
 }
 
 /// Steps of a full block (the most frequent block length).

@@ -24,8 +24,8 @@ mod stats;
 mod verdict;
 
 pub use group::{Group, RunData};
-pub use load::load;
-pub use report::analyze;
+pub use load::{load, load_with, read_series_text};
+pub use report::{analyze, analyze_with};
 pub use stats::{mean_se, smooth};
 pub use verdict::{CHI_MAX, FRACTION_REQUIRED, Verdict};
 

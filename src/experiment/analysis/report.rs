@@ -15,7 +15,7 @@
 use super::curves::write_curves;
 use super::figures::write_figures;
 use super::group::Group;
-use super::load::load;
+use super::load::load_with;
 use super::verdict::{Verdict, all_verdicts, fmt_budget, fmt_num, fmt_r};
 use crate::experiment::error::Result;
 use crate::experiment::{Config, Prep};
@@ -43,7 +43,13 @@ fn stat(v: &Verdict) -> &str {
 /// Write curves, figures and summary.md for the finished experiment in `dir`; returns the
 /// verdicts.
 pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
-    let groups = load(cfg, dir)?;
+    analyze_with(cfg, dir, false)
+}
+
+/// [`analyze`]; with `partial`, over the finished runs only (at least one per ν and
+/// preparation), the summary saying how many of how many and which are missing.
+pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdict>> {
+    let groups = load_with(cfg, dir, partial)?;
     let curves_dir = dir.join("curves");
     let fig_dir = dir.join("figures");
     std::fs::create_dir_all(&curves_dir)?;
@@ -51,6 +57,9 @@ pub fn analyze(cfg: &Config, dir: &Path) -> Result<Vec<Verdict>> {
     let mut md = String::new();
     let _ = writeln!(md, "# Kneading experiment: preset `{}`\n", cfg.preset);
     write_config(&mut md, cfg, &groups);
+    if partial {
+        write_partial(&mut md, cfg, &groups);
+    }
 
     write_curves(cfg, &groups, &curves_dir)?;
     write_figures(cfg, dir, &groups, &fig_dir)?;
@@ -136,6 +145,29 @@ fn write_validity(md: &mut String, cfg: &Config, groups: &[Group]) {
             } else {
                 list.join(", ")
             }
+        );
+    }
+    let _ = writeln!(md);
+}
+
+/// The partial report's line: finished runs per group, the run list's missing indices.
+fn write_partial(md: &mut String, cfg: &Config, groups: &[Group]) {
+    let done: usize = groups.iter().map(|g| g.runs.len()).sum();
+    let total = cfg.run_list().len();
+    let _ = writeln!(
+        md,
+        "- **Partial report: {done} of {total} runs finished** (`kneader aggregate --partial`); every number below is over the finished runs only:"
+    );
+    for g in groups {
+        let ks: Vec<String> = g.runs.iter().map(|r| r.record.id.clone()).collect();
+        let _ = writeln!(
+            md,
+            "  - nu = {}, {}: {} of {} ({})",
+            g.nu,
+            g.prep,
+            g.runs.len(),
+            cfg.runs,
+            ks.join(", ")
         );
     }
     let _ = writeln!(md);
