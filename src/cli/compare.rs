@@ -6,6 +6,13 @@
 //!                 [--tols 1e-2,1e-4,1e-6,1e-8,1e-10] [--repeats 3] [--siconos] --out DIR2
 //! ```
 //!
+//! ```text
+//! kneader compare --kneading STATE --periods K --solvers V1,V2 --tols T1,T2 --out DIR2
+//! ```
+//!
+//! measures whole kneading periods instead ([`crate::compare::periods`]: `periods.csv`,
+//! `summary.md`, `periods_work_precision.{svg,png}`; the directory keeps finished runs).
+//!
 //! Output directory (atomic): `results.csv` (columns [`crate::compare::COLUMNS`]),
 //! `summary.md` (medians per variant and tolerance), `work_precision.{svg,png}` (time vs
 //! residual_exact), and with `--siconos`: Siconos's rows in `results.csv`, `siconos.csv`
@@ -32,7 +39,8 @@ pub struct Args {
     #[arg(long, conflicts_with = "problems")]
     pub scaling: Option<String>,
     /// Speed against error on a kneading segment of this prepared state instead (variants as
-    /// given in --solvers, --variants ignored; see `crate::compare::kneading`).
+    /// given in --solvers, --variants ignored; see `crate::compare::kneading`); with --periods,
+    /// whole kneading periods per variant and tolerance (`crate::compare::periods`).
     #[arg(long, conflicts_with_all = ["problems", "scaling"])]
     pub kneading: Option<PathBuf>,
     /// --kneading: steps of the segment (count).
@@ -52,6 +60,31 @@ pub struct Args {
     /// start-of-step); default: knead's (energy).
     #[arg(long)]
     pub cohesion_rule: Option<crate::engine::cohesion::CohesionRule>,
+    /// --kneading: whole kneading periods per run instead of a segment against a reference
+    /// (count; each variant x tolerance kneads the state this many periods, one run after the
+    /// other; see `crate::compare::periods`). Needs --solvers and --tols.
+    #[arg(long)]
+    pub periods: Option<usize>,
+    /// --kneading --periods: time step (units 1/|eps_dot|), rounded down to the kneading grid;
+    /// default: knead's.
+    #[arg(long, default_value_t = crate::knead::DEFAULT_DT, allow_negative_numbers = true)]
+    pub dt: f64,
+    /// --kneading --periods: iteration cap of every variant (count; NSGS sweeps, Newton
+    /// iterations); default: each solver's.
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// --kneading --periods: yield force of the walls (units F_c; 0 = walls do not yield), as
+    /// in `kneader knead --wall-yield`.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub wall_yield: f64,
+    /// --kneading --periods: ten-fold tolerance tightenings of knead's overlap guard per step
+    /// (count; 0 = the bare solver).
+    #[arg(long, default_value_t = crate::knead::guard::DEFAULT_LEVELS)]
+    pub guard_levels: usize,
+    /// --kneading --periods: overlap budget per step (units of r), of the guard and of the
+    /// verdict on the largest overlap.
+    #[arg(long, default_value_t = crate::knead::guard::DEFAULT_OVERLAP_BUDGET, allow_negative_numbers = true)]
+    pub overlap_budget: f64,
     /// Kneading steps before the scaling measurement (their median step time is reported).
     #[arg(long, default_value_t = 20)]
     pub scaling_skip: u64,
@@ -236,6 +269,16 @@ fn check_mode_options(a: &Args, m: &clap::ArgMatches) -> Result<()> {
         "wall_stiffness",
         "cohesion_rule",
     ];
+    // Options of the whole-period study only, and those of the segment study only.
+    const PERIODS: &[&str] = &[
+        "periods",
+        "dt",
+        "max_iter",
+        "wall_yield",
+        "guard_levels",
+        "overlap_budget",
+    ];
+    const SEGMENT: &[&str] = &["steps", "skip", "reference"];
     const SCALING: &[&str] = &["scaling_skip", "scaling_solvers"];
     const PROBLEMS: &[&str] = &["variants", "repeats", "siconos"];
     const SICONOS: &[&str] = &["siconos_python", "siconos_script", "siconos_max_iter"];
@@ -244,6 +287,8 @@ fn check_mode_options(a: &Args, m: &clap::ArgMatches) -> Result<()> {
     }
     if a.scaling.is_some() {
         refuse_given(m, KNEADING, "--kneading only")?;
+        refuse_given(m, &PERIODS[..1], "--kneading only")?;
+        refuse_given(m, &PERIODS[1..], "--kneading --periods only")?;
         refuse_given(m, PROBLEMS, "--problems only")?;
         refuse_given(m, SICONOS, "--problems with --siconos only")?;
         refuse_given(
@@ -259,8 +304,27 @@ fn check_mode_options(a: &Args, m: &clap::ArgMatches) -> Result<()> {
             "--problems only (--kneading runs the variants as given)",
         )?;
         refuse_given(m, SICONOS, "--problems with --siconos only")?;
+        if a.periods.is_some() {
+            refuse_given(
+                m,
+                SEGMENT,
+                "--kneading without --periods (a segment against a reference run; whole chaotic periods have no step-wise reference)",
+            )?;
+            // Whole periods are dear: no default grid of three solvers at five tolerances.
+            for (id, flag) in [("solvers", "--solvers"), ("tols", "--tols")] {
+                if m.value_source(id) != Some(clap::parser::ValueSource::CommandLine) {
+                    bail!(
+                        "--kneading --periods needs {flag} (each variant x tolerance kneads whole periods: no default list)"
+                    );
+                }
+            }
+        } else {
+            refuse_given(m, &PERIODS[1..], "--kneading --periods only")?;
+        }
     } else {
         refuse_given(m, KNEADING, "--kneading only")?;
+        refuse_given(m, &PERIODS[..1], "--kneading only")?;
+        refuse_given(m, &PERIODS[1..], "--kneading --periods only")?;
         refuse_given(m, SCALING, "--scaling only")?;
         if !a.siconos {
             refuse_given(m, SICONOS, "--siconos only")?;
@@ -304,6 +368,24 @@ pub fn run(a: Args, m: &clap::ArgMatches) -> Result<()> {
     }
     if let Some(list) = &a.scaling {
         return run_scaling(&a, list);
+    }
+    if let (Some(d), Some(periods)) = (&a.kneading, a.periods) {
+        let out = a.out.clone().context("--out is required")?;
+        let o = crate::compare::periods::Options {
+            init: d.clone(),
+            solvers: variants::expand(&a.solvers, false).context("--solvers")?,
+            tols: parse_tols(&a.tols)?,
+            periods,
+            dt: a.dt,
+            max_iter: a.max_iter,
+            wall_stiffness: a.wall_stiffness,
+            wall_yield: a.wall_yield,
+            cohesion_rule: a.cohesion_rule,
+            guard_levels: a.guard_levels,
+            overlap_budget: a.overlap_budget,
+            quiet: a.quiet,
+        };
+        return Ok(crate::compare::periods::run_cli(&o, &out)?);
     }
     if let Some(d) = &a.kneading {
         let out = a.out.clone().context("--out is required")?;

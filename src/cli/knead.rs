@@ -232,7 +232,7 @@ pub struct Args {
     pub sim: SimOpts,
     /// Deepest disc overlap / wall protrusion accepted in the initial state (units of r); states
     /// written after contact-dynamics steps carry overlaps of the order of the solver tolerance.
-    #[arg(long, default_value_t = 1e-2)]
+    #[arg(long, default_value_t = crate::knead::DEFAULT_START_OVERLAP)]
     pub max_overlap: f64,
     /// VTK and movie outputs.
     #[command(flatten)]

@@ -183,6 +183,43 @@ pub enum CompareError {
     #[error("box")]
     BoxStress,
 
+    // ---- whole periods ([`super::periods`]) ----
+    /// `--periods 0`.
+    #[error("--periods must be at least 1")]
+    Periods,
+    /// A bad `--overlap-budget`.
+    #[error("--overlap-budget {0} must be finite and > 0 (units of r)")]
+    OverlapBudget(f64),
+    /// `--wall-stiffness`, `--wall-yield` or `--cohesion-rule` make the physics invalid.
+    #[error("--wall-stiffness/--wall-yield: {0}")]
+    PeriodsPhysics(crate::knead::physics::PhysicsError),
+    /// The prepared state of `--kneading` is not a world to knead (overlaps beyond knead's
+    /// start tolerance).
+    #[error("--kneading {}", .path.display())]
+    PeriodsWorld {
+        /// The state directory.
+        path: PathBuf,
+        /// The reason.
+        #[source]
+        source: crate::engine::world::WorldError,
+    },
+    /// The output directory cannot take this study.
+    #[error("--out {}: {what}", .path.display())]
+    PeriodsOut {
+        /// The directory.
+        path: PathBuf,
+        /// Why not.
+        what: &'static str,
+    },
+    /// A `periods.csv` of an earlier run that does not read.
+    #[error("{}: {what}", .path.display())]
+    PeriodsFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (row, column).
+        what: String,
+    },
+
     // ---- scaling ([`super::scaling`]) ----
     /// Lines of a child's scaling rows that do not parse.
     #[error("scaling rows")]

@@ -4,6 +4,8 @@
 //!   sidecar + `index.csv`) and loading such a directory;
 //! - [`segment`]: a fixed kneading segment of a prepared state (for recording and for the
 //!   speed-against-error study on the kneading benchmark itself);
+//! - [`periods`]: whole kneading periods per solver variant and tolerance (wall time,
+//!   iterations, unconverged steps, overlap, period averages of σ_x and σ_y);
 //! - [`variants`]: solver variants by name (`nsgs-cold-random-w1.3`, `clarabel-dual-faer`, ...);
 //! - [`siconos`]: the same problems exported to Siconos and solved by its fc2d / rolling fc2d
 //!   NSGS in a subprocess, judged by the same residuals;
@@ -26,6 +28,7 @@
 
 pub mod error;
 pub mod kneading;
+pub mod periods;
 pub mod plot;
 pub mod record;
 pub mod scaling;

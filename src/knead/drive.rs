@@ -70,6 +70,11 @@ pub struct StepCounts {
     pub steps: u64,
     /// Solver iterations, summed over steps.
     pub iterations: u64,
+    /// The solvers' inner work (`SolveInfo::inner_iterations`: NSGS sweeps including focus
+    /// visits in sweep equivalents, Clarabel IPM iterations), summed over steps. Absent from
+    /// checkpoints written before it existed: read as 0 there.
+    #[serde(default)]
+    pub inner_iterations: u64,
     /// Steps whose solve did not converge.
     pub nonconverged: u64,
     /// Steps where the overlap guard had to tighten the tolerance.
@@ -85,6 +90,7 @@ impl StepCounts {
     pub fn add(&mut self, rep: &StepReport) {
         self.steps += 1;
         self.iterations += rep.info.iterations as u64;
+        self.inner_iterations += rep.info.inner_iterations as u64;
         self.solve_s += rep.info.time_s;
         if !rep.info.status.is_converged() {
             self.nonconverged += 1;

@@ -32,6 +32,10 @@ pub const DEFAULT_TOL: f64 = 1e-4;
 pub const DEFAULT_DT: f64 = 4e-4;
 /// Default steps per sample row.
 pub const DEFAULT_EVERY: usize = 10;
+/// Deepest disc overlap / wall protrusion `kneader knead` accepts in an initial state by default
+/// (units of r; `--max-overlap`): states written after contact-dynamics steps carry overlaps of
+/// the order of the solver tolerance.
+pub const DEFAULT_START_OVERLAP: f64 = 1e-2;
 /// Default NSGS focus sweeps per full sweep (`ccp_solvers::nsgs` module docs): same stopping
 /// criterion, about 2× less CPU per kneading step at N = 1000 (`notes/nsgs.md`).
 pub const DEFAULT_FOCUS: usize = 3;
