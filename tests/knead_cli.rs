@@ -252,19 +252,27 @@ fn run_records_rebuild_the_report() {
     );
     run_ok(&tiny(&a, &[]));
     run_ok(&tiny(&b, &["--runs", "0..2"]));
-    // Only ballistic runs so far: a partial report needs one of each preparation.
-    let msg = run_err(&[
-        "aggregate",
-        b.to_str().unwrap(),
-        "--out",
-        r.to_str().unwrap(),
-        "--records",
-        "--partial",
-    ]);
+    // Only ballistic runs so far: the records are merged, but a partial report needs one run
+    // of each preparation.
+    let o = bin()
+        .args([
+            "aggregate",
+            b.to_str().unwrap(),
+            "--out",
+            r.to_str().unwrap(),
+            "--records",
+            "--partial",
+        ])
+        .output()
+        .unwrap();
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{msg}");
     assert!(
-        msg.contains("no finished run") && msg.contains("dla"),
+        msg.contains("no partial report yet") && msg.contains("nu = 0.42, dla"),
         "{msg}"
     );
+    assert!(!r.join("summary.md").exists());
+    assert!(r.join("runs/ballistic-nu0.42-r001/series.csv.gz").is_file());
     run_ok(&tiny(&c, &["--runs", "2"]));
     run_ok(&[
         "aggregate",

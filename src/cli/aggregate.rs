@@ -73,13 +73,38 @@ pub fn run(a: Args) -> Result<()> {
         .filter(|s| !crate::experiment::run_done(&out, s))
         .map(|s| s.id())
         .collect();
-    if a.partial {
+    let done = list.len() - missing.len();
+    if a.partial || (a.records && !missing.is_empty()) {
+        // Merging records is the point of --records; a report needs a run of every group.
+        let empty: Vec<String> = cfg
+            .nus
+            .iter()
+            .flat_map(|&nu| crate::experiment::Prep::ALL.map(move |p| (nu, p)))
+            .filter(|&(nu, p)| {
+                !list
+                    .iter()
+                    .any(|s| s.nu == nu && s.prep == p && crate::experiment::run_done(&out, s))
+            })
+            .map(|(nu, p)| format!("nu = {nu}, {p}"))
+            .collect();
         eprintln!(
-            "kneader aggregate: {} of {} runs finished in {}; partial report",
-            list.len() - missing.len(),
+            "kneader aggregate: {done} of {} runs finished in {}",
             list.len(),
             out.display()
         );
+        if !a.partial {
+            eprintln!(
+                "kneader aggregate: no report while runs are missing (--partial writes one over the finished runs)"
+            );
+            return Ok(());
+        }
+        if !empty.is_empty() {
+            eprintln!(
+                "kneader aggregate: no partial report yet: no finished run of {} (a partial report needs one of each)",
+                empty.join("; ")
+            );
+            return Ok(());
+        }
         return super::experiment::finish_with(&cfg, &out, true);
     }
     if !missing.is_empty() {

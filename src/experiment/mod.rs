@@ -163,7 +163,7 @@ pub fn aggregate(sources: &[PathBuf], out: &Path) -> Result<Config> {
 
 /// [`aggregate`], copying whole run trees, or with `records` only each run's record: the files
 /// the report is rebuilt from ([`RECORD_FILES`], the series gzip-compressed) and, for run 0 of
-/// each (ν, preparation), the two snapshots of fig. 2. A record folder is an experiment folder
+/// each (ν, preparation), the two PNG snapshots of fig. 2. A record folder is an experiment folder
 /// that `aggregate` and `experiment` read like any other; it is what a long study commits.
 pub fn aggregate_with(sources: &[PathBuf], out: &Path, records: bool) -> Result<Config> {
     if sources.is_empty() {
@@ -225,13 +225,9 @@ pub fn aggregate_with(sources: &[PathBuf], out: &Path, records: bool) -> Result<
 /// The files of a run record: the run's record and its two series (gzip-compressed).
 pub const RECORD_FILES: [&str; 3] = ["run.toml", "series.csv", "compaction.csv"];
 
-/// The snapshots of fig. 2 kept in the record of run 0.
-const RECORD_SNAPSHOTS: [&str; 4] = [
-    "compacted/snapshot.svg",
-    "compacted/snapshot.png",
-    "cycle1/snapshot.svg",
-    "cycle1/snapshot.png",
-];
+/// The snapshots of fig. 2 kept in the record of run 0 (the PNGs: at N = 1000 the SVGs would add
+/// another third of a megabyte a run).
+const RECORD_SNAPSHOTS: [&str; 2] = ["compacted/snapshot.png", "cycle1/snapshot.png"];
 
 /// Copy the record of the finished run in `src` to `dst`: `run.toml` as it is, the series as
 /// `.gz` (compressed here, or copied if `src` is a record itself), with `snapshots` the fig. 2

@@ -59,18 +59,12 @@ pub(super) fn write_figures(
                         .join(name)
                         .join(format!("snapshot.{ext}"));
                     let dst = fig_dir.join(format!("{fig}_{}_nu{}.{ext}", g.prep, fmt_nu(nu)));
-                    if !src.is_file()
-                        && !dir
-                            .join("runs")
-                            .join(&g.runs[0].record.id)
-                            .join(name)
-                            .is_dir()
-                    {
-                        // A run record keeps the snapshots of run 0 only (`aggregate --records`).
+                    if !src.is_file() {
+                        // A run record keeps the PNG snapshots of run 0 only (`aggregate --records`).
                         eprintln!(
-                            "kneader: no {fig} for nu = {}, {}: {} has no snapshot in its record",
-                            fmt_nu(nu),
+                            "kneader: no {fig}_{}_nu{}.{ext}: {} has no {name}/snapshot.{ext} (a run record keeps run 0's PNGs only)",
                             g.prep,
+                            fmt_nu(nu),
                             g.runs[0].record.id
                         );
                         continue;
