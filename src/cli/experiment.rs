@@ -304,14 +304,20 @@ pub fn finish(cfg: &Config, dir: &std::path::Path) -> Result<()> {
 pub fn finish_with(cfg: &Config, dir: &std::path::Path, partial: bool) -> Result<()> {
     let verdicts = analysis::analyze_with(cfg, dir, partial)?;
     for v in verdicts {
-        let h = match v.holds {
-            Some(false) => "does NOT hold".into(),
+        // Capitals so that a refuted claim stands out in a scrolling terminal.
+        let h = match v.decision {
+            analysis::Decision::DoesNotHold => "does NOT hold".into(),
             _ => v.outcome(),
         };
-        if v.statistic.is_empty() {
-            eprintln!("  {} -> {h}", v.claim);
+        let num = if v.computed() {
+            format!("; numerical error: {}", v.numerical_error())
         } else {
-            eprintln!("  {} -> {h}: {}", v.claim, v.statistic);
+            String::new()
+        };
+        if v.statistic.is_empty() {
+            eprintln!("  {} -> {h}{num}", v.claim);
+        } else {
+            eprintln!("  {} -> {h}: {}{num}", v.claim, v.statistic);
         }
     }
     eprintln!(

@@ -24,10 +24,13 @@ pub const DEFAULT_RADIUS_SPREAD: f64 = 0.1;
 pub enum Preset {
     /// A smoke test of the machinery (seconds), not physics: coarse step and tolerance.
     Tiny,
-    /// N = 100, ν = 0.42, 3 runs, 3 periods, walls yielding at 30 F_c (about a minute). With
-    /// rigid walls 2 of its 3 ballistic runs leave a disc overlap above the overlap budget
-    /// (1.23e-3 and 2.21e-3 r), so no verdict would be computable; the walls of the dt study
-    /// (`notes/decisions/0004-yielding-walls.md`) keep every run within it.
+    /// The main job: N = 100, ν = 0.42 and 0.63 (so that verdict (d) is computed), 4 runs,
+    /// 4 periods (three in the pattern, so that (b) has a pattern to test against), walls
+    /// yielding at 30 F_c; a few minutes on 2 cores (`notes/kneading.md` §6). With rigid walls
+    /// 2 of 3 ballistic runs at ν = 0.42 leave a disc overlap above the overlap budget (1.23e-3
+    /// and 2.21e-3 r); the walls of the dt study (`notes/decisions/0004-yielding-walls.md`) keep
+    /// them within it. At ν = 0.63 rigid walls keep every run valid too, and one wall setting
+    /// serves both ν.
     Quick,
     /// The paper's statistics: N = 1000, ν = 0.42 and 0.63, 20 runs, 10 periods.
     Paper,
@@ -145,6 +148,13 @@ fn legacy_cohesion_rule() -> String {
 
 /// Yield force of the quick preset's walls (units F_c; see [`Preset::Quick`]).
 pub const QUICK_WALL_YIELD: f64 = 30.0;
+/// Runs per preparation and ν of the quick preset: the jackknife of the verdicts needs 3
+/// ([`crate::experiment::analysis::MIN_RUNS`]), one more leaves room for an invalid run; more
+/// would not fit the main job's 5 minutes on 2 cores.
+pub const QUICK_RUNS: usize = 4;
+/// Kneading periods of the quick preset: the first (the transient) and three in the pattern,
+/// so that verdict (b) compares periods 2..4 with a pattern that is not just two of them.
+pub const QUICK_PERIODS: usize = 4;
 
 impl Config {
     /// The configuration of a preset (see [`Preset`]).
@@ -184,7 +194,7 @@ impl Config {
             },
             Preset::Quick => Config {
                 wall_yield: QUICK_WALL_YIELD,
-                ..base(100, vec![0.42], 3, 3)
+                ..base(100, vec![0.42, 0.63], QUICK_RUNS, QUICK_PERIODS)
             },
             Preset::Paper => base(1000, vec![0.42, 0.63], 20, 10),
             Preset::Limit => base(60, vec![0.42], 3, 3),

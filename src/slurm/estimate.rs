@@ -189,6 +189,8 @@ mod tests {
             tol: 1e-5,
             dt,
             wall_yield: 30.0,
+            // The dt study ran 3 periods; the quick preset's count has moved since.
+            periods: 3,
             solver: solver.parse().unwrap(),
             ..Config::preset(Preset::Quick)
         }

@@ -10,12 +10,15 @@
 //!   samples ([`Group`], [`RunData`]);
 //! - `stats.rs`: running mean, mean and standard error, RMS, periodic resampling ([`smooth`],
 //!   [`mean_se`]);
-//! - `verdict.rs`: the verdicts on the paper's claims (a)–(d) ([`Verdict`], [`FRACTION_REQUIRED`],
-//!   [`CHI_MAX`]);
+//! - `decision.rs`: how a verdict is decided — a statistic, its jackknife standard error and a
+//!   margin, read as holds / does not hold / not resolved with the runs that would resolve it
+//!   ([`Test`], [`Decision`], [`K_SE`], [`SAME_MARGIN`]);
+//! - `verdict.rs`: the verdicts on the paper's claims (a)–(d) ([`Verdict`], [`MIN_RUNS`]);
 //! - `curves.rs`, `figures.rs`: `curves/*.csv` and `figures/*`;
 //! - `report.rs`: `summary.md`, `timing.md` and [`analyze`], which writes them all.
 
 mod curves;
+mod decision;
 mod figures;
 mod group;
 mod load;
@@ -27,7 +30,8 @@ pub use group::{Group, RunData};
 pub use load::{load, load_with, read_series_text};
 pub use report::{analyze, analyze_with};
 pub use stats::{mean_se, smooth};
-pub use verdict::{CHI_MAX, FRACTION_REQUIRED, Verdict};
+pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of};
+pub use verdict::{MIN_RUNS, Verdict};
 
 /// ν as written in file names and tags (two decimals).
 fn fmt_nu(nu: f64) -> String {

@@ -23,11 +23,12 @@ use crate::output::write_atomic;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The verdict cell: bold when computed, the reason when not.
+/// The verdict cell: bold when computed (decided or not resolved), the reason when not.
 fn yes_no(v: &Verdict) -> String {
-    match v.holds {
-        Some(_) => format!("**{}**", v.outcome()),
-        None => v.outcome(),
+    if v.computed() {
+        format!("**{}**", v.outcome())
+    } else {
+        v.outcome()
     }
 }
 
@@ -71,13 +72,39 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         md,
         "Computed from the period patterns (mean over periods 2..{} of each run, after the first period), \
          smoothed over {} blocks (5 % of the period); errors are standard errors across the valid runs (of {} per preparation; section Run validity). \
-         Definitions: `src/experiment/analysis/` (module docs) and `notes/kneading.md`.\n",
+         Definitions: `src/experiment/analysis/` (module docs of `verdict.rs` and `decision.rs`) and `notes/kneading.md`.\n",
         cfg.periods, groups[0].window, cfg.runs
     );
+    let _ = writeln!(
+        md,
+        "How a verdict is decided. Each claim is a statistic with an error and a margin: the distances of curves are RMS distances with the noise of the ensemble means taken out, \
+         in units of the pattern's amplitude (max - min), and two patterns are the same when that distance is below {margin} of the amplitude ((d): they differ when it is above). \
+         The error is {k} SE (jackknife over runs) plus the numerical error. A claim is decided when its error is smaller than the effect, the distance of the statistic to the margin: \
+         **holds** or **does not hold** (the effect is resolved and contradicts the claim); otherwise it is **not resolved at N, R** and the report gives the runs per preparation that would resolve it, \
+         R_needed = ceil(R (k SE / effect)^2): the SE of a mean over independent runs falls as 1/sqrt(R), so at R_needed runs k SE equals the effect (an estimate; it assumes the statistic and the spread of the runs stay as measured).\n",
+        margin = format!("{:.0} %", 100.0 * crate::experiment::analysis::SAME_MARGIN),
+        k = crate::experiment::analysis::K_SE,
+    );
     let verdicts = all_verdicts(cfg, &groups, &mut md, &curves_dir, "");
-    let _ = writeln!(md, "\n| claim | statistic | verdict |\n|---|---|---|");
+    if verdicts.iter().all(|v| v.numerical.is_none()) {
+        let _ = writeln!(
+            md,
+            "Numerical error: not measured for any verdict (the change of the statistics under a tighter tolerance and a finer time step, on paired ensembles, is not part of this run): the decisions below rest on the statistical error alone.\n"
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n| claim | statistic | numerical error | verdict |\n|---|---|---|---|"
+    );
     for v in &verdicts {
-        let _ = writeln!(md, "| {} | {} | {} |", v.claim, stat(v), yes_no(v));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} |",
+            v.claim,
+            stat(v),
+            v.numerical_error(),
+            yes_no(v)
+        );
     }
     let _ = writeln!(md);
     write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir)?;

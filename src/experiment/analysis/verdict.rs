@@ -1,25 +1,32 @@
 //! The verdicts on the paper's claims (§3), computed from the period patterns of the groups.
 //!
-//! - (a) *Same pattern for both preparations*: at each phase and for σ_x and σ_y,
-//!   `z = |p_1 − p_2| / √(SE_1² + SE_2²)`; reported: the fraction of phases with z ≤ 2 and
-//!   max z. Holds if the fraction is ≥ 0.9 (a fraction of 0.95 is expected for identical
-//!   patterns with Gaussian errors; smoothing correlates neighbouring phases, so the fraction
-//!   itself fluctuates).
-//! - (b) *Transient shorter than one period*: for each period p the ensemble curve `c_p(m)` is
-//!   compared with the pattern: `χ_p = RMS_m(c_p − pattern) / (SE √(1 ∓ 1/k))` with SE the
-//!   standard error of a single period's ensemble mean pooled (RMS) over the k pattern periods
-//!   and all phases, `−` for periods inside the pattern, `+` for the first (≈ 1 when period p is
-//!   the periodic pattern plus noise, ≫ 1 in a transient), and `D_p = RMS_m(c_p − pattern) /
-//!   (max − min of the pattern)`. Holds if χ_p ≤ 2 for every p ≥ 1, both preparations, σ_x and
-//!   σ_y. χ_0 (the first period) is reported to show the transient itself.
-//! - (c) *σ_y(t) = σ_x(t + T/2)*: per run the paired difference of the patterns
-//!   `d(m) = σ_y(m) − σ_x(m + M/2)`, mean and SE over runs; fraction with |d| ≤ 2 SE and max
-//!   |d|/SE per preparation. Holds if the fraction is ≥ 0.9 for each preparation.
-//! - (d) *ν = 0.63 differs from ν = 0.42*: patterns of σ_x (both preparations pooled) on a common
-//!   phase grid of 100 points (periodic linear interpolation). Amplitude `a = max − min` of the
-//!   mean pattern, SE from the spread of the per-run amplitudes; shape `s = (p − mean p)/a`,
-//!   `χ_shape = RMS(s_63 − s_42) / RMS(√(SE_s,63² + SE_s,42²))` with `SE_s = SE_p/a`. Holds if
-//!   `|a_63 − a_42| > 2 √(SE_a,63² + SE_a,42²)` and `χ_shape > 2`. Needs both ν.
+//! Each claim is a statistic of the valid runs with a standard error and a margin, and reads
+//! **holds**, **does not hold** (the effect is resolved and contradicts the claim) or **not
+//! resolved at N = n, R = r runs** with the runs that would resolve it; the rule, the noise-free
+//! squared distances and the margin are in `decision.rs`. In short: with `k` = 2, `SE` the
+//! jackknife standard error over runs, `ε` the numerical error (not measured yet: then the
+//! decision rests on `k·SE` alone and the report says so) and the effect `e` the distance of the
+//! statistic to the margin, a claim is decided when `k·SE + ε < e`; otherwise
+//! `R_needed = ⌈R (k·SE/(e − ε))²⌉`, because the SE of a mean over independent runs falls as
+//! `1/√R`. Distances of curves are in units of the pattern's amplitude `a` (max − min of the
+//! ensemble-mean pattern), the margin of sameness is δ = 10 % of it.
+//!
+//! - (a) *Same pattern for both preparations*: the mean squared difference of the two
+//!   preparations' ensemble patterns (σ_x and σ_y, all phases), less its noise,
+//!   `mean_m[(p̄_1 − p̄_2)² − SE_1² − SE_2²] / a²`; holds when its root is resolved below δ.
+//! - (b) *Transient shorter than one period*: per preparation, component and period p ≥ 2, the
+//!   per-run deviation `c_{r,p}(m) − pattern_r(m)` of the period from the run's pattern, its
+//!   ensemble mean squared less its noise, over `a²`; holds when every period's is resolved
+//!   below δ. The first period's is reported (the transient itself); `D_p = RMS_m(c̄_p −
+//!   pattern)/a` is shown too, noise included.
+//! - (c) *σ_y(t) = σ_x(t + T/2)*: per preparation, the per-run difference
+//!   `d(m) = σ_y(m) − σ_x(m + M/2)`, its ensemble mean squared less its noise, over `a²`; holds
+//!   when both preparations' are resolved below δ.
+//! - (d) *ν = 0.63 differs from ν = 0.42*: the σ_x patterns of both preparations pooled, on a
+//!   common phase grid of 100 points (periodic linear interpolation). Amplitude: `a_63/a_42 − 1`,
+//!   resolved outside ±δ; shape `s = (p̄ − mean p̄)/a`: `mean[(s_63 − s_42)² − SE_s,63² −
+//!   SE_s,42²]` with `SE_s = SE_p/a`, its root resolved above δ. Holds when both differ; needs
+//!   both ν.
 //!
 //! **Which runs, which phases.** Every verdict is computed over the *valid* runs only (largest
 //! disc–disc overlap within the overlap budget, [`Group::valid`]); the runs left out are counted
@@ -27,25 +34,31 @@
 //! phase whose samples were all removed, e.g. as strut samples, has no standard error) and the
 //! phases left out are counted.
 //!
-//! A verdict is **not computable** (`holds == None`, with [`Verdict::why`] saying why) when a
-//! preparation has fewer than two valid runs (no standard error), when no phase has a statistic,
-//! for (b) with one period after the transient (the pattern *is* that period), and for (d) when
-//! the preset does not run both ν. With two periods in the pattern (k = 2), χ of periods 2 and 3
-//! are equal by construction (`c_p − pattern = ±(c_2 − c_3)/2`); the table and the statistic
-//! say so.
+//! A verdict is **not computable** (with the reason) when a preparation has fewer than
+//! [`MIN_RUNS`] valid runs (the jackknife of a squared distance leaves one run out and needs two
+//! left), when no phase has a statistic, for (b) with one period after the transient (the
+//! pattern *is* that period), and for (d) when the preset does not run both ν. With two periods
+//! in the pattern (k = 2), periods 2 and 3 deviate from it by `±(c_2 − c_3)/2`: their statistics
+//! are equal by construction; the table and the statistic say so.
 
+use super::decision::{
+    Claim, Decision, K_SE, SAME_MARGIN, Test, all_of, amplitude, jackknife, msd_paired, msd_two,
+};
 use super::fmt_nu;
 use super::group::Group;
-use super::stats::{mean_se, resample, rms};
+use super::stats::{resample, rms};
 use crate::experiment::{Config, Prep};
 use crate::output::write_atomic;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Fraction of phases within 2 SE required by verdicts (a) and (c).
-pub const FRACTION_REQUIRED: f64 = 0.9;
-/// Largest χ of a period that counts as "periodic" in verdict (b).
-pub const CHI_MAX: f64 = 2.0;
+/// Fewest valid runs per preparation a verdict needs (module docs).
+pub const MIN_RUNS: usize = 3;
+
+/// The numerical error of the verdicts' statistics (units of the pattern amplitude): not
+/// measured yet (issue 37, item 1, measures it on paired ensembles). `None` is reported as
+/// "not measured", never as zero.
+const NUMERICAL_ERROR: Option<f64> = None;
 
 /// Result of a verdict.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,38 +67,64 @@ pub struct Verdict {
     pub claim: String,
     /// Statistic, human readable (never NaN: an undefined number is written as such).
     pub statistic: String,
-    /// Holds? `None`: not computable / not run.
-    pub holds: Option<bool>,
-    /// Why the verdict is not computable (`Some` exactly when `holds` is `None`).
-    pub why: Option<String>,
+    /// The decision.
+    pub decision: Decision,
+    /// Discs per sample (the N of "not resolved at N").
+    pub n: usize,
+    /// Numerical error of the statistics (units of the pattern amplitude); `None`: not
+    /// measured, and the decision rests on the statistical error alone.
+    pub numerical: Option<f64>,
 }
 
 impl Verdict {
-    fn computed(claim: String, statistic: String, holds: bool) -> Verdict {
+    fn new(claim: String, statistic: String, decision: Decision, n: usize) -> Verdict {
         Verdict {
             claim,
             statistic,
-            holds: Some(holds),
-            why: None,
+            decision,
+            n,
+            numerical: NUMERICAL_ERROR,
         }
     }
 
-    fn not_computable(claim: String, statistic: String, why: String) -> Verdict {
-        Verdict {
-            claim,
-            statistic,
-            holds: None,
-            why: Some(why),
-        }
+    fn not_computable(claim: String, statistic: String, why: String, n: usize) -> Verdict {
+        Verdict::new(claim, statistic, Decision::NotComputable(why), n)
     }
 
-    /// `holds`, `does not hold` or `not computable: <why>`.
+    /// Whether a statistic with an error was computed (decided or not resolved).
+    pub fn computed(&self) -> bool {
+        !matches!(self.decision, Decision::NotComputable(_))
+    }
+
+    /// `holds`, `does not hold`, `not resolved at N = n, R = r runs: ...` or
+    /// `not computable: <why>`.
     pub fn outcome(&self) -> String {
-        match (self.holds, &self.why) {
-            (Some(true), _) => "holds".into(),
-            (Some(false), _) => "does not hold".into(),
-            (None, Some(w)) => format!("not computable: {w}"),
-            (None, None) => "not computable".into(),
+        match &self.decision {
+            Decision::Holds => "holds".into(),
+            Decision::DoesNotHold => "does not hold".into(),
+            Decision::NotResolved {
+                runs,
+                runs_needed: Some(r),
+            } => format!(
+                "not resolved at N = {}, R = {runs} runs: about {r} runs per preparation would resolve it",
+                self.n
+            ),
+            Decision::NotResolved {
+                runs,
+                runs_needed: None,
+            } => format!(
+                "not resolved at N = {}, R = {runs} runs: more runs cannot resolve it (the numerical error is not smaller than the effect)",
+                self.n
+            ),
+            Decision::NotComputable(w) => format!("not computable: {w}"),
+        }
+    }
+
+    /// The numerical-error term: `not measured` or its size.
+    pub fn numerical_error(&self) -> String {
+        match self.numerical {
+            None => "not measured".into(),
+            Some(e) => format!("{} of the amplitude", pct(e)),
         }
     }
 
@@ -99,6 +138,43 @@ impl Verdict {
             };
         }
         self
+    }
+}
+
+/// A fraction as a percentage, one decimal.
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+/// A squared-distance test as `RMS (2 SE: lo-hi)`, in % of the amplitude.
+fn fmt_test(t: &Test) -> String {
+    if !t.x.is_finite() {
+        return "not computable (no phase with a standard error)".into();
+    }
+    if !t.se.is_finite() {
+        return format!("{} (no standard error)", pct(t.value()));
+    }
+    let (lo, hi) = t.interval();
+    format!(
+        "{} ({} SE: {}-{})",
+        pct(t.value()),
+        K_SE,
+        pct(lo).trim_end_matches(" %"),
+        pct(hi)
+    )
+}
+
+/// The decision of one test, in a few words (transient table).
+fn short(d: &Decision) -> String {
+    match d {
+        Decision::Holds => "holds".into(),
+        Decision::DoesNotHold => "does not hold".into(),
+        Decision::NotResolved {
+            runs_needed: Some(r),
+            ..
+        } => format!("not resolved (about {r} runs)"),
+        Decision::NotResolved { .. } => "not resolved".into(),
+        Decision::NotComputable(_) => "not computable".into(),
     }
 }
 
@@ -142,21 +218,6 @@ fn claim_c(nu: f64) -> String {
 }
 const CLAIM_D: &str = "(d) nu = 0.63 differs from nu = 0.42 in amplitude and shape";
 
-/// Fraction of the defined (non-NaN) z within 2, max z, and the number of NaN z left out;
-/// `None` if no z is defined.
-fn z_summary(z: &[f64]) -> Option<(f64, f64, usize)> {
-    let def: Vec<f64> = z.iter().copied().filter(|x| !x.is_nan()).collect();
-    if def.is_empty() {
-        return None;
-    }
-    let f = def.iter().filter(|&&x| x <= 2.0).count() as f64 / def.len() as f64;
-    Some((
-        f,
-        def.iter().copied().fold(0.0, f64::max),
-        z.len() - def.len(),
-    ))
-}
-
 /// RMS over the finite values (NaN if none).
 fn rms_defined(v: impl Iterator<Item = f64>) -> f64 {
     rms(v.filter(|x| x.is_finite()))
@@ -170,34 +231,81 @@ fn left_out(n: usize) -> String {
     }
 }
 
-pub(super) fn verdict_a(b: &Group, d: &Group) -> Verdict {
-    let mut z = Vec::new();
-    for q in ["sigma_x", "sigma_y"] {
-        let (pb, sb) = Group::ensemble(&b.patterns(q));
-        let (pd, sd) = Group::ensemble(&d.patterns(q));
-        z.extend(
-            (0..pb.len()).map(|i| (pb[i] - pd[i]).abs() / (sb[i] * sb[i] + sd[i] * sd[i]).sqrt()),
-        );
-    }
+/// The runs of `g` as items of `curves(run)` per run, for the jackknife.
+type Runs = Vec<Vec<Vec<f64>>>;
+
+/// Per-run σ_x and σ_y patterns of `g`, one concatenated curve per run.
+fn both_components(g: &Group) -> Vec<Vec<f64>> {
+    let (px, py) = (g.patterns("sigma_x"), g.patterns("sigma_y"));
+    px.into_iter()
+        .zip(py)
+        .map(|(mut x, y)| {
+            x.extend(y);
+            x
+        })
+        .collect()
+}
+
+/// Mean squared difference of two sets of per-run curves less its noise, over the squared
+/// amplitude of their average ensemble pattern.
+fn rel_msd_two(g: &[Vec<Vec<f64>>]) -> f64 {
+    let (q, _) = msd_two(&g[0], &g[1]);
+    let (ma, _) = Group::ensemble(&g[0]);
+    let (mb, _) = Group::ensemble(&g[1]);
+    let avg: Vec<f64> = ma.iter().zip(&mb).map(|(a, b)| 0.5 * (a + b)).collect();
+    q / amplitude(&avg).powi(2)
+}
+
+pub(super) fn verdict_a(b: &Group, d: &Group, n: usize) -> Verdict {
+    let runs = vec![both_components(b), both_components(d)];
+    let total = runs[0].first().map_or(0, |c| c.len());
     let claim = claim_a(b.nu);
-    let Some((f, zmax, nan)) = z_summary(&z) else {
+    let (_, used) = msd_two(&runs[0], &runs[1]);
+    if used == 0 {
         return Verdict::not_computable(
             claim,
             String::new(),
-            format!("none of {} phase values has a standard error", z.len()),
+            format!("none of {total} phase values has a standard error"),
+            n,
         );
+    }
+    let x = rel_msd_two(&runs);
+    let se = jackknife(&runs, rel_msd_two);
+    let amp = {
+        let (ma, _) = Group::ensemble(&runs[0]);
+        let (mb, _) = Group::ensemble(&runs[1]);
+        amplitude(&ma.iter().zip(&mb).map(|(a, b)| 0.5 * (a + b)).collect::<Vec<_>>())
     };
-    Verdict::computed(
+    let t = Test::squared(
+        x,
+        se,
+        SAME_MARGIN,
+        Claim::Same,
+        b.runs.len().min(d.runs.len()),
+    )
+    .with_numerical(NUMERICAL_ERROR);
+    Verdict::new(
         claim,
         format!(
-            "{:.1} % of {} phase values (sigma_x and sigma_y){} within 2 SE; max abs(diff)/SE = {:.2}",
-            100.0 * f,
-            z.len() - nan,
-            left_out(nan),
-            zmax
+            "RMS difference of the two patterns less noise (sigma_x and sigma_y, {used} phase values{}): {} of the amplitude {amp:.4} F_c/r, margin {}",
+            left_out(total - used),
+            fmt_test(&t),
+            pct(SAME_MARGIN)
         ),
-        f >= FRACTION_REQUIRED,
+        t.decide(),
+        n,
     )
+}
+
+/// Mean squared deviation of the runs' period curves `item[0]` from their patterns `item[1]`,
+/// less its noise, over the squared amplitude of the ensemble pattern.
+fn rel_msd_period(g: &[Runs]) -> f64 {
+    let dev: Vec<Vec<f64>> = g[0]
+        .iter()
+        .map(|it| it[0].iter().zip(&it[1]).map(|(c, p)| c - p).collect())
+        .collect();
+    let pats: Vec<Vec<f64>> = g[0].iter().map(|it| it[1].clone()).collect();
+    msd_paired(&dev).0 / amplitude(&Group::ensemble(&pats).0).powi(2)
 }
 
 /// Verdict (b); its transient table goes to `md` and `curves/transient_nu<ν><suffix>.csv`.
@@ -207,14 +315,16 @@ pub(super) fn verdict_b(
     md: &mut String,
     curves_dir: &Path,
     suffix: &str,
+    n: usize,
 ) -> Verdict {
     let np = b.periods() as i64;
     // k: periods in the pattern (after the first).
     let k = np - 1;
-    let mut worst: f64 = 0.0;
-    let mut undefined = Vec::new();
-    let mut table = String::from("prep,component,period,chi,rel_distance\n");
+    let mut table = String::from("prep,component,period,rel_distance,excess,excess_se\n");
     let mut first = Vec::new();
+    let mut decisions = Vec::new();
+    // The period that deviates most: (root, description, test).
+    let mut worst: Option<(f64, String, Test)> = None;
     let _ = writeln!(
         md,
         "### Distance of each period to the periodic pattern, nu = {}\n",
@@ -222,75 +332,96 @@ pub(super) fn verdict_b(
     );
     let _ = writeln!(
         md,
-        "chi_p = RMS(c_p - pattern) / (SE sqrt(1 -+ 1/k)), SE the single-period standard error pooled over periods 2.. and phases, k = {k} the number of periods in the pattern (about 1 if period p is periodic); D_p = RMS(c_p - pattern)/(max - min of pattern){}\n",
+        "D_p = RMS(c_p - pattern)/a, noise included; excess = the RMS deviation of period p from the pattern with the noise taken out (root of the mean squared deviation less its noise, in units of the pattern amplitude a, {K_SE} SE interval; notes: `src/experiment/analysis/decision.rs`); periods 2.. are tested against the margin {}, k = {k} periods in the pattern{}\n",
+        pct(SAME_MARGIN),
         match k {
             1 =>
-                ". With one period after the transient the pattern is that period: its chi is not computable",
+                ". With one period after the transient the pattern is that period: its deviation is not computable",
             2 =>
-                ". With two periods in the pattern, c_p - pattern = +-(c_2 - c_3)/2: chi and D of periods 2 and 3 are equal by construction (when no sample is missing)",
+                ". With two periods in the pattern, c_p - pattern = +-(c_2 - c_3)/2: the excess of periods 2 and 3 is equal by construction (when no sample is missing)",
             _ => "",
         }
     );
     let _ = writeln!(
         md,
-        "| prep | component | period p | chi_p | D_p |\n|---|---|---|---|---|"
+        "| prep | component | period p | D_p | excess | test |\n|---|---|---|---|---|---|"
     );
     for g in [b, d] {
         for q in ["sigma_x", "sigma_y"] {
-            let (pat, _) = Group::ensemble(&g.patterns(q));
-            let amp = pat.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-                - pat.iter().copied().fold(f64::INFINITY, f64::min);
-            // Noise level: the per-phase SE of one period's ensemble mean, pooled (RMS) over
-            // the pattern's periods and the phases where it is defined (a 3-run SE alone is
-            // too noisy to normalise by).
-            let pooled =
-                rms_defined((1..np).flat_map(|p| Group::ensemble(&g.period_curves(q, p)).1));
-            let rows: Vec<(f64, f64)> = (0..np)
+            let pats = g.patterns(q);
+            let (pat, _) = Group::ensemble(&pats);
+            let amp = amplitude(&pat);
+            let rows: Vec<(f64, Option<Test>)> = (0..np)
                 .map(|p| {
                     if p >= 1 && k == 1 {
-                        return (f64::NAN, f64::NAN);
+                        return (f64::NAN, None);
                     }
-                    let (c, _) = Group::ensemble(&g.period_curves(q, p));
-                    let dist = rms_defined((0..g.m).map(|i| c[i] - pat[i]));
-                    // Expected RMS of c_p − pattern for a periodic signal: SE √(1 ∓ 1/k) for a
-                    // period inside (p ≥ 1) / outside (p = 0) the k-period pattern.
-                    let f = if p >= 1 {
-                        (1.0 - 1.0 / k as f64).sqrt()
-                    } else {
-                        (1.0 + 1.0 / k as f64).sqrt()
-                    };
-                    (dist / (pooled * f), dist / amp)
+                    let curves = g.period_curves(q, p);
+                    let (c, _) = Group::ensemble(&curves);
+                    let rel = rms_defined((0..g.m).map(|i| c[i] - pat[i])) / amp;
+                    let runs: Vec<Runs> = vec![
+                        curves
+                            .into_iter()
+                            .zip(pats.iter().cloned())
+                            .map(|(c, p)| vec![c, p])
+                            .collect(),
+                    ];
+                    let x = rel_msd_period(&runs);
+                    let se = jackknife(&runs, rel_msd_period);
+                    let t = Test::squared(x, se, SAME_MARGIN, Claim::Same, g.runs.len())
+                        .with_numerical(NUMERICAL_ERROR);
+                    (rel, Some(t))
                 })
                 .collect();
             // With k = 2 and no sample missing, c_p − pattern = ±(c_2 − c_3)/2: periods 2
             // and 3 agree (to rounding); say so rather than show it as two findings.
-            let twins = k == 2 && (rows[1].0 - rows[2].0).abs() <= 1e-9 * rows[1].0.abs();
-            for (p, &(chi, rel)) in rows.iter().enumerate() {
-                let _ = writeln!(table, "{},{q},{},{chi},{rel}", g.prep, p + 1);
+            let twins = k == 2
+                && match (&rows[1].1, &rows[2].1) {
+                    (Some(a), Some(c)) => (a.x - c.x).abs() <= 1e-9 * a.x.abs(),
+                    _ => false,
+                };
+            for (p, (rel, t)) in rows.iter().enumerate() {
                 let why = if p >= 1 && k == 1 {
                     "the pattern is this period"
                 } else {
                     "no standard error"
                 };
+                let (x, se) = t.as_ref().map_or((f64::NAN, f64::NAN), |t| (t.x, t.se));
+                let _ = writeln!(table, "{},{q},{},{rel},{x},{se}", g.prep, p + 1);
                 let same = if twins && p >= 1 {
                     format!(" (= period {}, by construction)", 5 - (p + 1))
                 } else {
                     String::new()
                 };
+                let (excess, test) = match t {
+                    None => (format!("not computable ({why})"), "-".to_string()),
+                    Some(t) if p == 0 => (fmt_test(t), "transient, not tested".into()),
+                    Some(t) => (fmt_test(t), short(&t.decide())),
+                };
                 let _ = writeln!(
                     md,
-                    "| {} | {q} | {} | {}{same} | {} |",
+                    "| {} | {q} | {} | {} | {excess}{same} | {test} |",
                     g.prep,
                     p + 1,
-                    fmt_num(chi, 2, why),
-                    fmt_num(rel, 3, why)
+                    fmt_num(*rel, 3, why),
                 );
+                let Some(t) = t else { continue };
                 if p == 0 {
-                    first.push(chi);
-                } else if chi.is_finite() {
-                    worst = worst.max(chi);
+                    first.push(format!("{} {q} {}", g.prep, pct(t.value())));
+                    continue;
+                }
+                let dec = t.decide();
+                if let Decision::NotComputable(_) = dec {
+                    decisions.push(Decision::NotComputable(format!(
+                        "no standard error for {} {q} period {}",
+                        g.prep,
+                        p + 1
+                    )));
                 } else {
-                    undefined.push(format!("{} {q} period {}", g.prep, p + 1));
+                    decisions.push(dec);
+                }
+                if t.value().is_finite() && worst.as_ref().is_none_or(|w| t.value() > w.0) {
+                    worst = Some((t.value(), format!("{} {q} period {}", g.prep, p + 1), t.clone()));
                 }
             }
         }
@@ -300,88 +431,112 @@ pub(super) fn verdict_b(
         &curves_dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(b.nu))),
         table.as_bytes(),
     );
-    let first = first
-        .iter()
-        .map(|&x| fmt_num(x, 2, "no standard error"))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let first = format!("first period: {}", first.join(", "));
     let claim = claim_b(b.nu);
     if k < 1 {
         return Verdict::not_computable(
             claim,
             String::new(),
             "no complete period after the first".into(),
+            n,
         );
     }
     if k == 1 {
         return Verdict::not_computable(
             claim,
-            format!("first period chi = {first}"),
+            first,
             format!(
-                "one period after the transient ({} periods run; the pattern needs two after the first, periods >= 3)",
-                np
+                "one period after the transient ({np} periods run; the pattern needs two after the first, periods >= 3)"
             ),
+            n,
         );
     }
-    if !undefined.is_empty() {
-        return Verdict::not_computable(
-            claim,
-            format!("first period chi = {first}"),
-            format!("no standard error for {}", undefined.join(", ")),
-        );
-    }
-    Verdict::computed(
+    let worst = worst.map_or_else(
+        || "no period has a deviation".to_string(),
+        |(_, at, t)| format!("largest excess {} of the amplitude ({at})", fmt_test(&t)),
+    );
+    Verdict::new(
         claim,
         format!(
-            "max chi over periods 2..{np} = {worst:.2} (limit {CHI_MAX}){}; first period chi = {first}",
+            "deviation of periods 2..{np} from the pattern, noise removed: {worst}, margin {}{}; {first}",
+            pct(SAME_MARGIN),
             if k == 2 {
-                " (two periods in the pattern: the chi of periods 2 and 3 both measure c_2 - c_3, equal by construction)"
+                " (two periods in the pattern: periods 2 and 3 both measure c_2 - c_3, equal by construction)"
             } else {
                 ""
             }
         ),
-        worst <= CHI_MAX,
+        all_of(&decisions),
+        n,
     )
 }
 
-pub(super) fn verdict_c(gs: &[&Group]) -> Verdict {
+/// Mean squared `σ_y(m) − σ_x(m + M/2)` of the runs (`item = [σ_x, σ_y]` patterns) less its
+/// noise, over the squared amplitude of their ensemble patterns.
+fn rel_msd_shift(g: &[Runs]) -> f64 {
+    let d: Vec<Vec<f64>> = g[0]
+        .iter()
+        .map(|it| {
+            let (x, y) = (&it[0], &it[1]);
+            let m = x.len();
+            (0..m).map(|i| y[i] - x[(i + m / 2) % m]).collect()
+        })
+        .collect();
+    let both: Vec<Vec<f64>> = g[0].iter().map(|it| it.concat()).collect();
+    msd_paired(&d).0 / amplitude(&Group::ensemble(&both).0).powi(2)
+}
+
+pub(super) fn verdict_c(gs: &[&Group], n: usize) -> Verdict {
     let mut parts = Vec::new();
-    let mut holds = true;
+    let mut decisions = Vec::new();
     let mut undefined = Vec::new();
     for g in gs {
-        let (px, py) = (g.patterns("sigma_x"), g.patterns("sigma_y"));
+        let runs: Vec<Runs> = vec![
+            g.patterns("sigma_x")
+                .into_iter()
+                .zip(g.patterns("sigma_y"))
+                .map(|(x, y)| vec![x, y])
+                .collect(),
+        ];
         let m = g.m;
-        let diffs: Vec<Vec<f64>> = px
+        let d: Vec<Vec<f64>> = runs[0]
             .iter()
-            .zip(&py)
-            .map(|(x, y)| (0..m).map(|i| y[i] - x[(i + m / 2) % m]).collect())
+            .map(|it| (0..m).map(|i| it[1][i] - it[0][(i + m / 2) % m]).collect())
             .collect();
-        let (dm, ds) = Group::ensemble(&diffs);
-        let z: Vec<f64> = dm.iter().zip(&ds).map(|(a, s)| a.abs() / s).collect();
-        match z_summary(&z) {
-            Some((f, zmax, nan)) => {
-                parts.push(format!(
-                    "{}: {:.1} % of {} phases{} within 2 SE, max {:.2}",
-                    g.prep,
-                    100.0 * f,
-                    z.len() - nan,
-                    left_out(nan),
-                    zmax
-                ));
-                holds &= f >= FRACTION_REQUIRED;
-            }
-            None => undefined.push(format!(
-                "{}: none of {} phases has a standard error",
-                g.prep,
-                z.len()
-            )),
+        let (_, used) = msd_paired(&d);
+        if used == 0 {
+            undefined.push(format!(
+                "{}: none of {m} phases has a standard error",
+                g.prep
+            ));
+            continue;
         }
+        let t = Test::squared(
+            rel_msd_shift(&runs),
+            jackknife(&runs, rel_msd_shift),
+            SAME_MARGIN,
+            Claim::Same,
+            g.runs.len(),
+        )
+        .with_numerical(NUMERICAL_ERROR);
+        parts.push(format!(
+            "{}: {} over {used} phases{}",
+            g.prep,
+            fmt_test(&t),
+            left_out(m - used)
+        ));
+        decisions.push(t.decide());
     }
     let claim = claim_c(gs[0].nu);
+    let stat = format!(
+        "RMS of sigma_y(t) - sigma_x(t + T/2) less noise, in units of the amplitude: {}; margin {}",
+        parts.join("; "),
+        pct(SAME_MARGIN)
+    );
     if undefined.is_empty() {
-        Verdict::computed(claim, parts.join("; "), holds)
+        Verdict::new(claim, stat, all_of(&decisions), n)
     } else {
-        Verdict::not_computable(claim, parts.join("; "), undefined.join("; "))
+        Verdict::not_computable(claim, parts.join("; "), undefined.join("; "), n)
     }
 }
 
@@ -395,59 +550,110 @@ fn pooled_patterns(groups: &[Group], nu: f64) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// `a_63/a_42 − 1` of the pooled patterns `[0.42, 0.63]`.
+fn amplitude_ratio(g: &[Vec<Vec<f64>>]) -> f64 {
+    let a = |p: &[Vec<f64>]| amplitude(&Group::ensemble(p).0);
+    a(&g[1]) / a(&g[0]) - 1.0
+}
+
+/// Mean squared difference of the shapes `(p̄ − mean p̄)/a` of the pooled patterns
+/// `[0.42, 0.63]`, less its noise (`SE_s = SE_p/a`).
+fn shape_msd(g: &[Vec<Vec<f64>>]) -> f64 {
+    let shape = |p: &[Vec<f64>]| {
+        let (m, se) = Group::ensemble(p);
+        let a = amplitude(&m);
+        let mean = m.iter().sum::<f64>() / m.len() as f64;
+        let s: Vec<f64> = m.iter().map(|x| (x - mean) / a).collect();
+        let ss: Vec<f64> = se.iter().map(|x| x / a).collect();
+        (s, ss)
+    };
+    let (s42, e42) = shape(&g[0]);
+    let (s63, e63) = shape(&g[1]);
+    let v: Vec<f64> = (0..s42.len().min(s63.len()))
+        .map(|i| (s63[i] - s42[i]).powi(2) - e42[i] * e42[i] - e63[i] * e63[i])
+        .filter(|x| x.is_finite())
+        .collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
 /// Verdict (d) over `groups` (valid runs only; `note` counts the runs left out).
 pub(super) fn verdict_d(cfg: &Config, groups: &[Group], note: &str) -> Verdict {
     let claim = CLAIM_D.to_string();
+    let n = cfg.n;
     let has = |nu: f64| cfg.nus.iter().any(|&x| (x - nu).abs() < 1e-9);
     if !(has(0.42) && has(0.63)) {
         return Verdict::not_computable(
             claim,
             String::new(),
             "not run in this preset (needs nu = 0.42 and 0.63)".into(),
+            n,
         );
     }
-    for nu in [0.42, 0.63] {
-        let n = pooled_patterns(groups, nu).len();
-        if n < 2 {
+    let runs: Vec<Vec<Vec<f64>>> = vec![pooled_patterns(groups, 0.42), pooled_patterns(groups, 0.63)];
+    for (nu, r) in [0.42, 0.63].iter().zip(&runs) {
+        if r.len() < MIN_RUNS {
             return Verdict::not_computable(
                 claim,
                 note.to_string(),
-                format!("{n} valid run(s) at nu = {nu}, a standard error needs 2"),
+                format!(
+                    "{} valid run(s) at nu = {nu}, the error needs {MIN_RUNS}",
+                    r.len()
+                ),
+                n,
             );
         }
     }
-    let stats = |nu: f64| {
-        let pr = pooled_patterns(groups, nu);
-        let (m, se) = Group::ensemble(&pr);
-        let amp = |p: &[f64]| {
-            p.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-                - p.iter().copied().fold(f64::INFINITY, f64::min)
-        };
-        let a = amp(&m);
-        let (_, ase) = mean_se(&pr.iter().map(|p| amp(p)).collect::<Vec<_>>());
-        let mean = m.iter().sum::<f64>() / m.len() as f64;
-        let shape: Vec<f64> = m.iter().map(|x| (x - mean) / a).collect();
-        let sse: Vec<f64> = se.iter().map(|s| s / a).collect();
-        (a, ase, shape, sse)
-    };
-    let (a42, e42, s42, se42) = stats(0.42);
-    let (a63, e63, s63, se63) = stats(0.63);
-    let za = (a63 - a42).abs() / (e42 * e42 + e63 * e63).sqrt();
-    let chi = rms((0..100).map(|i| s63[i] - s42[i]))
-        / rms((0..100).map(|i| (se42[i] * se42[i] + se63[i] * se63[i]).sqrt()));
-    if !(za.is_finite() && chi.is_finite()) {
+    let per_prep = groups
+        .iter()
+        .filter(|g| has(g.nu))
+        .map(|g| g.runs.len())
+        .min()
+        .unwrap_or(0);
+    let amp = Test::linear(
+        amplitude_ratio(&runs),
+        jackknife(&runs, amplitude_ratio),
+        SAME_MARGIN,
+        Claim::Differ,
+        per_prep,
+    )
+    .with_numerical(NUMERICAL_ERROR);
+    let shape = Test::squared(
+        shape_msd(&runs),
+        jackknife(&runs, shape_msd),
+        SAME_MARGIN,
+        Claim::Differ,
+        per_prep,
+    )
+    .with_numerical(NUMERICAL_ERROR);
+    if !(amp.x.is_finite() && shape.x.is_finite()) {
         return Verdict::not_computable(
             claim,
             note.to_string(),
             "a pooled sigma_x pattern has a phase without samples".into(),
+            n,
         );
     }
-    Verdict::computed(
+    let a = |p: &[Vec<f64>]| amplitude(&Group::ensemble(p).0);
+    let (lo, hi) = amp.interval();
+    Verdict::new(
         claim,
         format!(
-            "amplitude of sigma_x r/F_c: {a42:.4} +- {e42:.4} (0.42) vs {a63:.4} +- {e63:.4} (0.63), abs(diff)/SE = {za:.1}; shape distance chi = {chi:.1}"
+            "amplitude of sigma_x r/F_c {:.4} (0.42) vs {:.4} (0.63): a_63/a_42 - 1 = {:+.1} % ({K_SE} SE: {:+.1}..{:+.1} %), margin +-{}; shape distance less noise {} of the amplitude, margin {}",
+            a(&runs[0]),
+            a(&runs[1]),
+            100.0 * amp.x,
+            100.0 * lo,
+            100.0 * hi,
+            pct(SAME_MARGIN),
+            fmt_test(&shape),
+            pct(SAME_MARGIN)
         ),
-        za > 2.0 && chi > 2.0,
+        all_of(&[amp.decide(), shape.decide()]),
+        n,
     )
     .noted(note)
 }
@@ -468,10 +674,10 @@ fn exclusion_note(valid: &Group, out: &[(String, f64)], budget: f64) -> String {
     )
 }
 
-/// Why the preparations `(valid, left out)` have no verdict: fewer than two valid runs in one
-/// of them (`None` if each has two).
+/// Why the preparations `(valid, left out)` have no verdict: fewer than [`MIN_RUNS`] valid runs
+/// in one of them (`None` if each has enough).
 fn too_few(sets: &[(&Group, &[(String, f64)])], budget: f64) -> Option<String> {
-    if sets.iter().all(|(v, _)| v.runs.len() >= 2) {
+    if sets.iter().all(|(v, _)| v.runs.len() >= MIN_RUNS) {
         return None;
     }
     let counts: Vec<String> = sets
@@ -490,7 +696,7 @@ fn too_few(sets: &[(&Group, &[(String, f64)])], budget: f64) -> Option<String> {
         .flat_map(|(_, out)| out.iter().map(|x| x.1))
         .fold(f64::NAN, f64::max);
     let mut why = format!(
-        "fewer than 2 valid runs, a standard error needs 2 ({})",
+        "fewer than {MIN_RUNS} valid runs, the error of a statistic needs {MIN_RUNS} (its jackknife leaves one out) ({})",
         counts.join(", ")
     );
     if !worst.is_nan() {
@@ -513,6 +719,7 @@ pub(super) fn all_verdicts(
     suffix: &str,
 ) -> Vec<Verdict> {
     let budget = cfg.overlap_budget;
+    let n = cfg.n;
     let mut v = Vec::new();
     let mut valid_all = Vec::new();
     let mut notes_all = Vec::new();
@@ -539,15 +746,15 @@ pub(super) fn all_verdicts(
             );
             let _ = write_atomic(
                 &curves_dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(nu))),
-                b"prep,component,period,chi,rel_distance\n",
+                b"prep,component,period,rel_distance,excess,excess_se\n",
             );
             for claim in [claim_a(nu), claim_b(nu), claim_c(nu)] {
-                v.push(Verdict::not_computable(claim, String::new(), why.clone()));
+                v.push(Verdict::not_computable(claim, String::new(), why.clone(), n));
             }
         } else {
-            v.push(verdict_a(&vb, &vd).noted(&note));
-            v.push(verdict_b(&vb, &vd, md, curves_dir, suffix).noted(&note));
-            v.push(verdict_c(&[&vb, &vd]).noted(&note));
+            v.push(verdict_a(&vb, &vd, n).noted(&note));
+            v.push(verdict_b(&vb, &vd, md, curves_dir, suffix, n).noted(&note));
+            v.push(verdict_c(&[&vb, &vd], n).noted(&note));
         }
         valid_all.push(vb);
         valid_all.push(vd);
