@@ -394,7 +394,10 @@ mod tests {
     #[test]
     fn a_numerical_error_widens_the_interval_and_can_block_the_decision() {
         let t = Test::squared(0.0009, 0.001, 0.1, Claim::Same, 4);
-        assert_eq!(t.clone().with_numerical(Some(0.02)).decide(), Decision::Holds);
+        assert_eq!(
+            t.clone().with_numerical(Some(0.02)).decide(),
+            Decision::Holds
+        );
         // 0.054 + 0.05 > 0.1: the numerical error makes it unresolved.
         let n = t.clone().with_numerical(Some(0.05));
         assert!(matches!(
@@ -422,7 +425,10 @@ mod tests {
             runs_needed: Some(n),
         };
         assert_eq!(all_of(&[Decision::Holds, Decision::Holds]), Decision::Holds);
-        assert_eq!(all_of(&[nr(5), Decision::DoesNotHold]), Decision::DoesNotHold);
+        assert_eq!(
+            all_of(&[nr(5), Decision::DoesNotHold]),
+            Decision::DoesNotHold
+        );
         assert_eq!(all_of(&[nr(5), Decision::Holds, nr(9)]), nr(9));
         assert!(matches!(
             all_of(&[nr(5), Decision::NotComputable("x".into())]),

@@ -26,12 +26,12 @@ mod report;
 mod stats;
 mod verdict;
 
+pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of};
 pub use group::{Group, RunData};
 pub use load::{load, load_with, read_series_text};
 pub use report::{analyze, analyze_with};
 pub use stats::{mean_se, smooth};
-pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of};
-pub use verdict::{MIN_RUNS, Verdict};
+pub use verdict::{MIN_RUNS, Verdict, verdicts_of};
 
 /// ν as written in file names and tags (two decimals).
 fn fmt_nu(nu: f64) -> String {

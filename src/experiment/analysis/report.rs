@@ -85,7 +85,7 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         margin = format!("{:.0} %", 100.0 * crate::experiment::analysis::SAME_MARGIN),
         k = crate::experiment::analysis::K_SE,
     );
-    let verdicts = all_verdicts(cfg, &groups, &mut md, &curves_dir, "");
+    let verdicts = all_verdicts(cfg, &groups, &mut md, Some(&curves_dir), "");
     if verdicts.iter().all(|v| v.numerical.is_none()) {
         let _ = writeln!(
             md,
@@ -337,7 +337,13 @@ fn write_struts(
     }
     let filtered: Vec<Group> = groups.iter().map(Group::without_struts).collect();
     let mut scratch = String::new();
-    let without = all_verdicts(cfg, &filtered, &mut scratch, curves_dir, "_without_struts");
+    let without = all_verdicts(
+        cfg,
+        &filtered,
+        &mut scratch,
+        Some(curves_dir),
+        "_without_struts",
+    );
     let _ = writeln!(
         md,
         "| claim | with strut steps | verdict | without strut steps | verdict |

@@ -274,7 +274,12 @@ pub(super) fn verdict_a(b: &Group, d: &Group, n: usize) -> Verdict {
     let amp = {
         let (ma, _) = Group::ensemble(&runs[0]);
         let (mb, _) = Group::ensemble(&runs[1]);
-        amplitude(&ma.iter().zip(&mb).map(|(a, b)| 0.5 * (a + b)).collect::<Vec<_>>())
+        amplitude(
+            &ma.iter()
+                .zip(&mb)
+                .map(|(a, b)| 0.5 * (a + b))
+                .collect::<Vec<_>>(),
+        )
     };
     let t = Test::squared(
         x,
@@ -313,7 +318,7 @@ pub(super) fn verdict_b(
     b: &Group,
     d: &Group,
     md: &mut String,
-    curves_dir: &Path,
+    curves_dir: Option<&Path>,
     suffix: &str,
     n: usize,
 ) -> Verdict {
@@ -421,16 +426,22 @@ pub(super) fn verdict_b(
                     decisions.push(dec);
                 }
                 if t.value().is_finite() && worst.as_ref().is_none_or(|w| t.value() > w.0) {
-                    worst = Some((t.value(), format!("{} {q} period {}", g.prep, p + 1), t.clone()));
+                    worst = Some((
+                        t.value(),
+                        format!("{} {q} period {}", g.prep, p + 1),
+                        t.clone(),
+                    ));
                 }
             }
         }
     }
     let _ = writeln!(md);
-    let _ = write_atomic(
-        &curves_dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(b.nu))),
-        table.as_bytes(),
-    );
+    if let Some(dir) = curves_dir {
+        let _ = write_atomic(
+            &dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(b.nu))),
+            table.as_bytes(),
+        );
+    }
     let first = format!("first period: {}", first.join(", "));
     let claim = claim_b(b.nu);
     if k < 1 {
@@ -593,7 +604,8 @@ pub(super) fn verdict_d(cfg: &Config, groups: &[Group], note: &str) -> Verdict {
             n,
         );
     }
-    let runs: Vec<Vec<Vec<f64>>> = vec![pooled_patterns(groups, 0.42), pooled_patterns(groups, 0.63)];
+    let runs: Vec<Vec<Vec<f64>>> =
+        vec![pooled_patterns(groups, 0.42), pooled_patterns(groups, 0.63)];
     for (nu, r) in [0.42, 0.63].iter().zip(&runs) {
         if r.len() < MIN_RUNS {
             return Verdict::not_computable(
@@ -709,13 +721,20 @@ fn too_few(sets: &[(&Group, &[(String, f64)])], budget: f64) -> Option<String> {
     Some(why)
 }
 
+/// The verdicts of `groups` (same order as the report's table: (a), (b), (c) per ν, then
+/// (d)) over their valid runs, computed as the report does but writing nothing.
+pub fn verdicts_of(cfg: &Config, groups: &[Group]) -> Vec<Verdict> {
+    all_verdicts(cfg, groups, &mut String::new(), None, "")
+}
+
 /// The verdicts of `groups` (same order as the main table), over their valid runs (largest
-/// overlap within `cfg.overlap_budget`); `md` receives verdict (b)'s tables.
+/// overlap within `cfg.overlap_budget`); `md` receives verdict (b)'s tables, `curves_dir` (if
+/// any) their CSV files.
 pub(super) fn all_verdicts(
     cfg: &Config,
     groups: &[Group],
     md: &mut String,
-    curves_dir: &Path,
+    curves_dir: Option<&Path>,
     suffix: &str,
 ) -> Vec<Verdict> {
     let budget = cfg.overlap_budget;
@@ -744,12 +763,19 @@ pub(super) fn all_verdicts(
                 md,
                 "### Distance of each period to the periodic pattern, nu = {nu}\n\nnot computable: {why}\n"
             );
-            let _ = write_atomic(
-                &curves_dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(nu))),
-                b"prep,component,period,rel_distance,excess,excess_se\n",
-            );
+            if let Some(dir) = curves_dir {
+                let _ = write_atomic(
+                    &dir.join(format!("transient_nu{}{suffix}.csv", fmt_nu(nu))),
+                    b"prep,component,period,rel_distance,excess,excess_se\n",
+                );
+            }
             for claim in [claim_a(nu), claim_b(nu), claim_c(nu)] {
-                v.push(Verdict::not_computable(claim, String::new(), why.clone(), n));
+                v.push(Verdict::not_computable(
+                    claim,
+                    String::new(),
+                    why.clone(),
+                    n,
+                ));
             }
         } else {
             v.push(verdict_a(&vb, &vd, n).noted(&note));
