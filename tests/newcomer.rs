@@ -551,11 +551,25 @@ fn the_readme_commands_run_from_outside_the_checkout() {
         ran >= 2,
         "the main job and the job-set writer run: {cmds:?}"
     );
-    // The main job's report, with a verdict computed (its runs are valid).
+    // The main job's report: both volume fractions run, so every claim, (d) included, has a
+    // statistic and a verdict (holds, does not hold, or not resolved with the runs needed).
     let md = std::fs::read_to_string(dir.join("out/quick/summary.md")).unwrap();
-    assert!(
-        md.contains("**holds**") || md.contains("**does not hold**"),
-        "{md}"
-    );
+    let rows: Vec<&str> = md
+        .split("| claim | statistic | numerical error | verdict |")
+        .nth(1)
+        .expect("verdict table")
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert_eq!(rows.len(), 7, "(a)-(c) at two nu and (d): {md}");
+    for r in &rows {
+        assert!(
+            r.ends_with("| **holds** |")
+                || r.ends_with("| **does not hold** |")
+                || r.contains("| **not resolved at N = 100, R = "),
+            "{r}"
+        );
+    }
     assert!(dir.join("jobs/paper/submit.sh").is_file());
 }

@@ -373,6 +373,8 @@ fn job_sets_on_a_one_node_slurm_equal_the_single_machine_runs() {
         "experiment",
         "--preset",
         "quick",
+        "--nu",
+        "0.42",
         "--n",
         "60",
         "--repetitions",

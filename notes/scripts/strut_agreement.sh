@@ -11,7 +11,7 @@ set -eu
 OUT=$1
 K=${2:-kneader}
 HERE=$(cd "$(dirname "$0")" && pwd)
-"$K" experiment --preset quick --radius-spread 0 --wall-yield 0 --solver newton --runs 0 --threads 1 --quiet --out "$OUT/M" || true
+"$K" experiment --preset quick --nu 0.42 --repetitions 3 --periods 3 --radius-spread 0 --wall-yield 0 --solver newton --runs 0 --threads 1 --quiet --out "$OUT/M" || true
 "$K" record --init "$OUT/M/runs/ballistic-nu0.42-r000/compacted" --skip 1670 --steps 20 --every 1 \
     --solver newton --out "$OUT/rec"
 for s in 1680 1687 1689; do

@@ -13,7 +13,7 @@ set -eu
 OUT=$1
 K=${2:-kneader}
 HERE=$(cd "$(dirname "$0")" && pwd)
-"$K" experiment --preset quick --radius-spread 0 --repetitions 10 --runs 4 --wall-yield 30 \
+"$K" experiment --preset quick --nu 0.42 --periods 3 --radius-spread 0 --repetitions 10 --runs 4 --wall-yield 30 \
     --threads 1 --quiet --out "$OUT/M" || true
 "$K" record --init "$OUT/M/runs/ballistic-nu0.42-r004/compacted" --skip 1236 --steps 8 --every 2 \
     --wall-yield 30 --out "$OUT/rec"

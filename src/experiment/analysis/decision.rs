@@ -446,7 +446,7 @@ mod tests {
         assert_eq!((q, n), (-1.0, 1));
         // Jackknife of the mean is the usual SE s/√n.
         let runs = vec![vec![1.0], vec![2.0], vec![4.0]];
-        let se = jackknife(&[runs.clone()], |g| {
+        let se = jackknife(std::slice::from_ref(&runs), |g| {
             g[0].iter().map(|r| r[0]).sum::<f64>() / g[0].len() as f64
         });
         let (_, se0) = super::super::mean_se(&[1.0, 2.0, 4.0]);
