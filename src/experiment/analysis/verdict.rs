@@ -7,8 +7,9 @@
 //! jackknife standard error over runs, `ε` the numerical error (not measured yet: then the
 //! decision rests on `k·SE` alone and the report says so) and the effect `e` the distance of the
 //! statistic to the margin, a claim is decided when `k·SE + ε < e`; otherwise
-//! `R_needed = ⌈R (k·SE/(e − ε))²⌉`, because the SE of a mean over independent runs falls as
-//! `1/√R`. Distances of curves are in units of the pattern's amplitude `a` (max − min of the
+//! `R_needed = ⌈R (k·SE/e')²⌉` runs per preparation would resolve it, `e'` the effect less the
+//! numerical error (`= e` while it is not measured), because the SE of a mean over independent
+//! runs falls as `1/√R` (at `R_needed` runs `k·SE` is `e'`). Distances of curves are in units of the pattern's amplitude `a` (max − min of the
 //! ensemble-mean pattern), the margin of sameness is δ = 10 % of it.
 //!
 //! - (a) *Same pattern for both preparations*: the mean squared difference of the two
@@ -38,7 +39,7 @@
 //! [`MIN_RUNS`] valid runs (the jackknife of a squared distance leaves one run out and needs two
 //! left), when no phase has a statistic, for (b) with one period after the transient (the
 //! pattern *is* that period), and for (d) when the preset does not run both ν. With two periods
-//! in the pattern (k = 2), periods 2 and 3 deviate from it by `±(c_2 − c_3)/2`: their statistics
+//! in the pattern (3 periods run), periods 2 and 3 deviate from it by `±(c_2 − c_3)/2`: their statistics
 //! are equal by construction; the table and the statistic say so.
 
 use super::decision::{
@@ -337,7 +338,7 @@ pub(super) fn verdict_b(
     );
     let _ = writeln!(
         md,
-        "D_p = RMS(c_p - pattern)/a, noise included; excess = the RMS deviation of period p from the pattern with the noise taken out (root of the mean squared deviation less its noise, in units of the pattern amplitude a, {K_SE} SE interval; notes: `src/experiment/analysis/decision.rs`); periods 2.. are tested against the margin {}, k = {k} periods in the pattern{}\n",
+        "D_p = RMS(c_p - pattern)/a, noise included; excess = the RMS deviation of period p from the pattern with the noise taken out (root of the mean squared deviation less its noise, in units of the pattern amplitude a, {K_SE} SE interval; notes: `src/experiment/analysis/decision.rs`); periods 2.. are tested against the margin {}; {k} periods in the pattern{}\n",
         pct(SAME_MARGIN),
         match k {
             1 =>
