@@ -17,8 +17,9 @@ use std::path::PathBuf;
 /// Arguments of `kneader experiment`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Preset: tiny (smoke test of the machinery, seconds), quick (N = 100, nu = 0.42, 3 runs,
-    /// 3 periods, walls yielding at 30 F_c; about a minute on 2 cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
+    /// Preset: tiny (smoke test of the machinery, seconds), quick (the main job: N = 100, nu =
+    /// 0.42 and 0.63, 4 runs, 4 periods, walls yielding at 30 F_c; 345 s of CPU, about 3 minutes
+    /// on 2 idle cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
     /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
     /// I_c, dt and tol).
     #[arg(long, default_value = "quick")]
@@ -304,14 +305,20 @@ pub fn finish(cfg: &Config, dir: &std::path::Path) -> Result<()> {
 pub fn finish_with(cfg: &Config, dir: &std::path::Path, partial: bool) -> Result<()> {
     let verdicts = analysis::analyze_with(cfg, dir, partial)?;
     for v in verdicts {
-        let h = match v.holds {
-            Some(false) => "does NOT hold".into(),
+        // Capitals so that a refuted claim stands out in a scrolling terminal.
+        let h = match v.decision {
+            analysis::Decision::DoesNotHold => "does NOT hold".into(),
             _ => v.outcome(),
         };
-        if v.statistic.is_empty() {
-            eprintln!("  {} -> {h}", v.claim);
+        let num = if v.computed() {
+            format!("; numerical error: {}", v.numerical_error())
         } else {
-            eprintln!("  {} -> {h}: {}", v.claim, v.statistic);
+            String::new()
+        };
+        if v.statistic.is_empty() {
+            eprintln!("  {} -> {h}{num}", v.claim);
+        } else {
+            eprintln!("  {} -> {h}: {}{num}", v.claim, v.statistic);
         }
     }
     eprintln!(
