@@ -19,9 +19,9 @@ use std::path::PathBuf;
 pub struct Args {
     /// Preset: tiny (smoke test of the machinery, seconds), quick (the main job: N = 100, nu =
     /// 0.42 and 0.63, 4 runs, 4 periods, walls yielding at 30 F_c; 345 s of CPU, about 3 minutes
-    /// on 2 idle cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
-    /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
-    /// I_c, dt and tol).
+    /// on 2 idle cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods, walls
+    /// yielding at 30 F_c; about 27 CPU hours, accumulated run by run in notes/paper, see
+    /// notes/paper-preset.md), limit (quasi-static plateau study over I_c, dt and tol).
     #[arg(long, default_value = "quick")]
     pub preset: String,
     /// Output directory (created; an existing one with the same settings is resumed, one that

@@ -32,7 +32,8 @@ pub enum Preset {
     /// them within it. At ν = 0.63 rigid walls keep every run valid too, and one wall setting
     /// serves both ν.
     Quick,
-    /// The paper's statistics: N = 1000, ν = 0.42 and 0.63, 20 runs, 10 periods.
+    /// The paper's statistics: N = 1000, ν = 0.42 and 0.63, 20 runs, 10 periods, walls yielding
+    /// at 30 F_c.
     Paper,
     /// The quasi-static limit study ([`limit`]): its base configuration (the quick preset at
     /// N = 60), varied by the study.
@@ -146,8 +147,12 @@ fn legacy_cohesion_rule() -> String {
         .into()
 }
 
-/// Yield force of the quick preset's walls (units F_c; see [`Preset::Quick`]).
-pub const QUICK_WALL_YIELD: f64 = 30.0;
+/// Yield force of the quick and paper presets' walls (units F_c per contact). With rigid walls,
+/// 2 of the old quick preset's 3 ballistic runs left disc overlaps above the budget (issue 39).
+/// A yielding wall changes a run only where a wall contact carries more than this, a strut: the
+/// first paper run (N = 1000) peaked at 9.9 F_c, so its walls never gave way
+/// (`notes/paper-preset.md`).
+pub const PRESET_WALL_YIELD: f64 = 30.0;
 /// Runs per preparation and ν of the quick preset: the jackknife of the verdicts needs 3
 /// ([`crate::experiment::analysis::MIN_RUNS`]), one more leaves room for an invalid run; more
 /// would not fit the main job's 5 minutes on 2 cores.
@@ -193,10 +198,13 @@ impl Config {
                 ..base(30, vec![0.42], 2, 2)
             },
             Preset::Quick => Config {
-                wall_yield: QUICK_WALL_YIELD,
+                wall_yield: PRESET_WALL_YIELD,
                 ..base(100, vec![0.42, 0.63], QUICK_RUNS, QUICK_PERIODS)
             },
-            Preset::Paper => base(1000, vec![0.42, 0.63], 20, 10),
+            Preset::Paper => Config {
+                wall_yield: PRESET_WALL_YIELD,
+                ..base(1000, vec![0.42, 0.63], 20, 10)
+            },
             Preset::Limit => base(60, vec![0.42], 3, 3),
         }
     }
