@@ -18,7 +18,7 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Preset: tiny (smoke test of the machinery, seconds), quick (the main job: N = 100, nu =
-    /// 0.42 and 0.63, 4 runs, 4 periods, walls yielding at 30 F_c; 345 s of CPU, about 3 minutes
+    /// 0.42 and 0.63, 4 runs, 4 periods, walls yielding at 30 F_c; about 340 s of CPU, 3 minutes
     /// on 2 idle cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods;
     /// about 9 h on 2 cores, see notes/kneading.md), limit (quasi-static plateau study over
     /// I_c, dt and tol).
