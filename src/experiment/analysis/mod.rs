@@ -29,7 +29,7 @@ mod verdict;
 pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of};
 pub use group::{Group, RunData};
 pub use load::{load, load_with, read_series_text};
-pub use report::{analyze, analyze_with};
+pub use report::{analyze, analyze_with, paper_records_dir, write_paper_quote};
 pub use stats::{mean_se, smooth};
 pub use verdict::{MIN_RUNS, Verdict, verdicts_of};
 

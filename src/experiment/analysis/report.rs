@@ -107,6 +107,9 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         );
     }
     let _ = writeln!(md);
+    if cfg.preset == crate::experiment::Preset::Quick {
+        write_paper_quote(&mut md, &paper_records_dir());
+    }
     write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir)?;
     write_numbers(&mut md, cfg, &groups)?;
     let _ = writeln!(md, "## Files\n");
@@ -173,6 +176,64 @@ fn write_validity(md: &mut String, cfg: &Config, groups: &[Group]) {
                 list.join(", ")
             }
         );
+    }
+    let _ = writeln!(md);
+}
+
+/// Where the paper preset's run records are committed: `notes/paper` of the checkout this
+/// binary was built from (`notes/paper-preset.md`).
+pub fn paper_records_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("notes")
+        .join("paper")
+}
+
+/// The quick preset's comparison with the paper preset: the verdict table of the committed
+/// paper-preset report in `dir`, quoted as it is, or why there is none yet.
+pub fn write_paper_quote(md: &mut String, dir: &Path) {
+    let _ = writeln!(
+        md,
+        "## The paper preset, for comparison
+"
+    );
+    let runs = std::fs::read_dir(dir.join("runs"))
+        .map(|it| {
+            it.filter_map(|e| e.ok())
+                .filter(|e| e.path().join("run.toml").is_file())
+                .count()
+        })
+        .unwrap_or(0);
+    let Ok(summary) = std::fs::read_to_string(dir.join("summary.md")) else {
+        let _ = writeln!(
+            md,
+            "No report of the paper preset (N = 1000, 20 runs per preparation and nu, 10 periods) is committed yet: {runs} of its 80 runs are in `{}` (a report needs one run of each preparation and nu; `notes/paper-preset.md`).\n",
+            dir.display()
+        );
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "From the committed paper-preset report `{}` ({runs} of 80 runs; rebuilt with `kneader aggregate {} --partial`):\n",
+        dir.join("summary.md").display(),
+        dir.display()
+    );
+    for line in summary
+        .lines()
+        .filter(|l| l.starts_with("- **Partial report"))
+    {
+        let _ = writeln!(md, "{line}");
+    }
+    let mut table = summary
+        .lines()
+        .skip_while(|l| !l.starts_with("| claim | statistic |"))
+        .take_while(|l| l.starts_with('|'))
+        .peekable();
+    if table.peek().is_none() {
+        let _ = writeln!(md, "(its summary has no verdict table)");
+    }
+    let _ = writeln!(md);
+    for line in table {
+        let _ = writeln!(md, "{line}");
     }
     let _ = writeln!(md);
 }
@@ -476,4 +537,42 @@ fn write_timing(cfg: &Config, dir: &Path, groups: &[Group]) -> Result<()> {
     );
     write_atomic(&dir.join("timing.md"), md.as_bytes())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::write_paper_quote;
+
+    #[test]
+    fn the_paper_quote_copies_the_committed_verdicts_or_says_why_there_are_none() {
+        let d = std::env::temp_dir().join(format!("kneader-paper-quote-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(d.join("runs/ballistic-nu0.42-r000")).unwrap();
+        std::fs::write(d.join("runs/ballistic-nu0.42-r000/run.toml"), "id = 1").unwrap();
+        std::fs::create_dir_all(d.join("runs/.dla-nu0.42-r000.partial")).unwrap();
+        let mut md = String::new();
+        write_paper_quote(&mut md, &d);
+        assert!(
+            md.contains("No report of the paper preset") && md.contains("1 of its 80 runs"),
+            "{md}"
+        );
+        std::fs::write(
+            d.join("summary.md"),
+            "# x\n\n- **Partial report: 4 of 80 runs finished** (...)\n\n| claim | statistic | numerical error | verdict |\n|---|---|---|---|\n| (a) nu = 0.42 | d = 1 | not measured | **holds** |\n\n## Next\n| other | table |\n",
+        )
+        .unwrap();
+        let mut md = String::new();
+        write_paper_quote(&mut md, &d);
+        assert!(
+            md.contains("- **Partial report: 4 of 80 runs finished**"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| (a) nu = 0.42 | d = 1 | not measured | **holds** |"),
+            "{md}"
+        );
+        assert!(!md.contains("| other | table |"), "{md}");
+        assert!(md.contains("(1 of 80 runs;"), "{md}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }
