@@ -290,6 +290,19 @@ fn pattern(amp: f64, late: bool) -> Vec<f64> {
 /// A group of `runs` runs whose σ_x is `p(phase) + s·noise` and σ_y its half-period shift (plus
 /// its own noise), over [`PERIODS`] periods, unsmoothed.
 fn group(nu: f64, prep: Prep, p: &[f64], s: f64, runs: usize, case: u64) -> Group {
+    group_biased(nu, prep, p, s, runs, case, 0.0)
+}
+
+/// [`group`] with `bias` added to every σ_x sample (a planted numerical error).
+fn group_biased(
+    nu: f64,
+    prep: Prep,
+    p: &[f64],
+    s: f64,
+    runs: usize,
+    case: u64,
+    bias: f64,
+) -> Group {
     let mut csv = COLUMNS.join(",") + "\n";
     let mut row: Vec<String> = COLUMNS.iter().map(|_| "0".to_string()).collect();
     row[COLUMNS.iter().position(|&c| c == "status").unwrap()] = "converged".into();
@@ -301,7 +314,7 @@ fn group(nu: f64, prep: Prep, p: &[f64], s: f64, runs: usize, case: u64) -> Grou
                 .map(|i| {
                     let m = i % M;
                     let mut x = template.clone();
-                    x.sigma_x = p[m] + s * noise(case, r, i, 0);
+                    x.sigma_x = p[m] + s * noise(case, r, i, 0) + bias;
                     x.sigma_y = p[(m + M / 2) % M] + s * noise(case, r, i, 1);
                     x
                 })
@@ -478,4 +491,114 @@ fn an_unresolved_effect_gives_the_runs_that_would_resolve_it() {
     // few runs' slack on either side only in the number, not in the kind of answer).
     let v = verdicts([&p, &p, &p, &p], s, needed as usize + 2, case);
     assert_eq!(verdict(&v, "(a) nu = 0.42").outcome(), "holds");
+}
+
+// ---- The numerical error (`kneader numerics`) on constructed pairs ----
+
+/// The four groups with noise `s`, the ballistic runs at 0.42 shifted by `bias` in σ_x.
+fn planted(s: f64, bias: f64) -> Vec<Group> {
+    let p = pattern(1.0, false);
+    [
+        (0.42, Prep::Ballistic, bias),
+        (0.42, Prep::Dla, 0.0),
+        (0.63, Prep::Ballistic, 0.0),
+        (0.63, Prep::Dla, 0.0),
+    ]
+    .into_iter()
+    .enumerate()
+    .map(|(k, (nu, prep, b))| group_biased(nu, prep, &p, s, 4, 70 + k as u64, b))
+    .collect()
+}
+
+#[test]
+fn numerics_measures_a_planted_bias_and_the_verdicts_use_it() {
+    use kneader::experiment::analysis::{Decision, NumericalErrors, errors_between, verdicts_with};
+    let cfg = Config {
+        n: 100,
+        nus: vec![0.42, 0.63],
+        ..Config::preset(Preset::Quick)
+    };
+    // Noise-free runs: every run is the pattern, so the change of each compared curve is the
+    // planted bias exactly and its standard error is zero.
+    let (base, refg) = (planted(0.0, 0.0), planted(0.0, 0.18));
+    let (e, table) = errors_between(&cfg, &base, &refg, "planted").unwrap();
+    assert!(table.contains("| 0.42 | ballistic | 1 | 4 |"), "{table}");
+    let a = 0.9; // amplitude of the pattern (its largest phase value, 0.9; the smallest 0)
+    let e42 = e.at(0.42).unwrap();
+    let e63 = e.at(0.63).unwrap();
+    // (a): the σ_x half of the concatenated curve moves by 0.18: RMS 0.18/sqrt(2).
+    assert!(
+        (e42.a.unwrap() - 0.18 / 2f64.sqrt() / a).abs() < 1e-12,
+        "{e:?}"
+    );
+    // (c): sigma_y(m) - sigma_x(m + M/2) moves by -0.18 at every phase.
+    assert!((e42.c.unwrap() - 0.18 / a).abs() < 1e-12, "{e:?}");
+    // (b): a constant bias leaves every period's deviation from the pattern unchanged.
+    assert!(e42.b.unwrap() < 1e-12, "{e:?}");
+    for x in [e63.a, e63.b, e63.c] {
+        assert_eq!(x, Some(0.0), "{e:?}");
+    }
+    // (d): a constant shift changes neither an amplitude nor a shape.
+    assert!(
+        e.d_amplitude.unwrap() < 1e-12 && e.d_shape.unwrap() < 1e-6,
+        "{e:?}"
+    );
+    assert_eq!(e.pairs, 4);
+    // Two references add.
+    let two = NumericalErrors::sum(&[e.clone(), e.clone()]);
+    assert!((two.at(0.42).unwrap().c.unwrap() - 2.0 * 0.18 / a).abs() < 1e-12);
+    // The verdicts: (c) at 0.42 is exact in the base (distance 0), but its numerical error
+    // (20 % of the amplitude) exceeds the 10 % margin: more runs cannot resolve it.
+    let v = verdicts_with(&cfg, &base, &e);
+    let c = verdict(&v, "(c) nu = 0.42");
+    assert_eq!(c.numerical, e42.c);
+    assert_eq!(
+        c.decision,
+        Decision::NotResolved {
+            runs: 4,
+            runs_needed: None
+        },
+        "{c:?}"
+    );
+    assert!(
+        c.outcome().contains("more runs cannot resolve it"),
+        "{}",
+        c.outcome()
+    );
+    // Without the error the same exact statistic holds.
+    let c0 = verdict(&verdicts_of(&cfg, &base), "(c) nu = 0.42").clone();
+    assert_eq!(c0.decision, Decision::Holds, "{c0:?}");
+    assert_eq!(c0.numerical_error(), "not measured");
+    // At 0.63 the measured error is zero: the verdict is the one without it.
+    let c63 = verdict(&v, "(c) nu = 0.63");
+    assert_eq!(c63.numerical_error(), "0.0 % of the amplitude");
+    assert_eq!(c63.decision, Decision::Holds);
+}
+
+#[test]
+fn numerics_refuses_pairs_that_do_not_share_a_compacted_state() {
+    use kneader::experiment::analysis::errors_between;
+    let cfg = Config {
+        n: 100,
+        nus: vec![0.42, 0.63],
+        ..Config::preset(Preset::Quick)
+    };
+    let base = planted(0.01, 0.0);
+    let mut refg = planted(0.01, 0.0);
+    let extra = refg[1].runs[2].rows[0].clone();
+    refg[1].runs[2].compaction.push(extra);
+    let err = errors_between(&cfg, &base, &refg, "x")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("run dla-r2: the reference's compaction differs"),
+        "{err}"
+    );
+    // Identical runs: every error is zero (the same bits give the same curves).
+    let (e, _) = errors_between(&cfg, &base, &planted(0.01, 0.0), "same").unwrap();
+    for c in &e.nu {
+        for x in [c.a, c.b, c.c] {
+            assert_eq!(x, Some(0.0), "{e:?}");
+        }
+    }
 }

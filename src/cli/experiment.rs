@@ -55,6 +55,20 @@ pub struct Args {
     /// Override: solver tolerance (dimensionless).
     #[arg(long, allow_negative_numbers = true)]
     pub tol: Option<f64>,
+    /// Knead with another time step than the preparation and compaction (units 1/|eps_dot|;
+    /// default: --dt): a numerical-error reference, kneading the same compacted states as the
+    /// experiment without it (compare them with `kneader numerics`). The sample blocks keep
+    /// their duration, so every * dt / knead-dt must be a whole number.
+    #[arg(long, allow_negative_numbers = true)]
+    pub knead_dt: Option<f64>,
+    /// Knead with another solver than the compaction (a registry name or variant; default:
+    /// --solver): a numerical-error reference, e.g. nsgs-f3-c10-p0.003 at a tighter --knead-tol.
+    #[arg(long)]
+    pub knead_solver: Option<String>,
+    /// Knead at another solver tolerance than the compaction (dimensionless; default: --tol): a
+    /// numerical-error reference, e.g. tol / 100.
+    #[arg(long, allow_negative_numbers = true)]
+    pub knead_tol: Option<f64>,
     /// Override: rate number I_c (dimensionless).
     #[arg(long, allow_negative_numbers = true, conflicts_with = "cohesion")]
     pub ic: Option<f64>,
@@ -142,6 +156,9 @@ pub fn config(a: &Args) -> Result<Config> {
     if preset == Preset::Limit {
         let refused = [
             ("--dt", a.dt.is_some()),
+            ("--knead-dt", a.knead_dt.is_some()),
+            ("--knead-solver", a.knead_solver.is_some()),
+            ("--knead-tol", a.knead_tol.is_some()),
             ("--tol", a.tol.is_some()),
             ("--ic", a.ic.is_some()),
             ("--cohesion", a.cohesion.is_some()),
@@ -188,6 +205,15 @@ pub fn config(a: &Args) -> Result<Config> {
     }
     if let Some(t) = a.tol {
         c.tol = t;
+    }
+    if let Some(dt) = a.knead_dt {
+        c.knead_dt = Some(dt);
+    }
+    if let Some(name) = &a.knead_solver {
+        c.knead_solver = name.trim().to_string();
+    }
+    if let Some(t) = a.knead_tol {
+        c.knead_tol = Some(t);
     }
     if let Some(ic) = a.ic {
         c.ic = ic;
@@ -247,7 +273,7 @@ pub fn run(a: Args) -> Result<()> {
     if cfg.preset != Preset::Limit {
         for &nu in &cfg.nus {
             let used = cfg.knead_settings(nu)?.dt();
-            if let Some(n) = crate::knead::run::dt_rounding(cfg.dt, used) {
+            if let Some(n) = crate::knead::run::dt_rounding(cfg.knead_dt_requested(), used) {
                 eprintln!("kneader experiment: nu = {nu}: {n}");
             }
         }

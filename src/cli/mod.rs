@@ -10,6 +10,7 @@ pub mod exit;
 pub mod experiment;
 pub mod hardcases;
 pub mod knead;
+pub mod numerics;
 pub mod prepare;
 pub mod record;
 pub mod run;
@@ -48,9 +49,11 @@ pub enum Command {
     /// Knead a prepared state at constant volume and write the stress time series.
     Knead(knead::Args),
     /// The kneading experiment: both preparations, R runs each, statistics, verdicts, figures.
-    Experiment(experiment::Args),
+    Experiment(Box<experiment::Args>),
     /// Merge folders computed separately (--runs subsets of an experiment, limit study or hard-case suite) and report.
     Aggregate(aggregate::Args),
+    /// The numerical error of an experiment's verdicts: its runs against references that knead the same compacted states with tighter numerics.
+    Numerics(numerics::Args),
     /// Run the numerical-stability suite (hard cases) with every solver; write hardcases.csv/.md.
     Hardcases(hardcases::Args),
     /// Run a scene or knead a prepared state and write every K-th step's problem to a directory.
@@ -87,9 +90,10 @@ pub fn main() -> anyhow::Result<()> {
         Command::Knead(a) => knead::run(a),
         Command::Experiment(a) => match a.slurm.slurm.clone() {
             Some(dir) => slurm::experiment(&a, &dir),
-            None => experiment::run(a),
+            None => experiment::run(*a),
         },
         Command::Aggregate(a) => aggregate::run(a),
+        Command::Numerics(a) => numerics::run(a),
         Command::Hardcases(a) => match a.slurm.slurm.clone() {
             Some(dir) => slurm::hardcases(&a, &dir),
             None => hardcases::run(a),

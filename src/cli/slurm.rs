@@ -126,6 +126,15 @@ fn experiment_args(c: &crate::experiment::Config, threads: usize) -> Vec<String>
     if c.wall_yield > 0.0 {
         v.extend(["--wall-yield".into(), num(c.wall_yield)]);
     }
+    if let Some(dt) = c.knead_dt {
+        v.extend(["--knead-dt".into(), num(dt)]);
+    }
+    if !c.knead_solver.is_empty() {
+        v.extend(["--knead-solver".into(), c.knead_solver.clone()]);
+    }
+    if let Some(t) = c.knead_tol {
+        v.extend(["--knead-tol".into(), num(t)]);
+    }
     v.extend(["--threads".into(), threads.to_string(), "--quiet".into()]);
     v
 }
@@ -141,7 +150,7 @@ fn parse_experiment(args: &[String]) -> Result<super::experiment::Args> {
     )
     .map_err(|e| anyhow::anyhow!("{}", e.to_string().lines().next().unwrap_or("")))?;
     match cli.command {
-        super::Command::Experiment(a) => Ok(a),
+        super::Command::Experiment(a) => Ok(*a),
         _ => bail!("not an experiment command"),
     }
 }

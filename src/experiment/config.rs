@@ -134,6 +134,18 @@ pub struct Config {
     /// none (and absent from the file then, as in experiments written before the field existed).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub guard_fallback: String,
+    /// Kneading time step when it differs from the compaction's `dt` (units 1/|ε̇|; absent: `dt`).
+    /// A numerical-error study kneads the *same* compacted states (prepared and compacted with
+    /// `dt`, `solver`, `tol`) with a finer step; the sample blocks keep their duration, so
+    /// `every · dt / knead_dt` must be a whole number of steps ([`Config::knead_every`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knead_dt: Option<f64>,
+    /// Kneading solver when it differs from the compaction's `solver` (absent: `solver`).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub knead_solver: String,
+    /// Kneading tolerance when it differs from the compaction's `tol` (absent: `tol`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knead_tol: Option<f64>,
 }
 
 fn is_zero_f64(x: &f64) -> bool {
@@ -188,6 +200,9 @@ impl Config {
             wall_stiffness: crate::knead::physics::DEFAULT_WALL_STIFFNESS,
             wall_yield: 0.0,
             guard_fallback: String::new(),
+            knead_dt: None,
+            knead_solver: String::new(),
+            knead_tol: None,
         };
         match preset {
             Preset::Tiny => Config {
@@ -245,6 +260,8 @@ impl Config {
         self.physics()
             .validate()
             .map_err(ExperimentError::Physics)?;
+        self.knead_solver_spec()?;
+        self.knead_every()?;
         for &nu in &self.nus {
             steps_per_period(self.signal(nu)?.period(), self.dt, self.every)
                 .map_err(ExperimentError::StepsPerPeriod)?;
@@ -266,7 +283,59 @@ impl Config {
     /// The solver spec: `solver` at `tol`, capped at `max_iter` (if > 0), with `focus` focus
     /// sweeps if it is NSGS.
     pub fn solver_spec(&self) -> Result<SolverSpec> {
-        let mut c = self.solver.clone().with_tol(self.tol);
+        self.spec_of(self.solver.clone(), self.tol)
+    }
+
+    /// The kneading solver spec: `knead_solver` (or `solver`) at `knead_tol` (or `tol`), with the
+    /// same cap and focus as [`Config::solver_spec`].
+    pub fn knead_solver_spec(&self) -> Result<SolverSpec> {
+        let solver = if self.knead_solver.is_empty() {
+            self.solver.clone()
+        } else {
+            self.knead_solver
+                .parse::<SolverSpec>()
+                .map_err(|e| ExperimentError::KneadSolver {
+                    name: self.knead_solver.clone(),
+                    reason: e.to_string(),
+                })?
+        };
+        self.spec_of(solver, self.knead_tol.unwrap_or(self.tol))
+    }
+
+    /// Whether the kneading differs from the compaction in step, solver or tolerance (a
+    /// numerical-error reference: `kneader numerics`).
+    pub fn kneads_differently(&self) -> bool {
+        self.knead_dt.is_some() || !self.knead_solver.is_empty() || self.knead_tol.is_some()
+    }
+
+    /// The kneading time step requested (`knead_dt`, or `dt`).
+    pub fn knead_dt_requested(&self) -> f64 {
+        self.knead_dt.unwrap_or(self.dt)
+    }
+
+    /// Steps per sample row of the kneading: `every`, scaled by `dt / knead_dt` so that a sample
+    /// block lasts as long as with `dt` (an error unless that is a whole number of steps).
+    pub fn knead_every(&self) -> Result<usize> {
+        let Some(kdt) = self.knead_dt else {
+            return Ok(self.every);
+        };
+        let ratio = self.dt / kdt;
+        let k = (self.every as f64 * ratio).round();
+        if !(kdt.is_finite() && kdt > 0.0 && kdt <= self.dt)
+            || k < 1.0
+            || (k - self.every as f64 * ratio).abs() > 1e-9 * k
+        {
+            return Err(ExperimentError::KneadDt {
+                knead_dt: kdt,
+                dt: self.dt,
+                every: self.every,
+            });
+        }
+        Ok(k as usize)
+    }
+
+    fn spec_of(&self, solver: SolverSpec, tol: f64) -> Result<SolverSpec> {
+        let mut c = solver.with_tol(tol);
         if self.max_iter > 0 {
             c = c.with_max_iter(self.max_iter);
         }
@@ -311,13 +380,14 @@ impl Config {
     /// Kneading settings for ν.
     pub fn knead_settings(&self, nu: f64) -> Result<KneadSettings> {
         let signal = self.signal(nu)?;
+        let every = self.knead_every()?;
         Ok(KneadSettings {
             signal,
             periods: self.periods,
-            steps_per_period: steps_per_period(signal.period(), self.dt, self.every)
+            steps_per_period: steps_per_period(signal.period(), self.knead_dt_requested(), every)
                 .map_err(ExperimentError::StepsPerPeriod)?,
-            every: self.every,
-            solver: self.solver_spec()?,
+            every,
+            solver: self.knead_solver_spec()?,
             physics: self.physics(),
             snapshot_periods: vec![1],
             guard: (self.guard_levels > 0).then_some(crate::knead::GuardSettings {

@@ -29,6 +29,29 @@ pub enum ExperimentError {
     /// A fallback without the guard.
     #[error("--guard-fallback needs the guard: --guard-levels must be at least 1")]
     FallbackWithoutGuard,
+    /// A numerical-error measurement that cannot be made (why).
+    #[error("kneader numerics: {0}")]
+    Numerics(String),
+    /// The kneading solver does not parse.
+    #[error("--knead-solver {name}: {reason}")]
+    KneadSolver {
+        /// The name given.
+        name: String,
+        /// Why it does not parse.
+        reason: String,
+    },
+    /// A kneading step that does not divide the sample block.
+    #[error(
+        "--knead-dt {knead_dt:e}: must be positive, at most dt = {dt:e}, and divide a sample block of {every} steps of dt into whole steps (every * dt / knead-dt an integer)"
+    )]
+    KneadDt {
+        /// Kneading step requested.
+        knead_dt: f64,
+        /// Compaction step.
+        dt: f64,
+        /// Steps of dt per sample row.
+        every: usize,
+    },
     // ---- the configuration ([`super::Config`]) ----
     /// Fewer than 2 discs.
     #[error("n = {n} discs: need at least 2")]

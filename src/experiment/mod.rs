@@ -98,6 +98,15 @@ pub fn compute_runs_with(
         cfg.dt,
         cfg.tol
     );
+    if cfg.kneads_differently() {
+        eprintln!(
+            "kneader experiment: kneading with other numerics than the compaction (a numerical-error reference): dt = {:e}, solver {}, tol = {:e}",
+            cfg.knead_dt_requested(),
+            cfg.knead_solver_spec()
+                .map_or_else(|e| e.to_string(), |s| s.label()),
+            cfg.knead_tol.unwrap_or(cfg.tol)
+        );
+    }
     let jobs = Jobs {
         list: &list,
         range,

@@ -60,9 +60,11 @@ pub(super) fn prepare_run(
             Prep::Dla => Compaction::Biaxial,
         },
         nu: spec.nu,
+        // The compaction's own step and solver: a numerical-error reference kneads with others
+        // (`knead_dt`, `knead_solver`, `knead_tol`) from the same compacted state.
         dt: cfg.dt,
         every: cfg.every,
-        solver: settings.solver.clone(),
+        solver: cfg.solver_spec()?,
         physics,
         period: settings.signal.period(),
     };

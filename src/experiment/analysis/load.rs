@@ -47,8 +47,8 @@ pub fn load_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Group>> 
         let settings = cfg.knead_settings(nu)?;
         let period = settings.signal.period();
         let h = settings.dt();
-        let block = cfg.every as f64 * h;
-        let m = settings.steps_per_period / cfg.every;
+        let block = settings.every as f64 * h;
+        let m = settings.steps_per_period / settings.every;
         for prep in Prep::ALL {
             let mut runs = Vec::new();
             for spec in specs.iter().filter(|s| s.nu == nu && s.prep == prep) {

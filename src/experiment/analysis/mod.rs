@@ -14,6 +14,8 @@
 //!   margin, read as holds / does not hold / not resolved with the runs that would resolve it
 //!   ([`Test`], [`Decision`], [`K_SE`], [`SAME_MARGIN`]);
 //! - `verdict.rs`: the verdicts on the paper's claims (a)–(d) ([`Verdict`], [`MIN_RUNS`]);
+//! - `numerics.rs`: the numerical error of the verdicts, measured on paired ensembles
+//!   against tighter numerics ([`measure`], `kneader numerics`);
 //! - `curves.rs`, `figures.rs`: `curves/*.csv` and `figures/*`;
 //! - `report.rs`: `summary.md`, `timing.md` and [`analyze`], which writes them all.
 
@@ -22,6 +24,7 @@ mod decision;
 mod figures;
 mod group;
 mod load;
+mod numerics;
 mod report;
 mod stats;
 mod verdict;
@@ -29,9 +32,12 @@ mod verdict;
 pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of};
 pub use group::{Group, RunData};
 pub use load::{load, load_with, read_series_text};
+pub use numerics::{
+    ClaimErrors, NUMERICS_FILE, NumericalErrors, NumericsFile, errors_between, measure,
+};
 pub use report::{analyze, analyze_with, paper_records_dir, write_paper_quote};
 pub use stats::{mean_se, smooth};
-pub use verdict::{MIN_RUNS, Verdict, verdicts_of};
+pub use verdict::{MIN_RUNS, Verdict, verdicts_of, verdicts_with};
 
 /// ν as written in file names and tags (two decimals).
 fn fmt_nu(nu: f64) -> String {

@@ -85,12 +85,25 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         margin = 100.0 * crate::experiment::analysis::SAME_MARGIN,
         k = crate::experiment::analysis::K_SE,
     );
-    let verdicts = all_verdicts(cfg, &groups, &mut md, Some(&curves_dir), "");
-    if verdicts.iter().all(|v| v.numerical.is_none()) {
-        let _ = writeln!(
-            md,
-            "Numerical error: not measured for any verdict (the change of the statistics under a tighter tolerance and a finer time step, on paired ensembles, is not part of this run): the decisions below rest on the statistical error alone.\n"
-        );
+    let numerics = super::numerics::find(cfg, dir)?;
+    let eps = numerics.as_ref().map(|(e, _)| e);
+    let verdicts = all_verdicts(cfg, &groups, &mut md, Some(&curves_dir), "", eps);
+    match &numerics {
+        Some((e, path)) => {
+            let _ = writeln!(
+                md,
+                "Numerical error: measured by `kneader numerics` on {} paired runs per preparation ({}; details in the `numerics.md` beside `{path}`): the bound, at {} SE, on how far the compared curves move when the same compacted states are kneaded with tighter numerics, summed over the references; it is added to the statistical error of every test.\n",
+                e.pairs,
+                e.source,
+                crate::experiment::analysis::K_SE,
+            );
+        }
+        None => {
+            let _ = writeln!(
+                md,
+                "Numerical error: not measured for any verdict (the change of the statistics under a tighter tolerance and a finer time step, on paired ensembles, is not part of this run; `kneader numerics` measures it): the decisions below rest on the statistical error alone.\n"
+            );
+        }
     }
     let _ = writeln!(
         md,
@@ -110,7 +123,7 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
     if cfg.preset == crate::experiment::Preset::Quick {
         write_paper_quote(&mut md, &paper_records_dir());
     }
-    write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir)?;
+    write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir, eps)?;
     write_numbers(&mut md, cfg, &groups)?;
     let _ = writeln!(md, "## Files\n");
     let _ = writeln!(
@@ -276,6 +289,7 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
         cfg.ic,
         crate::knead::physics::cohesion_of_ic(cfg.ic)
     );
+    let every = cfg.knead_every().unwrap_or(cfg.every);
     for g in groups.iter().filter(|g| g.prep == Prep::Ballistic) {
         let _ = writeln!(
             md,
@@ -284,12 +298,14 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
             cfg.amplitude(g.nu).unwrap_or(f64::NAN),
             cfg.strain,
             g.period,
-            g.m * cfg.every,
-            g.block / cfg.every as f64,
+            g.m * every,
+            g.block / every as f64,
             g.m,
-            cfg.every
+            every
         );
-        if let Some(n) = crate::knead::run::dt_rounding(cfg.dt, g.block / cfg.every as f64) {
+        if let Some(n) =
+            crate::knead::run::dt_rounding(cfg.knead_dt_requested(), g.block / every as f64)
+        {
             let _ = writeln!(md, "  - {n}");
         }
     }
@@ -298,6 +314,16 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
         "- solver {} tol {:e} (max-norm exact-law residual), seed {}",
         cfg.solver, cfg.tol, cfg.seed
     );
+    if cfg.kneads_differently() {
+        let _ = writeln!(
+            md,
+            "- kneaded with other numerics than the compaction (a numerical-error reference, `kneader numerics`): dt {:e}, solver {} (every {} steps a sample)",
+            cfg.knead_dt_requested(),
+            cfg.knead_solver_spec()
+                .map_or_else(|e| e.to_string(), |s| s.label()),
+            every
+        );
+    }
     if cfg.wall_yield > 0.0 {
         let dent = groups
             .iter()
@@ -339,6 +365,7 @@ fn write_struts(
     groups: &[Group],
     all: &[Verdict],
     curves_dir: &Path,
+    eps: Option<&super::numerics::NumericalErrors>,
 ) -> Result<()> {
     let _ = writeln!(
         md,
@@ -350,7 +377,7 @@ fn write_struts(
         "A strut step is a step where the largest wall-contact force, averaged over the last {} time units ({} steps), is above {} F_c, i.e. a membrane indentation (wall stiffness {:e} F_c/r) above a tenth of the cohesive range that persists: its stress is set by the wall compliance, not by the rigid discs; an impact's one-step force spike does not count (notes/decisions/0003-strut-steps.md). Rule: the samples (blocks of {} steps) containing one are removed from the statistics below.
 ",
         crate::knead::strut::STRUT_WINDOW,
-        crate::knead::strut::window_steps(cfg.dt),
+        crate::knead::strut::window_steps(cfg.knead_dt_requested()),
         if cfg.wall_stiffness > 0.0 {
             format!(
                 "{:.3}",
@@ -362,7 +389,7 @@ fn write_struts(
             "(rigid walls: not detected)".into()
         },
         cfg.wall_stiffness,
-        cfg.every
+        cfg.knead_every().unwrap_or(cfg.every)
     );
     let _ = writeln!(
         md,
@@ -404,6 +431,7 @@ fn write_struts(
         &mut scratch,
         Some(curves_dir),
         "_without_struts",
+        eps,
     );
     let _ = writeln!(
         md,

@@ -47,6 +47,7 @@ use super::decision::{
 };
 use super::fmt_nu;
 use super::group::Group;
+use super::numerics::NumericalErrors;
 use super::stats::{resample, rms};
 use crate::experiment::{Config, Prep};
 use crate::output::write_atomic;
@@ -55,11 +56,6 @@ use std::path::Path;
 
 /// Fewest valid runs per preparation a verdict needs (module docs).
 pub const MIN_RUNS: usize = 3;
-
-/// The numerical error of the verdicts' statistics (units of the pattern amplitude): not
-/// measured yet (issue 37, item 1, measures it on paired ensembles). `None` is reported as
-/// "not measured", never as zero.
-const NUMERICAL_ERROR: Option<f64> = None;
 
 /// Result of a verdict.
 #[derive(Clone, Debug, PartialEq)]
@@ -84,8 +80,14 @@ impl Verdict {
             statistic,
             decision,
             n,
-            numerical: NUMERICAL_ERROR,
+            numerical: None,
         }
+    }
+
+    /// With the numerical error `eps` its tests were decided with.
+    fn with_numerical(mut self, eps: Option<f64>) -> Verdict {
+        self.numerical = eps;
+        self
     }
 
     fn not_computable(claim: String, statistic: String, why: String, n: usize) -> Verdict {
@@ -257,7 +259,7 @@ fn rel_msd_two(g: &[Vec<Vec<f64>>]) -> f64 {
     q / amplitude(&avg).powi(2)
 }
 
-pub(super) fn verdict_a(b: &Group, d: &Group, n: usize) -> Verdict {
+pub(super) fn verdict_a(b: &Group, d: &Group, n: usize, eps: Option<f64>) -> Verdict {
     let runs = vec![both_components(b), both_components(d)];
     let total = runs[0].first().map_or(0, |c| c.len());
     let claim = claim_a(b.nu);
@@ -289,7 +291,7 @@ pub(super) fn verdict_a(b: &Group, d: &Group, n: usize) -> Verdict {
         Claim::Same,
         b.runs.len().min(d.runs.len()),
     )
-    .with_numerical(NUMERICAL_ERROR);
+    .with_numerical(eps);
     Verdict::new(
         claim,
         format!(
@@ -301,6 +303,7 @@ pub(super) fn verdict_a(b: &Group, d: &Group, n: usize) -> Verdict {
         t.decide(),
         n,
     )
+    .with_numerical(eps)
 }
 
 /// Mean squared deviation of the runs' period curves `item[0]` from their patterns `item[1]`,
@@ -322,6 +325,7 @@ pub(super) fn verdict_b(
     curves_dir: Option<&Path>,
     suffix: &str,
     n: usize,
+    eps: Option<f64>,
 ) -> Verdict {
     let np = b.periods() as i64;
     // k: periods in the pattern (after the first).
@@ -375,7 +379,7 @@ pub(super) fn verdict_b(
                     let x = rel_msd_period(&runs);
                     let se = jackknife(&runs, rel_msd_period);
                     let t = Test::squared(x, se, SAME_MARGIN, Claim::Same, g.runs.len())
-                        .with_numerical(NUMERICAL_ERROR);
+                        .with_numerical(eps);
                     (rel, Some(t))
                 })
                 .collect();
@@ -481,6 +485,7 @@ pub(super) fn verdict_b(
         all_of(&decisions),
         n,
     )
+    .with_numerical(eps)
 }
 
 /// Mean squared `σ_y(m) − σ_x(m + M/2)` of the runs (`item = [σ_x, σ_y]` patterns) less its
@@ -498,7 +503,7 @@ fn rel_msd_shift(g: &[Runs]) -> f64 {
     msd_paired(&d).0 / amplitude(&Group::ensemble(&both).0).powi(2)
 }
 
-pub(super) fn verdict_c(gs: &[&Group], n: usize) -> Verdict {
+pub(super) fn verdict_c(gs: &[&Group], n: usize, eps: Option<f64>) -> Verdict {
     let mut parts = Vec::new();
     let mut decisions = Vec::new();
     let mut undefined = Vec::new();
@@ -530,7 +535,7 @@ pub(super) fn verdict_c(gs: &[&Group], n: usize) -> Verdict {
             Claim::Same,
             g.runs.len(),
         )
-        .with_numerical(NUMERICAL_ERROR);
+        .with_numerical(eps);
         parts.push(format!(
             "{}: {} over {used} phases{}",
             g.prep,
@@ -546,7 +551,7 @@ pub(super) fn verdict_c(gs: &[&Group], n: usize) -> Verdict {
         pct(SAME_MARGIN)
     );
     if undefined.is_empty() {
-        Verdict::new(claim, stat, all_of(&decisions), n)
+        Verdict::new(claim, stat, all_of(&decisions), n).with_numerical(eps)
     } else {
         Verdict::not_computable(claim, parts.join("; "), undefined.join("; "), n)
     }
@@ -593,7 +598,13 @@ fn shape_msd(g: &[Vec<Vec<f64>>]) -> f64 {
 }
 
 /// Verdict (d) over `groups` (valid runs only; `note` counts the runs left out).
-pub(super) fn verdict_d(cfg: &Config, groups: &[Group], note: &str) -> Verdict {
+pub(super) fn verdict_d(
+    cfg: &Config,
+    groups: &[Group],
+    note: &str,
+    eps: Option<&NumericalErrors>,
+) -> Verdict {
+    let (eps_amp, eps_shape) = eps.map_or((None, None), |e| (e.d_amplitude, e.d_shape));
     let claim = CLAIM_D.to_string();
     let n = cfg.n;
     let has = |nu: f64| cfg.nus.iter().any(|&x| (x - nu).abs() < 1e-9);
@@ -633,7 +644,7 @@ pub(super) fn verdict_d(cfg: &Config, groups: &[Group], note: &str) -> Verdict {
         Claim::Differ,
         per_prep,
     )
-    .with_numerical(NUMERICAL_ERROR);
+    .with_numerical(eps_amp);
     let shape = Test::squared(
         shape_msd(&runs),
         jackknife(&runs, shape_msd),
@@ -641,7 +652,7 @@ pub(super) fn verdict_d(cfg: &Config, groups: &[Group], note: &str) -> Verdict {
         Claim::Differ,
         per_prep,
     )
-    .with_numerical(NUMERICAL_ERROR);
+    .with_numerical(eps_shape);
     if !(amp.x.is_finite() && shape.x.is_finite()) {
         return Verdict::not_computable(
             claim,
@@ -668,6 +679,7 @@ pub(super) fn verdict_d(cfg: &Config, groups: &[Group], note: &str) -> Verdict {
         all_of(&[amp.decide(), shape.decide()]),
         n,
     )
+    .with_numerical(eps_amp.zip(eps_shape).map(|(a, b)| a.max(b)))
     .noted(note)
 }
 
@@ -725,7 +737,12 @@ fn too_few(sets: &[(&Group, &[(String, f64)])], budget: f64) -> Option<String> {
 /// The verdicts of `groups` (same order as the report's table: (a), (b), (c) per ν, then
 /// (d)) over their valid runs, computed as the report does but writing nothing.
 pub fn verdicts_of(cfg: &Config, groups: &[Group]) -> Vec<Verdict> {
-    all_verdicts(cfg, groups, &mut String::new(), None, "")
+    all_verdicts(cfg, groups, &mut String::new(), None, "", None)
+}
+
+/// [`verdicts_of`] with the numerical errors `eps` (`kneader numerics`).
+pub fn verdicts_with(cfg: &Config, groups: &[Group], eps: &NumericalErrors) -> Vec<Verdict> {
+    all_verdicts(cfg, groups, &mut String::new(), None, "", Some(eps))
 }
 
 /// The verdicts of `groups` (same order as the main table), over their valid runs (largest
@@ -737,6 +754,7 @@ pub(super) fn all_verdicts(
     md: &mut String,
     curves_dir: Option<&Path>,
     suffix: &str,
+    eps: Option<&NumericalErrors>,
 ) -> Vec<Verdict> {
     let budget = cfg.overlap_budget;
     let n = cfg.n;
@@ -779,13 +797,19 @@ pub(super) fn all_verdicts(
                 ));
             }
         } else {
-            v.push(verdict_a(&vb, &vd, n).noted(&note));
-            v.push(verdict_b(&vb, &vd, md, curves_dir, suffix, n).noted(&note));
-            v.push(verdict_c(&[&vb, &vd], n).noted(&note));
+            let e = eps.and_then(|e| e.at(nu));
+            let (ea, eb, ec) = (
+                e.and_then(|e| e.a),
+                e.and_then(|e| e.b),
+                e.and_then(|e| e.c),
+            );
+            v.push(verdict_a(&vb, &vd, n, ea).noted(&note));
+            v.push(verdict_b(&vb, &vd, md, curves_dir, suffix, n, eb).noted(&note));
+            v.push(verdict_c(&[&vb, &vd], n, ec).noted(&note));
         }
         valid_all.push(vb);
         valid_all.push(vd);
     }
-    v.push(verdict_d(cfg, &valid_all, &notes_all.join("; ")));
+    v.push(verdict_d(cfg, &valid_all, &notes_all.join("; "), eps));
     v
 }

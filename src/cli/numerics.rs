@@ -1,0 +1,66 @@
+//! `kneader numerics`: the numerical error of an experiment's verdicts, measured on paired
+//! ensembles ([`crate::experiment::analysis::measure`]): the base experiment against
+//! references that knead its compacted states with tighter numerics.
+//!
+//! ```text
+//! kneader experiment --preset quick --out BASE
+//! kneader experiment --preset quick --knead-solver nsgs-f3-c10-p0.003 --knead-tol 1e-6 --out TOL
+//! kneader experiment --preset quick --knead-dt 1e-4 --out DT
+//! kneader numerics BASE --reference TOL --reference DT
+//! ```
+
+use anyhow::{Result, bail};
+use std::path::PathBuf;
+
+/// Arguments of `kneader numerics`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The base experiment (finished): the production settings whose error is measured.
+    pub base: PathBuf,
+    /// A finished reference experiment: the base's settings with --knead-dt, --knead-solver or
+    /// --knead-tol tighter (repeat for several; their errors add).
+    #[arg(long = "reference", required = true)]
+    pub references: Vec<PathBuf>,
+    /// Where to write numerics.toml, numerics.md and figures/numerics_nu*.{svg,png} (default:
+    /// the base folder, whose summary.md is then rewritten with the errors).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Run `kneader numerics`.
+pub fn run(a: Args) -> Result<()> {
+    for d in std::iter::once(&a.base).chain(&a.references) {
+        if !d.join("experiment.toml").is_file() {
+            bail!(
+                "{}: not an experiment folder (no experiment.toml)",
+                d.display()
+            );
+        }
+    }
+    let out = a.out.clone().unwrap_or_else(|| a.base.clone());
+    let refs: Vec<&std::path::Path> = a.references.iter().map(|p| p.as_path()).collect();
+    let f = crate::experiment::analysis::measure(&a.base, &refs, &out)?;
+    let cfg = crate::experiment::Config::read(&a.base)?;
+    let verdicts = if out == a.base {
+        // The base's own report, rewritten with the errors.
+        crate::experiment::analysis::analyze(&cfg, &a.base)?
+    } else {
+        let groups = crate::experiment::analysis::load(&cfg, &a.base)?;
+        crate::experiment::analysis::verdicts_with(&cfg, &groups, &f.total)
+    };
+    println!(
+        "kneader numerics: {} ({} pairs per preparation) -> {}",
+        f.total.source,
+        f.total.pairs,
+        out.join("numerics.md").display()
+    );
+    for v in &verdicts {
+        println!(
+            "  {}: numerical error {}; {}",
+            v.claim,
+            v.numerical_error(),
+            v.outcome()
+        );
+    }
+    Ok(())
+}

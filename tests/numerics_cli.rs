@@ -1,0 +1,155 @@
+//! `kneader numerics` end to end on the tiny preset: references that knead the base's
+//! compacted states with a tighter tolerance and a finer step (`--knead-tol`, `--knead-dt`)
+//! pair with the base run by run; the measured errors enter the base's verdicts; a reference
+//! that changes anything else, or nothing, is a one-line error.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_kneader"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kneader-numerics-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run_ok(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "kneader {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn run_err(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "kneader {args:?} should fail");
+    let e = String::from_utf8_lossy(&out.stderr).trim().to_string();
+    assert_eq!(e.lines().count(), 1, "not one line: {e}");
+    assert!(e.starts_with("kneader: error: "), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// The tiny preset with 3 runs per preparation (the fewest the errors need). Its coarse steps
+/// overlap discs by up to about 2 r, so the overlap budget that makes a run valid is raised to
+/// 5 r: this tests the machinery, not the physics.
+fn tiny(out: &Path, extra: &[&str]) {
+    let mut v = vec![
+        "experiment",
+        "--preset",
+        "tiny",
+        "--repetitions",
+        "3",
+        "--overlap-budget",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    v.extend_from_slice(extra);
+    run_ok(&v);
+}
+
+#[test]
+fn references_pair_with_the_base_and_their_errors_enter_its_verdicts() {
+    let (base, tol, dt, seed) = (tmp("base"), tmp("tol"), tmp("dt"), tmp("seed"));
+    tiny(&base, &[]);
+    tiny(&tol, &["--knead-tol", "1e-4"]);
+    tiny(&dt, &["--knead-dt", "1e-3"]);
+    let before = std::fs::read_to_string(base.join("summary.md")).unwrap();
+    assert!(before.contains("Numerical error: not measured"), "{before}");
+    // The references compacted exactly as the base did: same compaction samples.
+    for d in [&tol, &dt] {
+        for id in ["ballistic-nu0.42-r000", "dla-nu0.42-r002"] {
+            let c =
+                |x: &Path| std::fs::read(x.join("runs").join(id).join("compaction.csv")).unwrap();
+            assert_eq!(c(&base), c(d), "{id} in {}", d.display());
+        }
+    }
+    let out = run_ok(&[
+        "numerics",
+        base.to_str().unwrap(),
+        "--reference",
+        tol.to_str().unwrap(),
+        "--reference",
+        dt.to_str().unwrap(),
+    ]);
+    assert!(out.contains("3 pairs per preparation"), "{out}");
+    let f = std::fs::read_to_string(base.join("numerics.toml")).unwrap();
+    let md = std::fs::read_to_string(base.join("numerics.md")).unwrap();
+    assert!(
+        md.contains("kneaded with nsgs-f3 at tol 1e-4, dt 2e-3"),
+        "{md}"
+    );
+    assert!(
+        md.contains("kneaded with nsgs-f3 at tol 1e-3, dt 1e-3"),
+        "{md}"
+    );
+    assert!(base.join("figures/numerics_nu0.42.png").is_file());
+    let file: kneader::experiment::analysis::NumericsFile = toml::from_str(&f).unwrap();
+    assert_eq!(file.reference.len(), 2);
+    let (t, r0, r1) = (
+        file.total.at(0.42).unwrap(),
+        file.reference[0].at(0.42).unwrap(),
+        file.reference[1].at(0.42).unwrap(),
+    );
+    // Chaotic runs under other numerics differ: each error is measured and positive, and the
+    // verdicts use their sum.
+    for (x, y, s) in [(r0.a, r1.a, t.a), (r0.c, r1.c, t.c)] {
+        let (x, y, s) = (x.unwrap(), y.unwrap(), s.unwrap());
+        assert!(x > 0.0 && y > 0.0, "{f}");
+        assert!((s - (x + y)).abs() <= 1e-12 * s, "{f}");
+    }
+    // The base's summary was rewritten with them.
+    let after = std::fs::read_to_string(base.join("summary.md")).unwrap();
+    assert!(
+        after.contains(
+            "Numerical error: measured by `kneader numerics` on 3 paired runs per preparation"
+        ),
+        "{after}"
+    );
+    let pct = format!("{:.1} % of the amplitude", 100.0 * t.c.unwrap());
+    assert!(after.contains(&pct), "{pct} not in {after}");
+    // A reference with another seed kneads other compacted states; one with the base's
+    // settings measures nothing.
+    tiny(&seed, &["--seed", "2", "--knead-tol", "1e-4"]);
+    let e = run_err(&[
+        "numerics",
+        base.to_str().unwrap(),
+        "--reference",
+        seed.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("more than the kneading's numerics (seed: 1 vs 2)"),
+        "{e}"
+    );
+    let e = run_err(&[
+        "numerics",
+        base.to_str().unwrap(),
+        "--reference",
+        base.to_str().unwrap(),
+    ]);
+    assert!(e.contains("it would measure nothing"), "{e}");
+    let e = run_err(&[
+        "experiment",
+        "--preset",
+        "tiny",
+        "--knead-dt",
+        "3e-3",
+        "--out",
+        seed.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("--knead-dt 3e-3: must be positive, at most dt"),
+        "{e}"
+    );
+    for d in [base, tol, dt, seed] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
