@@ -519,6 +519,23 @@ fn figure(fig: &Path, nu: f64, base: &[Group], refs: &[(String, Vec<Group>)]) ->
     Ok(())
 }
 
+/// A reference's legend label: what it changes (`dt 1e-4`, `nsgs-f3-c10-p0.003 1e-6`).
+fn short_label(base: &Config, r: &Config) -> String {
+    let mut parts = Vec::new();
+    if r.knead_solver_spec().ok() != base.knead_solver_spec().ok() {
+        let solver = if r.knead_solver.is_empty() {
+            r.solver.label()
+        } else {
+            r.knead_solver.clone()
+        };
+        parts.push(format!("{solver} {:e}", r.knead_tol.unwrap_or(r.tol)));
+    }
+    if r.knead_dt.is_some() {
+        parts.push(format!("dt {:e}", r.knead_dt_requested()));
+    }
+    parts.join(", ")
+}
+
 /// What a reference changes, in words (`knead_tol: - vs 1e-6` and the like).
 fn describe(base: &Config, r: &Config) -> Result<String> {
     let diffs = base.differences(r);
@@ -602,11 +619,7 @@ pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path) -> Result<NumericsFi
         md.push_str(&table);
         write_errors(&mut md, &e);
         parts.push(e);
-        ref_groups.push((
-            r.file_name()
-                .map_or(String::new(), |s| s.to_string_lossy().into()),
-            rg,
-        ));
+        ref_groups.push((short_label(&cfg, &rc), rg));
     }
     let total = NumericalErrors::sum(&parts);
     let _ = writeln!(md, "## The numerical error the verdicts use (sum)\n");

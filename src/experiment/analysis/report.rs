@@ -57,7 +57,8 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
     std::fs::create_dir_all(&fig_dir)?;
     let mut md = String::new();
     let _ = writeln!(md, "# Kneading experiment: preset `{}`\n", cfg.preset);
-    write_config(&mut md, cfg, &groups);
+    let numerics = super::numerics::find(cfg, dir)?;
+    write_config(&mut md, cfg, &groups, numerics.is_some());
     if partial {
         write_partial(&mut md, cfg, &groups);
     }
@@ -85,14 +86,13 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         margin = 100.0 * crate::experiment::analysis::SAME_MARGIN,
         k = crate::experiment::analysis::K_SE,
     );
-    let numerics = super::numerics::find(cfg, dir)?;
     let eps = numerics.as_ref().map(|(e, _)| e);
     let verdicts = all_verdicts(cfg, &groups, &mut md, Some(&curves_dir), "", eps);
     match &numerics {
         Some((e, path)) => {
             let _ = writeln!(
                 md,
-                "Numerical error: measured by `kneader numerics` on {} paired runs per preparation ({}; details in the `numerics.md` beside `{path}`): the bound, at {} SE, on how far the compared curves move when the same compacted states are kneaded with tighter numerics, summed over the references; it is added to the statistical error of every test.\n",
+                "Numerical error: measured by `kneader numerics` on {} paired runs per preparation ({}; details in the `numerics.md` beside `{path}`): the bound, at {} SE, on how far the compared curves move when the same compacted states are kneaded with tighter numerics, summed over the references; it is added to the statistical error of every test. It is an upper bound: with few pairs it is mostly the noise of the paired change (it falls as R^(-1/4) with the pairs until the true change dominates), so a claim whose effect it exceeds is not resolved at these numerics and this many pairs.\n",
                 e.pairs,
                 e.source,
                 crate::experiment::analysis::K_SE,
@@ -274,7 +274,7 @@ fn write_partial(md: &mut String, cfg: &Config, groups: &[Group]) {
     let _ = writeln!(md);
 }
 
-fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
+fn write_config(md: &mut String, cfg: &Config, groups: &[Group], measured: bool) {
     let _ = writeln!(md, "## Setup\n");
     let _ = writeln!(
         md,
@@ -285,9 +285,14 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group]) {
         md,
         "- material: mu = 0.3, mu_R = 0.2 r, d = 1e-4 r; cohesive frictionless walls; rate number I_c = eps_dot sqrt(m r/F_c) = {:e} \
          (F_c = {:.4e} rho r^4 eps_dot^2). The paper's F_c = 1e22 (I_c = 1.8e-11) is not resolvable in double precision; \
-         sigma r/F_c is reported at this I_c, at this dt and tol (numerical error, notes/kneading.md section 0: at nu = 0.63, N = 200, with a converged solver at tol 1e-5 a ten-fold finer dt moves the period averages by -1.5 % +- 6.5 % and +2.5 % +- 5.7 %; with NSGS at its default tol a ten-fold tighter tol moves them by 12-15 %)",
+         sigma r/F_c is reported at this I_c, at this dt and tol ({})",
         cfg.ic,
-        crate::knead::physics::cohesion_of_ic(cfg.ic)
+        crate::knead::physics::cohesion_of_ic(cfg.ic),
+        if measured {
+            "their numerical error, measured on this configuration's runs against tighter numerics, is in the Verdicts section"
+        } else {
+            "numerical error: not measured on this configuration; notes/kneading.md section 0: at nu = 0.63, N = 200, with a converged solver at tol 1e-5 a ten-fold finer dt moves the period averages by -1.5 % +- 6.5 % and +2.5 % +- 5.7 %; with NSGS at its default tol a ten-fold tighter tol moves them by 12-15 %"
+        }
     );
     let every = cfg.knead_every().unwrap_or(cfg.every);
     for g in groups.iter().filter(|g| g.prep == Prep::Ballistic) {
