@@ -116,7 +116,7 @@ impl Verdict {
                 runs,
                 runs_needed: None,
             } => format!(
-                "not resolved at N = {}, R = {runs} runs: more runs cannot resolve it (the numerical error is not smaller than the effect)",
+                "not resolved at N = {}, R = {runs} runs: more runs cannot resolve it at these numerics (the numerical error is not smaller than the effect)",
                 self.n
             ),
             Decision::NotComputable(w) => format!("not computable: {w}"),
