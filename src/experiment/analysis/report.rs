@@ -563,9 +563,10 @@ fn write_timing(cfg: &Config, dir: &Path, groups: &[Group]) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\nTotal CPU time of the runs: {:.1} s preparation+compaction, {:.1} s kneading ({} runs).",
+        "\nWall time summed over the runs: {:.1} s preparation+compaction, {:.1} s kneading ({} of {} runs; runs computed side by side share the cores, so this is not CPU time).",
         tp,
         tk,
+        groups.iter().map(|g| g.runs.len()).sum::<usize>(),
         cfg.run_list().len()
     );
     write_atomic(&dir.join("timing.md"), md.as_bytes())?;
