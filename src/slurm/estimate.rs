@@ -118,12 +118,18 @@ pub fn run_cpu_s(cfg: &Config, spec: &RunSpec) -> f64 {
         .knead_settings(spec.nu)
         .map_or(0, |s| s.steps_per_period) as f64;
     let steps = cfg.knead_steps(spec) as f64 + spp;
-    let c = step_cost(&cfg.solver);
+    // The kneading's numerics (a numerical-error reference kneads with others than it compacts
+    // with; the steps are mostly kneading steps).
+    let solver = cfg
+        .knead_solver_spec()
+        .unwrap_or_else(|_| cfg.solver.clone());
+    let c = step_cost(&solver);
+    let (tol, dt) = (cfg.knead_tol.unwrap_or(cfg.tol), cfg.knead_dt_requested());
     let per_step = c.at_n1000
         * (cfg.n as f64 / 1000.0).powf(1.45)
-        * (cfg.tol / crate::knead::DEFAULT_TOL).powf(c.tol_exp)
+        * (tol / crate::knead::DEFAULT_TOL).powf(c.tol_exp)
         * (cfg.ic / crate::knead::DEFAULT_IC).powf(-0.33)
-        * (cfg.dt / crate::knead::DEFAULT_DT).powf(c.dt_exp);
+        * (dt / crate::knead::DEFAULT_DT).powf(c.dt_exp);
     steps * per_step
 }
 
