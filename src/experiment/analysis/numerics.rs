@@ -44,7 +44,6 @@ use super::fmt_nu;
 use super::group::Group;
 use super::load::load;
 use super::stats::{mean_se, resample};
-use super::verdict::both_components as both;
 use crate::experiment::error::{ExperimentError, Result};
 use crate::experiment::{Config, Prep};
 use crate::output::write_atomic;
@@ -178,6 +177,18 @@ pub fn find(cfg: &Config, dir: &Path) -> Result<Option<(NumericalErrors, String)
         }
     }
     Ok(None)
+}
+
+/// Per-run σ_x and σ_y patterns, concatenated.
+fn both(g: &Group) -> Vec<Vec<f64>> {
+    g.patterns("sigma_x")
+        .into_iter()
+        .zip(g.patterns("sigma_y"))
+        .map(|(mut x, y)| {
+            x.extend(y);
+            x
+        })
+        .collect()
 }
 
 fn diff(r: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {

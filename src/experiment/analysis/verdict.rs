@@ -238,7 +238,7 @@ fn left_out(n: usize) -> String {
 type Runs = Vec<Vec<Vec<f64>>>;
 
 /// Per-run σ_x and σ_y patterns of `g`, one concatenated curve per run.
-pub(super) fn both_components(g: &Group) -> Vec<Vec<f64>> {
+fn both_components(g: &Group) -> Vec<Vec<f64>> {
     let (px, py) = (g.patterns("sigma_x"), g.patterns("sigma_y"));
     px.into_iter()
         .zip(py)
