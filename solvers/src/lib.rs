@@ -17,6 +17,8 @@
 
 #![warn(missing_docs)]
 
+pub mod admm;
+pub mod apgd;
 pub mod clarabel;
 pub mod cone;
 pub mod error;

@@ -458,6 +458,28 @@ impl Ccp {
         w
     }
 
+    /// Per contact the mean diagonal `tr W_αα / rows_α`, the scale of a contact's rows for
+    /// first-order methods (APGD's step, ADMM's penalty). A contact whose diagonal block is
+    /// (numerically) zero, between two driven bodies, gets the mean over the others (its
+    /// impulse moves no velocity, so any positive scale serves); 1 when every block is zero.
+    pub fn diagonal_scales(&self) -> Vec<f64> {
+        let diag: Vec<f64> = (0..self.len())
+            .map(|a| {
+                let b = self.diagonal_block(a);
+                (b[0][0] + b[1][1] + b[2][2]) / self.laws[a].rows.count() as f64
+            })
+            .collect();
+        let positive: Vec<f64> = diag.iter().copied().filter(|d| *d > 0.0).collect();
+        let mean = if positive.is_empty() {
+            1.0
+        } else {
+            positive.iter().sum::<f64>() / positive.len() as f64
+        };
+        diag.iter()
+            .map(|&d| if d > 1e-12 * mean { d } else { mean })
+            .collect()
+    }
+
     /// Body velocities `v = v_free + M⁻¹ Hᵀ r̃` (Jacobian form only; `None` for a Delassus form).
     pub fn body_velocities(&self, r: &[[f64; 3]]) -> Option<Vec<f64>> {
         let Operator::Jacobian(j) = &self.op else {
@@ -525,6 +547,66 @@ impl Ccp {
                     u
                 })
                 .collect(),
+        }
+    }
+
+    /// `out = W x` (the velocities without `q`; absent rows zero), matrix-free or block row by
+    /// block row; `v` is a buffer for the body velocities of the matrix-free form.
+    pub fn product(&self, x: &[[f64; 3]], v: &mut Vec<f64>, out: &mut [[f64; 3]]) {
+        let p = self;
+        match &p.op {
+            Operator::Jacobian(j) => {
+                v.clear();
+                v.resize(j.inv_mass.len(), 0.0);
+                for (a, xa) in x.iter().enumerate() {
+                    let m = p.laws[a].rows.mask();
+                    let [bi, bj] = j.bodies[a];
+                    let (bi, bj) = (bi as usize * DOF, bj as usize * DOF);
+                    for row in 0..3 {
+                        let s = xa[row] * m[row];
+                        if s == 0.0 {
+                            continue;
+                        }
+                        let h = &j.jac[a][row];
+                        for k in 0..DOF {
+                            v[bi + k] += h[k] * s;
+                            v[bj + k] += h[DOF + k] * s;
+                        }
+                    }
+                }
+                for (vk, im) in v.iter_mut().zip(&j.inv_mass) {
+                    *vk *= im;
+                }
+                for (a, o) in out.iter_mut().enumerate() {
+                    let m = p.laws[a].rows.mask();
+                    let [bi, bj] = j.bodies[a];
+                    let (bi, bj) = (bi as usize * DOF, bj as usize * DOF);
+                    for row in 0..3 {
+                        let h = &j.jac[a][row];
+                        let mut s = 0.0;
+                        for k in 0..DOF {
+                            s += h[k] * v[bi + k] + h[DOF + k] * v[bj + k];
+                        }
+                        o[row] = s * m[row];
+                    }
+                }
+            }
+            Operator::Delassus(d) => {
+                for (a, o) in out.iter_mut().enumerate() {
+                    let m = p.laws[a].rows.mask();
+                    let mut u = [0.0; 3];
+                    for k in d.row_ptr[a]..d.row_ptr[a + 1] {
+                        let b = d.cols[k] as usize;
+                        let mb = p.laws[b].rows.mask();
+                        for (row, ur) in u.iter_mut().enumerate() {
+                            for c in 0..3 {
+                                *ur += d.blocks[k][row][c] * x[b][c] * mb[c];
+                            }
+                        }
+                    }
+                    *o = [u[0] * m[0], u[1] * m[1], u[2] * m[2]];
+                }
+            }
         }
     }
 
@@ -620,6 +702,31 @@ impl Ccp {
                 blocks,
                 q,
             }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::testing::{RandomCcpOptions, random_ccp};
+
+    /// The matrix-free product is `velocities − q`, in both operator forms.
+    #[test]
+    fn products_match_the_velocities() {
+        let p = random_ccp(3, RandomCcpOptions::default());
+        let x: Vec<[f64; 3]> = (0..p.len())
+            .map(|a| [1.0 + a as f64 * 0.1, -0.3, 0.02 * a as f64])
+            .collect();
+        for p in [p.clone(), p.to_delassus()] {
+            let (u, q) = (p.velocities(&x), p.q());
+            let mut out = vec![[0.0; 3]; p.len()];
+            p.product(&x, &mut Vec::new(), &mut out);
+            for a in 0..p.len() {
+                for k in 0..3 {
+                    let want = u[a][k] - q[a][k];
+                    assert!((out[a][k] - want).abs() <= 1e-12 * (1.0 + want.abs()));
+                }
+            }
         }
     }
 }

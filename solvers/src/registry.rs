@@ -20,7 +20,9 @@
 //! `fK` (K focus sweeps per full sweep), `wX` (relaxation ω = X), `aaM` (Anderson acceleration
 //! of depth M), `cK` (a truncated coarse correction every K sweeps), `pX` (its proximal
 //! weight); Clarabel `primal` / `dual` /
-//! `auto` (QP form) and `faer` / `qdldl` (LDLᵀ backend). The longest matching solver name wins
+//! `auto` (QP form) and `faer` / `qdldl` (LDLᵀ backend); APGD `cold`, `norestart` (no gradient
+//! restart), `nodiag` (no per-contact scaling); ADMM `cold`, `fixed` (no penalty
+//! rebalancing), `rX` (initial penalty). The longest matching solver name wins
 //! (`clarabel-relaxed-dual` is `clarabel-relaxed` with `dual`).
 //!
 //! # Adding a solver
@@ -41,6 +43,8 @@
 //!    and the overlap guard find it through the table. (`registry_claim` in this module's tests
 //!    does exactly this for a stub solver.)
 
+use crate::admm::AdmmSettings;
+use crate::apgd::ApgdSettings;
 use crate::clarabel::ClarabelSettings;
 use crate::newton::NewtonSettings;
 use crate::nsgs::NsgsSettings;
@@ -58,6 +62,10 @@ pub enum SolverSpec {
     Clarabel(ClarabelSettings),
     /// Newton on the exact law: interior-point phase and active-set polish ([`crate::newton`]).
     Newton(NewtonSettings),
+    /// Accelerated projected gradient with restart on the exact law ([`crate::apgd`]).
+    Apgd(ApgdSettings),
+    /// ADMM with an adaptive penalty on the exact law ([`crate::admm`]).
+    Admm(AdmmSettings),
     /// The stub of the registry test (`registry_claim`).
     #[cfg(test)]
     Stub(stub::StubSettings),
@@ -70,6 +78,8 @@ impl SolverSpec {
             SolverSpec::Nsgs(s) => s,
             SolverSpec::Clarabel(s) => s,
             SolverSpec::Newton(s) => s,
+            SolverSpec::Apgd(s) => s,
+            SolverSpec::Admm(s) => s,
             #[cfg(test)]
             SolverSpec::Stub(s) => s,
         }
@@ -81,6 +91,8 @@ impl SolverSpec {
             SolverSpec::Nsgs(s) => s,
             SolverSpec::Clarabel(s) => s,
             SolverSpec::Newton(s) => s,
+            SolverSpec::Apgd(s) => s,
+            SolverSpec::Admm(s) => s,
             #[cfg(test)]
             SolverSpec::Stub(s) => s,
         }
@@ -194,6 +206,16 @@ pub const SOLVERS: &[Entry] = &[
             "newton-hybrid",
             "newton-pretol",
         ],
+    },
+    Entry {
+        spec: || SolverSpec::Apgd(ApgdSettings::default()),
+        about: "accelerated projected gradient with restart (Chrono's APGD), exact law",
+        variants: &["apgd", "apgd-cold", "apgd-norestart", "apgd-nodiag"],
+    },
+    Entry {
+        spec: || SolverSpec::Admm(AdmmSettings::default()),
+        about: "ADMM with an adaptive penalty, exact law (sparse LDLt of W + rho)",
+        variants: &["admm", "admm-cold", "admm-fixed", "admm-r1", "admm-r100"],
     },
     #[cfg(test)]
     Entry {

@@ -115,3 +115,17 @@ pub fn relaxed_residual(p: &Ccp, r: &[[f64; 3]]) -> f64 {
 pub fn siconos_error(p: &Ccp, r: &[[f64; 3]]) -> f64 {
     residuals(p, r).siconos
 }
+
+/// [`Residuals::exact_max`] of impulses `r` whose velocities `u = W r + q` are already at hand
+/// (iterative solvers that have just formed them), with `q` the velocities at zero impulse:
+/// `max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)`. `r` must be masked to the rows present.
+pub fn exact_max_with(p: &Ccp, r: &[[f64; 3]], u: &[[f64; 3]], q: &[[f64; 3]]) -> f64 {
+    let n3 = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let (mut emax, mut scale) = (0.0f64, 0.0f64);
+    for a in 0..p.len() {
+        let e = natural_map(&p.laws[a], r[a], u[a], true);
+        emax = emax.max(n3(e));
+        scale = scale.max(n3(r[a]).max(n3(u[a])).max(n3(q[a])));
+    }
+    divide(emax, scale)
+}

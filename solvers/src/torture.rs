@@ -36,6 +36,8 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+use crate::admm::{Admm, AdmmSettings};
+use crate::apgd::{Apgd, ApgdSettings};
 use crate::clarabel::{Clarabel, ClarabelSettings};
 use crate::newton::{Newton, NewtonSettings};
 use crate::nsgs::{Nsgs, NsgsSettings};
@@ -391,6 +393,28 @@ pub fn solvers() -> Vec<Entry> {
                     tol,
                     max_iter: 20_000,
                     coarse: 5,
+                    ..Default::default()
+                }))
+            },
+        },
+        Entry {
+            name: "apgd",
+            claim: Claim::ExactMax,
+            make: |tol| {
+                Box::new(Apgd::new(ApgdSettings {
+                    tol,
+                    max_iter: 20_000,
+                    ..Default::default()
+                }))
+            },
+        },
+        Entry {
+            name: "admm",
+            claim: Claim::ExactMax,
+            make: |tol| {
+                Box::new(Admm::new(AdmmSettings {
+                    tol,
+                    max_iter: 20_000,
                     ..Default::default()
                 }))
             },

@@ -7,8 +7,8 @@ mod common;
 use ccp_solvers::newton::{Newton, NewtonSettings};
 use ccp_solvers::nsgs::{Nsgs, NsgsSettings};
 use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
-use ccp_solvers::{Ccp, ContactLaw, JacobianOp, Operator, Solver, Status, residuals};
-use common::disc_on_floor;
+use ccp_solvers::{Ccp, ContactLaw, Operator, Solver, Status, residuals};
+use common::{disc_on_floor, straight_strut};
 use std::f64::consts::PI;
 
 fn tight() -> NewtonSettings {
@@ -140,37 +140,6 @@ fn random_packings_converge_and_agree_with_nsgs() {
                 "{again:?}"
             );
         }
-    }
-}
-
-/// A row of `k` frictionless discs (m = π, I = π/2) between two kinematic walls that approach
-/// each other at relative speed 0.02; the discs fall slowly (v_y = −0.001).
-fn straight_strut(k: usize) -> Ccp {
-    let bodies = k + 2; // 0: left wall, 1..=k discs, k+1: right wall
-    let (m, i) = (PI, PI / 2.0);
-    let mut inv_mass = Vec::new();
-    let mut v_free = Vec::new();
-    for b in 0..bodies {
-        if b == 0 || b == bodies - 1 {
-            inv_mass.extend([0.0; 3]);
-            v_free.extend([if b == 0 { 0.01 } else { -0.01 }, 0.0, 0.0]);
-        } else {
-            inv_mass.extend([1.0 / m, 1.0 / m, 1.0 / i]);
-            v_free.extend([0.0, -0.001, 0.0]);
-        }
-    }
-    // Contact b between body b and b+1, normal (1, 0) from b to b+1.
-    let jac = [[-1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [0.0; 6], [0.0; 6]];
-    let nc = bodies - 1;
-    Ccp {
-        laws: vec![ContactLaw::new(0.0, 0.0, 0.0); nc],
-        op: Operator::Jacobian(JacobianOp {
-            inv_mass,
-            v_free,
-            bodies: (0..nc as u32).map(|b| [b, b + 1]).collect(),
-            jac: vec![jac; nc],
-            b: vec![[0.0; 3]; nc],
-        }),
     }
 }
 

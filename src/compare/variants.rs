@@ -77,6 +77,19 @@ fn modifier_meaning(solver: &str, m: &str) -> String {
             ccp_solvers::newton::HYBRID_PRESOLVE_TOL,
             ccp_solvers::newton::HYBRID_START_POLISH
         ),
+        "norestart" if solver == "apgd" => {
+            "`norestart`: no gradient restart of the momentum (plain FISTA)".into()
+        }
+        "nodiag" if solver == "apgd" => {
+            "`nodiag`: one step size for every contact, no 1/tr(W_aa) scaling".into()
+        }
+        "fixed" if solver == "admm" => {
+            "`fixed`: the penalty stays at its initial value (no residual balancing)".into()
+        }
+        r if solver == "admm" && r.starts_with('r') => format!(
+            "`{r}`: initial penalty rho = {} times each contact's mean diagonal of W",
+            &r[1..]
+        ),
         "pretol" if newton => format!(
             "`pretol`: NSGS presolve to the solve's own tolerance (from {:e} up, at most {} sweeps)",
             ccp_solvers::newton::PRETOL_FLOOR,
@@ -97,6 +110,9 @@ fn defaults(solver: &str) -> &'static str {
         }
         "newton" => {
             "warm start from the recorded impulses, body-space form, fallback attempts, pivots, no presolve"
+        }
+        "apgd" => {
+            "warm start from the recorded impulses, gradient restart, step scaled by 1/tr(W_aa) per contact"
         }
         _ => "its registry defaults",
     }

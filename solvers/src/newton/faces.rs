@@ -59,6 +59,20 @@ impl Rays {
         Rays { count, rays }
     }
 
+    /// The unit vectors of the contact's rows (`e_n`, then `e_t`, `e_r` where present): with
+    /// these as "rays" a [`super::kkt::Kkt`] works on the impulses themselves (`P = W`).
+    pub fn coordinates(law: &ContactLaw) -> Rays {
+        let mut rays = [[0.0; 3]; 4];
+        let mut count = 0;
+        for k in [N, T, R] {
+            if law.rows.has(k) {
+                rays[count][k] = 1.0;
+                count += 1;
+            }
+        }
+        Rays { count, rays }
+    }
+
     /// `Σ_f λ_f ρ_f`.
     #[inline]
     pub fn impulse(&self, lambda: &[f64]) -> [f64; 3] {

@@ -211,8 +211,17 @@ impl Kkt {
     /// [`Kkt::new`], reusing the symbolic analysis kept in `cache` when the pattern is one of
     /// its patterns (and keeping this one's there).
     pub fn new_cached(p: &Ccp, cache: &mut SymbolicCache) -> Result<Kkt, LinearError> {
+        Self::with_rays(p, p.laws.iter().map(Rays::of).collect(), cache)
+    }
+
+    /// [`Kkt::new_cached`] on other unknowns than the cone's rays: any `rays` per contact
+    /// (e.g. [`Rays::coordinates`], which makes `P = W` on the contact's rows).
+    pub fn with_rays(
+        p: &Ccp,
+        rays: Vec<Rays>,
+        cache: &mut SymbolicCache,
+    ) -> Result<Kkt, LinearError> {
         let nc = p.len();
-        let rays: Vec<Rays> = p.laws.iter().map(Rays::of).collect();
         let mut face_ptr = Vec::with_capacity(nc + 1);
         face_ptr.push(0);
         for r in &rays {

@@ -1,0 +1,376 @@
+//! Accelerated projected gradient with restart (APGD): the first-order baseline of large
+//! granular codes (Chrono's APGD; Mazhar, Heyn, Negrut & Tasora, ACM TOG 34, 2015), here on the
+//! exact Coulomb law (issue 36, candidate 3).
+//!
+//! The CCP `K ∋ r̃ ⊥ û ∈ K*` with `u = W r̃ + q` is the fixed point
+//!
+//! ```text
+//!   r̃ = Π_K( r̃ − t D û(r̃) ),     D = diag(d_α I₃),  d_α = 1 / tr W_αα,  t > 0,
+//! ```
+//!
+//! for any `t`: `D` is a scalar per contact, so the projection in the `D⁻¹` metric is each
+//! contact's Euclidean projection ([`crate::cone::project`]), and `x = Π_K(x − c û)` for one
+//! `c > 0` means `−û ∈ N_K(x)`, i.e. the natural map vanishes. With the De Saxcé shift frozen,
+//! `û` is the gradient of the energy `½ r̃ᵀ W r̃ + (q + s e_n)ᵀ r̃`, and the iteration is
+//! Nesterov's accelerated projected gradient (FISTA):
+//!
+//! ```text
+//!   x⁺ = Π_K( y − t D û(y) ),
+//!   accept t if (x⁺ − y)ᵀ W (x⁺ − y) ≤ (1/t) ‖x⁺ − y‖²_{D⁻¹}   (else t ← t/2, retry),
+//!   θ⁺ = (−θ² + θ √(θ² + 4)) / 2,   β = θ (1 − θ) / (θ² + θ⁺),
+//!   y ← x⁺ + β (x⁺ − x),   restart (β = 0, θ⁺ = 1) when û(y)ᵀ (x⁺ − x) > 0,
+//!   t ← t / 0.9 after every accepted step (Chrono's step growth),
+//! ```
+//!
+//! where `û(y) = u(y) + (μ|u_t(y)| + μ_R|u_r(y)|) e_n` takes the shift at the extrapolated point,
+//! so the shift is a fixed point of the iteration too (as in Clarabel's exact law, but updated
+//! every step rather than between whole solves). For the associated law this is a convergent
+//! method; for the exact law there is no proof, and the status says what happened. The
+//! restart is O'Donoghue & Candès's gradient test, the one Chrono uses.
+//!
+//! `W` is applied matrix-free (`v = M⁻¹ Hᵀ x`, `u = H v`) or block row by block row. One
+//! accepted step costs one product (`W y` follows from `W x⁺` and `W x` by linearity), a
+//! rejected step size one more: [`SolveInfo::inner_iterations`] counts products, the unit to
+//! compare with NSGS's sweeps (a sweep and a product both touch every Jacobian row once).
+//!
+//! **Stopping criterion**: the NSGS measure, `max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)` on
+//! the exact-law natural map of `x⁺`, whose velocities the step has just computed; when it
+//! passes, [`crate::residuals`] confirms it on the returned impulses, so `Converged` means
+//! `residuals(p, r).exact_max ≤ tol`. Otherwise the iterate with the smallest measure is
+//! returned (the iteration is not monotone).
+
+use std::time::Instant;
+
+use crate::cone::{modified_velocity, project};
+use crate::error::SettingsError;
+use crate::residual::exact_max_with;
+use crate::settings::{SolverSettings, settings_basics, unknown_modifier};
+use crate::status::Status;
+use crate::{Ccp, SolveError, SolveInfo, Solver};
+
+/// Factor of the step size after every accepted step (Chrono's APGD: 0.9 on `L = 1/t`).
+const STEP_GROWTH: f64 = 1.0 / 0.9;
+
+/// Largest number of step halvings within one step before the solve gives up as a numerical
+/// failure (a step size 2⁻⁶⁰ below the last one means the products are not finite or `W` is
+/// not positive semidefinite).
+const MAX_HALVINGS: usize = 60;
+
+/// APGD settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ApgdSettings {
+    /// Stopping tolerance on the max-norm exact-law residual (dimensionless).
+    pub tol: f64,
+    /// Maximum number of accepted steps.
+    pub max_iter: usize,
+    /// Start from the impulses passed in (true) or from zero (false). Modifier `cold`.
+    pub warm_start: bool,
+    /// O'Donoghue–Candès gradient restart of the momentum. Modifier `norestart` turns it off.
+    pub restart: bool,
+    /// Per-contact diagonal scaling `d_α = 1 / tr W_αα` (false: `d_α = 1`). Modifier `nodiag`.
+    pub diagonal: bool,
+}
+
+impl Default for ApgdSettings {
+    fn default() -> Self {
+        ApgdSettings {
+            tol: 1e-10,
+            max_iter: 10_000,
+            warm_start: true,
+            restart: true,
+            diagonal: true,
+        }
+    }
+}
+
+impl ApgdSettings {
+    /// Check the settings: `tol` finite and > 0, `max_iter ≥ 1`.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            return Err(SettingsError::OutOfRange {
+                name: "tol",
+                value: self.tol.to_string(),
+                why: "must be finite and > 0",
+            });
+        }
+        if self.max_iter < 1 {
+            return Err(SettingsError::OutOfRange {
+                name: "max_iter",
+                value: self.max_iter.to_string(),
+                why: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl SolverSettings for ApgdSettings {
+    settings_basics!(Apgd);
+    fn name(&self) -> &'static str {
+        "apgd"
+    }
+    fn set_max_iter(&mut self, max_iter: usize) {
+        self.max_iter = max_iter;
+    }
+    fn apply_modifier(&mut self, m: &str) -> Result<(), String> {
+        match m {
+            "cold" => self.warm_start = false,
+            "norestart" => self.restart = false,
+            "nodiag" => self.diagonal = false,
+            _ => return Err(unknown_modifier(m, "apgd", "cold, norestart, nodiag")),
+        }
+        Ok(())
+    }
+    fn modifiers(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if !self.warm_start {
+            v.push("cold".to_string());
+        }
+        if !self.restart {
+            v.push("norestart".to_string());
+        }
+        if !self.diagonal {
+            v.push("nodiag".to_string());
+        }
+        v
+    }
+}
+
+/// The APGD solver. Keeps its buffers across solves.
+#[derive(Clone, Debug, Default)]
+pub struct Apgd {
+    /// Settings.
+    pub settings: ApgdSettings,
+    ws: Workspace,
+}
+
+impl Apgd {
+    /// A solver with these settings.
+    pub fn new(settings: ApgdSettings) -> Self {
+        Apgd {
+            settings,
+            ws: Workspace::default(),
+        }
+    }
+}
+
+/// Buffers of one solve: iterates and their products with `W`.
+#[derive(Clone, Debug, Default)]
+struct Workspace {
+    /// Current iterate `x` and `W x`.
+    x: Vec<[f64; 3]>,
+    wx: Vec<[f64; 3]>,
+    /// Extrapolated point `y` and `W y`.
+    y: Vec<[f64; 3]>,
+    wy: Vec<[f64; 3]>,
+    /// Candidate `x⁺` and `W x⁺`.
+    xn: Vec<[f64; 3]>,
+    wxn: Vec<[f64; 3]>,
+    /// `û(y)`, the step's direction.
+    g: Vec<[f64; 3]>,
+    /// Velocities `u = W x⁺ + q` of the candidate.
+    u: Vec<[f64; 3]>,
+    /// `q` and the per-contact scaling `d_α`.
+    q: Vec<[f64; 3]>,
+    d: Vec<f64>,
+    /// Body velocities of the matrix-free product.
+    v: Vec<f64>,
+    /// The iterate with the smallest measure so far.
+    best: Vec<[f64; 3]>,
+}
+
+impl Solver for Apgd {
+    fn name(&self) -> String {
+        "apgd".into()
+    }
+
+    fn tol(&self) -> f64 {
+        self.settings.tol
+    }
+
+    fn set_tol(&mut self, tol: f64) {
+        self.settings.tol = tol;
+    }
+
+    fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
+        let start = Instant::now();
+        self.settings.validate()?;
+        p.validate()?;
+        let s = self.settings.clone();
+        p.start_impulses(r, s.warm_start)?;
+        let nc = p.len();
+        let mut info = SolveInfo::new(Status::MaxIterations);
+        if nc == 0 {
+            info.status = Status::Converged;
+            info.solver_residual = 0.0;
+            info.time_s = start.elapsed().as_secs_f64();
+            return Ok(info);
+        }
+        let w = &mut self.ws;
+        for buf in [
+            &mut w.x, &mut w.wx, &mut w.y, &mut w.wy, &mut w.xn, &mut w.wxn, &mut w.g, &mut w.u,
+        ] {
+            buf.clear();
+            buf.resize(nc, [0.0; 3]);
+        }
+        // q = W·0 + q: the velocities at zero impulse.
+        w.q = p.q();
+        // Per-contact scaling: 1 / tr W_αα (the mean of the others where the block is zero).
+        w.d.clear();
+        let scales = p.diagonal_scales();
+        w.d.extend(p.laws.iter().zip(&scales).map(|(l, &m)| {
+            if s.diagonal {
+                1.0 / (m * l.rows.count() as f64)
+            } else {
+                1.0
+            }
+        }));
+
+        // Start: x = y = projection of the warm start onto the cones.
+        for (a, x) in w.x.iter_mut().enumerate() {
+            *x = project(&p.laws[a], r[a]);
+        }
+        p.product(&w.x, &mut w.v, &mut w.wx);
+        info.inner_iterations = 1;
+        w.y.clone_from(&w.x);
+        w.wy.clone_from(&w.wx);
+        for a in 0..nc {
+            for k in 0..3 {
+                w.u[a][k] = w.wx[a][k] + w.q[a][k];
+            }
+        }
+        let mut best_measure = exact_max_with(p, &w.x, &w.u, &w.q);
+        w.best.clone_from(&w.x);
+        info.solver_residual = best_measure;
+        // Step size in the D⁻¹ metric: tr-scaling makes each diagonal block's norm ≤ 1, so
+        // t = 1 is the diagonal's step; the line search finds the coupling's.
+        let (mut t, mut theta) = (1.0f64, 1.0f64);
+        let mut restarts = 0usize;
+        let mut failure: Option<String> = None;
+        let mut converged =
+            best_measure <= s.tol && crate::residual::residuals(p, &w.x).exact_max <= s.tol;
+        while !converged && info.iterations < s.max_iter {
+            // û(y), the direction.
+            for a in 0..nc {
+                let u = [
+                    w.wy[a][0] + w.q[a][0],
+                    w.wy[a][1] + w.q[a][1],
+                    w.wy[a][2] + w.q[a][2],
+                ];
+                w.g[a] = modified_velocity(&p.laws[a], u);
+            }
+            let mut halvings = 0;
+            loop {
+                for a in 0..nc {
+                    let c = t * w.d[a];
+                    let (y, g) = (w.y[a], w.g[a]);
+                    w.xn[a] = project(
+                        &p.laws[a],
+                        [y[0] - c * g[0], y[1] - c * g[1], y[2] - c * g[2]],
+                    );
+                }
+                p.product(&w.xn, &mut w.v, &mut w.wxn);
+                info.inner_iterations += 1;
+                // (x⁺ − y)ᵀ W (x⁺ − y) ≤ (1/t) ‖x⁺ − y‖²_{D⁻¹}.
+                let (mut curv, mut metric) = (0.0, 0.0);
+                for a in 0..nc {
+                    for k in 0..3 {
+                        let dk = w.xn[a][k] - w.y[a][k];
+                        curv += dk * (w.wxn[a][k] - w.wy[a][k]);
+                        metric += dk * dk / w.d[a];
+                    }
+                }
+                if !(curv.is_finite() && metric.is_finite()) {
+                    failure = Some(format!("non-finite step in step {}", info.iterations + 1));
+                    break;
+                }
+                // Round-off slack: at convergence both sides are at the level of ε‖·‖².
+                if curv * t <= metric * (1.0 + 1e-12) + f64::MIN_POSITIVE {
+                    break;
+                }
+                halvings += 1;
+                if halvings > MAX_HALVINGS {
+                    failure = Some(format!(
+                        "step size underflow in step {} (W not positive semidefinite?)",
+                        info.iterations + 1
+                    ));
+                    break;
+                }
+                t *= 0.5;
+            }
+            if failure.is_some() {
+                break;
+            }
+            info.iterations += 1;
+            for a in 0..nc {
+                for k in 0..3 {
+                    w.u[a][k] = w.wxn[a][k] + w.q[a][k];
+                }
+            }
+            let m = exact_max_with(p, &w.xn, &w.u, &w.q);
+            if m < best_measure {
+                best_measure = m;
+                w.best.clone_from(&w.xn);
+            }
+            if m <= s.tol {
+                let verified = crate::residual::residuals(p, &w.xn).exact_max;
+                if verified <= s.tol {
+                    w.best.clone_from(&w.xn);
+                    best_measure = verified;
+                    converged = true;
+                    break;
+                }
+            }
+            // Momentum, with the gradient restart.
+            let theta_n = 0.5 * (-theta * theta + theta * (theta * theta + 4.0).sqrt());
+            let mut beta = theta * (1.0 - theta) / (theta * theta + theta_n);
+            let mut theta_next = theta_n;
+            if s.restart {
+                let mut ascent = 0.0;
+                for a in 0..nc {
+                    for k in 0..3 {
+                        ascent += w.g[a][k] * (w.xn[a][k] - w.x[a][k]);
+                    }
+                }
+                if ascent > 0.0 {
+                    beta = 0.0;
+                    theta_next = 1.0;
+                    restarts += 1;
+                }
+            }
+            for a in 0..nc {
+                for k in 0..3 {
+                    w.y[a][k] = w.xn[a][k] + beta * (w.xn[a][k] - w.x[a][k]);
+                    w.wy[a][k] = w.wxn[a][k] + beta * (w.wxn[a][k] - w.wx[a][k]);
+                }
+            }
+            std::mem::swap(&mut w.x, &mut w.xn);
+            std::mem::swap(&mut w.wx, &mut w.wxn);
+            theta = theta_next;
+            t *= STEP_GROWTH;
+        }
+        r.copy_from_slice(&w.best);
+        info.solver_residual = best_measure;
+        info.status = if converged {
+            Status::Converged
+        } else if let Some(why) = failure {
+            info.detail = why;
+            Status::NumericalFailure
+        } else {
+            Status::MaxIterations
+        };
+        if !r.iter().flatten().all(|x| x.is_finite()) {
+            r.fill([0.0; 3]);
+            info.status = Status::NumericalFailure;
+            info.detail = "non-finite impulses".into();
+        }
+        info.detail = format!(
+            "{}{}apgd: {} products, {restarts} restarts, last step {t:.3e}",
+            info.detail,
+            if info.detail.is_empty() { "" } else { "; " },
+            info.inner_iterations
+        );
+        info.time_s = start.elapsed().as_secs_f64();
+        Ok(info)
+    }
+}
