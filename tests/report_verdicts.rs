@@ -556,7 +556,8 @@ fn numerics_measures_a_planted_bias_and_the_verdicts_use_it() {
         c.decision,
         Decision::NotResolved {
             runs: 4,
-            runs_needed: None
+            runs_needed: None,
+            against: false,
         },
         "{c:?}"
     );

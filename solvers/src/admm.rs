@@ -32,7 +32,7 @@
 
 use std::time::Instant;
 
-use crate::cone::{modified_velocity, project};
+use crate::cone::{modified_velocity, project_fast};
 use crate::error::SettingsError;
 use crate::newton::faces::Rays;
 use crate::newton::kkt::{Kkt, SymbolicCache};
@@ -231,7 +231,7 @@ impl Solver for Admm {
         }
         factorisations += 1;
 
-        let mut z: Vec<[f64; 3]> = (0..nc).map(|a| project(&p.laws[a], r[a])).collect();
+        let mut z: Vec<[f64; 3]> = (0..nc).map(|a| project_fast(&p.laws[a], r[a])).collect();
         let (mut u, mut wz) = (vec![[0.0; 3]; nc], vec![[0.0; 3]; nc]);
         let mut v = Vec::new();
         p.product(&z, &mut v, &mut wz);
@@ -285,7 +285,7 @@ impl Solver for Admm {
                 for k in 0..3 {
                     xh[k] = OVER_RELAXATION * x[a][k] + (1.0 - OVER_RELAXATION) * z[a][k];
                 }
-                let zn = project(
+                let zn = project_fast(
                     &p.laws[a],
                     [xh[0] + w[a][0], xh[1] + w[a][1], xh[2] + w[a][2]],
                 );

@@ -41,7 +41,7 @@
 
 use std::time::Instant;
 
-use crate::cone::{modified_velocity, project};
+use crate::cone::{modified_velocity, project_fast};
 use crate::error::SettingsError;
 use crate::residual::exact_max_with;
 use crate::settings::{SolverSettings, settings_basics, unknown_modifier};
@@ -228,7 +228,7 @@ impl Solver for Apgd {
 
         // Start: x = y = projection of the warm start onto the cones.
         for (a, x) in w.x.iter_mut().enumerate() {
-            *x = project(&p.laws[a], r[a]);
+            *x = project_fast(&p.laws[a], r[a]);
         }
         p.product(&w.x, &mut w.v, &mut w.wx);
         info.inner_iterations = 1;
@@ -264,7 +264,7 @@ impl Solver for Apgd {
                 for a in 0..nc {
                     let c = t * w.d[a];
                     let (y, g) = (w.y[a], w.g[a]);
-                    w.xn[a] = project(
+                    w.xn[a] = project_fast(
                         &p.laws[a],
                         [y[0] - c * g[0], y[1] - c * g[1], y[2] - c * g[2]],
                     );

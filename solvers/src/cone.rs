@@ -74,6 +74,26 @@ pub fn project(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
     [s, t, r]
 }
 
+/// [`project`] with a shortcut for points strictly inside the cone, which are returned as they
+/// are. The first-order solvers ([`crate::apgd`], [`crate::admm`]) project every contact every
+/// iteration, most of them sticking, and the walk was 40 % of APGD's time. Mathematically the
+/// same map; near the boundary the walk can round `s` by an ulp where this returns `a`, so it
+/// is kept apart from [`project`], whose bits the other solvers' trajectories depend on.
+#[inline]
+pub fn project_fast(law: &ContactLaw, x: [f64; 3]) -> [f64; 3] {
+    let rows = law.rows;
+    let a = x[N];
+    if a > 0.0
+        && a < law.cap
+        && (!rows.has_t() || x[T].abs() < law.mu * a)
+        && (!rows.has_r() || x[R].abs() < law.mu_r * a)
+    {
+        let m = rows.mask();
+        return [a, x[T] * m[T], x[R] * m[R]];
+    }
+    project(law, x)
+}
+
 /// `x` clamped to `[−bound, bound]` (`bound ≥ 0`), NaN when `bound` is NaN. `f64::clamp`
 /// panics on a NaN bound, which overflowing data (`0 · ∞`) produces; a NaN instead flows into
 /// the residual, where the solvers report it as a numerical failure.
@@ -103,10 +123,27 @@ pub fn modified_velocity(law: &ContactLaw, u: [f64; 3]) -> [f64; 3] {
 /// (exact law) over the associated one (`û = u`). Absent rows give zero.
 #[inline]
 pub fn natural_map(law: &ContactLaw, r: [f64; 3], u: [f64; 3], exact: bool) -> [f64; 3] {
+    natural_map_by(project, law, r, u, exact)
+}
+
+/// [`natural_map`] through [`project_fast`] (the first-order solvers' stopping measure).
+#[inline]
+pub fn natural_map_fast(law: &ContactLaw, r: [f64; 3], u: [f64; 3], exact: bool) -> [f64; 3] {
+    natural_map_by(project_fast, law, r, u, exact)
+}
+
+#[inline]
+fn natural_map_by(
+    proj: fn(&ContactLaw, [f64; 3]) -> [f64; 3],
+    law: &ContactLaw,
+    r: [f64; 3],
+    u: [f64; 3],
+    exact: bool,
+) -> [f64; 3] {
     let uh = if exact { modified_velocity(law, u) } else { u };
     let m = law.rows.mask();
     let x = [r[N] - uh[N], (r[T] - uh[T]) * m[T], (r[R] - uh[R]) * m[R]];
-    let p = project(law, x);
+    let p = proj(law, x);
     [r[N] - p[N], (r[T] - p[T]) * m[T], (r[R] - p[R]) * m[R]]
 }
 

@@ -20,7 +20,7 @@
 //! Rows are not rescaled: rolling rows carry torques (force × length). In the paper's units
 //! (length = particle radius) force and torque rows are commensurate.
 
-use crate::cone::{cone_violation, natural_map};
+use crate::cone::{cone_violation, natural_map, natural_map_fast};
 use crate::problem::{Ccp, N};
 
 /// All residuals of one solution.
@@ -119,13 +119,17 @@ pub fn siconos_error(p: &Ccp, r: &[[f64; 3]]) -> f64 {
 /// [`Residuals::exact_max`] of impulses `r` whose velocities `u = W r + q` are already at hand
 /// (iterative solvers that have just formed them), with `q` the velocities at zero impulse:
 /// `max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)`. `r` must be masked to the rows present.
+/// Evaluated through [`crate::cone::project_fast`], so it can differ from `exact_max` in the
+/// last bits: a solver that stops on it confirms with [`residuals`].
 pub fn exact_max_with(p: &Ccp, r: &[[f64; 3]], u: &[[f64; 3]], q: &[[f64; 3]]) -> f64 {
-    let n3 = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    // Squared norms, one square root at the end: the square root is monotone and correctly
+    // rounded, so the maxima are the same bits.
+    let sq = |v: [f64; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     let (mut emax, mut scale) = (0.0f64, 0.0f64);
     for a in 0..p.len() {
-        let e = natural_map(&p.laws[a], r[a], u[a], true);
-        emax = emax.max(n3(e));
-        scale = scale.max(n3(r[a]).max(n3(u[a])).max(n3(q[a])));
+        let e = natural_map_fast(&p.laws[a], r[a], u[a], true);
+        emax = emax.max(sq(e));
+        scale = scale.max(sq(r[a]).max(sq(u[a])).max(sq(q[a])));
     }
-    divide(emax, scale)
+    divide(emax.sqrt(), scale.sqrt())
 }

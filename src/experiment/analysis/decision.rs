@@ -32,7 +32,10 @@
 //!
 //! **Combining.** A claim made of several tests (both preparations, every period, amplitude and
 //! shape) holds when every test holds, does not hold when one is resolved against it, and is
-//! otherwise not resolved, with the largest `R_needed` of its unresolved tests ([`all_of`]).
+//! otherwise not resolved ([`all_of`]). Its `R_needed`: one test resolved against the claim
+//! decides it, so where some unresolved tests lean against the claim (their estimate on the
+//! other side of the edge) it is the smallest `R_needed` among those; otherwise every test
+//! must be resolved, and it is the largest.
 //!
 //! **The margin** [`SAME_MARGIN`] = 10 % of the pattern's amplitude: two period patterns whose RMS
 //! distance is below a tenth of their peak-to-peak stress are the same for this study, above it
@@ -97,6 +100,9 @@ pub enum Decision {
         runs: usize,
         /// Runs per preparation that would resolve it; `None` when more runs cannot.
         runs_needed: Option<u64>,
+        /// The estimate lies on the side that contradicts the claim (so the test, once
+        /// resolved, would not hold).
+        against: bool,
     },
     /// No statistic or no error (why).
     NotComputable(String),
@@ -211,6 +217,7 @@ impl Test {
             Decision::NotResolved {
                 runs: self.runs,
                 runs_needed: self.runs_needed(),
+                against: self.inside() != (self.claim == Claim::Same),
             }
         }
     }
@@ -239,23 +246,39 @@ pub fn all_of(ds: &[Decision]) -> Decision {
     if ds.contains(&Decision::DoesNotHold) {
         return Decision::DoesNotHold;
     }
-    let mut open = ds.iter().filter_map(|d| match d {
-        Decision::NotResolved { runs, runs_needed } => Some((*runs, *runs_needed)),
-        _ => None,
-    });
-    let Some(first) = open.next() else {
+    let open: Vec<(usize, Option<u64>, bool)> = ds
+        .iter()
+        .filter_map(|d| match d {
+            Decision::NotResolved {
+                runs,
+                runs_needed,
+                against,
+            } => Some((*runs, *runs_needed, *against)),
+            _ => None,
+        })
+        .collect();
+    if open.is_empty() {
         return if ds.is_empty() {
             Decision::NotComputable("no test".into())
         } else {
             Decision::Holds
         };
+    }
+    let runs = open.iter().map(|o| o.0).min().unwrap_or(0);
+    let leaning: Vec<Option<u64>> = open.iter().filter(|o| o.2).map(|o| o.1).collect();
+    let runs_needed = if leaning.is_empty() {
+        // Every test must be resolved for the claim: the largest count (none if one cannot).
+        open.iter()
+            .map(|o| o.1)
+            .try_fold(0u64, |m, n| n.map(|n| m.max(n)))
+    } else {
+        // One test resolved against the claim decides it: the smallest count among those.
+        leaning.iter().flatten().copied().min()
     };
-    let (runs, needed) = open.fold(first, |(r, n), (r2, n2)| {
-        (r.min(r2), n.zip(n2).map(|(a, b)| a.max(b)))
-    });
     Decision::NotResolved {
         runs,
-        runs_needed: needed,
+        runs_needed,
+        against: !leaning.is_empty(),
     }
 }
 
@@ -376,7 +399,8 @@ mod tests {
             t.decide(),
             Decision::NotResolved {
                 runs: 4,
-                runs_needed: Some(12)
+                runs_needed: Some(12),
+                against: false,
             }
         );
         // At R' runs the SE would be SE √(R/R'), and the test decided.
@@ -413,7 +437,8 @@ mod tests {
             n.decide(),
             Decision::NotResolved {
                 runs: 4,
-                runs_needed: None
+                runs_needed: None,
+                against: false,
             }
         );
     }
@@ -423,6 +448,12 @@ mod tests {
         let nr = |n| Decision::NotResolved {
             runs: 3,
             runs_needed: Some(n),
+            against: false,
+        };
+        let against = |n| Decision::NotResolved {
+            runs: 3,
+            runs_needed: Some(n),
+            against: true,
         };
         assert_eq!(all_of(&[Decision::Holds, Decision::Holds]), Decision::Holds);
         assert_eq!(
@@ -430,6 +461,23 @@ mod tests {
             Decision::DoesNotHold
         );
         assert_eq!(all_of(&[nr(5), Decision::Holds, nr(9)]), nr(9));
+        // A test leaning against the claim decides it alone: its count, not the largest.
+        assert_eq!(all_of(&[nr(150_000), against(7), against(12)]), against(7));
+        // ... and a test that more runs cannot resolve does not block the others then.
+        let never = Decision::NotResolved {
+            runs: 3,
+            runs_needed: None,
+            against: false,
+        };
+        assert_eq!(all_of(&[never.clone(), against(7)]), against(7));
+        assert_eq!(
+            all_of(&[never, nr(4)]),
+            Decision::NotResolved {
+                runs: 3,
+                runs_needed: None,
+                against: false
+            }
+        );
         assert!(matches!(
             all_of(&[nr(5), Decision::NotComputable("x".into())]),
             Decision::NotComputable(_)

@@ -108,6 +108,7 @@ impl Verdict {
             Decision::NotResolved {
                 runs,
                 runs_needed: Some(r),
+                ..
             } => format!(
                 "not resolved at N = {}, R = {runs} runs: about {r} runs per preparation would resolve it",
                 self.n
@@ -115,6 +116,7 @@ impl Verdict {
             Decision::NotResolved {
                 runs,
                 runs_needed: None,
+                ..
             } => format!(
                 "not resolved at N = {}, R = {runs} runs: more runs cannot resolve it at these numerics (the numerical error is not smaller than the effect)",
                 self.n
@@ -335,6 +337,7 @@ pub(super) fn verdict_b(
     let mut decisions = Vec::new();
     // The period that deviates most: (root, description, test).
     let mut worst: Option<(f64, String, Test)> = None;
+    let mut against: Option<String> = None;
     let _ = writeln!(
         md,
         "### Distance of each period to the periodic pattern, nu = {}\n",
@@ -428,6 +431,9 @@ pub(super) fn verdict_b(
                         p + 1
                     )));
                 } else {
+                    if dec == Decision::DoesNotHold && against.is_none() {
+                        against = Some(format!("{} {q} period {}: {}", g.prep, p + 1, fmt_test(t)));
+                    }
                     decisions.push(dec);
                 }
                 if t.value().is_finite() && worst.as_ref().is_none_or(|w| t.value() > w.0) {
@@ -467,10 +473,14 @@ pub(super) fn verdict_b(
             n,
         );
     }
-    let worst = worst.map_or_else(
+    let mut worst = worst.map_or_else(
         || "no period has a deviation".to_string(),
         |(_, at, t)| format!("largest excess {} of the amplitude ({at})", fmt_test(&t)),
     );
+    // The largest estimate need not be the resolved one: name the test that decides.
+    if let Some(a) = against {
+        worst = format!("{worst}; resolved above the margin: {a}");
+    }
     Verdict::new(
         claim,
         format!(
