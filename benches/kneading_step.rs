@@ -1,6 +1,6 @@
-//! One recorded N = 1000 kneading step for the coarse-corrected NSGS `nsgs-f3-c10-p0.003`
-//! beside `nsgs-f3` (the kneading default), both at tol 1e-4 from the recorded warm start
-//! (issue 36).
+//! One recorded N = 1000 kneading step for issue 36's candidates, the coarse-corrected NSGS
+//! `nsgs-f3-c10-p0.003`, the accelerated projected gradient `apgd` and `admm`, beside `nsgs-f3`
+//! (the kneading default), all at tol 1e-4 from the recorded warm start.
 //!
 //! **The step** is made in the setup, in-process, with the library's functions and the
 //! defaults of the commands (no problem file is committed): the ballistic deposit of
@@ -17,7 +17,7 @@
 //! **Two timings per variant** (ids `kneading-step-1000/<variant>-1e-4/<fresh|reused>/<nc>`):
 //! - `fresh`: a new solver per solve, as on a kneading step whose contact set differs from the
 //!   last one: the coarse correction pays its sparse analysis (AMD ordering, symbolic
-//!   factorisation) every time;
+//!   factorisation) every time (so does `admm`);
 //! - `reused`: one solver for all solves of this same problem: the coarse correction keeps the
 //!   analysis of its first solve (same contact pattern), so this is its best case.
 //!
@@ -49,7 +49,7 @@ const SEED: u64 = 1;
 const SKIP: u64 = 100;
 
 /// The variants measured, at the kneading tolerance.
-const VARIANTS: [&str; 2] = ["nsgs-f3", "nsgs-f3-c10-p0.003"];
+const VARIANTS: [&str; 4] = ["nsgs-f3", "nsgs-f3-c10-p0.003", "apgd", "admm"];
 
 /// The solver of `kneader prepare` and `kneader record` by default (plain `nsgs` run with the
 /// kneading commands' focus sweeps, i.e. nsgs-f3) at knead's tolerance.
