@@ -38,7 +38,8 @@
 //! exact-law kneading segment at N = 250 (`notes/solver-comparison.md` §6a: 79 s for 150 steps
 //! at tol 1e-6, interior-point iterations hardly depending on the tolerance), the relaxed law a
 //! tenth of it (one QP instead of the fixed point: 42 ms against 430 ms in the benches, §5);
-//! neither is fitted to a whole run.
+//! neither is fitted to a whole run. APGD takes NSGS's model (its whole periods at 1e-4 cost
+//! 0.7–0.93× NSGS's; at 1e-6 the model errs long), ADMM ten times it (`notes/fast-solver.md`).
 //!
 //! **Task limit** = a safety factor ([`SAFETY`] for experiment runs, 1 for hard-case runs,
 //! whose estimate is already a bound) × the task's estimated wall time + [`STARTUP_MIN`]
@@ -78,6 +79,8 @@ pub const NEWTON_STEP_CPU_S_N1000: f64 = 1.3;
 pub const CLARABEL_STEP_CPU_S_N1000: f64 = 3.9;
 /// The relaxed law's cost relative to the exact law's (one QP a step, no fixed point).
 pub const CLARABEL_RELAXED_FACTOR: f64 = 0.1;
+/// ADMM's cost relative to NSGS's model (recorded N = 1000 steps at 1e-4, `notes/fast-solver.md`).
+pub const ADMM_FACTOR: f64 = 10.0;
 
 /// Per-step cost model of a solver family: seconds at N = 1000 and the defaults, and the
 /// exponents of tol/1e-4 and dt/4e-4.
@@ -104,6 +107,15 @@ fn step_cost(solver: &SolverSpec) -> StepCost {
             tol_exp: 0.0,
             dt_exp: 0.5,
         },
+        // Measured on recorded N = 1000 kneading steps at 1e-4: 6–30× APGD's time, which is
+        // about NSGS's (`notes/fast-solver.md`); not fitted to a whole run.
+        SolverSpec::Admm(_) => StepCost {
+            at_n1000: ADMM_FACTOR * STEP_CPU_S_N1000,
+            tol_exp: -0.8,
+            dt_exp: 0.5,
+        },
+        // NSGS, and APGD: at 1e-4 a whole period costs 0.7–0.93× NSGS's, at 1e-6 4.4× NSGS's
+        // at 1e-4 (N = 250), where NSGS's tolerance exponent says 40×: its limits err long.
         _ => StepCost {
             at_n1000: STEP_CPU_S_N1000,
             tol_exp: -0.8,
@@ -259,6 +271,11 @@ mod tests {
         let clarabel = mean_run(&dt_study("clarabel", 4e-4));
         let relaxed = mean_run(&dt_study("clarabel-relaxed", 4e-4));
         assert!(nsgs < newton && newton < clarabel && relaxed < clarabel);
+        // APGD takes NSGS's model; ADMM is dearer by its factor.
+        let apgd = mean_run(&dt_study("apgd", 4e-4));
+        let admm = mean_run(&dt_study("admm", 4e-4));
+        assert_eq!(apgd, nsgs);
+        assert!((admm / nsgs - ADMM_FACTOR).abs() < 1.0, "{}", admm / nsgs);
     }
 
     #[test]
