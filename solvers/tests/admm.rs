@@ -5,6 +5,8 @@
 mod common;
 
 use ccp_solvers::admm::{Admm, AdmmSettings};
+use ccp_solvers::newton::faces::Rays;
+use ccp_solvers::newton::kkt::{Kkt, SymbolicCache};
 use ccp_solvers::testing::{RandomCcpOptions, random_ccp};
 use ccp_solvers::torture::{self, Class};
 use ccp_solvers::{Ccp, SolveInfo, Solver, Status, residuals};
@@ -100,4 +102,47 @@ fn bad_settings_are_refused() {
     .solve(&p, &mut r)
     .unwrap_err();
     assert!(e.to_string().contains("rho"), "{e}");
+}
+
+/// The factor solves `(W + D_ρ) x = b` on the contact rows, in both operator forms.
+#[test]
+fn the_factor_solves_w_plus_rho() {
+    let pl = torture::generate(Class::Mixed, 2);
+    for p in [pl.ccp.clone(), pl.ccp.to_delassus()] {
+        let nc = p.len();
+        let rays: Vec<Rays> = p.laws.iter().map(Rays::coordinates).collect();
+        let mut kkt = Kkt::with_rays(&p, rays, &mut SymbolicCache::default()).unwrap();
+        let rho = 0.7;
+        kkt.factor(&vec![rho; kkt.nf], None).unwrap();
+        let mut rhs = vec![0.0; kkt.size()];
+        let b: Vec<[f64; 3]> = (0..nc)
+            .map(|a| [1.0 + a as f64, -0.5 * a as f64, 0.25])
+            .collect();
+        for a in 0..nc {
+            for (i, k) in (0..3).filter(|&k| p.laws[a].rows.has(k)).enumerate() {
+                rhs[kkt.nm + kkt.face_ptr[a] + i] = -b[a][k];
+            }
+        }
+        kkt.solve(&mut rhs).unwrap();
+        let mut x = vec![[0.0; 3]; nc];
+        for a in 0..nc {
+            for (i, k) in (0..3).filter(|&k| p.laws[a].rows.has(k)).enumerate() {
+                x[a][k] = rhs[kkt.nm + kkt.face_ptr[a] + i];
+            }
+        }
+        let mut wx = vec![[0.0; 3]; nc];
+        p.product(&x, &mut Vec::new(), &mut wx);
+        for a in 0..nc {
+            for k in 0..3 {
+                if p.laws[a].rows.has(k) {
+                    let got = wx[a][k] + rho * x[a][k];
+                    assert!(
+                        (got - b[a][k]).abs() < 1e-9 * (1.0 + b[a][k].abs()),
+                        "{a} {k}: {got} vs {}",
+                        b[a][k]
+                    );
+                }
+            }
+        }
+    }
 }

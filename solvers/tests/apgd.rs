@@ -131,3 +131,23 @@ fn solves_are_deterministic() {
     assert_eq!(ia.iterations, ib.iterations);
     assert_eq!(ia.status, ib.status);
 }
+
+/// The matrix-free product is `velocities − q`, in both operator forms.
+#[test]
+fn products_match_the_velocities() {
+    let p = random_ccp(3, RandomCcpOptions::default());
+    let x: Vec<[f64; 3]> = (0..p.len())
+        .map(|a| [1.0 + a as f64 * 0.1, -0.3, 0.02 * a as f64])
+        .collect();
+    for p in [p.clone(), p.to_delassus()] {
+        let (u, q) = (p.velocities(&x), p.q());
+        let mut out = vec![[0.0; 3]; p.len()];
+        p.product(&x, &mut Vec::new(), &mut out);
+        for a in 0..p.len() {
+            for k in 0..3 {
+                let want = u[a][k] - q[a][k];
+                assert!((out[a][k] - want).abs() <= 1e-12 * (1.0 + want.abs()));
+            }
+        }
+    }
+}
