@@ -12,6 +12,8 @@
 //! returns them with their values, so a study can print what it ran.
 
 use ccp_solvers::SolverSpec;
+use ccp_solvers::admm::AdmmSettings;
+use ccp_solvers::apgd::ApgdSettings;
 use ccp_solvers::clarabel::{ClarabelSettings, Form, LinearSolver};
 use ccp_solvers::newton::NewtonSettings;
 use ccp_solvers::nsgs::{NsgsSettings, Order};
@@ -221,6 +223,31 @@ table!(
     }
 );
 
+table!(
+    set_apgd,
+    get_apgd,
+    APGD_KEYS,
+    ApgdSettings {
+        tol,
+        max_iter,
+        warm_start,
+        restart,
+        diagonal
+    }
+);
+table!(
+    set_admm,
+    get_admm,
+    ADMM_KEYS,
+    AdmmSettings {
+        tol,
+        max_iter,
+        warm_start,
+        rho,
+        adaptive
+    }
+);
+
 /// The spec of solver `name` (a registry name or variant) with the keyword `settings` applied
 /// and validated.
 pub fn spec_with(name: &str, settings: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSpec> {
@@ -232,6 +259,8 @@ pub fn spec_with(name: &str, settings: Option<&Bound<'_, PyDict>>) -> PyResult<S
                 SolverSpec::Nsgs(s) => (set_nsgs(s, &key, &v), NSGS_KEYS),
                 SolverSpec::Clarabel(s) => (set_clarabel(s, &key, &v), CLARABEL_KEYS),
                 SolverSpec::Newton(s) => (set_newton(s, &key, &v), NEWTON_KEYS),
+                SolverSpec::Apgd(s) => (set_apgd(s, &key, &v), APGD_KEYS),
+                SolverSpec::Admm(s) => (set_admm(s, &key, &v), ADMM_KEYS),
             };
             match done {
                 Some(r) => r?,
@@ -256,6 +285,8 @@ pub fn settings_dict<'py>(py: Python<'py>, spec: &SolverSpec) -> PyResult<Bound<
         SolverSpec::Nsgs(s) => get_nsgs(s, &d)?,
         SolverSpec::Clarabel(s) => get_clarabel(s, &d)?,
         SolverSpec::Newton(s) => get_newton(s, &d)?,
+        SolverSpec::Apgd(s) => get_apgd(s, &d)?,
+        SolverSpec::Admm(s) => get_admm(s, &d)?,
     }
     Ok(d)
 }
