@@ -153,3 +153,91 @@ fn references_pair_with_the_base_and_their_errors_enter_its_verdicts() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// A reference may knead fewer periods than the base: the base is cut where the reference ends.
+/// A reference whose kneading is the base's own (the base's tolerance given as --knead-tol)
+/// over its first 3 of 4 periods then measures exactly zero error, which holds only if the
+/// cut base and the reference lie on the same block grid. `--partial` pairs the runs finished
+/// so far; without it an unfinished reference is an error.
+#[test]
+fn a_shorter_reference_pairs_with_the_base_cut_to_its_periods() {
+    let (base, same, dt, part, long) = (
+        tmp("sbase"),
+        tmp("ssame"),
+        tmp("sdt"),
+        tmp("spart"),
+        tmp("slong"),
+    );
+    tiny(&base, &["--periods", "4"]);
+    tiny(&same, &["--periods", "3", "--knead-tol", "1e-3"]);
+    tiny(&dt, &["--periods", "3", "--knead-dt", "1e-3"]);
+    let b = base.to_str().unwrap();
+    let out = tmp("sout");
+    let o = out.to_str().unwrap();
+    run_ok(&[
+        "numerics",
+        b,
+        "--reference",
+        same.to_str().unwrap(),
+        "--out",
+        o,
+    ]);
+    let f: kneader::experiment::analysis::NumericsFile =
+        toml::from_str(&std::fs::read_to_string(out.join("numerics.toml")).unwrap()).unwrap();
+    let e = f.total.at(0.42).unwrap();
+    assert_eq!((e.a, e.b, e.c), (Some(0.0), Some(0.0), Some(0.0)), "{f:?}");
+    let md = std::fs::read_to_string(out.join("numerics.md")).unwrap();
+    assert!(
+        md.contains("at tol 1e-3, dt 2e-3, over its first 3 of the base's 4 periods"),
+        "{md}"
+    );
+    // The period averages are compared over the reference's 3 periods only, and each of their
+    // changes is zero (a clamped bound alone would not show that).
+    assert!(md.contains("| 0.42 | ballistic | 3 | 3 |"), "{md}");
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| 0.42 |")).collect();
+    assert_eq!(rows.len(), 6, "{md}");
+    for r in rows {
+        assert_eq!(r.matches("+0.0000 +- 0.0000").count(), 2, "{r}");
+    }
+    assert!(!md.contains("| 0.42 | ballistic | 4 | 3 |"), "{md}");
+    // A finer step over 3 periods measures a positive error.
+    run_ok(&[
+        "numerics",
+        b,
+        "--reference",
+        dt.to_str().unwrap(),
+        "--out",
+        o,
+    ]);
+    let f: kneader::experiment::analysis::NumericsFile =
+        toml::from_str(&std::fs::read_to_string(out.join("numerics.toml")).unwrap()).unwrap();
+    let e = f.total.at(0.42).unwrap();
+    assert!(e.a.unwrap() > 0.0 && e.c.unwrap() > 0.0, "{f:?}");
+    // Two runs per preparation of a reference: an error without --partial; with it, paired
+    // and too few for the errors, which are then not measured.
+    for runs in ["0..2", "3..5"] {
+        tiny(
+            &part,
+            &["--periods", "3", "--knead-dt", "1e-3", "--runs", runs],
+        );
+    }
+    let p = part.to_str().unwrap();
+    let e = run_err(&["numerics", b, "--reference", p, "--out", o]);
+    assert!(e.contains("runs"), "{e}");
+    let text = run_ok(&["numerics", b, "--reference", p, "--out", o, "--partial"]);
+    assert!(text.contains("2 pairs per preparation"), "{text}");
+    let f: kneader::experiment::analysis::NumericsFile =
+        toml::from_str(&std::fs::read_to_string(out.join("numerics.toml")).unwrap()).unwrap();
+    assert_eq!(f.total.at(0.42).unwrap().a, None, "{f:?}");
+    // Longer than the base, or too short for a pattern: one-line errors.
+    tiny(&long, &["--periods", "5", "--knead-dt", "1e-3"]);
+    let e = run_err(&["numerics", b, "--reference", long.to_str().unwrap()]);
+    assert!(e.contains("kneads 5 periods and the base 4"), "{e}");
+    let short = tmp("sshort");
+    tiny(&short, &["--periods", "2", "--knead-dt", "1e-3"]);
+    let e = run_err(&["numerics", b, "--reference", short.to_str().unwrap()]);
+    assert!(e.contains("needs at least 3 periods"), "{e}");
+    for d in [base, same, dt, part, long, short, out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -33,6 +33,17 @@
 //! rejected step size one more: [`SolveInfo::inner_iterations`] counts products, the unit to
 //! compare with NSGS's sweeps (a sweep and a product both touch every Jacobian row once).
 //!
+//! **Two-level variant** (modifier `cK`, issue 36): APGD's iterations grow with the box side
+//! on whole trajectories because a gradient step moves a load one contact layer, as a
+//! Gauss–Seidel sweep does. Every `K` accepted steps the iterate gets the truncated coarse
+//! correction of NSGS ([`crate::nsgs`]'s `coarse` module): on the smooth subspace of the
+//! iterate's cases (read off the projected iterate itself, which lies exactly on a cone face
+//! or edge when it slides), one sparse LDLᵀ solve of the linearised closed-contact equations,
+//! projected onto the cones and line-searched on the relaxed energy with the shift frozen, so
+//! it never raises that energy. A taken correction restarts the momentum (`y = x`, `θ = 1`):
+//! the extrapolation of the old direction does not apply to the corrected point. Proximal
+//! weight `pX` as NSGS's. Jacobian form only (a Delassus problem runs plain APGD).
+//!
 //! **Stopping criterion**: the NSGS measure, `max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)` on
 //! the exact-law natural map of `x⁺`, whose velocities the step has just computed; when it
 //! passes, [`crate::residuals`] confirms it on the returned impulses, so `Converged` means
@@ -69,6 +80,15 @@ pub struct ApgdSettings {
     pub restart: bool,
     /// Per-contact diagonal scaling `d_α = 1 / tr W_αα` (false: `d_α = 1`). Modifier `nodiag`.
     pub diagonal: bool,
+    /// Truncated coarse correction every this many accepted steps (0 = off; Jacobian form
+    /// only). Modifier `cK`.
+    pub coarse: usize,
+    /// Proximal weight of the coarse correction, relative to each unknown's diagonal of
+    /// `J M⁻¹ Jᵀ` (as [`crate::nsgs::NsgsSettings::coarse_prox`]). Modifier `pX`.
+    pub coarse_prox: f64,
+    /// Restart the momentum after a taken correction (modifier `cr`), instead of shifting
+    /// the extrapolated point by the correction.
+    pub coarse_restart: bool,
 }
 
 impl Default for ApgdSettings {
@@ -79,6 +99,9 @@ impl Default for ApgdSettings {
             warm_start: true,
             restart: true,
             diagonal: true,
+            coarse: 0,
+            coarse_prox: crate::nsgs::COARSE_PROX,
+            coarse_restart: false,
         }
     }
 }
@@ -91,6 +114,13 @@ impl ApgdSettings {
                 name: "tol",
                 value: self.tol.to_string(),
                 why: "must be finite and > 0",
+            });
+        }
+        if !(self.coarse_prox.is_finite() && self.coarse_prox >= 0.0) {
+            return Err(SettingsError::OutOfRange {
+                name: "coarse_prox",
+                value: self.coarse_prox.to_string(),
+                why: "must be finite and >= 0",
             });
         }
         if self.max_iter < 1 {
@@ -117,7 +147,24 @@ impl SolverSettings for ApgdSettings {
             "cold" => self.warm_start = false,
             "norestart" => self.restart = false,
             "nodiag" => self.diagonal = false,
-            _ => return Err(unknown_modifier(m, "apgd", "cold, norestart, nodiag")),
+            "cr" => self.coarse_restart = true,
+            c if c.starts_with('c') && c.len() > 1 => {
+                self.coarse = c[1..]
+                    .parse()
+                    .map_err(|_| format!("coarse period '{c}' is not cSTEPS"))?
+            }
+            x if x.starts_with('p') && x.len() > 1 => {
+                self.coarse_prox = x[1..]
+                    .parse()
+                    .map_err(|_| format!("proximal weight '{x}' is not pNUMBER"))?
+            }
+            _ => {
+                return Err(unknown_modifier(
+                    m,
+                    "apgd",
+                    "cold, norestart, nodiag, cSTEPS, pNUMBER",
+                ));
+            }
         }
         Ok(())
     }
@@ -132,6 +179,16 @@ impl SolverSettings for ApgdSettings {
         if !self.diagonal {
             v.push("nodiag".to_string());
         }
+        let d = ApgdSettings::default();
+        if self.coarse != d.coarse {
+            v.push(format!("c{}", self.coarse));
+        }
+        if self.coarse_prox != d.coarse_prox {
+            v.push(format!("p{}", self.coarse_prox));
+        }
+        if self.coarse_restart {
+            v.push("cr".to_string());
+        }
         v
     }
 }
@@ -142,6 +199,9 @@ pub struct Apgd {
     /// Settings.
     pub settings: ApgdSettings,
     ws: Workspace,
+    /// The coarse correction's Jacobian workspace and system (modifier `cK`).
+    jac: crate::nsgs::sweep::Workspace,
+    coarse: crate::nsgs::coarse::Coarse,
 }
 
 impl Apgd {
@@ -149,7 +209,7 @@ impl Apgd {
     pub fn new(settings: ApgdSettings) -> Self {
         Apgd {
             settings,
-            ws: Workspace::default(),
+            ..Apgd::default()
         }
     }
 }
@@ -206,7 +266,12 @@ impl Solver for Apgd {
             info.time_s = start.elapsed().as_secs_f64();
             return Ok(info);
         }
-        let w = &mut self.ws;
+        let (w, jw, coarse) = (&mut self.ws, &mut self.jac, &mut self.coarse);
+        let jac_op = match &p.op {
+            crate::problem::Operator::Jacobian(j) if s.coarse > 0 => Some(j),
+            _ => None,
+        };
+        let (mut corrections, mut corrections_taken) = (0usize, 0usize);
         for buf in [
             &mut w.x, &mut w.wx, &mut w.y, &mut w.wy, &mut w.xn, &mut w.wxn, &mut w.g, &mut w.u,
         ] {
@@ -232,6 +297,10 @@ impl Solver for Apgd {
         }
         p.product(&w.x, &mut w.v, &mut w.wx);
         info.inner_iterations = 1;
+        if let Some(j) = jac_op {
+            jw.setup_jacobian(&p.laws, j, &w.x);
+            coarse.begin();
+        }
         w.y.clone_from(&w.x);
         w.wy.clone_from(&w.wx);
         for a in 0..nc {
@@ -348,6 +417,54 @@ impl Solver for Apgd {
             std::mem::swap(&mut w.wx, &mut w.wxn);
             theta = theta_next;
             t *= STEP_GROWTH;
+            if let Some(j) = jac_op
+                && info.iterations.is_multiple_of(s.coarse)
+            {
+                // The cases are those of the projected iterate; the velocities its own.
+                jw.init_hints(&w.x);
+                jw.resync_jacobian(j, &w.x);
+                w.xn.clone_from(&w.x);
+                w.wxn.clone_from(&w.wx);
+                let out = coarse.correct(jw, j, &p.laws, &mut w.x, s.coarse_prox, 0);
+                corrections += 1;
+                if out.step > 0.0 {
+                    corrections_taken += 1;
+                    p.product(&w.x, &mut w.v, &mut w.wx);
+                    info.inner_iterations += 1;
+                    if s.coarse_restart {
+                        w.y.clone_from(&w.x);
+                        w.wy.clone_from(&w.wx);
+                        theta = 1.0;
+                    } else {
+                        // Keep the momentum: shift the extrapolated point by the correction.
+                        for a in 0..nc {
+                            for k in 0..3 {
+                                w.y[a][k] += w.x[a][k] - w.xn[a][k];
+                                w.wy[a][k] += w.wx[a][k] - w.wxn[a][k];
+                            }
+                        }
+                    }
+                    for a in 0..nc {
+                        for k in 0..3 {
+                            w.u[a][k] = w.wx[a][k] + w.q[a][k];
+                        }
+                    }
+                    let m = exact_max_with(p, &w.x, &w.u, &w.q);
+                    if m < best_measure {
+                        best_measure = m;
+                        w.best.clone_from(&w.x);
+                    }
+                    if m <= s.tol {
+                        let verified = crate::residual::residuals(p, &w.x).exact_max;
+                        if verified <= s.tol {
+                            w.best.clone_from(&w.x);
+                            best_measure = verified;
+                            converged = true;
+                            break;
+                        }
+                    }
+                }
+            }
         }
         r.copy_from_slice(&w.best);
         info.solver_residual = best_measure;
@@ -370,6 +487,12 @@ impl Solver for Apgd {
             if info.detail.is_empty() { "" } else { "; " },
             info.inner_iterations
         );
+        if corrections > 0 {
+            info.detail = format!(
+                "{}; coarse: {corrections_taken} of {corrections} corrections taken, {} factorisations",
+                info.detail, coarse.factorisations
+            );
+        }
         info.time_s = start.elapsed().as_secs_f64();
         Ok(info)
     }

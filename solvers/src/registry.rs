@@ -210,7 +210,13 @@ pub const SOLVERS: &[Entry] = &[
     Entry {
         spec: || SolverSpec::Apgd(ApgdSettings::default()),
         about: "accelerated projected gradient with restart (Chrono's APGD), exact law",
-        variants: &["apgd", "apgd-cold", "apgd-norestart", "apgd-nodiag"],
+        variants: &[
+            "apgd",
+            "apgd-cold",
+            "apgd-norestart",
+            "apgd-nodiag",
+            "apgd-c50",
+        ],
     },
     Entry {
         spec: || SolverSpec::Admm(AdmmSettings::default()),

@@ -409,6 +409,18 @@ pub fn solvers() -> Vec<Entry> {
             },
         },
         Entry {
+            name: "apgd-c10",
+            claim: Claim::ExactMax,
+            make: |tol| {
+                Box::new(Apgd::new(ApgdSettings {
+                    tol,
+                    max_iter: 20_000,
+                    coarse: 10,
+                    ..Default::default()
+                }))
+            },
+        },
+        Entry {
             name: "admm",
             claim: Claim::ExactMax,
             make: |tol| {

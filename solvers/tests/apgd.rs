@@ -48,10 +48,18 @@ fn planted_problems_are_solved() {
     }
 }
 
-/// The variants (no restart, no diagonal scaling) solve what the default solves.
+/// The variants (no restart, no diagonal scaling, the two-level coarse correction with and
+/// without its momentum restart) solve what the default solves.
 #[test]
 fn variants_solve_planted_problems() {
-    for v in ["apgd-norestart", "apgd-nodiag", "apgd-cold"] {
+    for v in [
+        "apgd-norestart",
+        "apgd-nodiag",
+        "apgd-cold",
+        "apgd-c20",
+        "apgd-c5-cr",
+        "apgd-c10-p1",
+    ] {
         let spec: SolverSpec = v.parse().expect("variant");
         for seed in 0..6 {
             let pl = torture::generate(Class::Mixed, seed);
@@ -120,16 +128,25 @@ fn a_converged_warm_start_takes_no_step() {
 fn solves_are_deterministic() {
     let p = random_ccp(11, RandomCcpOptions::packing(10, 10));
     let zero = vec![[0.0; 3]; p.len()];
-    let (a, ia) = solve(&p, at(1e-8, 20_000), &zero);
-    let mut s = Apgd::new(at(1e-8, 20_000));
-    let mut b = zero.clone();
-    // Dirty the workspace with another problem first.
-    let other = torture::generate(Class::Mixed, 1).ccp;
-    s.solve(&other, &mut vec![[0.0; 3]; other.len()]).unwrap();
-    let ib = s.solve(&p, &mut b).unwrap();
-    assert_eq!(a, b);
-    assert_eq!(ia.iterations, ib.iterations);
-    assert_eq!(ia.status, ib.status);
+    for coarse in [0, 7] {
+        let settings = ApgdSettings {
+            coarse,
+            ..at(1e-8, 20_000)
+        };
+        let (a, ia) = solve(&p, settings.clone(), &zero);
+        let mut s = Apgd::new(settings);
+        let mut b = zero.clone();
+        // Dirty the workspace with another problem first.
+        let other = torture::generate(Class::Mixed, 1).ccp;
+        s.solve(&other, &mut vec![[0.0; 3]; other.len()]).unwrap();
+        let ib = s.solve(&p, &mut b).unwrap();
+        assert_eq!(a, b, "coarse {coarse}");
+        assert_eq!(ia.iterations, ib.iterations);
+        assert_eq!(ia.status, ib.status);
+        if coarse > 0 {
+            assert!(ia.detail.contains("corrections taken"), "{}", ia.detail);
+        }
+    }
 }
 
 /// The matrix-free product is `velocities − q`, in both operator forms.

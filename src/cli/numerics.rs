@@ -8,6 +8,15 @@
 //! kneader experiment --preset quick --knead-dt 1e-4 --out DT
 //! kneader numerics BASE --reference TOL --reference DT
 //! ```
+//!
+//! An ensemble that accumulates across sittings (the paper preset) is measured with
+//! `--partial` on the runs finished so far, against references that may knead fewer periods:
+//!
+//! ```text
+//! kneader experiment --preset paper --periods 3 --knead-dt 1e-4 --runs 40..43 --out DT
+//! kneader numerics notes/paper --reference DT --partial --out notes/numerics/paper
+//! kneader aggregate notes/paper --out notes/paper --records --partial   # verdicts with the errors
+//! ```
 
 use anyhow::{Result, bail};
 use std::path::PathBuf;
@@ -25,6 +34,11 @@ pub struct Args {
     /// the base folder, whose summary.md is then rewritten with the errors).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Use the runs finished so far in the base and the references (at least one per nu and
+    /// preparation), paired by run id; the base's summary.md is then not rewritten (`kneader
+    /// aggregate --partial` reads the errors from numerics.toml).
+    #[arg(long)]
+    pub partial: bool,
 }
 
 /// Run `kneader numerics`.
@@ -39,9 +53,12 @@ pub fn run(a: Args) -> Result<()> {
     }
     let out = a.out.clone().unwrap_or_else(|| a.base.clone());
     let refs: Vec<&std::path::Path> = a.references.iter().map(|p| p.as_path()).collect();
-    let f = crate::experiment::analysis::measure(&a.base, &refs, &out)?;
+    let f = crate::experiment::analysis::measure(&a.base, &refs, &out, a.partial)?;
     let cfg = crate::experiment::Config::read(&a.base)?;
-    let verdicts = if out == a.base {
+    let verdicts = if a.partial {
+        let groups = crate::experiment::analysis::load_with(&cfg, &a.base, true)?;
+        crate::experiment::analysis::verdicts_with(&cfg, &groups, &f.total)
+    } else if out == a.base {
         // The base's own report, rewritten with the errors.
         crate::experiment::analysis::analyze(&cfg, &a.base)?
     } else {

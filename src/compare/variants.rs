@@ -83,6 +83,17 @@ fn modifier_meaning(solver: &str, m: &str) -> String {
         "nodiag" if solver == "apgd" => {
             "`nodiag`: one step size for every contact, no 1/tr(W_aa) scaling".into()
         }
+        "cr" if solver == "apgd" => {
+            "`cr`: the momentum restarts after each taken coarse correction".into()
+        }
+        c if solver == "apgd" && c.starts_with('c') => format!(
+            "`{c}`: a truncated coarse correction (one sparse LDLt on the smooth subspace of the iterate's cases) every {} steps",
+            &c[1..]
+        ),
+        p if solver == "apgd" && p.starts_with('p') => format!(
+            "`{p}`: proximal weight {} of the coarse correction, relative to each unknown's diagonal",
+            &p[1..]
+        ),
         "fixed" if solver == "admm" => {
             "`fixed`: the penalty stays at its initial value (no residual balancing)".into()
         }

@@ -232,7 +232,10 @@ table!(
         max_iter,
         warm_start,
         restart,
-        diagonal
+        diagonal,
+        coarse,
+        coarse_prox,
+        coarse_restart
     }
 );
 table!(

@@ -127,6 +127,19 @@ impl Group {
         }
     }
 
+    /// The group cut after its first `periods` periods p = 0..periods−1 (the DLA's lead-in
+    /// p = −1 kept): what a shorter run from the same state has. The smoothing at the cut is
+    /// then truncated as it is at a series' end, as in the shorter run.
+    pub fn truncated(&self, periods: usize) -> Group {
+        let mut g = self.clone();
+        let end = periods as i64 * self.m as i64;
+        for r in &mut g.runs {
+            let keep = (end - r.j0).clamp(0, r.rows.len() as i64) as usize;
+            r.rows.truncate(keep);
+        }
+        g
+    }
+
     /// Per-run curve of quantity `q` (smoothed) in period p: `[run][phase]`.
     pub fn period_curves(&self, q: &str, p: i64) -> Vec<Vec<f64>> {
         let sm = self.smoothed(q);
@@ -289,6 +302,26 @@ mod tests {
         assert_eq!(without.strut_counts(), (3, 1));
         assert!(without.patterns("sigma_x")[0].iter().all(|&v| v == 1.0));
         assert_eq!(without.runs[0].rows.len(), 12);
+    }
+
+    #[test]
+    fn a_group_cut_after_its_first_periods_keeps_whole_periods_and_the_lead_in() {
+        // 12 samples, 4 per period: periods 0, 1, 2.
+        let g = group(12, 9);
+        assert_eq!(g.periods(), 3);
+        let t = g.truncated(2);
+        assert_eq!(t.periods(), 2);
+        assert_eq!(t.runs[0].rows.len(), 8);
+        // The spike (sample 9, period 2) is cut away.
+        assert!(t.patterns("sigma_x")[0].iter().all(|&v| v == 1.0));
+        // A DLA-like lead-in (first block at j0 = -1, phase 3 of period -1) stays.
+        let mut d = group(13, 99);
+        d.runs[0].j0 = -1;
+        let t = d.truncated(2);
+        assert_eq!(t.runs[0].rows.len(), 9);
+        assert_eq!(t.periods(), 2);
+        // Cutting at or beyond the length changes nothing.
+        assert_eq!(g.truncated(5).runs[0].rows.len(), 12);
     }
 
     #[test]

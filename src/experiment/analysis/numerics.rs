@@ -32,6 +32,18 @@
 //! the change is at most ε at about two standard errors. With few pairs the bound is mostly
 //! noise, and it shrinks as `R^(−1/4)`; it is an upper bound, not an estimate of the error.
 //!
+//! **Shorter references.** A reference may knead fewer periods than the base (at least 3,
+//! so that it has a pattern and a period after it): the pairs then compare the base's first
+//! periods with the reference's, the base cut where the reference ends
+//! ([`Group::truncated`]). The bias so measured is that of the pattern over periods 2..P of
+//! the reference, applied to the base's verdicts over all its periods: a tighter step or
+//! tolerance changes the dynamics from the first step on, so a bias that is present shows in
+//! the first periods; a drift that builds up only later would not.
+//!
+//! **Partial ensembles** (`kneader numerics --partial`): the runs finished so far in the
+//! base and in each reference (at least one per ν and preparation), paired by run id; a ν
+//! with fewer than [`super::MIN_RUNS`] pairs per preparation has its errors not measured.
+//!
 //! **Several references.** A tighter tolerance and a finer step measure two parts of the error;
 //! the verdicts use their sum ([`NumericalErrors::sum`]).
 //!
@@ -42,7 +54,7 @@
 use super::decision::{K_SE, amplitude, jackknife, msd_paired, msd_two};
 use super::fmt_nu;
 use super::group::Group;
-use super::load::load;
+use super::load::load_with;
 use super::stats::{mean_se, resample};
 use crate::experiment::error::{ExperimentError, Result};
 use crate::experiment::{Config, Prep};
@@ -536,9 +548,22 @@ fn short_label(base: &Config, r: &Config) -> String {
     parts.join(", ")
 }
 
+/// Fewest periods a shorter reference kneads (a pattern over periods 2.., and a period after
+/// the first to test (b) on).
+pub const MIN_REFERENCE_PERIODS: usize = 3;
+
 /// What a reference changes, in words (`knead_tol: - vs 1e-6` and the like).
 fn describe(base: &Config, r: &Config) -> Result<String> {
-    let diffs = base.differences(r);
+    let mut diffs = base.differences(r);
+    if r.periods != base.periods {
+        if r.periods > base.periods || r.periods < MIN_REFERENCE_PERIODS {
+            return Err(ExperimentError::Numerics(format!(
+                "the reference kneads {} periods and the base {}: a reference may be shorter than the base, but needs at least {MIN_REFERENCE_PERIODS} periods and at most the base's",
+                r.periods, base.periods
+            )));
+        }
+        diffs.retain(|d| !d.starts_with("periods:"));
+    }
     let allowed = ["knead_dt", "knead_solver", "knead_tol"];
     if let Some(d) = diffs
         .iter()
@@ -554,8 +579,16 @@ fn describe(base: &Config, r: &Config) -> Result<String> {
         ));
     }
     let solver = r.knead_solver_spec().map(|s| s.label()).unwrap_or_default();
+    let over = if r.periods < base.periods {
+        format!(
+            ", over its first {} of the base's {} periods",
+            r.periods, base.periods
+        )
+    } else {
+        String::new()
+    };
     Ok(format!(
-        "kneaded with {solver} at tol {:e}, dt {:e}",
+        "kneaded with {solver} at tol {:e}, dt {:e}{over}",
         r.knead_tol.unwrap_or(r.tol),
         r.knead_dt_requested()
     ))
@@ -563,8 +596,9 @@ fn describe(base: &Config, r: &Config) -> Result<String> {
 
 /// Measure the numerical error of the base experiment in `base_dir` against the references
 /// `refs` (module docs); writes `out/numerics.toml`, `out/numerics.md` and the figures
-/// `out/figures/numerics_nu*`, and returns the file's contents.
-pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path) -> Result<NumericsFile> {
+/// `out/figures/numerics_nu*`, and returns the file's contents. With `partial`, the runs
+/// finished so far (module docs).
+pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path, partial: bool) -> Result<NumericsFile> {
     let cfg = Config::read(base_dir)?;
     if cfg.kneads_differently() {
         return Err(ExperimentError::Numerics(format!(
@@ -572,7 +606,7 @@ pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path) -> Result<NumericsFi
             base_dir.display()
         )));
     }
-    let base = load(&cfg, base_dir)?;
+    let base = load_with(&cfg, base_dir, partial)?;
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -585,10 +619,13 @@ pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path) -> Result<NumericsFi
     );
     let mut parts = Vec::new();
     let mut ref_groups = Vec::new();
+    let mut shortest = cfg.periods;
     for r in refs {
         let rc = Config::read(r)?;
         let what = describe(&cfg, &rc)?;
-        let rg = load(&rc, r)?;
+        let rg = load_with(&rc, r, partial)?;
+        shortest = shortest.min(rc.periods);
+        let base: Vec<Group> = base.iter().map(|g| g.truncated(rc.periods)).collect();
         let _ = writeln!(md, "## Reference `{}`: {what}\n", r.display());
         let unconv: u64 = rg
             .iter()
@@ -600,19 +637,39 @@ pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path) -> Result<NumericsFi
             .flat_map(|g| &g.runs)
             .map(|x| x.record.knead_steps)
             .sum();
+        // Wall times over the runs both have; the base's scaled to the reference's periods.
+        let ids: Vec<&str> = rg
+            .iter()
+            .flat_map(|g| &g.runs)
+            .map(|x| x.record.id.as_str())
+            .collect();
+        let paired = |x: &&super::group::RunData| ids.contains(&x.record.id.as_str());
         let cpu_b: f64 = base
             .iter()
             .flat_map(|g| &g.runs)
+            .filter(paired)
             .map(|x| x.record.knead_s)
-            .sum();
+            .sum::<f64>()
+            * rc.periods as f64
+            / cfg.periods as f64;
         let cpu_r: f64 = rg
             .iter()
             .flat_map(|g| &g.runs)
+            .filter(|x| {
+                base.iter()
+                    .flat_map(|g| &g.runs)
+                    .any(|y| y.record.id == x.record.id)
+            })
             .map(|x| x.record.knead_s)
             .sum();
+        let scaled = if rc.periods < cfg.periods {
+            format!(" (scaled to {} of its {} periods)", rc.periods, cfg.periods)
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             md,
-            "- {unconv} of its {steps} kneading steps did not converge; kneading wall time {cpu_r:.0} s against the base's {cpu_b:.0} s ({:.1}x)\n",
+            "- {unconv} of its {steps} kneading steps did not converge; kneading wall time over the paired runs {cpu_r:.0} s against the base's {cpu_b:.0} s{scaled} ({:.1}x)\n",
             cpu_r / cpu_b
         );
         let (e, table) = errors_between(&cfg, &base, &rg, &what)?;
@@ -625,6 +682,7 @@ pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path) -> Result<NumericsFi
     let _ = writeln!(md, "## The numerical error the verdicts use (sum)\n");
     write_errors(&mut md, &total);
     std::fs::create_dir_all(out.join("figures"))?;
+    let base: Vec<Group> = base.iter().map(|g| g.truncated(shortest)).collect();
     for &nu in &cfg.nus {
         figure(&out.join("figures"), nu, &base, &ref_groups)?;
         let _ = writeln!(
