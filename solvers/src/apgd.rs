@@ -239,6 +239,56 @@ struct Workspace {
     best: Vec<[f64; 3]>,
 }
 
+/// Which iterate of the [`Workspace`] a test is about.
+#[derive(Clone, Copy)]
+enum Iterate {
+    /// `x` and `W x`.
+    Current,
+    /// The candidate `x⁺` and `W x⁺`.
+    Candidate,
+}
+
+impl Workspace {
+    /// Set `u = W x + q` of the iterate and take its measure; keep it in `best` if it is the
+    /// smallest so far. `true` if it passes `tol` and the shared residual confirms it (it is
+    /// then `best`, with the confirmed value in `best_measure`).
+    fn assess(&mut self, p: &Ccp, which: Iterate, tol: f64, best_measure: &mut f64) -> bool {
+        let Workspace {
+            x,
+            wx,
+            xn,
+            wxn,
+            u,
+            q,
+            best,
+            ..
+        } = self;
+        let (x, wx) = match which {
+            Iterate::Current => (&*x, &*wx),
+            Iterate::Candidate => (&*xn, &*wxn),
+        };
+        for ((ua, wa), qa) in u.iter_mut().zip(wx).zip(q.iter()) {
+            for k in 0..3 {
+                ua[k] = wa[k] + qa[k];
+            }
+        }
+        let m = exact_max_with(p, x, u, q);
+        if m < *best_measure {
+            *best_measure = m;
+            best.clone_from(x);
+        }
+        if m <= tol {
+            let verified = crate::residual::residuals(p, x).exact_max;
+            if verified <= tol {
+                best.clone_from(x);
+                *best_measure = verified;
+                return true;
+            }
+        }
+        false
+    }
+}
+
 impl Solver for Apgd {
     fn name(&self) -> String {
         "apgd".into()
@@ -371,24 +421,9 @@ impl Solver for Apgd {
                 break;
             }
             info.iterations += 1;
-            for a in 0..nc {
-                for k in 0..3 {
-                    w.u[a][k] = w.wxn[a][k] + w.q[a][k];
-                }
-            }
-            let m = exact_max_with(p, &w.xn, &w.u, &w.q);
-            if m < best_measure {
-                best_measure = m;
-                w.best.clone_from(&w.xn);
-            }
-            if m <= s.tol {
-                let verified = crate::residual::residuals(p, &w.xn).exact_max;
-                if verified <= s.tol {
-                    w.best.clone_from(&w.xn);
-                    best_measure = verified;
-                    converged = true;
-                    break;
-                }
+            if w.assess(p, Iterate::Candidate, s.tol, &mut best_measure) {
+                converged = true;
+                break;
             }
             // Momentum, with the gradient restart.
             let theta_n = 0.5 * (-theta * theta + theta * (theta * theta + 4.0).sqrt());
@@ -444,24 +479,9 @@ impl Solver for Apgd {
                             }
                         }
                     }
-                    for a in 0..nc {
-                        for k in 0..3 {
-                            w.u[a][k] = w.wx[a][k] + w.q[a][k];
-                        }
-                    }
-                    let m = exact_max_with(p, &w.x, &w.u, &w.q);
-                    if m < best_measure {
-                        best_measure = m;
-                        w.best.clone_from(&w.x);
-                    }
-                    if m <= s.tol {
-                        let verified = crate::residual::residuals(p, &w.x).exact_max;
-                        if verified <= s.tol {
-                            w.best.clone_from(&w.x);
-                            best_measure = verified;
-                            converged = true;
-                            break;
-                        }
+                    if w.assess(p, Iterate::Current, s.tol, &mut best_measure) {
+                        converged = true;
+                        break;
                     }
                 }
             }
