@@ -214,14 +214,17 @@ fn a_shorter_reference_pairs_with_the_base_cut_to_its_periods() {
     let e = f.total.at(0.42).unwrap();
     assert!(e.a.unwrap() > 0.0 && e.c.unwrap() > 0.0, "{f:?}");
     // Two runs per preparation of a reference: an error without --partial; with it, paired
-    // and too few for the errors, which are then not measured.
-    for runs in ["0..2", "3..5"] {
-        tiny(
-            &part,
-            &["--periods", "3", "--knead-dt", "1e-3", "--runs", runs],
-        );
-    }
+    // and too few for the errors, which are then not measured. Before the reference has a
+    // DLA run, its ballistic pairs are used and the DLA has none.
     let p = part.to_str().unwrap();
+    let partial = ["--periods", "3", "--knead-dt", "1e-3", "--runs"];
+    tiny(&part, &[&partial[..], &["0..2"]].concat());
+    let text = run_ok(&["numerics", b, "--reference", p, "--out", o, "--partial"]);
+    assert!(text.contains("0 pairs per preparation"), "{text}");
+    let md = std::fs::read_to_string(out.join("numerics.md")).unwrap();
+    assert!(md.contains("| 0.42 | ballistic | 3 | 2 |"), "{md}");
+    assert!(md.contains("| 0.42 | dla | - | 0 |"), "{md}");
+    tiny(&part, &[&partial[..], &["3..5"]].concat());
     let e = run_err(&["numerics", b, "--reference", p, "--out", o]);
     assert!(e.contains("runs"), "{e}");
     let text = run_ok(&["numerics", b, "--reference", p, "--out", o, "--partial"]);

@@ -28,6 +28,16 @@ pub fn load(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
 /// Load the runs of the configuration from `dir`: all of them, or with `partial` the finished
 /// ones (at least one per ν and preparation; the report says how many of how many).
 pub fn load_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Group>> {
+    load_groups(cfg, dir, partial, false)
+}
+
+/// The finished runs of the configuration, leaving out a (ν, preparation) that has none (a
+/// numerical-error reference accumulating across sittings, `kneader numerics --partial`).
+pub fn load_finished(cfg: &Config, dir: &Path) -> Result<Vec<Group>> {
+    load_groups(cfg, dir, true, true)
+}
+
+fn load_groups(cfg: &Config, dir: &Path, partial: bool, skip_empty: bool) -> Result<Vec<Group>> {
     let specs = cfg.run_list();
     let missing: Vec<String> = specs
         .iter()
@@ -55,6 +65,9 @@ pub fn load_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Group>> 
                 if run_done(dir, spec) {
                     runs.push(load_run(dir, spec, block)?);
                 }
+            }
+            if runs.is_empty() && skip_empty {
+                continue;
             }
             if runs.is_empty() {
                 return Err(ExperimentError::GroupMissing {

@@ -54,7 +54,7 @@
 use super::decision::{K_SE, amplitude, jackknife, msd_paired, msd_two};
 use super::fmt_nu;
 use super::group::Group;
-use super::load::load_with;
+use super::load::{load_finished, load_with};
 use super::stats::{mean_se, resample};
 use crate::experiment::error::{ExperimentError, Result};
 use crate::experiment::{Config, Prep};
@@ -262,20 +262,22 @@ pub fn errors_between(
     refg: &[Group],
     source: &str,
 ) -> Result<(NumericalErrors, String)> {
+    // A (ν, preparation) the reference has no run of yet (a partial reference) has no pair.
     let pairs: Vec<Pair> = base
         .iter()
-        .map(|g| {
-            let h = refg
-                .iter()
-                .find(|h| h.nu == g.nu && h.prep == g.prep)
-                .ok_or_else(|| {
-                    ExperimentError::Numerics(format!(
-                        "the reference has no runs at nu = {}, {}",
-                        g.nu, g.prep
-                    ))
-                })?;
-            pair(g, h, cfg.overlap_budget)
-        })
+        .map(
+            |g| match refg.iter().find(|h| h.nu == g.nu && h.prep == g.prep) {
+                Some(h) => pair(g, h, cfg.overlap_budget),
+                None => {
+                    let mut none = g.clone();
+                    none.runs.clear();
+                    Ok(Pair {
+                        base: none.clone(),
+                        refg: none,
+                    })
+                }
+            },
+        )
         .collect::<Result<_>>()?;
     let mut md = String::new();
     let e = errors_of(cfg, &pairs, source.to_string(), &mut md);
@@ -623,7 +625,11 @@ pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path, partial: bool) -> Re
     for r in refs {
         let rc = Config::read(r)?;
         let what = describe(&cfg, &rc)?;
-        let rg = load_with(&rc, r, partial)?;
+        let rg = if partial {
+            load_finished(&rc, r)?
+        } else {
+            load_with(&rc, r, false)?
+        };
         shortest = shortest.min(rc.periods);
         let base: Vec<Group> = base.iter().map(|g| g.truncated(rc.periods)).collect();
         let _ = writeln!(md, "## Reference `{}`: {what}\n", r.display());
