@@ -183,17 +183,12 @@ impl Solver for Admm {
     fn solve(&mut self, p: &Ccp, r: &mut [[f64; 3]]) -> Result<SolveInfo, SolveError> {
         let start = Instant::now();
         self.settings.validate()?;
-        p.validate()?;
         let s = self.settings.clone();
-        p.start_impulses(r, s.warm_start)?;
+        if let Some(done) = p.begin_solve(r, s.warm_start, start)? {
+            return Ok(done);
+        }
         let nc = p.len();
         let mut info = SolveInfo::new(Status::MaxIterations);
-        if nc == 0 {
-            info.status = Status::Converged;
-            info.solver_residual = 0.0;
-            info.time_s = start.elapsed().as_secs_f64();
-            return Ok(info);
-        }
         let rays: Vec<Rays> = p.laws.iter().map(Rays::coordinates).collect();
         // Row of each unknown (face) of each contact.
         let rows: Vec<Vec<usize>> = p

@@ -226,6 +226,27 @@ impl Ccp {
         Ok(())
     }
 
+    /// The prologue of a first-order solve (APGD, ADMM): validate the problem and start the
+    /// impulses ([`Ccp::start_impulses`]). For a problem without contacts it returns the
+    /// finished answer (converged, nothing to do, timed from `start`), which the solver
+    /// returns as it is.
+    pub(crate) fn begin_solve(
+        &self,
+        r: &mut [[f64; 3]],
+        warm_start: bool,
+        start: std::time::Instant,
+    ) -> Result<Option<crate::SolveInfo>, crate::SolveError> {
+        self.validate()?;
+        self.start_impulses(r, warm_start)?;
+        if !self.is_empty() {
+            return Ok(None);
+        }
+        let mut info = crate::SolveInfo::new(crate::Status::Converged);
+        info.solver_residual = 0.0;
+        info.time_s = start.elapsed().as_secs_f64();
+        Ok(Some(info))
+    }
+
     /// Number of contacts.
     pub fn len(&self) -> usize {
         self.laws.len()
