@@ -10,7 +10,11 @@
 //!
 //! for any `t`: `D` is a scalar per contact, so the projection in the `D⁻¹` metric is each
 //! contact's Euclidean projection ([`crate::cone::project`]), and `x = Π_K(x − c û)` for one
-//! `c > 0` means `−û ∈ N_K(x)`, i.e. the natural map vanishes. With the De Saxcé shift frozen,
+//! `c > 0` means `−û ∈ N_K(x)`, i.e. the natural map vanishes. With the modifier `rows`,
+//! `D = diag(1 / W_kk)` per row; the projection in the `D⁻¹` metric is then the Euclidean one
+//! in `z = D^(-1/2) x` onto `D^(-1/2) K`, the contact's cone with `μ' = μ √(d_n / d_t)`,
+//! `μ_R' = μ_R √(d_n / d_r)` and the normal cap divided by `√d_n`, so that `x = Π^D_K(x − c D û)`
+//! still means `−û ∈ N_K(x)`. With the De Saxcé shift frozen,
 //! `û` is the gradient of the energy `½ r̃ᵀ W r̃ + (q + s e_n)ᵀ r̃`, and the iteration is
 //! Nesterov's accelerated projected gradient (FISTA):
 //!
@@ -80,6 +84,9 @@ pub struct ApgdSettings {
     pub restart: bool,
     /// Per-contact diagonal scaling `d_α = 1 / tr W_αα` (false: `d_α = 1`). Modifier `nodiag`.
     pub diagonal: bool,
+    /// Per-row diagonal scaling `d_k = 1 / W_kk` instead, with the projection in that metric
+    /// (Euclidean onto the cone scaled by `√d`). Modifier `rows`.
+    pub rows: bool,
     /// Truncated coarse correction every this many accepted steps (0 = off; Jacobian form
     /// only). Modifier `cK`.
     pub coarse: usize,
@@ -99,6 +106,7 @@ impl Default for ApgdSettings {
             warm_start: true,
             restart: true,
             diagonal: true,
+            rows: false,
             coarse: 0,
             coarse_prox: crate::nsgs::COARSE_PROX,
             coarse_restart: false,
@@ -148,6 +156,7 @@ impl SolverSettings for ApgdSettings {
             "norestart" => self.restart = false,
             "nodiag" => self.diagonal = false,
             "cr" => self.coarse_restart = true,
+            "rows" => self.rows = true,
             c if c.starts_with('c') && c.len() > 1 => {
                 self.coarse = c[1..]
                     .parse()
@@ -162,7 +171,7 @@ impl SolverSettings for ApgdSettings {
                 return Err(unknown_modifier(
                     m,
                     "apgd",
-                    "cold, norestart, nodiag, cSTEPS, pNUMBER",
+                    "cold, norestart, nodiag, rows, cSTEPS, pNUMBER, cr",
                 ));
             }
         }
@@ -188,6 +197,9 @@ impl SolverSettings for ApgdSettings {
         }
         if self.coarse_restart {
             v.push("cr".to_string());
+        }
+        if self.rows {
+            v.push("rows".to_string());
         }
         v
     }
@@ -230,9 +242,12 @@ struct Workspace {
     g: Vec<[f64; 3]>,
     /// Velocities `u = W x⁺ + q` of the candidate.
     u: Vec<[f64; 3]>,
-    /// `q` and the per-contact scaling `d_α`.
+    /// `q` and the scaling `d_α` of each row (all three equal but with `rows`).
     q: Vec<[f64; 3]>,
-    d: Vec<f64>,
+    d: Vec<[f64; 3]>,
+    /// With `rows`: `√d` of each row and each contact's law in the coordinates `x / √d`.
+    sqrt_d: Vec<[f64; 3]>,
+    scaled: Vec<crate::problem::ContactLaw>,
     /// Body velocities of the matrix-free product.
     v: Vec<f64>,
     /// The iterate with the smallest measure so far.
@@ -325,16 +340,40 @@ impl Solver for Apgd {
         }
         // q = W·0 + q: the velocities at zero impulse.
         w.q = p.q();
-        // Per-contact scaling: 1 / tr W_αα (the mean of the others where the block is zero).
+        // Per-contact scaling: 1 / tr W_αα (the mean of the others where the block is zero),
+        // or with `rows` 1 / W_kk per row.
         w.d.clear();
+        w.sqrt_d.clear();
+        w.scaled.clear();
         let scales = p.diagonal_scales();
-        w.d.extend(p.laws.iter().zip(&scales).map(|(l, &m)| {
-            if s.diagonal {
-                1.0 / (m * l.rows.count() as f64)
+        for (a, (l, &m)) in p.laws.iter().zip(&scales).enumerate() {
+            if s.rows {
+                let b = p.diagonal_block(a);
+                let mask = l.rows.mask();
+                let mut d = [1.0; 3];
+                for k in 0..3 {
+                    if mask[k] != 0.0 {
+                        d[k] = 1.0 / if b[k][k] > 1e-12 * m { b[k][k] } else { m };
+                    }
+                }
+                let sq = [d[0].sqrt(), d[1].sqrt(), d[2].sqrt()];
+                // K' = D^(-1/2) K: |z_t| <= mu sqrt(d_n / d_t) z_n, and so on.
+                let mut law = *l;
+                law.mu *= sq[0] / sq[1];
+                law.mu_r *= sq[0] / sq[2];
+                law.cap /= sq[0];
+                w.d.push(d);
+                w.sqrt_d.push(sq);
+                w.scaled.push(law);
             } else {
-                1.0
+                let d = if s.diagonal {
+                    1.0 / (m * l.rows.count() as f64)
+                } else {
+                    1.0
+                };
+                w.d.push([d; 3]);
             }
-        }));
+        }
 
         // Start: x = y = projection of the warm start onto the cones.
         for (a, x) in w.x.iter_mut().enumerate() {
@@ -376,12 +415,21 @@ impl Solver for Apgd {
             let mut halvings = 0;
             loop {
                 for a in 0..nc {
-                    let c = t * w.d[a];
-                    let (y, g) = (w.y[a], w.g[a]);
-                    w.xn[a] = project_fast(
-                        &p.laws[a],
-                        [y[0] - c * g[0], y[1] - c * g[1], y[2] - c * g[2]],
-                    );
+                    let (d, y, g) = (w.d[a], w.y[a], w.g[a]);
+                    let z = [
+                        y[0] - t * d[0] * g[0],
+                        y[1] - t * d[1] * g[1],
+                        y[2] - t * d[2] * g[2],
+                    ];
+                    w.xn[a] = if s.rows {
+                        // The projection in the metric D⁻¹: Euclidean in z / √d onto K'.
+                        let sq = w.sqrt_d[a];
+                        let x =
+                            project_fast(&w.scaled[a], [z[0] / sq[0], z[1] / sq[1], z[2] / sq[2]]);
+                        [x[0] * sq[0], x[1] * sq[1], x[2] * sq[2]]
+                    } else {
+                        project_fast(&p.laws[a], z)
+                    };
                 }
                 p.product(&w.xn, &mut w.v, &mut w.wxn);
                 info.inner_iterations += 1;
@@ -391,7 +439,7 @@ impl Solver for Apgd {
                     for k in 0..3 {
                         let dk = w.xn[a][k] - w.y[a][k];
                         curv += dk * (w.wxn[a][k] - w.wy[a][k]);
-                        metric += dk * dk / w.d[a];
+                        metric += dk * dk / w.d[a][k];
                     }
                 }
                 if !(curv.is_finite() && metric.is_finite()) {

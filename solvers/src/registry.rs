@@ -21,7 +21,8 @@
 //! of depth M), `cK` (a truncated coarse correction every K sweeps), `pX` (its proximal
 //! weight); Clarabel `primal` / `dual` /
 //! `auto` (QP form) and `faer` / `qdldl` (LDLᵀ backend); APGD `cold`, `norestart` (no gradient
-//! restart), `nodiag` (no per-contact scaling); ADMM `cold`, `fixed` (no penalty
+//! restart), `nodiag` (no per-contact scaling), `rows` (per-row
+//! scaling 1/W_kk); ADMM `cold`, `fixed` (no penalty
 //! rebalancing), `rX` (initial penalty). The longest matching solver name wins
 //! (`clarabel-relaxed-dual` is `clarabel-relaxed` with `dual`).
 //!
@@ -215,6 +216,7 @@ pub const SOLVERS: &[Entry] = &[
             "apgd-cold",
             "apgd-norestart",
             "apgd-nodiag",
+            "apgd-rows",
             "apgd-c50",
         ],
     },

@@ -55,6 +55,7 @@ fn variants_solve_planted_problems() {
     for v in [
         "apgd-norestart",
         "apgd-nodiag",
+        "apgd-rows",
         "apgd-cold",
         "apgd-c20",
         "apgd-c5-cr",

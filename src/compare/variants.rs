@@ -83,6 +83,9 @@ fn modifier_meaning(solver: &str, m: &str) -> String {
         "nodiag" if solver == "apgd" => {
             "`nodiag`: one step size for every contact, no 1/tr(W_aa) scaling".into()
         }
+        "rows" if solver == "apgd" => {
+            "`rows`: a step size per row, 1/W_kk, with the projection in that metric".into()
+        }
         "cr" if solver == "apgd" => {
             "`cr`: the momentum restarts after each taken coarse correction".into()
         }

@@ -233,6 +233,7 @@ table!(
         warm_start,
         restart,
         diagonal,
+        rows,
         coarse,
         coarse_prox,
         coarse_restart

@@ -37,6 +37,18 @@
 //! other side of the edge) it is the smallest `R_needed` among those; otherwise every test
 //! must be resolved, and it is the largest.
 //!
+//! **Many tests against one claim.** A claim of sameness made of `m` tests (claim (b): every
+//! period after the first, both components, both preparations: 36 tests at 10 periods) does
+//! not hold as soon as one test is resolved against it. At `k = 2` each test has a chance of
+//! about 2.3 % to be "resolved above the margin" by noise alone when its true value sits on
+//! the margin, so among 36 such tests about one false "does not hold" is expected. A test that
+//! leans against a claim of `m` tests is therefore resolved only at [`k_against`]`(m)`
+//! standard errors, the Šidák level at which a false "does not hold" among the `m` is as rare
+//! as for a single test at `k` (2.27 for 2 tests, 3.22 for 36). A test that leans for its
+//! claim keeps `k`: the claim holds only when all of them hold (an intersection of tests, whose
+//! false "holds" rate is at most that of one test). The intervals the reports print are the
+//! `k`-SE ones; the runs needed follow the level of the side the test leans to.
+//!
 //! **The margin** [`SAME_MARGIN`] = 10 % of the pattern's amplitude: two period patterns whose RMS
 //! distance is below a tenth of their peak-to-peak stress are the same for this study, above it
 //! they differ. It is a choice (the paper says "within the statistical errors", which gets
@@ -45,6 +57,28 @@
 
 /// Standard errors an effect must exceed to be resolved.
 pub const K_SE: f64 = 2.0;
+/// Standard errors a test that leans against its claim must exceed when the claim is made of
+/// `family` tests (module docs): `k_m = √2 erfc⁻¹(α_m)` with `α_m = 1 − (1 − α₁)^(1/m)` and
+/// `α₁ = erfc(K_SE/√2)`, the two-sided level of one test at [`K_SE`]; `K_SE` for one test.
+pub fn k_against(family: usize) -> f64 {
+    if family <= 1 {
+        return K_SE;
+    }
+    let a1 = libm::erfc(K_SE / std::f64::consts::SQRT_2);
+    let am = -libm::expm1(libm::log1p(-a1) / family as f64);
+    // erfc(k/√2) falls monotonically in k: bisect on [K_SE, 40] (erfc(40/√2) ≈ 1e-350 < any α_m).
+    let (mut lo, mut hi) = (K_SE, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if libm::erfc(mid / std::f64::consts::SQRT_2) > am {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// Margin of sameness: RMS distance of two patterns as a fraction of the pattern amplitude (the
 /// claims of sameness need less, the claim of a difference (d) more).
 pub const SAME_MARGIN: f64 = 0.1;
@@ -85,6 +119,8 @@ pub struct Test {
     pub runs: usize,
     /// Numerical error of the statistic in the margin's units; `None`: not measured.
     pub numerical: Option<f64>,
+    /// Tests of the claim this test is one of (1: the claim is this test), module docs.
+    pub family: usize,
 }
 
 /// The outcome of a test or of a verdict.
@@ -119,6 +155,7 @@ impl Test {
             claim,
             runs,
             numerical: None,
+            family: 1,
         }
     }
 
@@ -132,6 +169,28 @@ impl Test {
             claim,
             runs,
             numerical: None,
+            family: 1,
+        }
+    }
+
+    /// As one of `family` tests of its claim (module docs).
+    pub fn with_family(mut self, family: usize) -> Test {
+        self.family = family.max(1);
+        self
+    }
+
+    /// Whether the estimate lies on the side that contradicts the claim.
+    fn leans_against(&self) -> bool {
+        self.inside() != (self.claim == Claim::Same)
+    }
+
+    /// The standard errors the effect must exceed: [`K_SE`], or [`k_against`] of the family
+    /// when the test leans against its claim.
+    pub fn k(&self) -> f64 {
+        if self.leans_against() {
+            k_against(self.family)
+        } else {
+            K_SE
         }
     }
 
@@ -194,7 +253,7 @@ impl Test {
         if !(e > 0.0) {
             return None;
         }
-        let r = self.runs as f64 * (K_SE * self.se / e).powi(2);
+        let r = self.runs as f64 * (self.k() * self.se / e).powi(2);
         // Saturates for absurd counts (an SE much larger than the effect); still a number.
         Some((r.ceil().min(u64::MAX as f64) as u64).max(self.runs as u64 + 1))
     }
@@ -207,17 +266,17 @@ impl Test {
         if !self.se.is_finite() {
             return Decision::NotComputable("the statistic has no standard error".into());
         }
-        if K_SE * self.se < self.effect() {
-            if self.inside() == (self.claim == Claim::Same) {
-                Decision::Holds
-            } else {
+        if self.k() * self.se < self.effect() {
+            if self.leans_against() {
                 Decision::DoesNotHold
+            } else {
+                Decision::Holds
             }
         } else {
             Decision::NotResolved {
                 runs: self.runs,
                 runs_needed: self.runs_needed(),
-                against: self.inside() != (self.claim == Claim::Same),
+                against: self.leans_against(),
             }
         }
     }
@@ -373,6 +432,47 @@ pub fn amplitude(v: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_family_level_is_the_sidak_level_of_one_test_at_k_se() {
+        assert_eq!(k_against(1), K_SE);
+        assert_eq!(k_against(0), K_SE);
+        // Reference values: the normal quantile of 1 - a_m/2, a_m = 1 - (1 - a_1)^(1/m).
+        for (m, k) in [
+            (2, 2.273185951560801),
+            (4, 2.524858979938579),
+            (36, 3.2175917277588093),
+        ] {
+            assert!((k_against(m) - k).abs() < 1e-9, "{m}: {}", k_against(m));
+        }
+    }
+
+    #[test]
+    fn a_test_against_a_claim_of_many_tests_needs_the_family_level() {
+        // Root statistic 0.2 against the margin 0.1: x = 0.04, effect 0.03 on the squared scale.
+        let against = |se: f64, family: usize| {
+            Test::squared(0.04, se, 0.1, Claim::Same, 5)
+                .with_family(family)
+                .decide()
+        };
+        // 0.03 = 2.5 SE: resolved for one test, not for one of 36 (3.22 SE).
+        assert_eq!(against(0.012, 1), Decision::DoesNotHold);
+        match against(0.012, 36) {
+            Decision::NotResolved {
+                against: true,
+                runs_needed: Some(n),
+                ..
+            } => assert_eq!(
+                n,
+                (5.0f64 * (3.2175917277588093f64 * 0.012 / 0.03).powi(2)).ceil() as u64
+            ),
+            d => panic!("{d:?}"),
+        }
+        // A test leaning for its claim keeps K_SE: 0.03 = 2.5 SE holds in a family of 36.
+        let for_it = Test::squared(0.0001, 0.0039, 0.1, Claim::Same, 5).with_family(36);
+        assert!(for_it.effect() > 2.5 * 0.0039 - 1e-12);
+        assert_eq!(for_it.decide(), Decision::Holds);
+    }
 
     fn same(x: f64, se: f64) -> Decision {
         Test::squared(x, se, 0.1, Claim::Same, 4).decide()

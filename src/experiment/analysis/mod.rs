@@ -29,7 +29,7 @@ mod report;
 mod stats;
 mod verdict;
 
-pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of};
+pub use decision::{Claim, Decision, K_SE, SAME_MARGIN, Scale, Test, all_of, k_against};
 pub use group::{Group, RunData};
 pub use load::{load, load_with, read_series_text};
 pub use numerics::{

@@ -80,11 +80,12 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         md,
         "How a verdict is decided. Each claim is a statistic with an error and a margin: the distances of curves are RMS distances with the noise of the ensemble means taken out, \
          in units of the pattern's amplitude (max - min), and two patterns are the same when that distance is below {margin:.0} % of the amplitude ((d): they differ when it is above). \
-         The error is {k} SE (jackknife over runs) plus the numerical error. A claim is decided when its error is smaller than the effect, the distance of the statistic to the margin: \
+         The error is {k} SE (jackknife over runs) plus the numerical error; in a claim made of m tests, a test whose estimate contradicts the claim is resolved only at the Sidak level of the m tests ({k36:.2} SE for the 36 period tests of (b) at 10 periods), so that one false \"does not hold\" among them is as rare as for one test at {k} SE. A claim is decided when its error is smaller than the effect, the distance of the statistic to the margin: \
          **holds** or **does not hold** (the effect is resolved and contradicts the claim); otherwise it is **not resolved at N, R** and the report gives the runs per preparation that would resolve it, \
          R_needed = ceil(R (k SE / effect)^2): the SE of a mean over independent runs falls as 1/sqrt(R), so at R_needed runs k SE equals the effect (an estimate; it assumes the statistic and the spread of the runs stay as measured).\n",
         margin = 100.0 * crate::experiment::analysis::SAME_MARGIN,
         k = crate::experiment::analysis::K_SE,
+        k36 = crate::experiment::analysis::k_against(36),
     );
     let eps = numerics.as_ref().map(|(e, _)| e);
     let verdicts = all_verdicts(cfg, &groups, &mut md, Some(&curves_dir), "", eps);

@@ -332,6 +332,8 @@ pub(super) fn verdict_b(
     let np = b.periods() as i64;
     // k: periods in the pattern (after the first).
     let k = np - 1;
+    // The claim's tests: periods 2..np, both components, both preparations.
+    let family = (4 * k.max(0)) as usize;
     let mut table = String::from("prep,component,period,rel_distance,excess,excess_se\n");
     let mut first = Vec::new();
     let mut decisions = Vec::new();
@@ -345,8 +347,9 @@ pub(super) fn verdict_b(
     );
     let _ = writeln!(
         md,
-        "D_p = RMS(c_p - pattern)/a, noise included; excess = the RMS deviation of period p from the pattern with the noise taken out (root of the mean squared deviation less its noise, in units of the pattern amplitude a, {K_SE} SE interval; notes: `src/experiment/analysis/decision.rs`); periods 2.. are tested against the margin {}; {k} periods in the pattern{}\n",
+        "D_p = RMS(c_p - pattern)/a, noise included; excess = the RMS deviation of period p from the pattern with the noise taken out (root of the mean squared deviation less its noise, in units of the pattern amplitude a, {K_SE} SE interval; notes: `src/experiment/analysis/decision.rs`); periods 2.. are tested against the margin {}, a period above it only at {:.2} SE, the level at which one false \"does not hold\" among the claim's {family} tests is as rare as for one test at {K_SE} SE; {k} periods in the pattern{}\n",
         pct(SAME_MARGIN),
+        super::decision::k_against(family),
         match k {
             1 =>
                 ". With one period after the transient the pattern is that period: its deviation is not computable",
@@ -382,7 +385,8 @@ pub(super) fn verdict_b(
                     let x = rel_msd_period(&runs);
                     let se = jackknife(&runs, rel_msd_period);
                     let t = Test::squared(x, se, SAME_MARGIN, Claim::Same, g.runs.len())
-                        .with_numerical(eps);
+                        .with_numerical(eps)
+                        .with_family(family);
                     (rel, Some(t))
                 })
                 .collect();
@@ -545,7 +549,8 @@ pub(super) fn verdict_c(gs: &[&Group], n: usize, eps: Option<f64>) -> Verdict {
             Claim::Same,
             g.runs.len(),
         )
-        .with_numerical(eps);
+        .with_numerical(eps)
+        .with_family(gs.len());
         parts.push(format!(
             "{}: {} over {used} phases{}",
             g.prep,
@@ -654,7 +659,8 @@ pub(super) fn verdict_d(
         Claim::Differ,
         per_prep,
     )
-    .with_numerical(eps_amp);
+    .with_numerical(eps_amp)
+    .with_family(2);
     let shape = Test::squared(
         shape_msd(&runs),
         jackknife(&runs, shape_msd),
@@ -662,7 +668,8 @@ pub(super) fn verdict_d(
         Claim::Differ,
         per_prep,
     )
-    .with_numerical(eps_shape);
+    .with_numerical(eps_shape)
+    .with_family(2);
     if !(amp.x.is_finite() && shape.x.is_finite()) {
         return Verdict::not_computable(
             claim,
