@@ -244,3 +244,46 @@ fn a_shorter_reference_pairs_with_the_base_cut_to_its_periods() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// A partial reference of an experiment at both ν, with pairs at ν = 0.63 only (the order in
+/// which the paper preset's reference accumulates): the errors at 0.63 are measured, those at
+/// 0.42 and the (d) errors, which need both ν, are not.
+#[test]
+fn a_partial_reference_at_one_nu_measures_that_nu_only() {
+    let (base, part, out) = (tmp("nbase"), tmp("npart"), tmp("nout"));
+    let both = ["--nu", "0.42,0.63", "--periods", "3"];
+    tiny(&base, &both);
+    // Runs 6..12: ν = 0.63, both preparations (3 runs each).
+    tiny(
+        &part,
+        &[&both[..], &["--knead-dt", "1e-3", "--runs", "6..12"]].concat(),
+    );
+    let text = run_ok(&[
+        "numerics",
+        base.to_str().unwrap(),
+        "--reference",
+        part.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--partial",
+    ]);
+    let f: kneader::experiment::analysis::NumericsFile =
+        toml::from_str(&std::fs::read_to_string(out.join("numerics.toml")).unwrap()).unwrap();
+    let (lo, hi) = (f.total.at(0.42).unwrap(), f.total.at(0.63).unwrap());
+    assert_eq!((lo.a, lo.b, lo.c), (None, None, None), "{text}\n{f:?}");
+    assert!(hi.a.is_some() && hi.b.is_some() && hi.c.is_some(), "{f:?}");
+    assert_eq!(
+        (f.total.d_amplitude, f.total.d_shape),
+        (None, None),
+        "{f:?}"
+    );
+    let md = std::fs::read_to_string(out.join("numerics.md")).unwrap();
+    assert!(
+        md.contains("| 0.42 | dla | - | 0 | no reference run yet |"),
+        "{md}"
+    );
+    assert!(md.contains("| 0.63 | dla | 3 | 3 |"), "{md}");
+    for d in [base, part, out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

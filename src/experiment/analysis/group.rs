@@ -118,7 +118,9 @@ impl Group {
 
     /// Number of complete periods p ≥ 0 in the series.
     pub fn periods(&self) -> usize {
-        let n = self.runs[0].rows.len();
+        let Some(n) = self.runs.first().map(|r| r.rows.len()).filter(|&n| n > 0) else {
+            return 0;
+        };
         let last = self.period_phase(n - 1);
         if last.1 == self.m - 1 {
             (last.0 + 1).max(0) as usize

@@ -226,6 +226,8 @@ fn worst(v: &[Option<f64>]) -> Option<f64> {
 struct Pair {
     base: Group,
     refg: Group,
+    /// The reference has no finished run of this group yet (a partial reference).
+    missing: bool,
 }
 
 /// Pair the groups of `base` and `refg` (same ν and preparation) by run id, checking that the
@@ -250,7 +252,11 @@ fn pair(base: &Group, refg: &Group, budget: f64) -> Result<Pair> {
             r.runs.push(y.clone());
         }
     }
-    Ok(Pair { base: b, refg: r })
+    Ok(Pair {
+        base: b,
+        refg: r,
+        missing: false,
+    })
 }
 
 /// The errors of the reference groups `refg` against the base groups `base` of `cfg` (module
@@ -274,6 +280,7 @@ pub fn errors_between(
                     Ok(Pair {
                         base: none.clone(),
                         refg: none,
+                        missing: true,
                     })
                 }
             },
@@ -302,8 +309,13 @@ fn errors_of(cfg: &Config, pairs: &[Pair], source: String, md: &mut String) -> N
             if p.base.runs.is_empty() {
                 let _ = writeln!(
                     md,
-                    "| {nu} | {} | - | 0 | no pair with both runs valid | - | - |",
-                    p.base.prep
+                    "| {nu} | {} | - | 0 | {} | - | - |",
+                    p.base.prep,
+                    if p.missing {
+                        "no reference run yet"
+                    } else {
+                        "no pair with both runs valid"
+                    }
                 );
             } else {
                 period_averages(p, md);
@@ -328,7 +340,8 @@ fn errors_of(cfg: &Config, pairs: &[Pair], source: String, md: &mut String) -> N
     let pooled = |nu: f64| -> Vec<(Vec<f64>, Vec<f64>)> {
         pairs
             .iter()
-            .filter(|p| p.base.nu == nu)
+            // A group with no pair yet (a partial reference) adds nothing.
+            .filter(|p| p.base.nu == nu && !p.base.runs.is_empty())
             .flat_map(|p| {
                 p.base
                     .patterns("sigma_x")
@@ -463,17 +476,27 @@ fn period_averages(p: &Pair, md: &mut String) {
         let (ms, es) = mean_se(&ds);
         let (mdd, ed) = mean_se(&dd);
         let rel = |x: f64| format!("{:+.1} %", 100.0 * x / s0);
+        // One pair has no SE: say so rather than print NaN.
+        let change = |m: f64, e: f64| {
+            if e.is_finite() {
+                format!(
+                    "{m:+.4} +- {e:.4} ({} +- {})",
+                    rel(m),
+                    rel(e).trim_start_matches('+')
+                )
+            } else {
+                format!("{m:+.4} ({}; one pair, no SE)", rel(m))
+            }
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {s0:.4} | {ms:+.4} +- {es:.4} ({} +- {}) | {mdd:+.4} +- {ed:.4} ({} +- {}) |",
+            "| {} | {} | {} | {} | {s0:.4} | {} | {} |",
             p.base.nu,
             p.base.prep,
             per + 1,
             p.base.runs.len(),
-            rel(ms),
-            rel(es).trim_start_matches('+'),
-            rel(mdd),
-            rel(ed).trim_start_matches('+'),
+            change(ms, es),
+            change(mdd, ed),
         );
     }
 }
