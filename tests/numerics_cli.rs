@@ -109,9 +109,8 @@ fn references_pair_with_the_base_and_their_errors_enter_its_verdicts() {
     // The base's summary was rewritten with them.
     let after = std::fs::read_to_string(base.join("summary.md")).unwrap();
     assert!(
-        after.contains(
-            "Numerical error: measured by `kneader numerics` on 3 paired runs per preparation"
-        ),
+        after
+            .contains("Numerical error: measured by `kneader numerics` (3 pairs per preparation; "),
         "{after}"
     );
     let pct = format!("{:.1} % of the amplitude", 100.0 * t.c.unwrap());
@@ -269,6 +268,10 @@ fn a_partial_reference_at_one_nu_measures_that_nu_only() {
     ]);
     let f: kneader::experiment::analysis::NumericsFile =
         toml::from_str(&std::fs::read_to_string(out.join("numerics.toml")).unwrap()).unwrap();
+    assert!(
+        text.contains("(pairs per preparation: 0 at nu = 0.42, 3 at nu = 0.63)"),
+        "{text}"
+    );
     let (lo, hi) = (f.total.at(0.42).unwrap(), f.total.at(0.63).unwrap());
     assert_eq!((lo.a, lo.b, lo.c), (None, None, None), "{text}\n{f:?}");
     assert!(hi.a.is_some() && hi.b.is_some() && hi.c.is_some(), "{f:?}");

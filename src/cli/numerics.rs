@@ -66,9 +66,9 @@ pub fn run(a: Args) -> Result<()> {
         crate::experiment::analysis::verdicts_with(&cfg, &groups, &f.total)
     };
     println!(
-        "kneader numerics: {} ({} pairs per preparation) -> {}",
+        "kneader numerics: {} ({}) -> {}",
         f.total.source,
-        f.total.pairs,
+        f.total.pairs_text(),
         out.join("numerics.md").display()
     );
     for v in &verdicts {

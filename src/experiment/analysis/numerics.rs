@@ -82,6 +82,10 @@ pub struct ClaimErrors {
     /// Claim (c).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c: Option<f64>,
+    /// Pairs per preparation at this ν (the fewest of the preparations; 0 where a partial
+    /// reference has no run yet). Absent in files written before it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pairs: Option<usize>,
 }
 
 /// The numerical errors of every claim, from one reference or summed over several.
@@ -106,6 +110,24 @@ fn add(a: Option<f64>, b: Option<f64>) -> Option<f64> {
 }
 
 impl NumericalErrors {
+    /// "3 pairs per preparation", or per ν where they differ ("pairs per preparation: 0 at
+    /// nu = 0.42, 3 at nu = 0.63") as with a partial reference.
+    pub fn pairs_text(&self) -> String {
+        let per: Vec<(f64, usize)> = self
+            .nu
+            .iter()
+            .filter_map(|c| c.pairs.map(|p| (c.nu, p)))
+            .collect();
+        if per.len() < 2 || per.iter().all(|&(_, p)| p == per[0].1) {
+            return format!("{} pairs per preparation", self.pairs);
+        }
+        let list: Vec<String> = per
+            .iter()
+            .map(|(nu, p)| format!("{p} at nu = {nu}"))
+            .collect();
+        format!("pairs per preparation: {}", list.join(", "))
+    }
+
     /// The errors at ν (none if not measured there).
     pub fn at(&self, nu: f64) -> Option<&ClaimErrors> {
         self.nu.iter().find(|c| (c.nu - nu).abs() < 1e-9)
@@ -125,6 +147,10 @@ impl NumericalErrors {
                 c.a = add(c.a, o.and_then(|o| o.a));
                 c.b = add(c.b, o.and_then(|o| o.b));
                 c.c = add(c.c, o.and_then(|o| o.c));
+                c.pairs = match (c.pairs, o.and_then(|o| o.pairs)) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    _ => None,
+                };
             }
             s.d_amplitude = add(s.d_amplitude, p.d_amplitude);
             s.d_shape = add(s.d_shape, p.d_shape);
@@ -185,7 +211,13 @@ pub fn find(cfg: &Config, dir: &Path) -> Result<Option<(NumericalErrors, String)
         if let Some(f) = NumericsFile::read(&p)?
             && f.base_config == text
         {
-            return Ok(Some((f.total, p.display().to_string())));
+            // The committed file is named from the source tree's root, as the notes name it.
+            let shown = p
+                .strip_prefix(env!("CARGO_MANIFEST_DIR"))
+                .unwrap_or(&p)
+                .display()
+                .to_string();
+            return Ok(Some((f.total, shown)));
         }
     }
     Ok(None)
@@ -323,6 +355,7 @@ fn errors_of(cfg: &Config, pairs: &[Pair], source: String, md: &mut String) -> N
         }
         let mut ce = ClaimErrors {
             nu,
+            pairs: at.iter().map(|p| p.base.runs.len()).min(),
             ..Default::default()
         };
         let find = |prep| at.iter().find(|p| p.base.prep == prep);
@@ -747,9 +780,9 @@ fn write_errors(md: &mut String, e: &NumericalErrors) {
     }
     let _ = writeln!(
         md,
-        "| (d) amplitude ratio | {} |\n| (d) shape | {} |\n\n{} pairs per preparation (the fewest).\n",
+        "| (d) amplitude ratio | {} |\n| (d) shape | {} |\n\n{} (the fewest of the two preparations).\n",
         fmt_eps(e.d_amplitude),
         fmt_eps(e.d_shape),
-        e.pairs
+        e.pairs_text()
     );
 }

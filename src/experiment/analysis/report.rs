@@ -93,8 +93,8 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
         Some((e, path)) => {
             let _ = writeln!(
                 md,
-                "Numerical error: measured by `kneader numerics` on {} paired runs per preparation ({}; details in the `numerics.md` beside `{path}`): the bound, at {} SE, on how far the compared curves move when the same compacted states are kneaded with tighter numerics, summed over the references; it is added to the statistical error of every test. It is an upper bound: with few pairs it is mostly the noise of the paired change (it falls as R^(-1/4) with the pairs until the true change dominates), so a claim whose effect it exceeds is not resolved at these numerics and this many pairs.\n",
-                e.pairs,
+                "Numerical error: measured by `kneader numerics` ({}; {}; details in the `numerics.md` beside `{path}`): the bound, at {} SE, on how far the compared curves move when the same compacted states are kneaded with tighter numerics, summed over the references; it is added to the statistical error of every test. It is an upper bound: with few pairs it is mostly the noise of the paired change (it falls as R^(-1/4) with the pairs until the true change dominates), so a claim whose effect it exceeds is not resolved at these numerics and this many pairs.\n",
+                e.pairs_text(),
                 e.source,
                 crate::experiment::analysis::K_SE,
             );
