@@ -44,8 +44,9 @@
 //! iterate's cases (read off the projected iterate itself, which lies exactly on a cone face
 //! or edge when it slides), one sparse LDLᵀ solve of the linearised closed-contact equations,
 //! projected onto the cones and line-searched on the relaxed energy with the shift frozen, so
-//! it never raises that energy. A taken correction restarts the momentum (`y = x`, `θ = 1`):
-//! the extrapolation of the old direction does not apply to the corrected point. Proximal
+//! it never raises that energy. A taken correction keeps the momentum: the extrapolated point
+//! `y` is shifted by the same correction (modifier `cr` restarts it instead, `y = x`, `θ = 1`,
+//! which measured worse: it stalls near 2e-6, `notes/fast-solver.md`). Proximal
 //! weight `pX` as NSGS's. Jacobian form only (a Delassus problem runs plain APGD).
 //!
 //! **Stopping criterion**: the NSGS measure, `max_α |e_α| / max_α max(|r̃_α|, |u_α|, |q_α|)` on
