@@ -37,7 +37,9 @@ use crate::error::SettingsError;
 use crate::newton::faces::Rays;
 use crate::newton::kkt::{Kkt, SymbolicCache};
 use crate::residual::exact_max_with;
-use crate::settings::{SolverSettings, settings_basics, unknown_modifier};
+use crate::settings::{
+    SolverSettings, has_suffix, settings_basics, suffix_number, unknown_modifier,
+};
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
 
@@ -124,11 +126,7 @@ impl SolverSettings for AdmmSettings {
         match m {
             "cold" => self.warm_start = false,
             "fixed" => self.adaptive = false,
-            x if x.starts_with('r') && x.len() > 1 => {
-                self.rho = x[1..]
-                    .parse()
-                    .map_err(|_| format!("penalty '{x}' is not rNUMBER"))?
-            }
+            x if has_suffix(x, "r") => self.rho = suffix_number(x, "r", "penalty", "rNUMBER")?,
             _ => return Err(unknown_modifier(m, "admm", "cold, fixed, rNUMBER")),
         }
         Ok(())

@@ -60,7 +60,9 @@ use std::time::Instant;
 use crate::cone::{modified_velocity, project_fast};
 use crate::error::SettingsError;
 use crate::residual::exact_max_with;
-use crate::settings::{SolverSettings, settings_basics, unknown_modifier};
+use crate::settings::{
+    SolverSettings, has_suffix, settings_basics, suffix_number, unknown_modifier,
+};
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
 
@@ -158,15 +160,11 @@ impl SolverSettings for ApgdSettings {
             "nodiag" => self.diagonal = false,
             "cr" => self.coarse_restart = true,
             "rows" => self.rows = true,
-            c if c.starts_with('c') && c.len() > 1 => {
-                self.coarse = c[1..]
-                    .parse()
-                    .map_err(|_| format!("coarse period '{c}' is not cSTEPS"))?
+            c if has_suffix(c, "c") => {
+                self.coarse = suffix_number(c, "c", "coarse period", "cSTEPS")?
             }
-            x if x.starts_with('p') && x.len() > 1 => {
-                self.coarse_prox = x[1..]
-                    .parse()
-                    .map_err(|_| format!("proximal weight '{x}' is not pNUMBER"))?
+            x if has_suffix(x, "p") => {
+                self.coarse_prox = suffix_number(x, "p", "proximal weight", "pNUMBER")?
             }
             _ => {
                 return Err(unknown_modifier(

@@ -533,6 +533,31 @@ mod tests {
     }
 
     #[test]
+    fn numeric_suffix_errors_name_the_expected_form() {
+        for (bad, form) in [
+            ("nsgs-wx", "relaxation 'wx' is not wNUMBER"),
+            ("nsgs-f2.5", "focus 'f2.5' is not fCOUNT"),
+            ("nsgs-aax", "anderson depth 'aax' is not aaDEPTH"),
+            ("nsgs-c-3", "unknown modifier 'c'"),
+            ("nsgs-i1e", "inexact coarse solve 'i1e' is not iCG_ITERATIONS"),
+            ("apgd-cx", "coarse period 'cx' is not cSTEPS"),
+            ("apgd-pq", "proximal weight 'pq' is not pNUMBER"),
+            ("admm-rz", "penalty 'rz' is not rNUMBER"),
+        ] {
+            let e = bad.parse::<SolverSpec>().unwrap_err().to_string();
+            assert!(e.contains(form), "{bad}: {e}");
+        }
+        let SolverSpec::Nsgs(n) = "nsgs-aa4-c25-p0.5-i30-f2-w1.2".parse().unwrap() else {
+            panic!()
+        };
+        assert_eq!(
+            (n.anderson, n.coarse, n.coarse_prox, n.coarse_pcg, n.focus),
+            (4, 25, 0.5, 30, 2)
+        );
+        assert_eq!(n.relaxation, 1.2);
+    }
+
+    #[test]
     fn overrides_and_invalid_settings() {
         let s = SolverSpec::named("nsgs")
             .unwrap()

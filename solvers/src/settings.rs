@@ -37,6 +37,26 @@ pub fn unknown_modifier(modifier: &str, solver: &str, choices: &str) -> String {
     format!("unknown modifier '{modifier}' for {solver} (choose from: {choices})")
 }
 
+/// Whether `modifier` is `prefix` followed by a (numeric) suffix: `w1.3` for `w`, `aa5` for `aa`.
+pub fn has_suffix(modifier: &str, prefix: &str) -> bool {
+    modifier.len() > prefix.len() && modifier.starts_with(prefix)
+}
+
+/// The number after `prefix` in a numeric-suffix modifier (`w1.3` → 1.3), or the `Err` of
+/// [`SolverSettings::apply_modifier`] naming `what` the number is and the `form` it should take
+/// (`"relaxation"`, `"wNUMBER"`).
+pub fn suffix_number<T: std::str::FromStr>(
+    modifier: &str,
+    prefix: &str,
+    what: &str,
+    form: &str,
+) -> Result<T, String> {
+    modifier
+        .strip_prefix(prefix)
+        .and_then(|s| s.parse().ok())
+        .ok_or_else(|| format!("{what} '{modifier}' is not {form}"))
+}
+
 /// What the registry needs from a solver's settings type.
 pub trait SolverSettings {
     /// The registry name of the solver these settings configure (`"nsgs"`, ...).

@@ -65,7 +65,9 @@ use std::time::Instant;
 use crate::error::SettingsError;
 use crate::problem::Operator;
 use crate::rng::SplitMix64;
-use crate::settings::{RANDOM_ORDER_SEED, SolverSettings, settings_basics, unknown_modifier};
+use crate::settings::{
+    RANDOM_ORDER_SEED, SolverSettings, has_suffix, settings_basics, suffix_number, unknown_modifier,
+};
 use crate::status::Status;
 use crate::{Ccp, SolveError, SolveInfo, Solver};
 use sweep::Workspace;
@@ -194,35 +196,21 @@ impl SolverSettings for NsgsSettings {
                     seed: RANDOM_ORDER_SEED,
                 }
             }
-            a if a.starts_with("aa") && a.len() > 2 => {
-                self.anderson = a[2..]
-                    .parse()
-                    .map_err(|_| format!("anderson depth '{a}' is not aaDEPTH"))?
+            a if has_suffix(a, "aa") => {
+                self.anderson = suffix_number(a, "aa", "anderson depth", "aaDEPTH")?
             }
-            c if c.starts_with('c') && c.len() > 1 => {
-                self.coarse = c[1..]
-                    .parse()
-                    .map_err(|_| format!("coarse period '{c}' is not cSWEEPS"))?
+            c if has_suffix(c, "c") => {
+                self.coarse = suffix_number(c, "c", "coarse period", "cSWEEPS")?
             }
-            x if x.starts_with('p') && x.len() > 1 => {
-                self.coarse_prox = x[1..]
-                    .parse()
-                    .map_err(|_| format!("proximal weight '{x}' is not pNUMBER"))?
+            x if has_suffix(x, "p") => {
+                self.coarse_prox = suffix_number(x, "p", "proximal weight", "pNUMBER")?
             }
-            i if i.starts_with('i') && i.len() > 1 => {
-                self.coarse_pcg = i[1..]
-                    .parse()
-                    .map_err(|_| format!("inexact coarse solve '{i}' is not iCG_ITERATIONS"))?
+            i if has_suffix(i, "i") => {
+                self.coarse_pcg = suffix_number(i, "i", "inexact coarse solve", "iCG_ITERATIONS")?
             }
-            f if f.starts_with('f') && f.len() > 1 => {
-                self.focus = f[1..]
-                    .parse()
-                    .map_err(|_| format!("focus '{f}' is not fCOUNT"))?
-            }
-            w if w.starts_with('w') => {
-                self.relaxation = w[1..]
-                    .parse()
-                    .map_err(|_| format!("relaxation '{w}' is not wNUMBER"))?
+            f if has_suffix(f, "f") => self.focus = suffix_number(f, "f", "focus", "fCOUNT")?,
+            w if has_suffix(w, "w") => {
+                self.relaxation = suffix_number(w, "w", "relaxation", "wNUMBER")?
             }
             _ => {
                 return Err(unknown_modifier(
