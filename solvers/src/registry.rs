@@ -539,7 +539,10 @@ mod tests {
             ("nsgs-f2.5", "focus 'f2.5' is not fCOUNT"),
             ("nsgs-aax", "anderson depth 'aax' is not aaDEPTH"),
             ("nsgs-c-3", "unknown modifier 'c'"),
-            ("nsgs-i1e", "inexact coarse solve 'i1e' is not iCG_ITERATIONS"),
+            (
+                "nsgs-i1e",
+                "inexact coarse solve 'i1e' is not iCG_ITERATIONS",
+            ),
             ("apgd-cx", "coarse period 'cx' is not cSTEPS"),
             ("apgd-pq", "proximal weight 'pq' is not pNUMBER"),
             ("admm-rz", "penalty 'rz' is not rNUMBER"),
