@@ -1,7 +1,8 @@
 //! `kneader numerics` end to end on the tiny preset: references that knead the base's
 //! compacted states with a tighter tolerance and a finer step (`--knead-tol`, `--knead-dt`)
-//! pair with the base run by run; the measured errors enter the base's verdicts; a reference
-//! that changes anything else, or nothing, is a one-line error.
+//! pair with the base run by run; the measured errors enter the base's verdicts; a base that
+//! kneads at a finer step than it compacts with is measured against a finer one still; a
+//! reference that changes anything else, or nothing, is a one-line error.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -148,7 +149,32 @@ fn references_pair_with_the_base_and_their_errors_enter_its_verdicts() {
         e.contains("--knead-dt 3e-3: must be positive, at most dt"),
         "{e}"
     );
-    for d in [base, tol, dt, seed] {
+    // A base that kneads at a finer step than it compacts with (a production `--knead-dt`)
+    // is measured against a reference that refines that step again.
+    let (dt2, out2) = (tmp("dt2"), tmp("dt-numerics"));
+    tiny(&dt2, &["--knead-dt", "5e-4"]);
+    let out = run_ok(&[
+        "numerics",
+        dt.to_str().unwrap(),
+        "--reference",
+        dt2.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(out.contains("3 pairs per preparation"), "{out}");
+    let md = std::fs::read_to_string(out2.join("numerics.md")).unwrap();
+    assert!(
+        md.contains("kneaded with nsgs-f3 at tol 1e-3, dt 5e-4"),
+        "{md}"
+    );
+    let e = run_err(&[
+        "numerics",
+        dt.to_str().unwrap(),
+        "--reference",
+        dt.to_str().unwrap(),
+    ]);
+    assert!(e.contains("it would measure nothing"), "{e}");
+    for d in [base, tol, dt, seed, dt2, out2] {
         let _ = std::fs::remove_dir_all(d);
     }
 }

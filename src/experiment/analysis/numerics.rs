@@ -10,7 +10,9 @@
 //! from bit-identical compacted states (checked on the compaction samples), so run r of the
 //! reference and run r of the base form a pair. Only pairs where both runs are valid (largest
 //! overlap within the base's budget) are used; the statistics need [`super::MIN_RUNS`] pairs
-//! per preparation.
+//! per preparation. The base may itself knead with other numerics than it compacts with (a
+//! kneading step finer than the compaction's, `--knead-dt`): a reference then differs from the
+//! base's kneading numerics, and still compacts as the base does.
 //!
 //! **The error of a verdict.** Each verdict compares curves (`verdict.rs`); a bias `b(m)` of the
 //! compared difference curve moves its RMS distance by at most `RMS(b)`, so the numerical error
@@ -600,7 +602,7 @@ fn short_label(base: &Config, r: &Config) -> String {
         };
         parts.push(format!("{solver} {:e}", r.knead_tol.unwrap_or(r.tol)));
     }
-    if r.knead_dt.is_some() {
+    if r.knead_dt_requested() != base.knead_dt_requested() {
         parts.push(format!("dt {:e}", r.knead_dt_requested()));
     }
     parts.join(", ")
@@ -658,12 +660,6 @@ fn describe(base: &Config, r: &Config) -> Result<String> {
 /// finished so far (module docs).
 pub fn measure(base_dir: &Path, refs: &[&Path], out: &Path, partial: bool) -> Result<NumericsFile> {
     let cfg = Config::read(base_dir)?;
-    if cfg.kneads_differently() {
-        return Err(ExperimentError::Numerics(format!(
-            "{}: the base kneads with other numerics than it compacts with; the base is the production run, the references change --knead-*",
-            base_dir.display()
-        )));
-    }
     let base = load_with(&cfg, base_dir, partial)?;
     let mut md = String::new();
     let _ = writeln!(
