@@ -5,7 +5,7 @@ between committed run records, run by run: for the pairs `kneader numerics` does
 
     python3 notes/scripts/pair_shift.py BASE_RUNS REF_RUNS [REF_RUNS ...]
 
-Each argument is a folder of run records (`runs/` of an experiment, e.g. notes/paper/runs);
+Each argument is a folder of run records (`runs/` of an experiment, e.g. notes/paper-dt4e-4/runs);
 a run id found in the base and in every reference is a pair. Prints a markdown table: per run
 and period, S of the base and the relative change of S (and D, in units of S) in each
 reference. Run from the repository root (notes/numerics.md, "At N = 1000").

@@ -15,7 +15,7 @@ NU = "0.63"
 SETS = [
     ("250, 4e-4", "notes/numerics/paper250-dt/base/runs"),
     ("250, 1e-4", "notes/numerics/paper250-dt/dt4/runs"),
-    ("1000, 4e-4", "notes/paper/runs"),
+    ("1000, 4e-4", "notes/paper-dt4e-4/runs"),
     ("1000, 1e-4", "notes/numerics/paper-dt/runs"),
 ]
 PAIRED = set(os.listdir("notes/numerics/paper-dt/runs"))

@@ -43,7 +43,8 @@ pub struct Args {
     /// Override: volume fractions (comma separated; 0.42 and/or 0.63).
     #[arg(long, value_delimiter = ',')]
     pub nu: Option<Vec<f64>>,
-    /// Override: time step (units 1/|eps_dot|).
+    /// Override: time step (units 1/|eps_dot|), of the compaction and, without --knead-dt, of
+    /// the kneading too (the paper preset kneads at 1e-4 otherwise).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Override: solver (a registry name or variant; default nsgs, with --focus sweeps).
@@ -56,9 +57,11 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     pub tol: Option<f64>,
     /// Knead with another time step than the preparation and compaction (units 1/|eps_dot|;
-    /// default: --dt): a numerical-error reference, kneading the same compacted states as the
-    /// experiment without it (compare them with `kneader numerics`). The sample blocks keep
-    /// their duration, so every * dt / knead-dt must be a whole number.
+    /// default: --dt, and 1e-4 for the paper preset, notes/decisions/0006-paper-knead-step.md):
+    /// e.g. a numerical-error reference, kneading the same compacted states as the experiment
+    /// without it (compare them with `kneader numerics`). --knead-dt equal to --dt kneads at
+    /// the compaction's step. The sample blocks keep their duration, so every * dt / knead-dt
+    /// must be a whole number.
     #[arg(long, allow_negative_numbers = true)]
     pub knead_dt: Option<f64>,
     /// Knead with another solver than the compaction (a registry name or variant; default:
@@ -196,7 +199,9 @@ pub fn config(a: &Args) -> Result<Config> {
         c.nus = nu.clone();
     }
     if let Some(dt) = a.dt {
+        // An explicit step is the kneading's too, unless --knead-dt says otherwise.
         c.dt = dt;
+        c.knead_dt = None;
     }
     if let Some(name) = &a.solver {
         c.solver = name
@@ -207,7 +212,9 @@ pub fn config(a: &Args) -> Result<Config> {
         c.tol = t;
     }
     if let Some(dt) = a.knead_dt {
-        c.knead_dt = Some(dt);
+        // The compaction's own step is no other step: the configuration of a run kneaded at
+        // it is the one written without --knead-dt (so that such runs pair and aggregate).
+        c.knead_dt = (dt != c.dt).then_some(dt);
     }
     if let Some(name) = &a.knead_solver {
         c.knead_solver = name.trim().to_string();
@@ -370,6 +377,39 @@ mod tests {
             .unwrap()
             .a;
         view_request(&a, &config(&a).unwrap())
+    }
+
+    #[test]
+    fn the_paper_preset_kneads_at_its_finer_step_unless_told_otherwise() {
+        let knead_dt = |args: &[&str]| {
+            let a = Cli::try_parse_from(["experiment", "--out", "X"].iter().chain(args))
+                .unwrap()
+                .a;
+            let c = config(&a).unwrap();
+            (c.dt, c.knead_dt)
+        };
+        let dt = crate::knead::DEFAULT_DT;
+        let paper = crate::experiment::config::PAPER_KNEAD_DT;
+        assert_eq!(knead_dt(&["--preset", "paper"]), (dt, Some(paper)));
+        assert_eq!(knead_dt(&["--preset", "quick"]), (dt, None));
+        // The compaction's own step given as --knead-dt is no other step.
+        assert_eq!(
+            knead_dt(&["--preset", "paper", "--knead-dt", "4e-4"]),
+            (dt, None)
+        );
+        assert_eq!(
+            knead_dt(&["--preset", "paper", "--knead-dt", "2e-4"]),
+            (dt, Some(2e-4))
+        );
+        // An explicit --dt is the kneading's step too.
+        assert_eq!(
+            knead_dt(&["--preset", "paper", "--dt", "2e-4"]),
+            (2e-4, None)
+        );
+        assert_eq!(
+            knead_dt(&["--preset", "paper", "--dt", "2e-4", "--knead-dt", "5e-5"]),
+            (2e-4, Some(5e-5))
+        );
     }
 
     #[test]

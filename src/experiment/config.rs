@@ -165,6 +165,12 @@ fn legacy_cohesion_rule() -> String {
 /// first paper run (N = 1000) peaked at 9.9 F_c, so its walls never gave way
 /// (`notes/paper-preset.md`).
 pub const PRESET_WALL_YIELD: f64 = 30.0;
+/// Kneading step of the paper preset (units 1/|ε̇|; its compaction keeps
+/// [`crate::knead::DEFAULT_DT`]). At N = 1000 the default step 4e-4 leaves the period-averaged
+/// pressure 27–54 % low (ν = 0.63, dt ÷ 4 on 3 pairs per preparation) and 1e-4 is within 1–2 %
+/// of dt ÷ 16 (`notes/decisions/0006-paper-knead-step.md`). The compacted states stay those
+/// of the default step, so a run's first periods equal the committed dt ÷ 4 references.
+pub const PAPER_KNEAD_DT: f64 = 1e-4;
 /// Runs per preparation and ν of the quick preset: the jackknife of the verdicts needs 3
 /// ([`crate::experiment::analysis::MIN_RUNS`]), one more leaves room for an invalid run; more
 /// would not fit the main job's 5 minutes on 2 cores.
@@ -218,6 +224,7 @@ impl Config {
             },
             Preset::Paper => Config {
                 wall_yield: PRESET_WALL_YIELD,
+                knead_dt: Some(PAPER_KNEAD_DT),
                 ..base(1000, vec![0.42, 0.63], 20, 10)
             },
             Preset::Limit => base(60, vec![0.42], 3, 3),
@@ -303,7 +310,8 @@ impl Config {
     }
 
     /// Whether the kneading differs from the compaction in step, solver or tolerance (a
-    /// numerical-error reference: `kneader numerics`).
+    /// numerical-error reference, `kneader numerics`, or the paper preset's finer kneading
+    /// step, [`PAPER_KNEAD_DT`]).
     pub fn kneads_differently(&self) -> bool {
         self.knead_dt.is_some() || !self.knead_solver.is_empty() || self.knead_tol.is_some()
     }

@@ -100,7 +100,7 @@ pub fn compute_runs_with(
     );
     if cfg.kneads_differently() {
         eprintln!(
-            "kneader experiment: kneading with other numerics than the compaction (a numerical-error reference): dt = {:e}, solver {}, tol = {:e}",
+            "kneader experiment: kneading with other numerics than the compaction: dt = {:e}, solver {}, tol = {:e}",
             cfg.knead_dt_requested(),
             cfg.knead_solver_spec()
                 .map_or_else(|e| e.to_string(), |s| s.label()),

@@ -184,9 +184,11 @@ mod tests {
     fn the_model_reproduces_its_calibration_within_its_stated_margins() {
         // Paper-size fraction: 775 s CPU measured (module docs); the model adds one period of
         // steps per run for the compaction, where 0.3-1 were measured: 1.0-1.4x.
+        // Measured when the paper preset kneaded at its compaction step 4e-4.
         let mut frac = Config::preset(Preset::Paper);
         frac.runs = 1;
         frac.periods = 2;
+        frac.knead_dt = None;
         let r = cpu(&frac) / 775.0;
         assert!((1.0..1.4).contains(&r), "paper fraction: {r}");
         // The quick preset of then (nu = 0.42, 3 runs, 3 periods): 75 s CPU measured
@@ -206,10 +208,22 @@ mod tests {
         // safety factor of the task limits, but short.
         let r = cpu(&Config::preset(Preset::Quick)) / 345.0;
         assert!((0.5..1.6).contains(&r), "quick: {r}");
-        // A paper run is about a quarter of an hour of CPU (notes/kneading.md: ~14 min).
+        // A paper run kneaded at dt 4e-4 was about a quarter of an hour of CPU
+        // (notes/kneading.md: ~14 min).
         let paper = Config::preset(Preset::Paper);
-        let mean = cpu(&paper) / paper.run_list().len() as f64;
-        assert!((600.0..1500.0).contains(&mean), "paper run: {mean} s");
+        let coarse = Config {
+            knead_dt: None,
+            ..paper.clone()
+        };
+        let mean = cpu(&coarse) / coarse.run_list().len() as f64;
+        assert!(
+            (600.0..1500.0).contains(&mean),
+            "paper run at dt 4e-4: {mean} s"
+        );
+        // Its kneading step 1e-4 (decision 0006) costs 1.7-2.0x per period, measured side by
+        // side over 12 paired runs (notes/numerics/paper/numerics.md).
+        let r = cpu(&paper) / cpu(&coarse);
+        assert!((1.7..=2.1).contains(&r), "paper at dt 1e-4 / 4e-4: {r}");
     }
 
     /// The dt study's configuration (`notes/kneading.md`): N = 200, ν = 0.63, tol 1e-5, walls

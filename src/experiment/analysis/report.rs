@@ -122,7 +122,11 @@ pub fn analyze_with(cfg: &Config, dir: &Path, partial: bool) -> Result<Vec<Verdi
     }
     let _ = writeln!(md);
     if cfg.preset == crate::experiment::Preset::Quick {
-        write_paper_quote(&mut md, &paper_records_dir());
+        write_paper_quote(
+            &mut md,
+            &paper_records_dir(),
+            Some(&superseded_paper_records_dir()),
+        );
     }
     write_struts(&mut md, cfg, &groups, &verdicts, &curves_dir, eps)?;
     write_numbers(&mut md, cfg, &groups)?;
@@ -202,21 +206,49 @@ pub fn paper_records_dir() -> std::path::PathBuf {
         .join("paper")
 }
 
-/// The quick preset's comparison with the paper preset: the verdict table of the committed
-/// paper-preset report in `dir`, quoted as it is, or why there is none yet.
-pub fn write_paper_quote(md: &mut String, dir: &Path) {
-    let _ = writeln!(
-        md,
-        "## The paper preset, for comparison
-"
-    );
-    let runs = std::fs::read_dir(dir.join("runs"))
+/// Where the paper preset's ensemble kneaded at the superseded step dt 4e-4 is committed
+/// (`notes/decisions/0006-paper-knead-step.md`): quoted until the current one has a report.
+pub fn superseded_paper_records_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("notes")
+        .join("paper-dt4e-4")
+}
+
+/// Finished run records in `dir/runs`.
+fn finished_runs(dir: &Path) -> usize {
+    std::fs::read_dir(dir.join("runs"))
         .map(|it| {
             it.filter_map(|e| e.ok())
                 .filter(|e| e.path().join("run.toml").is_file())
                 .count()
         })
-        .unwrap_or(0);
+        .unwrap_or(0)
+}
+
+/// The quick preset's comparison with the paper preset: the verdict table of the committed
+/// paper-preset report in `dir`, quoted as it is, or why there is none yet. While `dir` has no
+/// report, that of the `superseded` ensemble (kneaded at the former step) is quoted instead,
+/// saying so.
+pub fn write_paper_quote(md: &mut String, dir: &Path, superseded: Option<&Path>) {
+    let _ = writeln!(
+        md,
+        "## The paper preset, for comparison
+"
+    );
+    let mut dir = dir;
+    if let Some(old) = superseded
+        && !dir.join("summary.md").is_file()
+        && old.join("summary.md").is_file()
+    {
+        let _ = writeln!(
+            md,
+            "The paper preset kneads at dt 1e-4 since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has no report yet ({} of its 80 runs are in `{}`). Quoted here is the ensemble kneaded at the former step 4e-4, whose numerical error at N = 1000 is larger than every effect:\n",
+            finished_runs(dir),
+            dir.display()
+        );
+        dir = old;
+    }
+    let runs = finished_runs(dir);
     let Ok(summary) = std::fs::read_to_string(dir.join("summary.md")) else {
         let _ = writeln!(
             md,
@@ -323,7 +355,7 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group], measured: bool)
     if cfg.kneads_differently() {
         let _ = writeln!(
             md,
-            "- kneaded with other numerics than the compaction (a numerical-error reference, `kneader numerics`): dt {:e}, solver {} (every {} steps a sample)",
+            "- kneaded with other numerics than the compaction (`--knead-dt`, `--knead-solver`, `--knead-tol`: the paper preset's finer step, notes/decisions/0006-paper-knead-step.md, or a numerical-error reference, `kneader numerics`): dt {:e}, solver {} (every {} steps a sample)",
             cfg.knead_dt_requested(),
             cfg.knead_solver_spec()
                 .map_or_else(|e| e.to_string(), |s| s.label()),
@@ -586,7 +618,7 @@ mod tests {
         std::fs::write(d.join("runs/ballistic-nu0.42-r000/run.toml"), "id = 1").unwrap();
         std::fs::create_dir_all(d.join("runs/.dla-nu0.42-r000.partial")).unwrap();
         let mut md = String::new();
-        write_paper_quote(&mut md, &d);
+        write_paper_quote(&mut md, &d, None);
         assert!(
             md.contains("No report of the paper preset") && md.contains("1 of its 80 runs"),
             "{md}"
@@ -596,8 +628,20 @@ mod tests {
             "# x\n\n- **Partial report: 4 of 80 runs finished** (...)\n\n| claim | statistic | numerical error | verdict |\n|---|---|---|---|\n| (a) nu = 0.42 | d = 1 | not measured | **holds** |\n\n## Next\n| other | table |\n",
         )
         .unwrap();
+        // A current ensemble without a report quotes the superseded one, saying so.
+        let empty = d.join("current");
+        std::fs::create_dir_all(&empty).unwrap();
         let mut md = String::new();
-        write_paper_quote(&mut md, &d);
+        write_paper_quote(&mut md, &empty, Some(&d));
+        assert!(
+            md.contains("no report yet (0 of its 80 runs")
+                && md.contains("the former step 4e-4")
+                && md.contains("| (a) nu = 0.42 | d = 1 | not measured | **holds** |"),
+            "{md}"
+        );
+        let mut md = String::new();
+        write_paper_quote(&mut md, &d, Some(&empty));
+        assert!(!md.contains("former step"), "{md}");
         assert!(
             md.contains("- **Partial report: 4 of 80 runs finished**"),
             "{md}"
