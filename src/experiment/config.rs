@@ -167,7 +167,7 @@ fn legacy_cohesion_rule() -> String {
 pub const PRESET_WALL_YIELD: f64 = 30.0;
 /// Kneading step of the paper preset (units 1/|ε̇|; its compaction keeps
 /// [`crate::knead::DEFAULT_DT`]). At N = 1000 the default step 4e-4 leaves the period-averaged
-/// pressure 27–54 % low (ν = 0.63, dt ÷ 4 on 3 pairs per preparation), and 1e-4 is within
+/// pressure 23–48 % low (ν = 0.63, dt ÷ 4 on 4 pairs per preparation), and 1e-4 is within
 /// −8 … +1.4 % of 2.5e-5 (2 pairs; `notes/decisions/0006-paper-knead-step.md`). The compacted
 /// states stay those of the default step, so a run's first periods equal the committed dt ÷ 4
 /// references.
