@@ -242,9 +242,11 @@ pub fn write_paper_quote(md: &mut String, dir: &Path, superseded: Option<&Path>)
     {
         let _ = writeln!(
             md,
-            "The paper preset kneads at dt 1e-4 since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has no report yet ({} of its 80 runs are in `{}`). Quoted here is the ensemble kneaded at the former step 4e-4, whose numerical error at N = 1000 is larger than every effect:\n",
+            "The paper preset kneads at dt {:e} since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has no report yet ({} of its 80 runs are in `{}`). Quoted here is the ensemble kneaded at the former step {:e}, whose numerical error at N = 1000 is larger than every effect:\n",
+            crate::experiment::config::PAPER_KNEAD_DT,
             finished_runs(dir),
-            dir.display()
+            dir.display(),
+            crate::knead::DEFAULT_DT
         );
         dir = old;
     }
