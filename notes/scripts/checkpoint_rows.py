@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The kneading rows a run's checkpoint holds, as the run's series.csv: for a run too dear to
-finish (a tol / 100 reference at dt 1e-4 costs about 10x its base per step), what it computed
+finish (a tol / 100 reference at dt 1e-4 costs about 16x its base per step), what it computed
 up to its last checkpoint is a measurement of those periods, bit for bit the rows the finished
 run would write (checkpoints store every float exactly, src/experiment/checkpoint.rs).
 
@@ -14,6 +14,7 @@ pair_shift.py, which counts only complete periods. Run from the repository root
 """
 import argparse
 import gzip
+import io
 import os
 import sys
 
@@ -51,7 +52,10 @@ def main(argv):
     run = os.path.join(out, d["id"])
     os.makedirs(run, exist_ok=True)
     cols = list(rows[0].keys())
-    with gzip.open(os.path.join(run, "series.csv.gz"), "wt") as f:
+    # mtime=0: the same checkpoint gives the same bytes (gzip stores the time otherwise)
+    with gzip.GzipFile(os.path.join(run, "series.csv.gz"), "wb", mtime=0) as z, io.TextIOWrapper(
+        z, encoding="utf-8"
+    ) as f:
         f.write(",".join(cols) + "\n")
         for r in rows:
             f.write(",".join(fmt(r[c]) for c in cols) + "\n")
