@@ -9,7 +9,8 @@
 # Order: runs with a checkpoint in SCRATCH first (they continue), then by repetition k over the
 # four groups (nu 0.42 ballistic 0-19, DLA 20-39; nu 0.63 ballistic 40-59, DLA 60-79), so that
 # every group grows alike and a partial report exists from the fourth run on. Each run's CPU
-# and wall time (from /usr/bin/time) are appended to notes/paper/cpu.csv. The merge takes a
+# and wall time (from /usr/bin/time) are appended to notes/paper/cpu.csv (resumed=1: timed from
+# its checkpoint on, so the interrupted part is left out). The merge takes a
 # lock, so two runs ending together do not write notes/paper/ at once. Once every group has a
 # run, each merge also rewrites the partial report (summary.md, figures, curves).
 #
@@ -64,11 +65,14 @@ echo "paper_next: $(ls "$records/runs" 2>/dev/null | wc -l) of 80 runs in $recor
 [ ${#plan[@]} -gt 0 ] || exit 0
 
 mkdir -p "$scratch"
-[ -f "$records/cpu.csv" ] || echo "id,index,cpu_s,wall_s,finished" > "$records/cpu.csv"
+[ -f "$records/cpu.csv" ] || echo "id,index,cpu_s,wall_s,finished,resumed" > "$records/cpu.csv"
 
 one() {
-  local i=$1 id out
+  local i=$1 id out resumed=0
   id=$(id_of "$i"); out="$scratch/run-$i"
+  # A run that continues from a checkpoint is timed from there on only: its cpu_s and wall_s
+  # leave out the earlier, interrupted part, so projections of cost use the resumed=0 rows.
+  compgen -G "$out/checkpoints/*.cbor" > /dev/null && resumed=1
   if ! /usr/bin/time -f '%U %S %e' -o "$scratch/time-$i" \
       "$kneader" experiment --preset paper --runs "$i" --threads 1 --out "$out" > "$scratch/log-$i" 2>&1; then
     echo "paper_next: run $i ($id) failed or was stopped; see $scratch/log-$i (started again, it continues from its checkpoint)" >&2
@@ -78,7 +82,7 @@ one() {
     flock 9
     "$kneader" aggregate "$records" "$out" --out "$records" --records --partial 2>&1 | sed 's/^/  /'
     read -r u s e < <(tail -n 1 "$scratch/time-$i")
-    echo "$id,$i,$(awk -v u="$u" -v s="$s" 'BEGIN { print u + s }'),$e,$(date -u +%FT%TZ)" >> "$records/cpu.csv"
+    echo "$id,$i,$(awk -v u="$u" -v s="$s" 'BEGIN { print u + s }'),$e,$(date -u +%FT%TZ),$resumed" >> "$records/cpu.csv"
   ) 9> "$scratch/.merge.lock"
   echo "paper_next: run $i ($id) merged into $records"
 }

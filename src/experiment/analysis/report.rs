@@ -227,29 +227,47 @@ fn finished_runs(dir: &Path) -> usize {
 
 /// The quick preset's comparison with the paper preset: the verdict table of the committed
 /// paper-preset report in `dir`, quoted as it is, or why there is none yet. While `dir` has no
-/// report, that of the `superseded` ensemble (kneaded at the former step) is quoted instead,
-/// saying so.
+/// report with a computed verdict (a verdict needs 3 valid runs of each preparation), that of
+/// the `superseded` ensemble (kneaded at the former step) is quoted instead, saying so.
 pub fn write_paper_quote(md: &mut String, dir: &Path, superseded: Option<&Path>) {
-    let _ = writeln!(
-        md,
-        "## The paper preset, for comparison
-"
-    );
-    let mut dir = dir;
+    let _ = writeln!(md, "## The paper preset, for comparison\n");
+    let current = std::fs::read_to_string(dir.join("summary.md")).ok();
+    let decides = current.as_deref().is_some_and(has_computed_verdict);
     if let Some(old) = superseded
-        && !dir.join("summary.md").is_file()
+        && !decides
         && old.join("summary.md").is_file()
     {
         let _ = writeln!(
             md,
-            "The paper preset kneads at dt {:e} since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has no report yet ({} of its 80 runs are in `{}`). Quoted here is the ensemble kneaded at the former step {:e}, whose numerical error at N = 1000 is larger than every effect:\n",
+            "The paper preset kneads at dt {:e} since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has {} ({} of its 80 runs are in `{}`). Quoted here is the ensemble kneaded at the former step {:e}, whose numerical error at N = 1000 is larger than every effect:\n",
             crate::experiment::config::PAPER_KNEAD_DT,
+            if current.is_some() {
+                "no computed verdict yet (a verdict needs 3 valid runs of each preparation)"
+            } else {
+                "no report yet"
+            },
             finished_runs(dir),
             dir.display(),
             crate::knead::DEFAULT_DT
         );
-        dir = old;
+        quote_report(md, old);
+    } else {
+        quote_report(md, dir);
     }
+}
+
+/// Whether a report's verdict table has a row whose verdict was computed.
+fn has_computed_verdict(summary: &str) -> bool {
+    summary
+        .lines()
+        .skip_while(|l| !l.starts_with("| claim | statistic |"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .any(|l| !l.contains("not computable"))
+}
+
+/// The partial-report lines and the verdict table of the report in `dir`, or why there is none.
+fn quote_report(md: &mut String, dir: &Path) {
     let runs = finished_runs(dir);
     let Ok(summary) = std::fs::read_to_string(dir.join("summary.md")) else {
         let _ = writeln!(
@@ -654,6 +672,21 @@ mod tests {
         );
         assert!(!md.contains("| other | table |"), "{md}");
         assert!(md.contains("(1 of 80 runs;"), "{md}");
+        // A current report whose verdicts are all "not computable" (fewer than 3 runs per
+        // preparation) still quotes the superseded one.
+        std::fs::write(
+            empty.join("summary.md"),
+            "# y\n\n| claim | statistic | numerical error | verdict |\n|---|---|---|---|\n| (a) nu = 0.42 | - | not measured | not computable: fewer than 3 valid runs |\n",
+        )
+        .unwrap();
+        let mut md = String::new();
+        write_paper_quote(&mut md, &empty, Some(&d));
+        assert!(
+            md.contains("has no computed verdict yet")
+                && md.contains("| (a) nu = 0.42 | d = 1 | not measured | **holds** |")
+                && !md.contains("not computable"),
+            "{md}"
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 }
