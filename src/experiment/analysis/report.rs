@@ -226,44 +226,50 @@ fn finished_runs(dir: &Path) -> usize {
 }
 
 /// The quick preset's comparison with the paper preset: the verdict table of the committed
-/// paper-preset report in `dir`, quoted as it is, or why there is none yet. While `dir` has no
-/// report with a computed verdict (a verdict needs 3 valid runs of each preparation), that of
-/// the `superseded` ensemble (kneaded at the former step) is quoted instead, saying so.
+/// paper-preset report in `dir`, quoted as it is, or why there is none yet. Until every verdict
+/// of `dir`'s report is computed (those of (a)-(c) need 3 valid runs of each preparation), that
+/// of the `superseded` ensemble (kneaded at the former step) is quoted after it, saying so.
 pub fn write_paper_quote(md: &mut String, dir: &Path, superseded: Option<&Path>) {
     let _ = writeln!(md, "## The paper preset, for comparison\n");
     let current = std::fs::read_to_string(dir.join("summary.md")).ok();
-    let decides = current.as_deref().is_some_and(has_computed_verdict);
-    if let Some(old) = superseded
-        && !decides
-        && old.join("summary.md").is_file()
-    {
-        let _ = writeln!(
-            md,
-            "The paper preset kneads at dt {:e} since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has {} ({} of its 80 runs are in `{}`). Quoted here is the ensemble kneaded at the former step {:e}, whose numerical error at N = 1000 is larger than every effect:\n",
-            crate::experiment::config::PAPER_KNEAD_DT,
-            if current.is_some() {
-                "no computed verdict yet (a verdict needs 3 valid runs of each preparation)"
-            } else {
-                "no report yet"
-            },
-            finished_runs(dir),
-            dir.display(),
-            crate::knead::DEFAULT_DT
-        );
-        quote_report(md, old);
-    } else {
+    let complete = current.as_deref().is_some_and(every_verdict_computed);
+    let Some(old) = superseded.filter(|old| !complete && old.join("summary.md").is_file()) else {
+        quote_report(md, dir);
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "The paper preset kneads at dt {:e} since `notes/decisions/0006-paper-knead-step.md`; its ensemble at that step has {} ({} of its 80 runs are in `{}`). Quoted after it is the ensemble kneaded at the former step {:e}, whose numerical error at N = 1000 is larger than every effect.\n",
+        crate::experiment::config::PAPER_KNEAD_DT,
+        if current.is_some() {
+            "a report whose verdicts are not all computed yet (those of (a)-(c) need 3 valid runs of each preparation)"
+        } else {
+            "no report yet"
+        },
+        finished_runs(dir),
+        dir.display(),
+        crate::knead::DEFAULT_DT
+    );
+    if current.is_some() {
         quote_report(md, dir);
     }
+    let _ = writeln!(
+        md,
+        "### Kneaded at the former step {:e}\n",
+        crate::knead::DEFAULT_DT
+    );
+    quote_report(md, old);
 }
 
-/// Whether a report's verdict table has a row whose verdict was computed.
-fn has_computed_verdict(summary: &str) -> bool {
-    summary
+/// Whether a report's verdict table has rows and every one of them was computed.
+fn every_verdict_computed(summary: &str) -> bool {
+    let mut rows = summary
         .lines()
         .skip_while(|l| !l.starts_with("| claim | statistic |"))
         .skip(2)
         .take_while(|l| l.starts_with('|'))
-        .any(|l| !l.contains("not computable"))
+        .peekable();
+    rows.peek().is_some() && rows.all(|l| !l.contains("not computable"))
 }
 
 /// The partial-report lines and the verdict table of the report in `dir`, or why there is none.
@@ -343,6 +349,13 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group], measured: bool)
         crate::knead::physics::cohesion_of_ic(cfg.ic),
         if measured {
             "their numerical error, measured on this configuration's runs against tighter numerics, is in the Verdicts section"
+        } else if cfg.preset == crate::experiment::Preset::Paper
+            && cfg.n == 1000
+            && cfg.knead_dt == Some(crate::experiment::config::PAPER_KNEAD_DT)
+        {
+            // The paper preset's own first pairs, rather than those of a smaller box: at
+            // N = 1000 the error of the former step grew with the box side.
+            "numerical error: not yet measured on this ensemble (`kneader numerics` needs 3 pairs per preparation at dt / 4 and at tol / 100); notes/numerics.md: on the first pairs at N = 1000 and this step, dt / 4 moved the period-averaged pressure S of the first two periods by -8 ... +1.4 % (2 pairs, nu = 0.63) and tol / 100 (apgd at 1e-6) that of the first period by -7.2 % (1 pair, nu = 0.63)"
         } else {
             "numerical error: not measured on this configuration; notes/kneading.md section 0: at nu = 0.63, N = 200, with a converged solver at tol 1e-5 a ten-fold finer dt moves the period averages by -1.5 % +- 6.5 % and +2.5 % +- 5.7 %; with NSGS at its default tol a ten-fold tighter tol moves them by 12-15 %"
         }
@@ -672,8 +685,8 @@ mod tests {
         );
         assert!(!md.contains("| other | table |"), "{md}");
         assert!(md.contains("(1 of 80 runs;"), "{md}");
-        // A current report whose verdicts are all "not computable" (fewer than 3 runs per
-        // preparation) still quotes the superseded one.
+        // A current report with a verdict "not computable" (fewer than 3 runs per
+        // preparation) is quoted, and the superseded one after it.
         std::fs::write(
             empty.join("summary.md"),
             "# y\n\n| claim | statistic | numerical error | verdict |\n|---|---|---|---|\n| (a) nu = 0.42 | - | not measured | not computable: fewer than 3 valid runs |\n",
@@ -682,9 +695,10 @@ mod tests {
         let mut md = String::new();
         write_paper_quote(&mut md, &empty, Some(&d));
         assert!(
-            md.contains("has no computed verdict yet")
-                && md.contains("| (a) nu = 0.42 | d = 1 | not measured | **holds** |")
-                && !md.contains("not computable"),
+            md.contains("has a report whose verdicts are not all computed yet")
+                && md.contains("| (a) nu = 0.42 | - | not measured | not computable")
+                && md.contains("### Kneaded at the former step 4e-4")
+                && md.contains("| (a) nu = 0.42 | d = 1 | not measured | **holds** |"),
             "{md}"
         );
         let _ = std::fs::remove_dir_all(&d);
