@@ -263,13 +263,17 @@ pub fn write_paper_quote(md: &mut String, dir: &Path, superseded: Option<&Path>)
 
 /// Whether a report's verdict table has rows and every one of them was computed.
 fn every_verdict_computed(summary: &str) -> bool {
-    let mut rows = summary
+    // The table's header and separator lines come first.
+    let mut rows = verdict_table(summary).skip(2).peekable();
+    rows.peek().is_some() && rows.all(|l| !l.contains("not computable"))
+}
+
+/// The lines of a report's verdict table, header first (none if it has no table).
+fn verdict_table(summary: &str) -> impl Iterator<Item = &str> {
+    summary
         .lines()
         .skip_while(|l| !l.starts_with("| claim | statistic |"))
-        .skip(2)
         .take_while(|l| l.starts_with('|'))
-        .peekable();
-    rows.peek().is_some() && rows.all(|l| !l.contains("not computable"))
 }
 
 /// The partial-report lines and the verdict table of the report in `dir`, or why there is none.
@@ -295,11 +299,7 @@ fn quote_report(md: &mut String, dir: &Path) {
     {
         let _ = writeln!(md, "{line}");
     }
-    let mut table = summary
-        .lines()
-        .skip_while(|l| !l.starts_with("| claim | statistic |"))
-        .take_while(|l| l.starts_with('|'))
-        .peekable();
+    let mut table = verdict_table(&summary).peekable();
     if table.peek().is_none() {
         let _ = writeln!(md, "(its summary has no verdict table)");
     }
@@ -333,6 +333,25 @@ fn write_partial(md: &mut String, cfg: &Config, groups: &[Group]) {
     let _ = writeln!(md);
 }
 
+/// The setup line's word on numerical error: measured (then in the Verdicts section), or which
+/// committed study bears on this configuration.
+fn numerics_note(cfg: &Config, measured: bool) -> &'static str {
+    if measured {
+        "their numerical error, measured on this configuration's runs against tighter numerics, is in the Verdicts section"
+    } else if cfg.preset == crate::experiment::Preset::Paper
+        && cfg.n == 1000
+        && cfg.knead_dt == Some(crate::experiment::config::PAPER_KNEAD_DT)
+        && cfg.knead_solver.is_empty()
+        && cfg.knead_tol.is_none()
+    {
+        // The paper preset's own first pairs, rather than those of a smaller box: at
+        // N = 1000 the error of the former step grew with the box side.
+        "numerical error: not yet measured on this ensemble (`kneader numerics` needs 3 pairs per preparation at dt / 4 and at tol / 100); notes/numerics.md: on the first pairs at N = 1000 and this step, dt / 4 moved the period-averaged pressure S of the first two periods by -8 ... +1.4 % (2 pairs, nu = 0.63) and tol / 100 (apgd at 1e-6) that of the first period by -7.2 % (1 pair, nu = 0.63)"
+    } else {
+        "numerical error: not measured on this configuration; notes/kneading.md section 0: at nu = 0.63, N = 200, with a converged solver at tol 1e-5 a ten-fold finer dt moves the period averages by -1.5 % +- 6.5 % and +2.5 % +- 5.7 %; with NSGS at its default tol a ten-fold tighter tol moves them by 12-15 %"
+    }
+}
+
 fn write_config(md: &mut String, cfg: &Config, groups: &[Group], measured: bool) {
     let _ = writeln!(md, "## Setup\n");
     let _ = writeln!(
@@ -347,18 +366,7 @@ fn write_config(md: &mut String, cfg: &Config, groups: &[Group], measured: bool)
          sigma r/F_c is reported at this I_c, at this dt and tol ({})",
         cfg.ic,
         crate::knead::physics::cohesion_of_ic(cfg.ic),
-        if measured {
-            "their numerical error, measured on this configuration's runs against tighter numerics, is in the Verdicts section"
-        } else if cfg.preset == crate::experiment::Preset::Paper
-            && cfg.n == 1000
-            && cfg.knead_dt == Some(crate::experiment::config::PAPER_KNEAD_DT)
-        {
-            // The paper preset's own first pairs, rather than those of a smaller box: at
-            // N = 1000 the error of the former step grew with the box side.
-            "numerical error: not yet measured on this ensemble (`kneader numerics` needs 3 pairs per preparation at dt / 4 and at tol / 100); notes/numerics.md: on the first pairs at N = 1000 and this step, dt / 4 moved the period-averaged pressure S of the first two periods by -8 ... +1.4 % (2 pairs, nu = 0.63) and tol / 100 (apgd at 1e-6) that of the first period by -7.2 % (1 pair, nu = 0.63)"
-        } else {
-            "numerical error: not measured on this configuration; notes/kneading.md section 0: at nu = 0.63, N = 200, with a converged solver at tol 1e-5 a ten-fold finer dt moves the period averages by -1.5 % +- 6.5 % and +2.5 % +- 5.7 %; with NSGS at its default tol a ten-fold tighter tol moves them by 12-15 %"
-        }
+        numerics_note(cfg, measured)
     );
     let every = cfg.knead_every().unwrap_or(cfg.every);
     for g in groups.iter().filter(|g| g.prep == Prep::Ballistic) {
@@ -641,7 +649,35 @@ fn write_timing(cfg: &Config, dir: &Path, groups: &[Group]) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::write_paper_quote;
+    use super::{numerics_note, write_paper_quote};
+    use crate::experiment::{Config, Preset};
+
+    #[test]
+    fn the_setup_line_quotes_the_paper_pairs_only_for_the_paper_numerics() {
+        let paper = Config::preset(Preset::Paper);
+        assert!(numerics_note(&paper, false).contains("first pairs at N = 1000"));
+        assert!(numerics_note(&paper, true).contains("in the Verdicts section"));
+        // A tighter tolerance or another solver is not what those pairs measured.
+        let tighter = Config {
+            knead_tol: Some(1e-6),
+            ..paper.clone()
+        };
+        let other = Config {
+            knead_solver: "apgd".into(),
+            ..paper.clone()
+        };
+        let former = Config {
+            knead_dt: None,
+            ..paper.clone()
+        };
+        for cfg in [&tighter, &other, &former, &Config::preset(Preset::Quick)] {
+            assert!(
+                numerics_note(cfg, false)
+                    .starts_with("numerical error: not measured on this configuration"),
+                "{cfg:?}"
+            );
+        }
+    }
 
     #[test]
     fn the_paper_quote_copies_the_committed_verdicts_or_says_why_there_are_none() {
