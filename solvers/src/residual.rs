@@ -101,6 +101,72 @@ pub fn residuals(p: &Ccp, r: &[[f64; 3]]) -> Residuals {
     }
 }
 
+/// Decides `residuals(p, r).exact_max <= tol` for the solvers' stopping test, with the same
+/// arithmetic as [`residuals`], so the same answer bit for bit, at less cost when the answer is
+/// no.
+///
+/// Why it pays: near convergence an iterative solver's in-sweep measure often passes while the
+/// impulses it returns do not (each contact was measured in the state of its visit), so the
+/// test is rejected sweep after sweep. A rejection needs only one contact above the tolerance,
+/// and it is usually the contact that failed last time, so the scan starts there.
+///
+/// Why the answer is the same: with `s` the scale `max_α max(|r̃_α|, |u_α|, |q_α|)` and
+/// `d(x) = x / s` (or `x` when `s` is not above `f64::EPSILON`), the residual is `d(max_α |e_α|)`.
+/// `max` is exact and `d` is monotone (division by a positive number is correctly rounded), so
+/// `d(max_α |e_α|) > tol` exactly when `d(|e_α|) > tol` for some `α`. Every `|e_α|`, `|u_α|` and
+/// `s` is formed by the expressions of [`residuals`]; `q` is kept per problem, since it does not
+/// change between sweeps.
+#[derive(Clone, Debug, Default)]
+pub struct ExactMaxCheck {
+    /// `q = W·0 + q` of the problem this check was begun for.
+    q: Vec<[f64; 3]>,
+    fresh: bool,
+    /// Where the last rejection was found (the scan starts there).
+    hint: usize,
+}
+
+impl ExactMaxCheck {
+    /// Forget the previous problem (call at the start of every solve).
+    pub fn begin(&mut self) {
+        self.fresh = false;
+    }
+
+    /// `Ok(residuals(p, r).exact_max)` (the same bits) when it is at most `tol`; otherwise
+    /// `Err(x)` with `x` in `(tol, exact_max]`: one contact's share, a lower bound.
+    pub fn within(&mut self, p: &Ccp, r: &[[f64; 3]], tol: f64) -> Result<f64, f64> {
+        assert_eq!(r.len(), p.len(), "one impulse per contact");
+        if !self.fresh {
+            self.q = p.q();
+            self.fresh = true;
+        }
+        let u = p.velocities(r);
+        let masked = |a: usize| {
+            let (x, m) = (r[a], p.laws[a].rows.mask());
+            [x[0] * m[0], x[1] * m[1], x[2] * m[2]]
+        };
+        let len = |x: [f64; 3]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        // max over r̃, then u, then q, as `residuals` takes it (max is exact: any order agrees).
+        let mut scale = 0.0f64;
+        for a in 0..p.len() {
+            scale = scale.max(len(masked(a)));
+        }
+        scale = scale.max(norm_inf(&u)).max(norm_inf(&self.q));
+        let n = p.len();
+        let start = if self.hint < n { self.hint } else { 0 };
+        let mut emax = 0.0f64;
+        for a in (start..n).chain(0..start) {
+            let e = natural_map(&p.laws[a], masked(a), u[a], true);
+            let e = len(e);
+            if divide(e, scale) > tol {
+                self.hint = a;
+                return Err(divide(e, scale));
+            }
+            emax = emax.max(e);
+        }
+        Ok(divide(emax, scale))
+    }
+}
+
 /// Exact-law residual (see the module docs).
 pub fn exact_residual(p: &Ccp, r: &[[f64; 3]]) -> f64 {
     residuals(p, r).exact
@@ -132,4 +198,57 @@ pub fn exact_max_with(p: &Ccp, r: &[[f64; 3]], u: &[[f64; 3]], q: &[[f64; 3]]) -
         scale = scale.max(sq(r[a]).max(sq(u[a])).max(sq(q[a])));
     }
     divide(emax.sqrt(), scale.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Solver;
+    use crate::nsgs::{Nsgs, NsgsSettings};
+    use crate::testing::{RandomCcpOptions, random_ccp};
+
+    /// The check must give `residuals`' decision and, when it accepts, its very bits: NSGS
+    /// trajectories (and so every committed run) depend on both. Iterates along a real solve
+    /// sit on both sides of each tolerance, so every sweep count of a short solve is tried.
+    #[test]
+    fn exact_max_check_decides_as_residuals_bit_for_bit() {
+        let (mut accepted, mut rejected) = (0, 0);
+        for seed in 0..6u64 {
+            let opts = RandomCcpOptions {
+                mixed_rows: seed % 2 == 1,
+                cohesion: if seed % 3 == 0 { 0.0 } else { 0.05 },
+                ..RandomCcpOptions::packing(8, 6)
+            };
+            let p = random_ccp(seed, opts);
+            let mut check = ExactMaxCheck::default();
+            for sweeps in 1..40 {
+                let mut r = vec![[0.0; 3]; p.len()];
+                let mut s = Nsgs::new(NsgsSettings {
+                    tol: 1e-300,
+                    max_iter: sweeps,
+                    ..NsgsSettings::default()
+                });
+                s.solve(&p, &mut r).unwrap();
+                let want = residuals(&p, &r).exact_max;
+                for tol in [want * 0.5, want, want * 2.0, 1e-3, 1e-6] {
+                    match check.within(&p, &r, tol) {
+                        Ok(got) => {
+                            assert!(want <= tol, "seed {seed}: accepted {want:e} > {tol:e}");
+                            assert_eq!(got.to_bits(), want.to_bits(), "seed {seed}");
+                            accepted += 1;
+                        }
+                        Err(lower) => {
+                            assert!(want > tol, "seed {seed}: rejected {want:e} <= {tol:e}");
+                            assert!(lower > tol && lower <= want, "seed {seed}: bound {lower:e}");
+                            rejected += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            accepted > 100 && rejected > 100,
+            "{accepted} accepted, {rejected} rejected"
+        );
+    }
 }

@@ -30,8 +30,10 @@
 //! [`crate::Residuals::exact_max`] evaluated Gauss–Seidel style (each contact seen in the state
 //! of its visit). When it passes, `exact_max` is recomputed on the impulses themselves and the
 //! solve only stops if that passes too, so `Converged` guarantees
-//! `residuals(p, r).exact_max ≤ tol` for the impulses returned.
-
+//! `residuals(p, r).exact_max ≤ tol` for the impulses returned. The recomputation is
+//! [`crate::residual::ExactMaxCheck`]: the same decision bit for bit, but a rejection stops at
+//! the first contact above the tolerance. `SolveInfo::solver_residual` is then a lower bound on
+//! that sweep's residual, except after the last sweep, where it is the residual itself.
 //!
 //! **Focus sweeps** (`NsgsSettings::focus = K`, Jacobian form). On warm-started kneading steps
 //! the residual left after a few sweeps sits on a handful of contacts (measured on recorded
@@ -265,6 +267,8 @@ pub struct Nsgs {
     coarse: coarse::Coarse,
     /// The iterate before the last sweep (Anderson).
     before: Vec<[f64; 3]>,
+    /// The stopping test on the impulses returned.
+    check: crate::residual::ExactMaxCheck,
 }
 
 impl Nsgs {
@@ -321,6 +325,7 @@ impl Solver for Nsgs {
             self.aa.reset(s.anderson, nc);
         }
         self.coarse.begin();
+        self.check.begin();
         // |f| of the sweep an extrapolated iterate came from (the safeguard's reference).
         let mut aa_reference: Option<f64> = None;
         let (mut corrections, mut coarse_taken, mut coarse_unknowns) = (0usize, 0usize, 0usize);
@@ -365,11 +370,18 @@ impl Solver for Nsgs {
                 // The in-sweep measure sees each contact in the state of its visit; confirm on
                 // the impulses actually returned, so that `Converged` means
                 // `residuals(p, r).exact_max <= tol` (otherwise keep sweeping).
-                let verified = crate::residual::residuals(p, r).exact_max;
-                info.solver_residual = verified;
-                if verified <= s.tol {
-                    info.status = Status::Converged;
-                    break;
+                match self.check.within(p, r, s.tol) {
+                    Ok(verified) => {
+                        info.solver_residual = verified;
+                        info.status = Status::Converged;
+                        break;
+                    }
+                    // After the last sweep the residual is reported: the whole of it. Before,
+                    // the next sweep overwrites it, so a lower bound (above tol) is enough.
+                    Err(_) if info.iterations >= s.max_iter => {
+                        info.solver_residual = crate::residual::residuals(p, r).exact_max;
+                    }
+                    Err(lower) => info.solver_residual = lower,
                 }
             }
             if let (true, Some(j)) = (use_aa, jac) {
