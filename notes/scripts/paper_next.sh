@@ -14,8 +14,10 @@
 # lock, so two runs ending together do not write notes/paper/ at once. Once every group has a
 # run, each merge also rewrites the partial report (summary.md, figures, curves).
 #
-# KNEADER names the binary (default: target/release/kneader). Run from the repository root;
-# commit notes/paper afterwards (notes/paper-preset.md).
+# KNEADER names the binary (default: target/release/kneader); KNEADER_BUILD labels its rows in
+# cpu.csv (default: the last commit that changed src/, solvers/ or Cargo.*, which is the build
+# when KNEADER was built from this tree), so that costs of different builds are told apart.
+# Run from the repository root; commit notes/paper afterwards (notes/paper-preset.md).
 set -euo pipefail
 
 usage="usage: notes/scripts/paper_next.sh SCRATCH [COUNT] [--jobs J] [--dry-run]"
@@ -35,6 +37,8 @@ done
 kneader="${KNEADER:-target/release/kneader}"
 [ -x "$kneader" ] || { echo "paper_next: $kneader is not an executable (build with cargo build --release, or set KNEADER)" >&2; exit 2; }
 [ -d notes/paper ] || { echo "paper_next: run from the repository root (no notes/paper here)" >&2; exit 2; }
+build="${KNEADER_BUILD:-$(git log -1 --format=%h -- src solvers Cargo.toml Cargo.lock 2>/dev/null || true)}"
+build="${build:-unknown}"
 records=notes/paper
 
 id_of() { # run index -> run id
@@ -65,7 +69,7 @@ echo "paper_next: $(ls "$records/runs" 2>/dev/null | wc -l) of 80 runs in $recor
 [ ${#plan[@]} -gt 0 ] || exit 0
 
 mkdir -p "$scratch"
-[ -f "$records/cpu.csv" ] || echo "id,index,cpu_s,wall_s,finished,resumed" > "$records/cpu.csv"
+[ -f "$records/cpu.csv" ] || echo "id,index,cpu_s,wall_s,finished,resumed,build" > "$records/cpu.csv"
 
 one() {
   local i=$1 id out resumed=0
@@ -82,7 +86,7 @@ one() {
     flock 9
     "$kneader" aggregate "$records" "$out" --out "$records" --records --partial 2>&1 | sed 's/^/  /'
     read -r u s e < <(tail -n 1 "$scratch/time-$i")
-    echo "$id,$i,$(awk -v u="$u" -v s="$s" 'BEGIN { print u + s }'),$e,$(date -u +%FT%TZ),$resumed" >> "$records/cpu.csv"
+    echo "$id,$i,$(awk -v u="$u" -v s="$s" 'BEGIN { print u + s }'),$e,$(date -u +%FT%TZ),$resumed,$build" >> "$records/cpu.csv"
   ) 9> "$scratch/.merge.lock"
   echo "paper_next: run $i ($id) merged into $records"
 }
