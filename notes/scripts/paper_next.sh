@@ -39,6 +39,10 @@ kneader="${KNEADER:-target/release/kneader}"
 [ -d notes/paper ] || { echo "paper_next: run from the repository root (no notes/paper here)" >&2; exit 2; }
 build="${KNEADER_BUILD:-$(git log -1 --format=%h -- src solvers Cargo.toml Cargo.lock 2>/dev/null || true)}"
 build="${build:-unknown}"
+if [ -n "${KNEADER:-}" ] && [ -z "${KNEADER_BUILD:-}" ]; then
+  # A binary named by KNEADER need not be built from this tree (or with its default flags).
+  echo "paper_next: KNEADER is set but KNEADER_BUILD is not: cpu.csv rows are labelled '$build', the tree's last code commit; set KNEADER_BUILD if $kneader was built otherwise" >&2
+fi
 records=notes/paper
 
 id_of() { # run index -> run id
