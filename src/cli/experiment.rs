@@ -20,7 +20,7 @@ pub struct Args {
     /// Preset: tiny (smoke test of the machinery, seconds), quick (the main job: N = 100, nu =
     /// 0.42 and 0.63, 4 runs, 4 periods, walls yielding at 30 F_c; about 340 s of CPU, 3 minutes
     /// on 2 idle cores), paper (N = 1000, nu = 0.42 and 0.63, 20 runs, 10 periods, walls
-    /// yielding at 30 F_c, kneaded at dt 1e-4; about 72 CPU hours, accumulated run by run in notes/paper, see
+    /// yielding at 30 F_c, kneaded at dt 1e-4; about 61-65 CPU hours, accumulated run by run in notes/paper, see
     /// notes/paper-preset.md), limit (quasi-static plateau study over I_c, dt and tol).
     #[arg(long, default_value = "quick")]
     pub preset: String,
